@@ -1,0 +1,302 @@
+//! The model as data: serde types whose defaults are the paper's Table 1.
+//!
+//! `{}` deserialises to the paper's case; any field may be overridden on its own.
+//! Units are in the field names (`_m`, `_n`, `_nm`, `_rpm`, `_s`, `_pa`).
+
+use schemars::JsonSchema;
+use serde::{Deserialize, Serialize};
+
+/// The drill string, bit, loads, damping and integrator of one run (MODEL.md sections 1-5).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(default, deny_unknown_fields)]
+pub struct Model {
+    /// Sections of the string, top to bottom. Default: one section of Table 1.
+    pub sections: Vec<Section>,
+    /// The bit: radius, extra mass and inertia, and its rock torque law (eqs 15-29).
+    pub bit: Bit,
+    /// The rotary table that drives the string (eq 7).
+    pub table: Table,
+    /// The applied weight on bit (eq 6).
+    pub wob: Wob,
+    /// Wall friction, lumped at the bit (eqs 13-14).
+    pub wall: Wall,
+    /// Whether the axial field is integrated.
+    pub axial: Axial,
+    /// Rayleigh damping ratios of the two fields.
+    pub damping: Damping,
+    /// Newmark-beta parameters.
+    pub integrator: Integrator,
+}
+
+impl Default for Model {
+    fn default() -> Self {
+        Model {
+            sections: vec![Section::default()],
+            bit: Bit::default(),
+            table: Table::default(),
+            wob: Wob::default(),
+            wall: Wall::default(),
+            axial: Axial::default(),
+            damping: Damping::default(),
+            integrator: Integrator::default(),
+        }
+    }
+}
+
+/// One uniform section of pipe (MODEL.md section 1; Table 1 by default).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(default, deny_unknown_fields)]
+pub struct Section {
+    /// Length, m. Default 3000 (Table 1).
+    pub length_m: f64,
+    /// Outer diameter, m. Default 0.1397 (Table 1).
+    pub outer_diameter_m: f64,
+    /// Inner diameter, m; must be below the outer diameter. Default 0.12136 (Table 1).
+    pub inner_diameter_m: f64,
+    /// Density of the steel, kg/m3. Default 7850 (Table 1).
+    pub density_kg_m3: f64,
+    /// Young's modulus, Pa; sets the axial stiffness (eq 4). Default 210e9 (Table 1).
+    pub youngs_modulus_pa: f64,
+    /// Shear modulus, Pa; sets the torsional stiffness (eq 9). Default 80e9 (Table 1).
+    pub shear_modulus_pa: f64,
+}
+
+impl Default for Section {
+    fn default() -> Self {
+        Section {
+            length_m: 3000.0,
+            outer_diameter_m: 0.1397,
+            inner_diameter_m: 0.12136,
+            density_kg_m3: 7850.0,
+            youngs_modulus_pa: 210e9,
+            shear_modulus_pa: 80e9,
+        }
+    }
+}
+
+impl Section {
+    /// Cross-section area pi/4 (OD^2 - ID^2), m2.
+    pub fn area_m2(&self) -> f64 {
+        std::f64::consts::FRAC_PI_4
+            * (self.outer_diameter_m.powi(2) - self.inner_diameter_m.powi(2))
+    }
+
+    /// Polar moment of area pi/32 (OD^4 - ID^4), m4.
+    pub fn polar_moment_m4(&self) -> f64 {
+        std::f64::consts::PI / 32.0
+            * (self.outer_diameter_m.powi(4) - self.inner_diameter_m.powi(4))
+    }
+}
+
+/// The bit-rock torque law (MODEL.md section 3).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum BitLaw {
+    /// The paper's law (eqs 19-29): static threshold `static_torque_nm` while on bottom,
+    /// kinetic torque `friction * r * Fc`.
+    Threshold,
+    /// Stribeck: kinetic torque `(mu_c + (mu_s - mu_c) exp(-v / v_s)) r Fc`,
+    /// static threshold `mu_s r Fc`.
+    Stribeck,
+}
+
+/// The arm r = R * arm that turns bit friction into torque (MODEL.md section 3).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum TorqueArm {
+    /// arm = 1: the force acts at the bit radius (default).
+    Radius,
+    /// arm = 2/3: a flat face under uniform pressure.
+    TwoThirds,
+    /// arm = 2 pi: eq 20 as printed, which we read as a misprint (it puts the kinetic
+    /// torque above the static threshold).
+    Paper,
+}
+
+impl TorqueArm {
+    /// The factor that multiplies the bit radius.
+    pub fn factor(self) -> f64 {
+        match self {
+            TorqueArm::Radius => 1.0,
+            TorqueArm::TwoThirds => 2.0 / 3.0,
+            TorqueArm::Paper => 2.0 * std::f64::consts::PI,
+        }
+    }
+}
+
+/// The bit (MODEL.md sections 2-3).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(default, deny_unknown_fields)]
+pub struct Bit {
+    /// Bit radius R, m; the torque arm and the Hertz contact (eq 18). Default 0.2 (Table 1).
+    pub radius_m: f64,
+    /// Mass added to the bottom node, kg. Default 0.
+    pub mass_kg: f64,
+    /// Rotary inertia added to the bottom node, kg m2. Default 0.
+    pub inertia_kg_m2: f64,
+    /// Rock torque law. Default "threshold" (the paper's).
+    pub law: BitLaw,
+    /// Kinetic friction coefficient f (threshold law, eq 20) or mu_c (Stribeck). Default 0.5.
+    pub friction: f64,
+    /// Static torque threshold T_min, N m, of the threshold law (eq 21). Default 5400 (Table 1).
+    pub static_torque_nm: f64,
+    /// Static friction coefficient mu_s of the Stribeck law. Default 0.9 (which makes
+    /// mu_s r F0 = 5400 N m, the threshold law's T_min, with Table 1).
+    pub static_friction: f64,
+    /// Stribeck speed v_s, rad/s. Default 1.
+    pub stribeck_speed_rad_s: f64,
+    /// Torque arm: "radius" (default), "two_thirds" or "paper" (2 pi, eq 20 as printed).
+    pub torque_arm: TorqueArm,
+    /// Hertz contact stiffness km, N/m^1.5 (eq 18). Default null: km = 1.9 E (R/8) sqrt(1/2)
+    /// with E the bottom section's Young's modulus.
+    pub contact_stiffness: Option<f64>,
+}
+
+impl Default for Bit {
+    fn default() -> Self {
+        Bit {
+            radius_m: 0.2,
+            mass_kg: 0.0,
+            inertia_kg_m2: 0.0,
+            law: BitLaw::Threshold,
+            friction: 0.5,
+            static_torque_nm: 5400.0,
+            static_friction: 0.9,
+            stribeck_speed_rad_s: 1.0,
+            torque_arm: TorqueArm::Radius,
+            contact_stiffness: None,
+        }
+    }
+}
+
+/// The rotary table (MODEL.md section 2).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(default, deny_unknown_fields)]
+pub struct Table {
+    /// Table speed Omega, rpm; theta_0(t) = Omega t from t = 0. Must be > 0.
+    /// Default 75 (the paper's 2.5 pi rad/s).
+    pub speed_rpm: f64,
+}
+
+impl Default for Table {
+    fn default() -> Self {
+        Table { speed_rpm: 75.0 }
+    }
+}
+
+impl Table {
+    /// Table speed in rad/s.
+    pub fn speed_rad_s(&self) -> f64 {
+        self.speed_rpm * 2.0 * std::f64::consts::PI / 60.0
+    }
+}
+
+/// The applied axial force at the bit, F0 - Ff + Fmax sin(lobes Omega t) (eq 6).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(default, deny_unknown_fields)]
+pub struct Wob {
+    /// Static weight on bit F0, N. Default 30000 (Table 1).
+    pub static_n: f64,
+    /// Amplitude Fmax of the harmonic part, N. Default 15000 (Table 1).
+    pub amplitude_n: f64,
+    /// Lobes of the bottom-hole pattern: the WOB oscillates at lobes * Omega. Default 3
+    /// (a tricone bit).
+    pub lobes: u32,
+}
+
+impl Default for Wob {
+    fn default() -> Self {
+        Wob { static_n: 30000.0, amplitude_n: 15000.0, lobes: 3 }
+    }
+}
+
+/// Wall friction lumped at the bit, Ff = mu_w M g sin(inc) (eqs 13-14, radius times force).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(default, deny_unknown_fields)]
+pub struct Wall {
+    /// Wall friction coefficient mu_w. Default 0.
+    pub friction: f64,
+    /// Well inclination from vertical, degrees (0 to 90). Default 0 (a vertical well).
+    pub inclination_deg: f64,
+}
+
+impl Default for Wall {
+    fn default() -> Self {
+        Wall { friction: 0.0, inclination_deg: 0.0 }
+    }
+}
+
+/// The axial field (MODEL.md section 2).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(default, deny_unknown_fields)]
+pub struct Axial {
+    /// Integrate the axial field. When false the contact force is F0 - Ff at all times
+    /// ("ignoring axial vibration", the paper's Fig. 5). Default true.
+    pub enabled: bool,
+}
+
+impl Default for Axial {
+    fn default() -> Self {
+        Axial { enabled: true }
+    }
+}
+
+/// Rayleigh damping ratios (MODEL.md section 4; the paper gives none).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(default, deny_unknown_fields)]
+pub struct Damping {
+    /// Damping ratio of the two lowest torsional modes. Default 0.05.
+    pub torsional_ratio: f64,
+    /// Damping ratio of the two lowest axial modes. Default 0.05.
+    pub axial_ratio: f64,
+}
+
+impl Default for Damping {
+    fn default() -> Self {
+        Damping { torsional_ratio: 0.05, axial_ratio: 0.05 }
+    }
+}
+
+/// Newmark-beta parameters (MODEL.md section 5). The defaults are the average-acceleration
+/// rule, unconditionally stable and second order.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(default, deny_unknown_fields)]
+pub struct Integrator {
+    /// beta. Default 0.25. Must satisfy beta >= (gamma + 1/2)^2 / 4.
+    pub beta: f64,
+    /// gamma. Default 0.5. Must be >= 0.5.
+    pub gamma: f64,
+}
+
+impl Default for Integrator {
+    fn default() -> Self {
+        Integrator { beta: 0.25, gamma: 0.5 }
+    }
+}
+
+/// How long and how finely to simulate (MODEL.md sections 1, 5, 6).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(default, deny_unknown_fields)]
+pub struct Simulation {
+    /// Simulated time, s. Default 60.
+    pub duration_s: f64,
+    /// Time step, s. Default 1e-3. The run takes round(duration_s / dt_s) steps.
+    pub dt_s: f64,
+    /// Start of the metrics window, s: metrics cover skip_s < t <= duration_s. Default 20.
+    pub skip_s: f64,
+    /// Number of finite elements along the whole string. Default 20.
+    pub elements: u32,
+}
+
+impl Default for Simulation {
+    fn default() -> Self {
+        Simulation { duration_s: 60.0, dt_s: 1e-3, skip_s: 20.0, elements: 20 }
+    }
+}
+
+impl Simulation {
+    /// Number of time steps, round(duration_s / dt_s).
+    pub fn steps(&self) -> u64 {
+        (self.duration_s / self.dt_s).round() as u64
+    }
+}

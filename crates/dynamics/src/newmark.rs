@@ -1,0 +1,342 @@
+//! Implicit Newmark-beta on one field of the chain, with the bit condensed out
+//! (MODEL.md section 5).
+//!
+//! Each step is: build the right-hand side without the bit's nonlinear force, solve
+//! K^ x = rhs with the stored factor ([`Field::predict`]), let the caller find the bit
+//! force g from one scalar equation (the bit's displacement and velocity are affine in g
+//! through w = K^-1 e_bit), then update every node with u = x + g w ([`Field::correct`]).
+
+use crate::chain::Chain;
+use crate::modal::Rayleigh;
+use crate::solver::{FactorError, LinearSolver};
+
+/// The constants of the Newmark-beta rule for one time step (Bathe's a0..a5).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Newmark {
+    /// Time step, s.
+    pub dt: f64,
+    /// gamma.
+    pub gamma: f64,
+    /// 1 / (beta dt^2).
+    pub a0: f64,
+    /// gamma / (beta dt).
+    pub a1: f64,
+    /// 1 / (beta dt).
+    pub a2: f64,
+    /// 1 / (2 beta) - 1.
+    pub a3: f64,
+    /// gamma / beta - 1.
+    pub a4: f64,
+    /// dt / 2 (gamma / beta - 2).
+    pub a5: f64,
+}
+
+impl Newmark {
+    /// The constants for step `dt` and parameters `beta`, `gamma`.
+    pub fn new(dt: f64, beta: f64, gamma: f64) -> Newmark {
+        Newmark {
+            dt,
+            gamma,
+            a0: 1.0 / (beta * dt * dt),
+            a1: gamma / (beta * dt),
+            a2: 1.0 / (beta * dt),
+            a3: 1.0 / (2.0 * beta) - 1.0,
+            a4: gamma / beta - 1.0,
+            a5: dt / 2.0 * (gamma / beta - 2.0),
+        }
+    }
+}
+
+/// One field of the chain under Newmark-beta: its matrices, factor and state.
+pub struct Field<S> {
+    mass: Vec<f64>,
+    k_diag: Vec<f64>,
+    /// K_{i,i+1}, padded with a trailing 0 so that it has one entry per node.
+    k_off: Vec<f64>,
+    /// Stiffness of the top element, which ties node 1 to the table.
+    k_top: f64,
+    rayleigh: Rayleigh,
+    nm: Newmark,
+    /// Coefficients of u, v, a in the mass part of the right-hand side.
+    cm: [f64; 3],
+    /// Coefficients of u, v, a in the stiffness-proportional damping part.
+    ck: [f64; 3],
+    /// Displacement (m or rad), velocity and acceleration of the free nodes.
+    pub u: Vec<f64>,
+    /// Velocity of the free nodes, m/s or rad/s.
+    pub v: Vec<f64>,
+    /// Acceleration of the free nodes, m/s2 or rad/s2.
+    pub a: Vec<f64>,
+    /// Right-hand side, then the linear solution x = K^-1 rhs.
+    x: Vec<f64>,
+    /// K^-1 e_bit: the response of every node to a unit force at the bit.
+    w: Vec<f64>,
+    solver: S,
+}
+
+impl<S: LinearSolver> Field<S> {
+    /// Assembles K^ = K + a0 M + a1 C for the chain, factors it once, and solves for w.
+    /// The state starts at rest.
+    pub fn new(chain: &Chain, rayleigh: Rayleigh, nm: Newmark) -> Result<Self, FactorError> {
+        let n = chain.len();
+        let k_diag = chain.stiffness_diagonal();
+        let mut k_off = chain.stiffness_off_diagonal();
+        let stiff = 1.0 + nm.a1 * rayleigh.beta;
+        let inertial = nm.a0 + nm.a1 * rayleigh.alpha;
+        let diag: Vec<f64> =
+            k_diag.iter().zip(&chain.mass).map(|(k, m)| stiff * k + inertial * m).collect();
+        let off: Vec<f64> = k_off.iter().map(|k| stiff * k).collect();
+        let mut solver = S::factor(&diag, &off)?;
+        let mut w = vec![0.0; n];
+        w[n - 1] = 1.0;
+        solver.solve_in_place(&mut w);
+        k_off.push(0.0);
+        let cm = [
+            nm.a0 + rayleigh.alpha * nm.a1,
+            nm.a2 + rayleigh.alpha * nm.a4,
+            nm.a3 + rayleigh.alpha * nm.a5,
+        ];
+        let ck = [rayleigh.beta * nm.a1, rayleigh.beta * nm.a4, rayleigh.beta * nm.a5];
+        Ok(Field {
+            mass: chain.mass.clone(),
+            k_diag,
+            k_off,
+            k_top: chain.stiffness[0],
+            rayleigh,
+            nm,
+            cm,
+            ck,
+            u: vec![0.0; n],
+            v: vec![0.0; n],
+            a: vec![0.0; n],
+            x: vec![0.0; n],
+            w,
+            solver,
+        })
+    }
+
+    /// Number of free nodes.
+    pub fn len(&self) -> usize {
+        self.u.len()
+    }
+
+    /// Whether the field has no node (never).
+    pub fn is_empty(&self) -> bool {
+        self.u.is_empty()
+    }
+
+    /// Index of the bit node.
+    pub fn bit(&self) -> usize {
+        self.u.len() - 1
+    }
+
+    /// Stiffness of the top element (ties node 1 to the table), N/m or N m/rad.
+    pub fn k_top(&self) -> f64 {
+        self.k_top
+    }
+
+    /// The Rayleigh pair of this field.
+    pub fn rayleigh(&self) -> Rayleigh {
+        self.rayleigh
+    }
+
+    /// The force the table puts on node 1 through the top element: k_1 theta_0 plus the
+    /// stiffness-proportional damping share beta k_1 theta_0'.
+    pub fn drive_force(&self, top_displacement: f64, top_velocity: f64) -> f64 {
+        self.k_top * (top_displacement + self.rayleigh.beta * top_velocity)
+    }
+
+    /// Sets the accelerations from the equations of motion, a = M^-1 (f - C v - K u),
+    /// with `f_top` on node 1 and `f_bit` on the bit node.
+    pub fn set_consistent_acceleration(&mut self, f_top: f64, f_bit: f64) {
+        let n = self.len();
+        let (alpha, beta) = (self.rayleigh.alpha, self.rayleigh.beta);
+        for i in 0..n {
+            let mut ku = self.k_diag[i] * self.u[i];
+            let mut kv = self.k_diag[i] * self.v[i];
+            if i > 0 {
+                ku += self.k_off[i - 1] * self.u[i - 1];
+                kv += self.k_off[i - 1] * self.v[i - 1];
+            }
+            if i + 1 < n {
+                ku += self.k_off[i] * self.u[i + 1];
+                kv += self.k_off[i] * self.v[i + 1];
+            }
+            let mut f = 0.0;
+            if i == 0 {
+                f += f_top;
+            }
+            if i == n - 1 {
+                f += f_bit;
+            }
+            self.a[i] = (f - alpha * self.mass[i] * self.v[i] - beta * kv - ku) / self.mass[i];
+        }
+    }
+
+    /// Builds the right-hand side for the next step with `f_top` on node 1 and `f_bit`
+    /// on the bit (loads at t + dt, the bit's nonlinear force left out), and solves
+    /// K^ x = rhs. Returns x at the bit.
+    #[inline]
+    pub fn predict(&mut self, f_top: f64, f_bit: f64) -> f64 {
+        let n = self.len();
+        let [c0, c2, c3] = self.cm;
+        let [d0, d2, d3] = self.ck;
+        let (u, v, a) = (&self.u[..n], &self.v[..n], &self.a[..n]);
+        let (m, kd, ko) = (&self.mass[..n], &self.k_diag[..n], &self.k_off[..n]);
+        let x = &mut self.x[..n];
+        // q = beta (a1 u + a4 v + a5 a): the stiffness-proportional damping's argument.
+        let mut q_prev = 0.0;
+        let mut ko_prev = 0.0;
+        let mut q = d0 * u[0] + d2 * v[0] + d3 * a[0];
+        for i in 0..n {
+            let q_next = if i + 1 < n { d0 * u[i + 1] + d2 * v[i + 1] + d3 * a[i + 1] } else { 0.0 };
+            x[i] = m[i] * (c0 * u[i] + c2 * v[i] + c3 * a[i])
+                + kd[i] * q
+                + ko_prev * q_prev
+                + ko[i] * q_next;
+            ko_prev = ko[i];
+            q_prev = q;
+            q = q_next;
+        }
+        x[0] += f_top;
+        x[n - 1] += f_bit;
+        self.solver.solve_in_place(x);
+        x[n - 1]
+    }
+
+    /// Response of the bit's displacement to a unit bit force, w_bit = (K^-1)_{bit,bit}.
+    pub fn bit_compliance(&self) -> f64 {
+        self.w[self.bit()]
+    }
+
+    /// The bit's velocity at t + dt if its new displacement is `u_bit`.
+    #[inline]
+    pub fn bit_velocity_at(&self, u_bit: f64) -> f64 {
+        let b = self.bit();
+        let nm = &self.nm;
+        let a_new = nm.a0 * (u_bit - self.u[b]) - nm.a2 * self.v[b] - nm.a3 * self.a[b];
+        self.v[b] + nm.dt * ((1.0 - nm.gamma) * self.a[b] + nm.gamma * a_new)
+    }
+
+    /// Bit velocity per unit bit force: v_bit = v_free + a1 w_bit g.
+    pub fn bit_velocity_compliance(&self) -> f64 {
+        self.nm.a1 * self.bit_compliance()
+    }
+
+    /// Completes the step with bit force `g`: u = x + g w, then the Newmark updates of
+    /// acceleration and velocity at every node.
+    #[inline]
+    pub fn correct(&mut self, g: f64) {
+        let n = self.len();
+        let nm = self.nm;
+        let (b0, b1) = (nm.dt * (1.0 - nm.gamma), nm.dt * nm.gamma);
+        let (x, w) = (&self.x[..n], &self.w[..n]);
+        let (u, v, a) = (&mut self.u[..n], &mut self.v[..n], &mut self.a[..n]);
+        for i in 0..n {
+            let u_new = x[i] + g * w[i];
+            let a_new = nm.a0 * (u_new - u[i]) - nm.a2 * v[i] - nm.a3 * a[i];
+            v[i] += b0 * a[i] + b1 * a_new;
+            u[i] = u_new;
+            a[i] = a_new;
+        }
+    }
+
+    /// Discrete energy 1/2 v^T M v + 1/2 u^T K u (the table held at zero).
+    pub fn energy(&self) -> f64 {
+        let n = self.len();
+        let mut e = 0.0;
+        for i in 0..n {
+            let mut ku = self.k_diag[i] * self.u[i];
+            if i > 0 {
+                ku += self.k_off[i - 1] * self.u[i - 1];
+            }
+            if i + 1 < n {
+                ku += self.k_off[i] * self.u[i + 1];
+            }
+            e += 0.5 * self.mass[i] * self.v[i] * self.v[i] + 0.5 * self.u[i] * ku;
+        }
+        e
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::solver::SparseCholesky;
+
+    fn chain(n: usize) -> Chain {
+        Chain {
+            mass: (0..n).map(|i| 1.0 + 0.3 * (i as f64).cos()).collect(),
+            stiffness: (0..n).map(|i| 50.0 + 10.0 * (i as f64).sin()).collect(),
+        }
+    }
+
+    /// MODEL.md 7.3: average acceleration conserves the discrete energy of a free,
+    /// undamped vibration to round-off.
+    #[test]
+    fn undamped_newmark_conserves_energy_to_round_off() {
+        let c = chain(10);
+        let none = Rayleigh { alpha: 0.0, beta: 0.0 };
+        let mut f = Field::<SparseCholesky>::new(&c, none, Newmark::new(0.01, 0.25, 0.5)).unwrap();
+        for i in 0..f.len() {
+            f.u[i] = (i as f64 * 0.7).sin();
+        }
+        f.set_consistent_acceleration(0.0, 0.0);
+        let e0 = f.energy();
+        let mut worst: f64 = 0.0;
+        for _ in 0..20_000 {
+            f.predict(0.0, 0.0);
+            f.correct(0.0);
+            worst = worst.max((f.energy() - e0).abs() / e0);
+        }
+        assert!(worst < 1e-12, "relative energy drift {worst:e} (tolerance 1e-12)");
+    }
+
+    /// MODEL.md 7.3: the phase error of average acceleration is second order: halving
+    /// dt quarters it. One mass on one spring, x(0) = 1, compared with cos(w t).
+    #[test]
+    fn newmark_phase_error_is_second_order() {
+        let c = Chain { mass: vec![2.0], stiffness: vec![8.0] };
+        let w = 2.0;
+        let none = Rayleigh { alpha: 0.0, beta: 0.0 };
+        let error = |dt: f64| {
+            let mut f = Field::<SparseCholesky>::new(&c, none, Newmark::new(dt, 0.25, 0.5)).unwrap();
+            f.u[0] = 1.0;
+            f.set_consistent_acceleration(0.0, 0.0);
+            let steps = (20.0 / dt).round() as usize;
+            let mut worst: f64 = 0.0;
+            for k in 1..=steps {
+                f.predict(0.0, 0.0);
+                f.correct(0.0);
+                worst = worst.max((f.u[0] - (w * k as f64 * dt).cos()).abs());
+            }
+            worst
+        };
+        let (e1, e2, e3) = (error(0.02), error(0.01), error(0.005));
+        let (r1, r2) = (e1 / e2, e2 / e3);
+        assert!((3.9..4.1).contains(&r1) && (3.9..4.1).contains(&r2), "ratios {r1} {r2}");
+    }
+
+    #[test]
+    fn bit_condensation_matches_a_direct_solve_with_the_force() {
+        let c = chain(6);
+        let ray = Rayleigh { alpha: 0.1, beta: 0.002 };
+        let nm = Newmark::new(1e-3, 0.25, 0.5);
+        let mut a = Field::<SparseCholesky>::new(&c, ray, nm).unwrap();
+        let mut b = Field::<SparseCholesky>::new(&c, ray, nm).unwrap();
+        for f in [&mut a, &mut b] {
+            f.u.iter_mut().enumerate().for_each(|(i, u)| *u = 0.01 * i as f64);
+            f.set_consistent_acceleration(1.0, 0.0);
+        }
+        // a: the bit force -3 condensed; b: the same force put in the right-hand side.
+        let x_bit = a.predict(1.0, 0.0);
+        let v_pred = a.bit_velocity_at(x_bit - 3.0 * a.bit_compliance());
+        a.correct(-3.0);
+        b.predict(1.0, -3.0);
+        b.correct(0.0);
+        for i in 0..6 {
+            assert!((a.u[i] - b.u[i]).abs() < 1e-15 && (a.v[i] - b.v[i]).abs() < 1e-12);
+        }
+        assert!((v_pred - a.v[5]).abs() < 1e-12);
+    }
+}

@@ -1,0 +1,276 @@
+//! One run: set-up (discretise, damping, factor once, static state), the step loop, and
+//! its metrics (MODEL.md sections 2-6).
+
+use crate::bit::{Contact, RockTorque};
+use crate::chain::{Discretisation, discretise};
+use crate::metrics::{Accumulator, Metrics, Sample, TimeSeries};
+use crate::modal::Rayleigh;
+use crate::model::{Model, Simulation};
+use crate::newmark::{Field, Newmark};
+use crate::solver::{FactorError, LinearSolver, SparseCholesky};
+use crate::validate::InvalidInput;
+
+/// Standard gravity, m/s2 (for the wall friction, eq 13).
+pub const GRAVITY_M_S2: f64 = 9.80665;
+
+/// What to keep besides the metrics.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Options {
+    /// Keep a time series of every `n`-th step (from t = 0), or none.
+    pub timeseries_every: Option<u64>,
+}
+
+/// The result of a run that completed.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Run {
+    /// Every metric of MODEL.md section 6.
+    pub metrics: Metrics,
+    /// The decimated time series, when asked for.
+    pub timeseries: Option<TimeSeries>,
+}
+
+/// Which field of the chain a failure happened in.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum FieldName {
+    /// The axial field.
+    Axial,
+    /// The torsional field.
+    Torsional,
+}
+
+impl std::fmt::Display for FieldName {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            FieldName::Axial => "axial",
+            FieldName::Torsional => "torsional",
+        })
+    }
+}
+
+/// Why a run did not complete. A failed run never panics and never aborts a study.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum SimError {
+    /// The model or simulation is impossible.
+    #[error("invalid input: {0}")]
+    Invalid(#[from] InvalidInput),
+    /// K^ could not be factored.
+    #[error("{field} field: {source}")]
+    Factor {
+        /// The field whose matrix failed.
+        field: FieldName,
+        /// faer's reason.
+        source: FactorError,
+    },
+    /// The state turned non-finite.
+    #[error("the {field} state became non-finite at t = {time_s} s")]
+    NonFinite {
+        /// Simulated time of the step, s.
+        time_s: f64,
+        /// The field that went non-finite.
+        field: FieldName,
+    },
+    /// The scalar equation at the bit had no solution the solver could find.
+    #[error("the {field} bit equation did not converge at t = {time_s} s")]
+    ScalarSolve {
+        /// Simulated time of the step, s.
+        time_s: f64,
+        /// The field of the equation.
+        field: FieldName,
+    },
+}
+
+/// Runs the model with the production solver (faer's sparse Cholesky).
+pub fn simulate(model: &Model, sim: &Simulation, options: Options) -> Result<Run, SimError> {
+    simulate_with::<SparseCholesky>(model, sim, options)
+}
+
+/// The static axial state under F0 - Ff (MODEL.md section 5): every element carries
+/// P = F0 - Ff - Fc, x_i = P sum_{e<=i} 1/ka_e, and F0 - Ff = km x_n^(3/2) + k_eq x_n.
+#[derive(Clone, Debug, PartialEq)]
+pub struct AxialStatic {
+    /// Displacement of every free node, m (downward positive).
+    pub displacement_m: Vec<f64>,
+    /// Force carried by every element, N.
+    pub element_force_n: f64,
+    /// Contact force at the bit, N.
+    pub contact_force_n: f64,
+}
+
+/// Solves the static axial state of a discretised string under `load` = F0 - Ff.
+pub fn axial_static(d: &Discretisation, contact: &Contact, load: f64) -> Option<AxialStatic> {
+    let k_eq = d.axial.series_stiffness();
+    let x_bit = contact.solve_static(load, k_eq)?;
+    let fc = contact.force(x_bit);
+    let p = load - fc;
+    let mut flexibility = 0.0;
+    let displacement_m = d
+        .axial
+        .stiffness
+        .iter()
+        .map(|k| {
+            flexibility += 1.0 / k;
+            p * flexibility
+        })
+        .collect();
+    Some(AxialStatic { displacement_m, element_force_n: p, contact_force_n: fc })
+}
+
+/// The wall friction force Ff = mu_w M g sin(inc), N, and its torque Ff OD_bottom / 2, N m.
+pub fn wall_friction(model: &Model, string_mass_kg: f64) -> (f64, f64) {
+    let ff = model.wall.friction
+        * string_mass_kg
+        * GRAVITY_M_S2
+        * model.wall.inclination_deg.to_radians().sin();
+    let od = model.sections.last().map_or(0.0, |s| s.outer_diameter_m);
+    (ff, ff * od / 2.0)
+}
+
+/// Index of the first step of the metrics window: the smallest k with k dt > skip_s.
+fn first_window_step(sim: &Simulation) -> u64 {
+    let mut k = (sim.skip_s / sim.dt_s).floor() as u64;
+    while k > 0 && (k - 1) as f64 * sim.dt_s > sim.skip_s {
+        k -= 1;
+    }
+    while k as f64 * sim.dt_s <= sim.skip_s {
+        k += 1;
+    }
+    k
+}
+
+/// Runs the model with linear solver `S` (the dense one serves as a reference in tests).
+pub fn simulate_with<S: LinearSolver>(
+    model: &Model,
+    sim: &Simulation,
+    options: Options,
+) -> Result<Run, SimError> {
+    model.validate()?;
+    sim.validate_for(model)?;
+    let every = options.timeseries_every.unwrap_or(0);
+    if options.timeseries_every == Some(0) {
+        return Err(InvalidInput {
+            path: "timeseries.every".into(),
+            message: "must be at least 1, got 0".into(),
+        }
+        .into());
+    }
+
+    // Set-up: chain, loads, damping, factors, static state.
+    let d = discretise(model, sim.elements as usize);
+    let contact = Contact::of(model);
+    let (ff, tw) = wall_friction(model, d.string_mass_kg);
+    let rock = RockTorque::of(model, tw);
+    let nm = Newmark::new(sim.dt_s, model.integrator.beta, model.integrator.gamma);
+    let omega = model.table.speed_rad_s();
+    let (f0, fmax, lobes) = (model.wob.static_n, model.wob.amplitude_n, model.wob.lobes as f64);
+    let load0 = f0 - ff;
+    let static_state = axial_static(&d, &contact, load0)
+        .ok_or(SimError::ScalarSolve { time_s: 0.0, field: FieldName::Axial })?;
+    let x_bit_static = *static_state.displacement_m.last().expect("at least one element");
+
+    let torsion_damping = Rayleigh::for_chain(&d.torsion, model.damping.torsional_ratio);
+    let mut torsion = Field::<S>::new(&d.torsion, torsion_damping, nm)
+        .map_err(|source| SimError::Factor { field: FieldName::Torsional, source })?;
+    let mut axial = if model.axial.enabled {
+        let damping = Rayleigh::for_chain(&d.axial, model.damping.axial_ratio);
+        let mut field = Field::<S>::new(&d.axial, damping, nm)
+            .map_err(|source| SimError::Factor { field: FieldName::Axial, source })?;
+        field.u.copy_from_slice(&static_state.displacement_m);
+        field.set_consistent_acceleration(0.0, load0 - static_state.contact_force_n);
+        Some(field)
+    } else {
+        None
+    };
+    // Torsion at rest with the bit stuck; the table already turns at Omega.
+    torsion.set_consistent_acceleration(torsion.drive_force(0.0, omega), 0.0);
+    let tb = torsion.bit();
+    torsion.a[tb] = 0.0;
+    let s = torsion.bit_velocity_compliance();
+    let bit_inertia = d.torsion.mass[tb];
+    let (w_axial, ab) = axial.as_ref().map_or((0.0, 0), |f| (f.bit_compliance(), f.bit()));
+
+    let steps = sim.steps();
+    let window_start = first_window_step(sim);
+    let mut series = (every > 0).then(|| TimeSeries::with_capacity((steps / every.max(1) + 1) as usize));
+    let mut acc = Accumulator::new(omega);
+    let mut stuck = true;
+    let mut hold_prev = 0.0;
+    let mut first_slip_s = None;
+    // With the axial field off the rock feels F0 - Ff at all times.
+    let mut fc = if axial.is_some() { static_state.contact_force_n } else { load0.max(0.0) };
+    let mut x_bit = x_bit_static;
+    let mut sample = Sample {
+        t_s: 0.0,
+        table_angle_rad: 0.0,
+        bit_angle_rad: 0.0,
+        bit_speed_rad_s: 0.0,
+        bit_torque_nm: 0.0,
+        surface_torque_nm: 0.0,
+        wob_n: fc,
+        bit_axial_displacement_m: x_bit,
+        stuck: true,
+    };
+    if let Some(ts) = series.as_mut() {
+        ts.push(&sample);
+    }
+
+    for k in 1..=steps {
+        let t = k as f64 * sim.dt_s;
+        // Axial field first, with every load at t + dt.
+        if let Some(field) = axial.as_mut() {
+            let f_app = load0 + fmax * (lobes * omega * t).sin();
+            let x_lin = field.predict(0.0, f_app);
+            x_bit = contact
+                .solve_step(x_lin, w_axial, x_bit)
+                .ok_or(SimError::ScalarSolve { time_s: t, field: FieldName::Axial })?;
+            fc = contact.force(x_bit);
+            field.correct(-fc);
+            if !(field.u[ab].is_finite() && field.v[ab].is_finite()) {
+                return Err(SimError::NonFinite { time_s: t, field: FieldName::Axial });
+            }
+        }
+        // Then torsion with the new contact force.
+        let theta0 = omega * t;
+        let u_lin = torsion.predict(torsion.drive_force(theta0, omega), 0.0);
+        let v_free = torsion.bit_velocity_at(u_lin);
+        let bit = rock
+            .step(v_free, s, stuck, hold_prev, fc)
+            .ok_or(SimError::ScalarSolve { time_s: t, field: FieldName::Torsional })?;
+        torsion.correct(-bit.applied_torque_nm);
+        if bit.stuck {
+            torsion.v[tb] = 0.0;
+            torsion.a[tb] = 0.0;
+        } else if let Some(f) = bit.breakaway_fraction {
+            // The acceleration from the equation of motion with the physical torque.
+            torsion.a[tb] += (bit.applied_torque_nm - bit.torque_nm) / bit_inertia;
+            if first_slip_s.is_none() {
+                first_slip_s = Some(t - sim.dt_s * (1.0 - f));
+            }
+        }
+        if !(torsion.u[tb].is_finite() && torsion.v[tb].is_finite()) {
+            return Err(SimError::NonFinite { time_s: t, field: FieldName::Torsional });
+        }
+        hold_prev = bit.torque_nm.abs();
+
+        sample = Sample {
+            t_s: t,
+            table_angle_rad: theta0,
+            bit_angle_rad: torsion.u[tb],
+            bit_speed_rad_s: torsion.v[tb],
+            bit_torque_nm: bit.torque_nm,
+            surface_torque_nm: torsion.k_top() * (theta0 - torsion.u[0]),
+            wob_n: fc,
+            bit_axial_displacement_m: x_bit,
+            stuck: bit.stuck,
+        };
+        if k >= window_start {
+            acc.add(&sample, stuck);
+        }
+        if every > 0 && k % every == 0 {
+            if let Some(ts) = series.as_mut() {
+                ts.push(&sample);
+            }
+        }
+        stuck = bit.stuck;
+    }
+    Ok(Run { metrics: acc.finish(first_slip_s), timeseries: series })
+}

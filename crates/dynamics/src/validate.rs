@@ -1,0 +1,177 @@
+//! Rejecting impossible input before it reaches the integrator, with the field named.
+
+use crate::model::{Model, Simulation};
+
+/// An impossible value, named by its dotted path in the model or simulation
+/// (`sections.0.inner_diameter_m`, `dt_s`, ...).
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+#[error("{path}: {message}")]
+pub struct InvalidInput {
+    /// Dotted path of the offending field.
+    pub path: String,
+    /// What is wrong and what is allowed.
+    pub message: String,
+}
+
+fn check(ok: bool, path: impl Into<String>, message: impl FnOnce() -> String) -> Result<(), InvalidInput> {
+    if ok {
+        Ok(())
+    } else {
+        Err(InvalidInput { path: path.into(), message: message() })
+    }
+}
+
+fn positive(value: f64, path: impl Into<String>) -> Result<(), InvalidInput> {
+    check(value.is_finite() && value > 0.0, path, || format!("must be > 0, got {value}"))
+}
+
+fn non_negative(value: f64, path: impl Into<String>) -> Result<(), InvalidInput> {
+    check(value.is_finite() && value >= 0.0, path, || format!("must be >= 0, got {value}"))
+}
+
+impl Model {
+    /// Checks that the model describes a physical string: positive lengths, diameters,
+    /// moduli and density, inner diameter below outer, non-negative friction, damping
+    /// and loads, a stable Newmark rule. The first violation is returned.
+    pub fn validate(&self) -> Result<(), InvalidInput> {
+        check(!self.sections.is_empty(), "sections", || "must hold at least one section".into())?;
+        for (i, s) in self.sections.iter().enumerate() {
+            let p = |f: &str| format!("sections.{i}.{f}");
+            positive(s.length_m, p("length_m"))?;
+            positive(s.outer_diameter_m, p("outer_diameter_m"))?;
+            non_negative(s.inner_diameter_m, p("inner_diameter_m"))?;
+            check(s.inner_diameter_m < s.outer_diameter_m, p("inner_diameter_m"), || {
+                format!(
+                    "must be below outer_diameter_m ({}), got {}",
+                    s.outer_diameter_m, s.inner_diameter_m
+                )
+            })?;
+            positive(s.density_kg_m3, p("density_kg_m3"))?;
+            positive(s.youngs_modulus_pa, p("youngs_modulus_pa"))?;
+            positive(s.shear_modulus_pa, p("shear_modulus_pa"))?;
+        }
+        let b = &self.bit;
+        positive(b.radius_m, "bit.radius_m")?;
+        non_negative(b.mass_kg, "bit.mass_kg")?;
+        non_negative(b.inertia_kg_m2, "bit.inertia_kg_m2")?;
+        non_negative(b.friction, "bit.friction")?;
+        non_negative(b.static_torque_nm, "bit.static_torque_nm")?;
+        non_negative(b.static_friction, "bit.static_friction")?;
+        positive(b.stribeck_speed_rad_s, "bit.stribeck_speed_rad_s")?;
+        if let Some(km) = b.contact_stiffness {
+            positive(km, "bit.contact_stiffness")?;
+        }
+        positive(self.table.speed_rpm, "table.speed_rpm")?;
+        non_negative(self.wob.static_n, "wob.static_n")?;
+        non_negative(self.wob.amplitude_n, "wob.amplitude_n")?;
+        non_negative(self.wall.friction, "wall.friction")?;
+        let inc = self.wall.inclination_deg;
+        check(inc.is_finite() && (0.0..=90.0).contains(&inc), "wall.inclination_deg", || {
+            format!("must be between 0 and 90, got {inc}")
+        })?;
+        non_negative(self.damping.torsional_ratio, "damping.torsional_ratio")?;
+        non_negative(self.damping.axial_ratio, "damping.axial_ratio")?;
+        let (beta, gamma) = (self.integrator.beta, self.integrator.gamma);
+        check(gamma.is_finite() && gamma >= 0.5, "integrator.gamma", || {
+            format!("must be >= 0.5 (below it Newmark-beta amplifies), got {gamma}")
+        })?;
+        let min_beta = (gamma + 0.5).powi(2) / 4.0;
+        check(beta.is_finite() && beta >= min_beta, "integrator.beta", || {
+            format!(
+                "must be >= (gamma + 1/2)^2 / 4 = {min_beta} for unconditional stability, got {beta}"
+            )
+        })?;
+        Ok(())
+    }
+}
+
+impl Simulation {
+    /// Checks positive dt and duration, a non-negative skip below the duration that
+    /// leaves at least one step in the metrics window, and at least one element.
+    pub fn validate(&self) -> Result<(), InvalidInput> {
+        positive(self.dt_s, "dt_s")?;
+        positive(self.duration_s, "duration_s")?;
+        non_negative(self.skip_s, "skip_s")?;
+        check(self.skip_s < self.duration_s, "skip_s", || {
+            format!("must be below duration_s ({}), got {}", self.duration_s, self.skip_s)
+        })?;
+        check(self.dt_s <= self.duration_s - self.skip_s, "dt_s", || {
+            format!(
+                "must not exceed the metrics window duration_s - skip_s ({}), got {}",
+                self.duration_s - self.skip_s,
+                self.dt_s
+            )
+        })?;
+        check(self.steps() <= 1 << 40, "dt_s", || {
+            format!("gives {} steps; at most 2^40 are allowed", self.steps())
+        })?;
+        check(self.elements >= 1, "elements", || "must be at least 1, got 0".into())?;
+        Ok(())
+    }
+
+    /// Checks the simulation against a model: every section needs at least one element.
+    pub fn validate_for(&self, model: &Model) -> Result<(), InvalidInput> {
+        self.validate()?;
+        check(self.elements as usize >= model.sections.len(), "elements", || {
+            format!(
+                "must be at least the number of sections ({}), got {}",
+                model.sections.len(),
+                self.elements
+            )
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn table_1_is_valid() {
+        Model::default().validate().unwrap();
+        Simulation::default().validate_for(&Model::default()).unwrap();
+    }
+
+    #[test]
+    fn inner_diameter_not_below_outer_is_named() {
+        let mut m = Model::default();
+        m.sections[0].inner_diameter_m = 0.2;
+        let e = m.validate().unwrap_err();
+        assert_eq!(e.path, "sections.0.inner_diameter_m");
+        assert!(e.message.contains("below outer_diameter_m"), "{e}");
+    }
+
+    #[test]
+    fn each_impossible_value_is_refused() {
+        let cases: Vec<(&str, Box<dyn Fn(&mut Model)>)> = vec![
+            ("sections.0.length_m", Box::new(|m| m.sections[0].length_m = 0.0)),
+            ("sections.0.youngs_modulus_pa", Box::new(|m| m.sections[0].youngs_modulus_pa = -1.0)),
+            ("sections.0.shear_modulus_pa", Box::new(|m| m.sections[0].shear_modulus_pa = 0.0)),
+            ("sections.0.density_kg_m3", Box::new(|m| m.sections[0].density_kg_m3 = 0.0)),
+            ("bit.radius_m", Box::new(|m| m.bit.radius_m = 0.0)),
+            ("bit.friction", Box::new(|m| m.bit.friction = -0.1)),
+            ("damping.axial_ratio", Box::new(|m| m.damping.axial_ratio = -0.01)),
+            ("table.speed_rpm", Box::new(|m| m.table.speed_rpm = f64::NAN)),
+            ("integrator.beta", Box::new(|m| m.integrator.beta = 0.1)),
+            ("sections", Box::new(|m| m.sections.clear())),
+        ];
+        for (path, change) in cases {
+            let mut m = Model::default();
+            change(&mut m);
+            assert_eq!(m.validate().unwrap_err().path, path);
+        }
+    }
+
+    #[test]
+    fn simulation_limits_are_named() {
+        let bad = |f: fn(&mut Simulation)| {
+            let mut s = Simulation::default();
+            f(&mut s);
+            s.validate_for(&Model::default()).unwrap_err().path
+        };
+        assert_eq!(bad(|s| s.dt_s = 0.0), "dt_s");
+        assert_eq!(bad(|s| s.duration_s = -1.0), "duration_s");
+        assert_eq!(bad(|s| s.skip_s = 60.0), "skip_s");
+        assert_eq!(bad(|s| s.elements = 0), "elements");
+    }
+}
