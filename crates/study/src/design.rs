@@ -1,0 +1,438 @@
+//! Expansion of a study into samples (STUDY.md section 1): the grid's full factorial
+//! product crossed with the random design. Sample index = grid_point * replicates +
+//! replicate; a sample's values depend only on the study and its index.
+
+use rand::rngs::Xoshiro256PlusPlus;
+use rand::seq::SliceRandom;
+use rand::{RngExt, SeedableRng};
+use stickslip_dynamics::{Model, Simulation};
+
+use crate::dist::Sampler;
+use crate::error::StudyError;
+use crate::params::{Base, Param};
+use crate::sobol::{self, Sobol};
+use crate::spec::{Axis, Method, Study};
+
+/// Most values one grid axis may have.
+pub const MAX_AXIS_VALUES: u64 = 1_000_000;
+
+/// SplitMix64's finaliser: a bijective mix of 64 bits.
+fn splitmix(mut z: u64) -> u64 {
+    z = z.wrapping_add(0x9E37_79B9_7F4A_7C15);
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    z ^ (z >> 31)
+}
+
+/// The generator of stream `stream` of `seed`: independent of every other stream and of
+/// the order in which streams are used.
+pub fn stream(seed: u64, stream: u64) -> Xoshiro256PlusPlus {
+    Xoshiro256PlusPlus::seed_from_u64(splitmix(seed ^ splitmix(stream)))
+}
+
+/// The values of one grid axis, checked (`path` is where the axis was written).
+pub fn axis_values(axis: &Axis, path: &str) -> Result<Vec<f64>, StudyError> {
+    let finite = |x: f64, field: &str| {
+        if x.is_finite() {
+            Ok(x)
+        } else {
+            Err(StudyError::invalid(format!("{path}.{field}"), format!("must be a finite number, got {x}")))
+        }
+    };
+    let values = match axis {
+        Axis::List(values) => {
+            if values.is_empty() {
+                return Err(StudyError::invalid(path, "an empty list: give at least one value"));
+            }
+            values.clone()
+        }
+        Axis::Steps(a) => {
+            let (from, to) = (finite(a.from, "from")?, finite(a.to, "to")?);
+            if a.steps == 0 || a.steps > MAX_AXIS_VALUES {
+                return Err(StudyError::invalid(
+                    format!("{path}.steps"),
+                    format!("must be between 1 and {MAX_AXIS_VALUES}, got {}", a.steps),
+                ));
+            }
+            if a.steps == 1 {
+                vec![from]
+            } else {
+                let n = a.steps - 1;
+                (0..=n).map(|i| if i == n { to } else { from + (to - from) * i as f64 / n as f64 }).collect()
+            }
+        }
+        Axis::Step(a) => {
+            let (from, to, step) = (finite(a.from, "from")?, finite(a.to, "to")?, finite(a.step, "step")?);
+            if step == 0.0 || (to - from) * step < 0.0 {
+                return Err(StudyError::invalid(
+                    format!("{path}.step"),
+                    format!("must lead from `from` ({from}) towards `to` ({to}), got {step}"),
+                ));
+            }
+            let count = ((to - from) / step + 1e-9).floor() as u64 + 1;
+            if count > MAX_AXIS_VALUES {
+                return Err(StudyError::invalid(
+                    format!("{path}.step"),
+                    format!("gives {count} values; at most {MAX_AXIS_VALUES} are allowed"),
+                ));
+            }
+            (0..count).map(|i| from + step * i as f64).collect()
+        }
+    };
+    if let Some(bad) = values.iter().find(|v| !v.is_finite()) {
+        return Err(StudyError::invalid(path, format!("values must be finite, got {bad}")));
+    }
+    Ok(values)
+}
+
+/// The random part of a plan.
+#[derive(Clone, Debug)]
+pub struct RandomPlan {
+    /// Parameters and their distributions, in file order.
+    pub params: Vec<(Param, Sampler)>,
+    /// Design method.
+    pub method: Method,
+    /// The study's seed.
+    pub seed: u64,
+    /// Points of the design.
+    pub samples: u64,
+    /// The Latin hypercube, drawn once: `samples` rows of unit-cube coordinates.
+    lhs: Vec<f64>,
+    sobol: Option<Sobol>,
+}
+
+impl RandomPlan {
+    /// Unit-cube point of `replicate`: one coordinate per parameter.
+    pub fn unit_point(&self, replicate: u64) -> Vec<f64> {
+        let d = self.params.len();
+        match self.method {
+            Method::MonteCarlo => {
+                let mut rng = stream(self.seed, replicate);
+                (0..d).map(|_| rng.random::<f64>()).collect()
+            }
+            Method::LatinHypercube => self.lhs[replicate as usize * d..(replicate as usize + 1) * d].to_vec(),
+            Method::Sobol => {
+                let s = self.sobol.as_ref().expect("a Sobol' plan has its generator");
+                let half_cell = 0.5 / self.samples as f64;
+                (0..d).map(|j| s.coordinate(replicate, j) + half_cell).collect()
+            }
+        }
+    }
+}
+
+/// Latin hypercube of `n` points in `d` dimensions: in every dimension, exactly one
+/// point in each of the n strata [k/n, (k+1)/n), at a uniform position within it.
+pub fn latin_hypercube(n: u64, d: usize, seed: u64) -> Vec<f64> {
+    let n_us = n as usize;
+    let mut out = vec![0.0; n_us * d];
+    for j in 0..d {
+        // Streams from u64::MAX downwards: never those of Monte Carlo replicates.
+        let mut rng = stream(seed, u64::MAX - j as u64);
+        let mut strata: Vec<u64> = (0..n).collect();
+        strata.shuffle(&mut rng);
+        for (r, &k) in strata.iter().enumerate() {
+            out[r * d + j] = (k as f64 + rng.random::<f64>()) / n as f64;
+        }
+    }
+    out
+}
+
+/// A study expanded and checked: everything needed to build any sample from its index.
+#[derive(Clone, Debug)]
+pub struct Plan {
+    /// The study as read.
+    pub study: Study,
+    base: Base,
+    /// Grid axes, in file order (the first varies slowest), with their values.
+    pub grid: Vec<(Param, Vec<f64>)>,
+    /// The random design, if any.
+    pub random: Option<RandomPlan>,
+    /// Number of grid points (1 without a grid).
+    pub grid_points: u64,
+    /// Replicates per grid point (1 without a random design).
+    pub replicates: u64,
+    /// Samples whose time series is kept.
+    pub timeseries: Vec<u64>,
+    /// Keep every n-th step of those series.
+    pub every: u64,
+}
+
+fn prefixed(prefix: &str, e: stickslip_dynamics::InvalidInput) -> StudyError {
+    StudyError::invalid(format!("{prefix}.{}", e.path), e.message)
+}
+
+impl Plan {
+    /// Checks the whole study and expands it. Every error names the field by its path.
+    pub fn new(study: Study) -> Result<Plan, StudyError> {
+        study.model.validate().map_err(|e| prefixed("model", e))?;
+        study.simulation.validate_for(&study.model).map_err(|e| prefixed("simulation", e))?;
+        let base = Base::new(&study.model, &study.simulation);
+
+        let mut grid = Vec::new();
+        let mut grid_points: u64 = 1;
+        for (path, axis) in study.grid.iter() {
+            let at = format!("grid.{path}");
+            let param = base.resolve(path, "grid")?;
+            let values = axis_values(axis, &at)?;
+            if param.integer {
+                if let Some(bad) = values.iter().find(|v| v.fract() != 0.0 || **v < 0.0) {
+                    return Err(StudyError::invalid(at, format!("`{path}` is an integer field; got {bad}")));
+                }
+            }
+            grid_points = grid_points.checked_mul(values.len() as u64).ok_or_else(|| {
+                StudyError::invalid("grid", "the grid has more points than can be counted")
+            })?;
+            grid.push((param, values));
+        }
+
+        let random = match &study.random {
+            None => None,
+            Some(r) => {
+                if r.samples == 0 {
+                    return Err(StudyError::invalid("random.samples", "must be at least 1, got 0"));
+                }
+                if r.method == Method::Sobol && !r.samples.is_power_of_two() {
+                    let below = 1u64 << (63 - r.samples.leading_zeros());
+                    return Err(StudyError::invalid(
+                        "random.samples",
+                        format!(
+                            "Sobol' needs a power of two, got {}; use {} or {}",
+                            r.samples,
+                            below,
+                            below * 2
+                        ),
+                    ));
+                }
+                if r.method == Method::Sobol && r.samples > sobol::MAX_POINTS {
+                    return Err(StudyError::invalid("random.samples", format!("Sobol' allows at most {} points", sobol::MAX_POINTS)));
+                }
+                if r.parameters.is_empty() {
+                    return Err(StudyError::invalid("random.parameters", "give at least one parameter to draw"));
+                }
+                if r.method == Method::Sobol && r.parameters.len() > sobol::MAX_DIMENSIONS {
+                    return Err(StudyError::invalid(
+                        "random.parameters",
+                        format!("Sobol' supports at most {} parameters, got {}", sobol::MAX_DIMENSIONS, r.parameters.len()),
+                    ));
+                }
+                let mut params = Vec::new();
+                for (path, dist) in r.parameters.iter() {
+                    let at = format!("random.parameters.{path}");
+                    if study.grid.iter().any(|(g, _)| g == path) {
+                        return Err(StudyError::invalid(at, format!("`{path}` is also a grid axis; vary it in one place only")));
+                    }
+                    let param = base.resolve(path, "random.parameters")?;
+                    if param.integer {
+                        return Err(StudyError::invalid(
+                            at,
+                            format!("`{path}` is an integer field and cannot be drawn from a distribution; put it in `grid`"),
+                        ));
+                    }
+                    params.push((param, dist.sampler(&at)?));
+                }
+                let lhs = if r.method == Method::LatinHypercube {
+                    latin_hypercube(r.samples, params.len(), r.seed)
+                } else {
+                    Vec::new()
+                };
+                let sobol = (r.method == Method::Sobol).then(|| Sobol::new(params.len()));
+                Some(RandomPlan { params, method: r.method, seed: r.seed, samples: r.samples, lhs, sobol })
+            }
+        };
+        let replicates = random.as_ref().map_or(1, |r| r.samples);
+        let total = grid_points
+            .checked_mul(replicates)
+            .ok_or_else(|| StudyError::invalid("random.samples", "the study has more samples than can be counted"))?;
+
+        let (timeseries, every) = match &study.output.timeseries {
+            None => (Vec::new(), 1),
+            Some(t) => {
+                if t.every == 0 {
+                    return Err(StudyError::invalid("output.timeseries.every", "must be at least 1, got 0"));
+                }
+                if let Some(bad) = t.samples.iter().find(|&&i| i >= total) {
+                    return Err(StudyError::invalid(
+                        "output.timeseries.samples",
+                        format!("sample {bad} does not exist: the study has samples 0 to {}", total - 1),
+                    ));
+                }
+                let mut s = t.samples.clone();
+                s.sort_unstable();
+                s.dedup();
+                (s, t.every)
+            }
+        };
+
+        let plan = Plan { study, base, grid, random, grid_points, replicates, timeseries, every };
+        // Every grid point must be a valid model (random draws that are not are failed rows).
+        for g in 0..plan.grid_points {
+            let values = plan.grid_values(g);
+            let (model, sim) = plan
+                .base
+                .instantiate(plan.grid.iter().map(|(p, _)| p).zip(values.iter().copied()))
+                .map_err(|e| StudyError::invalid("grid", e))?;
+            let check = model.validate().and_then(|_| sim.validate_for(&model));
+            if let Err(e) = check {
+                let point: Vec<String> =
+                    plan.grid.iter().zip(&values).map(|((p, _), v)| format!("{} = {v}", p.path)).collect();
+                return Err(StudyError::invalid(
+                    "grid",
+                    format!("grid point {g} ({}) is not a valid model: {e}", point.join(", ")),
+                ));
+            }
+        }
+        Ok(plan)
+    }
+
+    /// Total number of samples.
+    pub fn samples(&self) -> u64 {
+        self.grid_points * self.replicates
+    }
+
+    /// Steps each sample simulates (of the base simulation; a grid over `simulation.*`
+    /// changes it per point).
+    pub fn steps_per_sample(&self) -> u64 {
+        self.study.simulation.steps()
+    }
+
+    /// The varied parameters, grid first then random, in file order.
+    pub fn params(&self) -> Vec<&Param> {
+        let grid = self.grid.iter().map(|(p, _)| p);
+        let random = self.random.iter().flat_map(|r| r.params.iter().map(|(p, _)| p));
+        grid.chain(random).collect()
+    }
+
+    /// The grid values of grid point `g`, one per axis.
+    pub fn grid_values(&self, g: u64) -> Vec<f64> {
+        let mut rest = g;
+        let mut values = vec![0.0; self.grid.len()];
+        for (a, (_, axis)) in self.grid.iter().enumerate().rev() {
+            let n = axis.len() as u64;
+            values[a] = axis[(rest % n) as usize];
+            rest /= n;
+        }
+        values
+    }
+
+    /// (grid point, replicate) of sample `index`.
+    pub fn split(&self, index: u64) -> (u64, u64) {
+        (index / self.replicates, index % self.replicates)
+    }
+
+    /// The values of every varied parameter for sample `index`, in [`Plan::params`] order.
+    pub fn values(&self, index: u64) -> Vec<f64> {
+        let (g, r) = self.split(index);
+        let mut values = self.grid_values(g);
+        if let Some(random) = &self.random {
+            let u = random.unit_point(r);
+            values.extend(random.params.iter().zip(u).map(|((_, s), u)| s.quantile(u)));
+        }
+        values
+    }
+
+    /// The model and simulation for `values` (in [`Plan::params`] order), or why they
+    /// do not make one.
+    pub fn model_for(&self, values: &[f64]) -> Result<(Model, Simulation), String> {
+        self.base.instantiate(self.params().into_iter().zip(values.iter().copied()))
+    }
+
+    /// The model and simulation of sample `index`, or why the drawn values do not make one.
+    pub fn sample(&self, index: u64) -> Result<(Model, Simulation), String> {
+        self.model_for(&self.values(index))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn plan(text: &str) -> Result<Plan, StudyError> {
+        Plan::new(Study::from_json(text).unwrap())
+    }
+
+    #[test]
+    fn axes_expand_inclusively() {
+        let s = |text: &str| axis_values(&serde_json::from_str(text).unwrap(), "grid.x").unwrap();
+        assert_eq!(s(r#"{"from": 30, "to": 150, "steps": 5}"#), vec![30.0, 60.0, 90.0, 120.0, 150.0]);
+        assert_eq!(s(r#"{"from": 0, "to": 1, "step": 0.25}"#), vec![0.0, 0.25, 0.5, 0.75, 1.0]);
+        assert_eq!(s(r#"{"from": 1, "to": 0, "step": -0.5}"#), vec![1.0, 0.5, 0.0]);
+        assert_eq!(s("[3, 1, 2]"), vec![3.0, 1.0, 2.0]);
+        let bad = |text: &str| axis_values(&serde_json::from_str(text).unwrap(), "grid.x").unwrap_err().to_string();
+        assert!(bad(r#"{"from": 2, "to": 1, "step": 0.5}"#).starts_with("grid.x.step: must lead"));
+        assert!(bad(r#"{"from": 1, "to": 2, "steps": 0}"#).starts_with("grid.x.steps"));
+        assert!(bad("[]").starts_with("grid.x: an empty list"));
+    }
+
+    #[test]
+    fn grid_and_random_cross_with_common_random_numbers() {
+        let p = plan(
+            r#"{"name": "x", "grid": {"table.speed_rpm": [30, 60, 90], "wob.amplitude_n": [0, 15000]},
+                "random": {"samples": 4, "seed": 7, "parameters": {"bit.friction": {"dist": "uniform", "min": 0.4, "max": 0.6}}}}"#,
+        )
+        .unwrap();
+        assert_eq!((p.grid_points, p.replicates, p.samples()), (6, 4, 24));
+        // The first axis varies slowest.
+        assert_eq!(p.grid_values(1), vec![30.0, 15000.0]);
+        assert_eq!(p.grid_values(2), vec![60.0, 0.0]);
+        // Sample = grid_point * samples + replicate; replicate r draws the same friction everywhere.
+        let v9 = p.values(9);
+        assert_eq!(&v9[..2], &[60.0, 0.0]);
+        assert_eq!(v9[2], p.values(1)[2]);
+        assert_ne!(p.values(1)[2], p.values(2)[2]);
+        let (m, _) = p.sample(9).unwrap();
+        assert_eq!(m.table.speed_rpm, 60.0);
+        assert_eq!(m.bit.friction, v9[2]);
+    }
+
+    #[test]
+    fn latin_hypercube_has_one_point_in_each_stratum() {
+        let n = 50;
+        let d = 3;
+        let x = latin_hypercube(n, d, 2024);
+        for j in 0..d {
+            let mut strata: Vec<u64> = (0..n as usize).map(|r| (x[r * d + j] * n as f64).floor() as u64).collect();
+            strata.sort_unstable();
+            assert_eq!(strata, (0..n).collect::<Vec<_>>(), "dimension {j}");
+        }
+        assert_ne!(latin_hypercube(n, d, 2025), x);
+    }
+
+    #[test]
+    fn sobol_is_refused_unless_a_power_of_two() {
+        let e = plan(
+            r#"{"name": "x", "random": {"samples": 48, "seed": 1, "method": "sobol",
+                "parameters": {"bit.friction": {"dist": "uniform", "min": 0.4, "max": 0.6}}}}"#,
+        )
+        .unwrap_err()
+        .to_string();
+        assert_eq!(e, "random.samples: Sobol' needs a power of two, got 48; use 32 or 64");
+    }
+
+    #[test]
+    fn sobol_points_are_stratum_midpoints() {
+        let p = plan(
+            r#"{"name": "x", "random": {"samples": 4, "seed": 1, "method": "sobol",
+                "parameters": {"bit.friction": {"dist": "uniform", "min": 0, "max": 1},
+                               "wob.amplitude_n": {"dist": "uniform", "min": 0, "max": 1}}}}"#,
+        )
+        .unwrap();
+        let pts: Vec<Vec<f64>> = (0..4).map(|i| p.values(i)).collect();
+        assert_eq!(pts, vec![vec![0.125, 0.125], vec![0.625, 0.625], vec![0.875, 0.375], vec![0.375, 0.875]]);
+    }
+
+    #[test]
+    fn conflicts_and_bad_fields_are_refused_with_their_path() {
+        let e = |text: &str| plan(text).unwrap_err().to_string();
+        assert!(e(r#"{"name": "x", "grid": {"bit.friction": [0.4]},
+            "random": {"samples": 2, "seed": 1, "parameters": {"bit.friction": {"dist": "uniform", "min": 0.4, "max": 0.6}}}}"#)
+            .starts_with("random.parameters.bit.friction: `bit.friction` is also a grid axis"));
+        assert!(e(r#"{"name": "x", "random": {"samples": 2, "seed": 1, "parameters": {"simulation.elements": {"dist": "uniform", "min": 4, "max": 8}}}}"#)
+            .starts_with("random.parameters.simulation.elements: `simulation.elements` is an integer field"));
+        assert!(e(r#"{"name": "x", "grid": {"simulation.elements": [4.5]}}"#).starts_with("grid.simulation.elements"));
+        assert!(e(r#"{"name": "x", "model": {"sections": [{"inner_diameter_m": 0.2}]}}"#)
+            .starts_with("model.sections.0.inner_diameter_m: must be below"));
+        assert!(e(r#"{"name": "x", "simulation": {"skip_s": 70}}"#).starts_with("simulation.skip_s"));
+        assert!(e(r#"{"name": "x", "grid": {"sections.0.inner_diameter_m": [0.1, 0.2]}}"#).contains("grid point 1"));
+        assert!(e(r#"{"name": "x", "output": {"timeseries": {"samples": [3]}}}"#).starts_with("output.timeseries.samples"));
+    }
+}

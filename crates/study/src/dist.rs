@@ -1,0 +1,272 @@
+//! Distributions as quantile functions, so that every design method (Monte Carlo, Latin
+//! hypercube, Sobol') draws points in the unit cube and maps them the same way, and
+//! truncation to [min, max] is exact: u -> F^-1(F(min) + u (F(max) - F(min))).
+
+use crate::error::StudyError;
+use crate::spec::Distribution;
+
+/// Standard normal CDF, Phi(x) = erfc(-x / sqrt 2) / 2.
+pub fn normal_cdf(x: f64) -> f64 {
+    0.5 * libm::erfc(-x * std::f64::consts::FRAC_1_SQRT_2)
+}
+
+/// Standard normal quantile Phi^-1(p), 0 < p < 1, to round-off: the Abramowitz-Stegun
+/// 26.2.23 start (error < 4.5e-4) polished by three Halley steps on erfc.
+pub fn normal_quantile(p: f64) -> f64 {
+    if p <= 0.0 {
+        return f64::NEG_INFINITY;
+    }
+    if p >= 1.0 {
+        return f64::INFINITY;
+    }
+    // Work in the lower tail for accuracy: Phi(-z) = q.
+    let q = p.min(1.0 - p);
+    let t = (-2.0 * q.ln()).sqrt();
+    let mut z = -(t
+        - (2.515517 + 0.802853 * t + 0.010328 * t * t)
+            / (1.0 + 1.432788 * t + 0.189269 * t * t + 0.001308 * t * t * t));
+    for _ in 0..3 {
+        let density = (-0.5 * z * z).exp() / (2.0 * std::f64::consts::PI).sqrt();
+        let e = (normal_cdf(z) - q) / density;
+        z -= e / (1.0 + 0.5 * z * e);
+    }
+    if p > 0.5 { -z } else { z }
+}
+
+/// A checked distribution, ready to map u in [0, 1) to a value.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Sampler {
+    /// min + u (max - min).
+    Uniform {
+        /// Lower bound.
+        min: f64,
+        /// Upper bound.
+        max: f64,
+    },
+    /// exp(mu) or mu plus sigma Phi^-1(p_lo + u (p_hi - p_lo)); `log` for lognormal.
+    Gaussian {
+        /// Location (of ln x when `log`).
+        mu: f64,
+        /// Scale (of ln x when `log`).
+        sigma: f64,
+        /// CDF at the lower truncation.
+        p_lo: f64,
+        /// CDF at the upper truncation.
+        p_hi: f64,
+        /// Lognormal when true.
+        log: bool,
+    },
+    /// Triangular.
+    Triangular {
+        /// Lower bound.
+        min: f64,
+        /// Mode.
+        mode: f64,
+        /// Upper bound.
+        max: f64,
+    },
+}
+
+fn finite(x: f64, path: &str, field: &str) -> Result<f64, StudyError> {
+    if x.is_finite() {
+        Ok(x)
+    } else {
+        Err(StudyError::invalid(format!("{path}.{field}"), format!("must be a finite number, got {x}")))
+    }
+}
+
+fn positive(x: f64, path: &str, field: &str) -> Result<f64, StudyError> {
+    if x.is_finite() && x > 0.0 {
+        Ok(x)
+    } else {
+        Err(StudyError::invalid(format!("{path}.{field}"), format!("must be > 0, got {x}")))
+    }
+}
+
+fn ordered(min: f64, max: f64, path: &str) -> Result<(), StudyError> {
+    if min > max {
+        return Err(StudyError::invalid(
+            format!("{path}.min"),
+            format!("must not exceed max ({max}), got {min}"),
+        ));
+    }
+    Ok(())
+}
+
+impl Distribution {
+    /// Checks the parameters (`path` is where the distribution was written) and
+    /// precomputes the truncation.
+    pub fn sampler(&self, path: &str) -> Result<Sampler, StudyError> {
+        match *self {
+            Distribution::Uniform { min, max } => {
+                finite(min, path, "min")?;
+                finite(max, path, "max")?;
+                ordered(min, max, path)?;
+                Ok(Sampler::Uniform { min, max })
+            }
+            Distribution::Normal { mean, std, min, max } => {
+                finite(mean, path, "mean")?;
+                positive(std, path, "std")?;
+                gaussian(mean, std, min, max, false, path)
+            }
+            Distribution::Lognormal { median, sigma_ln, mean, std, min, max } => {
+                let (mu, sigma) = match (median, sigma_ln, mean, std) {
+                    (Some(median), Some(sigma_ln), None, None) => {
+                        (positive(median, path, "median")?.ln(), positive(sigma_ln, path, "sigma_ln")?)
+                    }
+                    (None, None, Some(mean), Some(std)) => {
+                        let mean = positive(mean, path, "mean")?;
+                        let std = positive(std, path, "std")?;
+                        let s2 = (1.0 + (std / mean).powi(2)).ln();
+                        (mean.ln() - 0.5 * s2, s2.sqrt())
+                    }
+                    _ => {
+                        return Err(StudyError::invalid(
+                            path,
+                            "a lognormal takes either {median, sigma_ln} or {mean, std}",
+                        ));
+                    }
+                };
+                gaussian(mu, sigma, min, max, true, path)
+            }
+            Distribution::Triangular { min, mode, max } => {
+                finite(min, path, "min")?;
+                finite(mode, path, "mode")?;
+                finite(max, path, "max")?;
+                ordered(min, max, path)?;
+                if !(min..=max).contains(&mode) {
+                    return Err(StudyError::invalid(
+                        format!("{path}.mode"),
+                        format!("must lie within [min, max] = [{min}, {max}], got {mode}"),
+                    ));
+                }
+                Ok(Sampler::Triangular { min, mode, max })
+            }
+        }
+    }
+}
+
+fn gaussian(
+    mu: f64,
+    sigma: f64,
+    min: Option<f64>,
+    max: Option<f64>,
+    log: bool,
+    path: &str,
+) -> Result<Sampler, StudyError> {
+    let standard = |x: f64| if log { (x.ln() - mu) / sigma } else { (x - mu) / sigma };
+    let p_lo = match min {
+        Some(m) => {
+            finite(m, path, "min")?;
+            if log && m <= 0.0 { 0.0 } else { normal_cdf(standard(m)) }
+        }
+        None => 0.0,
+    };
+    let p_hi = match max {
+        Some(m) => {
+            finite(m, path, "max")?;
+            if log && m <= 0.0 { 0.0 } else { normal_cdf(standard(m)) }
+        }
+        None => 1.0,
+    };
+    if let (Some(a), Some(b)) = (min, max) {
+        ordered(a, b, path)?;
+    }
+    if p_hi <= p_lo {
+        return Err(StudyError::invalid(
+            path,
+            format!(
+                "the truncation [{}, {}] holds no probability of this distribution",
+                min.map_or("-inf".into(), |v| v.to_string()),
+                max.map_or("inf".into(), |v| v.to_string())
+            ),
+        ));
+    }
+    Ok(Sampler::Gaussian { mu, sigma, p_lo, p_hi, log })
+}
+
+impl Sampler {
+    /// The value at unit-cube coordinate `u` in [0, 1).
+    pub fn quantile(&self, u: f64) -> f64 {
+        match *self {
+            Sampler::Uniform { min, max } => min + u * (max - min),
+            Sampler::Gaussian { mu, sigma, p_lo, p_hi, log } => {
+                let p = p_lo + u * (p_hi - p_lo);
+                // Keep p strictly inside (p_lo, p_hi) and (0, 1).
+                let p = p.clamp(p_lo.max(f64::MIN_POSITIVE), p_hi.min(1.0 - f64::EPSILON / 2.0));
+                let x = mu + sigma * normal_quantile(p);
+                if log { x.exp() } else { x }
+            }
+            Sampler::Triangular { min, mode, max } => {
+                let width = max - min;
+                if width == 0.0 {
+                    return min;
+                }
+                let split = (mode - min) / width;
+                if u < split {
+                    min + (u * width * (mode - min)).sqrt()
+                } else {
+                    max - ((1.0 - u) * width * (max - mode)).sqrt()
+                }
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn normal_quantile_inverts_the_cdf_to_round_off() {
+        for &p in &[1e-300, 1e-12, 0.001, 0.025, 0.3, 0.5, 0.7, 0.975, 0.999, 1.0 - 1e-12] {
+            let z = normal_quantile(p);
+            let back = normal_cdf(z);
+            let err = if p < 0.5 { (back - p).abs() / p } else { ((1.0 - back) - (1.0 - p)).abs() / (1.0 - p) };
+            assert!(err < 1e-9, "p {p}: z {z}, back {back}, err {err:e}");
+        }
+        assert!((normal_quantile(0.975) - 1.959963984540054).abs() < 1e-13);
+        assert!(normal_quantile(0.5).abs() < 1e-15);
+    }
+
+    #[test]
+    fn truncated_normal_stays_within_its_bounds() {
+        let d = Distribution::Normal { mean: 0.5, std: 0.05, min: Some(0.45), max: Some(0.7) };
+        let s = d.sampler("p").unwrap();
+        assert!((s.quantile(0.0) - 0.45).abs() < 1e-12);
+        assert!((s.quantile(1.0 - 1e-16) - 0.7).abs() < 1e-6);
+        let mid = s.quantile(0.5);
+        assert!(mid > 0.45 && mid < 0.7);
+    }
+
+    #[test]
+    fn lognormal_by_mean_and_std_has_that_mean() {
+        let d = Distribution::Lognormal { median: None, sigma_ln: None, mean: Some(10.0), std: Some(2.0), min: None, max: None };
+        let s = d.sampler("p").unwrap();
+        let n = 200_000;
+        let mean: f64 = (0..n).map(|i| s.quantile((i as f64 + 0.5) / n as f64)).sum::<f64>() / n as f64;
+        assert!((mean - 10.0).abs() < 1e-3, "{mean}");
+        let by_median = Distribution::Lognormal { median: Some(5400.0), sigma_ln: Some(0.1), mean: None, std: None, min: None, max: None };
+        assert!((by_median.sampler("p").unwrap().quantile(0.5) - 5400.0).abs() < 1e-9);
+    }
+
+    #[test]
+    fn triangular_quantile_hits_its_mode_and_ends() {
+        let s = Distribution::Triangular { min: 1.0, mode: 2.0, max: 5.0 }.sampler("p").unwrap();
+        assert_eq!(s.quantile(0.0), 1.0);
+        assert!((s.quantile(0.25) - 2.0).abs() < 1e-12);
+        assert!((s.quantile(1.0) - 5.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn impossible_parameters_are_named() {
+        let bad = |d: Distribution| d.sampler("random.parameters.bit.friction").unwrap_err().to_string();
+        assert_eq!(
+            bad(Distribution::Normal { mean: 0.5, std: -0.05, min: None, max: None }),
+            "random.parameters.bit.friction.std: must be > 0, got -0.05"
+        );
+        assert!(bad(Distribution::Uniform { min: 2.0, max: 1.0 }).contains(".min: must not exceed max"));
+        assert!(bad(Distribution::Triangular { min: 0.0, mode: 3.0, max: 2.0 }).contains(".mode"));
+        assert!(bad(Distribution::Normal { mean: 0.0, std: 1.0, min: Some(40.0), max: Some(50.0) }).contains("no probability"));
+    }
+}

@@ -1,0 +1,52 @@
+//! The study's errors: invalid input (exit status 2, nothing written) or anything else.
+
+/// Why a study could not be read, expanded, run or written.
+#[derive(Debug, thiserror::Error)]
+pub enum StudyError {
+    /// The study is invalid; `path` names the field (`random.parameters.bit.friction.std`).
+    #[error("{}{message}", if path.is_empty() { String::new() } else { format!("{path}: ") })]
+    Invalid {
+        /// Dotted path of the offending field (empty for the file as a whole).
+        path: String,
+        /// What is wrong and what is allowed.
+        message: String,
+    },
+    /// A file could not be read or written.
+    #[error("{path}: {source}")]
+    Io {
+        /// The file or directory.
+        path: String,
+        /// The operating system's reason.
+        source: std::io::Error,
+    },
+    /// polars could not build or write a table.
+    #[error("writing {path}: {source}")]
+    Table {
+        /// The table's file.
+        path: String,
+        /// polars' reason.
+        source: polars::error::PolarsError,
+    },
+    /// Every sample of the study failed.
+    #[error("all {count} samples failed; the first (sample {sample}): {reason}")]
+    AllFailed {
+        /// Number of samples.
+        count: u64,
+        /// Index of the first failed sample.
+        sample: u64,
+        /// Its reason.
+        reason: String,
+    },
+}
+
+impl StudyError {
+    /// An invalid-input error at `path`.
+    pub fn invalid(path: impl Into<String>, message: impl Into<String>) -> StudyError {
+        StudyError::Invalid { path: path.into(), message: message.into() }
+    }
+
+    /// Whether this is invalid input (exit status 2) rather than a failure to run (1).
+    pub fn is_invalid(&self) -> bool {
+        matches!(self, StudyError::Invalid { .. })
+    }
+}

@@ -1,0 +1,441 @@
+//! The study file (STUDY.md section 1): serde types, parsing with field-named errors.
+
+use std::borrow::Cow;
+use std::fmt;
+
+use schemars::{JsonSchema, Schema, SchemaGenerator, json_schema};
+use serde::de::{MapAccess, Visitor};
+use serde::{Deserialize, Deserializer, Serialize, Serializer};
+use stickslip_dynamics::{Model, Simulation};
+
+use crate::error::StudyError;
+
+/// A map that keeps the order its keys were written in (grid axes vary in that order).
+#[derive(Clone, Debug, PartialEq)]
+pub struct OrderedMap<V>(pub Vec<(String, V)>);
+
+impl<V> Default for OrderedMap<V> {
+    fn default() -> Self {
+        OrderedMap(Vec::new())
+    }
+}
+
+impl<V> OrderedMap<V> {
+    /// Entries in file order.
+    pub fn iter(&self) -> impl Iterator<Item = (&str, &V)> {
+        self.0.iter().map(|(k, v)| (k.as_str(), v))
+    }
+
+    /// Number of entries.
+    pub fn len(&self) -> usize {
+        self.0.len()
+    }
+
+    /// Whether there are no entries.
+    pub fn is_empty(&self) -> bool {
+        self.0.is_empty()
+    }
+}
+
+impl<'de, V: Deserialize<'de>> Deserialize<'de> for OrderedMap<V> {
+    fn deserialize<D: Deserializer<'de>>(deserializer: D) -> Result<Self, D::Error> {
+        struct Entries<V>(std::marker::PhantomData<V>);
+        impl<'de, V: Deserialize<'de>> Visitor<'de> for Entries<V> {
+            type Value = OrderedMap<V>;
+            fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
+                f.write_str("an object keyed by parameter path")
+            }
+            fn visit_map<A: MapAccess<'de>>(self, mut map: A) -> Result<Self::Value, A::Error> {
+                let mut entries: Vec<(String, V)> = Vec::new();
+                while let Some(key) = map.next_key::<String>()? {
+                    if entries.iter().any(|(k, _)| *k == key) {
+                        return Err(serde::de::Error::custom(format!(
+                            "`{key}` is given twice"
+                        )));
+                    }
+                    let value = map.next_value()?;
+                    entries.push((key, value));
+                }
+                Ok(OrderedMap(entries))
+            }
+        }
+        deserializer.deserialize_map(Entries(std::marker::PhantomData))
+    }
+}
+
+impl<V: Serialize> Serialize for OrderedMap<V> {
+    fn serialize<S: Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
+        serializer.collect_map(self.0.iter().map(|(k, v)| (k, v)))
+    }
+}
+
+impl<V: JsonSchema> JsonSchema for OrderedMap<V> {
+    fn schema_name() -> Cow<'static, str> {
+        format!("Map_of_{}", V::schema_name()).into()
+    }
+    fn json_schema(generator: &mut SchemaGenerator) -> Schema {
+        json_schema!({
+            "type": "object",
+            "description": "Keyed by dotted parameter path (`table.speed_rpm`, `sections.0.length_m`, `simulation.dt_s`), in the order written.",
+            "additionalProperties": generator.subschema_for::<V>(),
+        })
+    }
+}
+
+/// A study: a base model, the simulation settings, what to vary, and what to write.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct Study {
+    /// Name of the study; the default output directory is `results/<name>/`.
+    pub name: String,
+    /// Free text.
+    #[serde(default)]
+    pub description: String,
+    /// Partial overrides of the default model (the paper's Table 1).
+    #[serde(default)]
+    pub model: Model,
+    /// Duration, time step, metrics window and elements.
+    #[serde(default)]
+    pub simulation: Simulation,
+    /// Full-factorial grid: parameter path -> axis; the first axis varies slowest.
+    #[serde(default)]
+    pub grid: OrderedMap<Axis>,
+    /// A random design crossed with every grid point.
+    #[serde(default)]
+    pub random: Option<Random>,
+    /// Where and what to write.
+    #[serde(default)]
+    pub output: Output,
+}
+
+/// One grid axis: a list of values, `{from, to, steps}` (inclusive, evenly spaced) or
+/// `{from, to, step}`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(untagged)]
+pub enum Axis {
+    /// The values, in order.
+    List(Vec<f64>),
+    /// `steps` values evenly spaced from `from` to `to` inclusive.
+    Steps(StepsAxis),
+    /// `from`, `from + step`, ... up to `to` (included when reached within 1e-9 step).
+    Step(StepAxis),
+}
+
+/// `{from, to, steps}`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct StepsAxis {
+    /// First value.
+    pub from: f64,
+    /// Last value.
+    pub to: f64,
+    /// Number of values (1 gives `from` alone).
+    pub steps: u64,
+}
+
+/// `{from, to, step}`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct StepAxis {
+    /// First value.
+    pub from: f64,
+    /// Bound of the last value.
+    pub to: f64,
+    /// Increment; its sign must lead from `from` towards `to`.
+    pub step: f64,
+}
+
+/// The random design.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct Random {
+    /// Number of points of the design (replicates per grid point).
+    pub samples: u64,
+    /// Seed of every random stream of the study. Required: a study is reproducible or
+    /// it is nothing.
+    pub seed: u64,
+    /// `monte_carlo` (default), `latin_hypercube` or `sobol` (samples a power of two).
+    #[serde(default)]
+    pub method: Method,
+    /// Parameter path -> distribution.
+    pub parameters: OrderedMap<Distribution>,
+}
+
+/// How the random design's unit-cube points are drawn.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum Method {
+    /// Independent uniforms, one stream per replicate.
+    #[default]
+    MonteCarlo,
+    /// One point in each of `samples` equal strata of every dimension.
+    LatinHypercube,
+    /// Sobol' points with Joe-Kuo direction numbers (`samples` a power of two).
+    Sobol,
+}
+
+/// A distribution, with optional truncation to `[min, max]` where not already bounded.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(tag = "dist", rename_all = "snake_case", deny_unknown_fields)]
+pub enum Distribution {
+    /// Uniform on [min, max].
+    Uniform {
+        /// Lower bound.
+        min: f64,
+        /// Upper bound.
+        max: f64,
+    },
+    /// Normal(mean, std), truncated to [min, max] when given.
+    Normal {
+        /// Mean.
+        mean: f64,
+        /// Standard deviation (> 0).
+        std: f64,
+        /// Optional lower truncation.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        min: Option<f64>,
+        /// Optional upper truncation.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        max: Option<f64>,
+    },
+    /// Lognormal by `{median, sigma_ln}` or by `{mean, std}` of the variable itself.
+    Lognormal {
+        /// Median exp(mu).
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        median: Option<f64>,
+        /// Standard deviation of ln x.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        sigma_ln: Option<f64>,
+        /// Mean of x.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        mean: Option<f64>,
+        /// Standard deviation of x.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        std: Option<f64>,
+        /// Optional lower truncation.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        min: Option<f64>,
+        /// Optional upper truncation.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        max: Option<f64>,
+    },
+    /// Triangular on [min, max] with mode `mode`.
+    Triangular {
+        /// Lower bound.
+        min: f64,
+        /// Most likely value.
+        mode: f64,
+        /// Upper bound.
+        max: f64,
+    },
+}
+
+/// What to write.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct Output {
+    /// Output directory. Default `results/<name>/`.
+    #[serde(default)]
+    pub dir: Option<String>,
+    /// Time series to keep.
+    #[serde(default)]
+    pub timeseries: Option<TimeseriesOutput>,
+}
+
+/// Which samples keep a time series, and how finely.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct TimeseriesOutput {
+    /// Sample indices.
+    pub samples: Vec<u64>,
+    /// Keep every n-th step (default 1).
+    #[serde(default = "one")]
+    pub every: u64,
+}
+
+fn one() -> u64 {
+    1
+}
+
+/// Levenshtein distance, for suggesting the nearest valid name.
+fn edit_distance(a: &str, b: &str) -> usize {
+    let b: Vec<char> = b.chars().collect();
+    let mut row: Vec<usize> = (0..=b.len()).collect();
+    for (i, ca) in a.chars().enumerate() {
+        let mut prev = row[0];
+        row[0] = i + 1;
+        for (j, &cb) in b.iter().enumerate() {
+            let here = row[j + 1];
+            row[j + 1] = (row[j + 1] + 1).min(row[j] + 1).min(prev + usize::from(ca != cb));
+            prev = here;
+        }
+    }
+    row[b.len()]
+}
+
+/// The candidate nearest to `name`, if any is reasonably near.
+pub fn nearest<'a>(name: &str, candidates: impl IntoIterator<Item = &'a str>) -> Option<&'a str> {
+    candidates
+        .into_iter()
+        .map(|c| (edit_distance(name, c), c))
+        .min_by_key(|&(d, _)| d)
+        .filter(|&(d, c)| d <= (c.len().max(name.len()) / 2).max(2))
+        .map(|(_, c)| c)
+}
+
+/// Names between backticks in a serde message ("expected one of `a`, `b`").
+fn backticked(text: &str) -> Vec<&str> {
+    text.split('`').skip(1).step_by(2).collect()
+}
+
+/// Rewrites serde's message into ours: unknown names get the nearest valid one,
+/// untagged axes say what is allowed.
+fn explain(path: &str, message: &str) -> (String, String) {
+    if let Some(rest) = message.strip_prefix("unknown field ").or(message.strip_prefix("unknown variant ")) {
+        let names = backticked(rest);
+        if let Some((&given, expected)) = names.split_first() {
+            // serde_path_to_error's path already ends at the unknown name.
+            let field_path = if path.is_empty() || path == "." { given.to_string() } else { path.to_string() };
+            let kind = if message.starts_with("unknown field") { "field" } else { "value" };
+            let allowed = expected.iter().map(|e| format!("`{e}`")).collect::<Vec<_>>().join(", ");
+            let hint = match nearest(given, expected.iter().copied()) {
+                Some(best) => format!("; did you mean `{best}`?"),
+                None => String::new(),
+            };
+            return (field_path, format!("unknown {kind} `{given}`{hint} (allowed: {allowed})"));
+        }
+    }
+    if let Some(rest) = message.strip_prefix("missing field ") {
+        let field = backticked(rest).first().copied().unwrap_or(rest);
+        let field_path = if path.is_empty() || path == "." { field.to_string() } else { format!("{path}.{field}") };
+        let why = if field == "seed" {
+            "required when `random` is present (a study is reproducible or it is nothing)"
+        } else {
+            "required field is missing"
+        };
+        return (field_path, why.to_string());
+    }
+    if message.contains("untagged enum Axis") {
+        return (
+            path.to_string(),
+            "must be a list of numbers, {\"from\", \"to\", \"steps\"} or {\"from\", \"to\", \"step\"}"
+                .to_string(),
+        );
+    }
+    (path.to_string(), message.to_string())
+}
+
+/// Turns serde_path_to_error's `sections[0].x` into our `sections.0.x`.
+pub fn dotted(path: &str) -> String {
+    path.replace("[", ".").replace("]", "").trim_start_matches('.').to_string()
+}
+
+impl Study {
+    /// Parses a study from JSON text. Malformed JSON is reported with line and column;
+    /// a field-level error names the field by its dotted path.
+    pub fn from_json(text: &str) -> Result<Study, StudyError> {
+        let de = &mut serde_json::Deserializer::from_str(text);
+        match serde_path_to_error::deserialize::<_, Study>(de) {
+            Ok(study) => Ok(study),
+            Err(err) => {
+                let path = dotted(&err.path().to_string());
+                let inner = err.into_inner();
+                if inner.is_syntax() || inner.is_eof() {
+                    return Err(StudyError::Invalid {
+                        path: String::new(),
+                        message: format!(
+                            "malformed JSON at line {}, column {}: {}",
+                            inner.line(),
+                            inner.column(),
+                            strip_position(&inner.to_string())
+                        ),
+                    });
+                }
+                let (path, message) = explain(&path, &strip_position(&inner.to_string()));
+                Err(StudyError::Invalid { path, message })
+            }
+        }
+    }
+}
+
+/// serde_json appends " at line L column C"; we report the path instead.
+fn strip_position(message: &str) -> String {
+    match message.rfind(" at line ") {
+        Some(i) => message[..i].to_string(),
+        None => message.to_string(),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn invalid(text: &str) -> (String, String) {
+        match Study::from_json(text) {
+            Err(StudyError::Invalid { path, message }) => (path, message),
+            other => panic!("expected invalid, got {other:?}"),
+        }
+    }
+
+    #[test]
+    fn the_example_of_study_md_parses() {
+        let text = r#"{
+          "name": "table-speed-map",
+          "model": { "bit": { "friction": 0.5 }, "damping": { "torsional_ratio": 0.05 } },
+          "simulation": { "duration_s": 60, "dt_s": 0.001, "skip_s": 20, "elements": 20 },
+          "grid": {
+            "table.speed_rpm": { "from": 30, "to": 150, "steps": 25 },
+            "wob.amplitude_n": [0, 7500, 15000]
+          },
+          "random": {
+            "samples": 64, "seed": 2024, "method": "latin_hypercube",
+            "parameters": {
+              "bit.friction": { "dist": "normal", "mean": 0.5, "std": 0.05, "min": 0.3, "max": 0.7 },
+              "bit.static_torque_nm": { "dist": "lognormal", "median": 5400, "sigma_ln": 0.1 }
+            }
+          },
+          "output": { "dir": "results/x", "timeseries": { "samples": [0], "every": 10 } }
+        }"#;
+        let s = Study::from_json(text).unwrap();
+        assert_eq!(s.grid.0[0].0, "table.speed_rpm");
+        assert_eq!(s.grid.0[1].1, Axis::List(vec![0.0, 7500.0, 15000.0]));
+        assert_eq!(s.random.as_ref().unwrap().method, Method::LatinHypercube);
+        assert_eq!(s.output.timeseries.unwrap().every, 10);
+    }
+
+    #[test]
+    fn unknown_fields_suggest_the_nearest_name() {
+        let (path, message) = invalid(r#"{"name": "x", "model": {"bit": {"frction": 0.4}}}"#);
+        assert_eq!(path, "model.bit.frction");
+        assert!(message.contains("did you mean `friction`"), "{message}");
+        let (path, message) = invalid(r#"{"name": "x", "random": {"samples": 4, "seed": 1, "method": "sobl", "parameters": {}}}"#);
+        assert_eq!(path, "random.method");
+        assert!(message.contains("did you mean `sobol`"), "{message}");
+    }
+
+    #[test]
+    fn malformed_json_gives_line_and_column() {
+        let (_, message) = invalid("{\n  \"name\": \"x\",\n  \"grid\": {\n}");
+        assert!(message.contains("line 4"), "{message}");
+    }
+
+    #[test]
+    fn a_missing_seed_is_named() {
+        let (path, message) = invalid(r#"{"name": "x", "random": {"samples": 4, "parameters": {}}}"#);
+        assert_eq!(path, "random.seed");
+        assert!(message.contains("reproducible"), "{message}");
+    }
+
+    #[test]
+    fn a_bad_axis_says_what_is_allowed() {
+        let (path, message) = invalid(r#"{"name": "x", "grid": {"table.speed_rpm": {"from": 1, "to": 2}}}"#);
+        assert_eq!(path, "grid.table.speed_rpm");
+        assert!(message.contains("steps"), "{message}");
+    }
+
+    #[test]
+    fn nearest_name_is_found_only_when_near() {
+        assert_eq!(nearest("frction", ["friction", "radius_m"]), Some("friction"));
+        assert_eq!(nearest("zzzzzzzzzz", ["friction", "radius_m"]), None);
+    }
+}

@@ -1,0 +1,184 @@
+//! The tables of STUDY.md section 2, built and written with polars: runs.parquet,
+//! summary.parquet (group-by and quantiles), timeseries/sample-<i>.parquet. Every file
+//! is written to a temporary name and renamed into place, so a reader never sees a
+//! half-written table.
+
+use std::fs::File;
+use std::io::{BufWriter, Write};
+use std::path::Path;
+
+use polars::prelude::*;
+use stickslip_dynamics::TimeSeries;
+
+use crate::design::Plan;
+use crate::error::StudyError;
+use crate::runner::Outcome;
+
+/// Metrics summarised per grid point (STUDY.md section 2).
+pub const SUMMARISED: [&str; 5] =
+    ["stick_slip_period_s", "peak_bit_torque_nm", "peak_surface_torque_nm", "severity", "stick_fraction"];
+
+fn metric<T>(outcomes: &[Outcome], f: impl Fn(&stickslip_dynamics::Metrics) -> Option<T>) -> Vec<Option<T>> {
+    outcomes.iter().map(|o| o.result.as_ref().ok().and_then(&f)).collect()
+}
+
+fn column<T>(name: &str, values: Vec<T>) -> Column
+where
+    Series: NamedFrom<Vec<T>, [T]>,
+{
+    Series::new(name.into(), values).into()
+}
+
+/// runs.parquet: one row per sample, with the parameters, every metric, status, error
+/// and wall time.
+pub fn runs_frame(plan: &Plan, outcomes: &[Outcome]) -> PolarsResult<DataFrame> {
+    let mut columns = vec![
+        column("sample", outcomes.iter().map(|o| o.sample).collect::<Vec<u64>>()),
+        column("grid_point", outcomes.iter().map(|o| o.grid_point).collect::<Vec<u64>>()),
+        column("replicate", outcomes.iter().map(|o| o.replicate).collect::<Vec<u64>>()),
+    ];
+    for (j, param) in plan.params().iter().enumerate() {
+        if param.integer {
+            columns.push(column(&param.path, outcomes.iter().map(|o| o.values[j] as i64).collect::<Vec<i64>>()));
+        } else {
+            columns.push(column(&param.path, outcomes.iter().map(|o| o.values[j]).collect::<Vec<f64>>()));
+        }
+    }
+    let regime: Vec<&str> = outcomes
+        .iter()
+        .map(|o| o.result.as_ref().map_or("failed", |m| m.regime.as_str()))
+        .collect();
+    columns.push(column("regime", regime));
+    columns.push(column("stick_slip_period_s", metric(outcomes, |m| m.stick_slip_period_s)));
+    columns.push(column("stick_slip_cycles", metric(outcomes, |m| Some(m.stick_slip_cycles))));
+    columns.push(column("stick_fraction", metric(outcomes, |m| Some(m.stick_fraction))));
+    columns.push(column("peak_bit_torque_nm", metric(outcomes, |m| Some(m.peak_bit_torque_nm))));
+    columns.push(column("peak_surface_torque_nm", metric(outcomes, |m| Some(m.peak_surface_torque_nm))));
+    columns.push(column("severity", metric(outcomes, |m| Some(m.severity))));
+    columns.push(column("max_bit_speed_rpm", metric(outcomes, |m| Some(m.max_bit_speed_rpm))));
+    columns.push(column("min_bit_speed_rpm", metric(outcomes, |m| Some(m.min_bit_speed_rpm))));
+    columns.push(column("mean_bit_speed_rpm", metric(outcomes, |m| Some(m.mean_bit_speed_rpm))));
+    columns.push(column("peak_wob_n", metric(outcomes, |m| Some(m.peak_wob_n))));
+    columns.push(column("min_wob_n", metric(outcomes, |m| Some(m.min_wob_n))));
+    columns.push(column("bounce_fraction", metric(outcomes, |m| Some(m.bounce_fraction))));
+    columns.push(column("first_slip_s", metric(outcomes, |m| m.first_slip_s)));
+    columns.push(column("status", outcomes.iter().map(|o| if o.ok() { "ok" } else { "failed" }).collect::<Vec<_>>()));
+    columns.push(column(
+        "error",
+        outcomes.iter().map(|o| o.result.as_ref().err().map(String::as_str)).collect::<Vec<Option<&str>>>(),
+    ));
+    columns.push(column("wall_time_s", outcomes.iter().map(|o| o.wall_time_s).collect::<Vec<f64>>()));
+    DataFrame::new(outcomes.len(), columns)
+}
+
+/// summary.parquet: one row per grid point with the grid columns, `samples`, `failed`,
+/// `stick_slip_probability` (over ok samples) and mean/std/p05/p50/p95 of the
+/// summarised metrics over ok samples (the period over the samples in stick-slip).
+/// Quantiles are linear between order statistics; std has ddof = 1.
+pub fn summary_frame(plan: &Plan, runs: &DataFrame) -> PolarsResult<DataFrame> {
+    let ok = col("status").eq(lit("ok"));
+    let mut aggs: Vec<Expr> = plan.grid.iter().map(|(p, _)| col(p.path.as_str()).first()).collect();
+    aggs.push(len().cast(DataType::UInt64).alias("samples"));
+    aggs.push(col("status").eq(lit("failed")).cast(DataType::UInt64).sum().alias("failed"));
+    aggs.push(
+        (col("regime").eq(lit("stick_slip")).cast(DataType::Float64).sum()
+            / ok.clone().cast(DataType::Float64).sum())
+        .alias("stick_slip_probability"),
+    );
+    for name in SUMMARISED {
+        let x = if name == "stick_slip_period_s" {
+            col(name).filter(col("regime").eq(lit("stick_slip")))
+        } else {
+            col(name).filter(ok.clone())
+        };
+        aggs.push(x.clone().mean().alias(format!("{name}_mean")));
+        aggs.push(x.clone().std(1).alias(format!("{name}_std")));
+        for (q, suffix) in [(0.05, "p05"), (0.5, "p50"), (0.95, "p95")] {
+            aggs.push(x.clone().quantile(lit(q), QuantileMethod::Linear).alias(format!("{name}_{suffix}")));
+        }
+    }
+    runs.clone().lazy().group_by([col("grid_point")]).agg(aggs).sort(["grid_point"], Default::default()).collect()
+}
+
+/// A time series as a table: t_s, table_angle_rad, bit_angle_rad, bit_speed_rpm,
+/// bit_torque_nm, surface_torque_nm, wob_n, bit_axial_displacement_m, stuck.
+pub fn timeseries_frame(ts: &TimeSeries) -> PolarsResult<DataFrame> {
+    DataFrame::new(
+        ts.len(),
+        vec![
+            column("t_s", ts.t_s.clone()),
+            column("table_angle_rad", ts.table_angle_rad.clone()),
+            column("bit_angle_rad", ts.bit_angle_rad.clone()),
+            column("bit_speed_rpm", ts.bit_speed_rpm.clone()),
+            column("bit_torque_nm", ts.bit_torque_nm.clone()),
+            column("surface_torque_nm", ts.surface_torque_nm.clone()),
+            column("wob_n", ts.wob_n.clone()),
+            column("bit_axial_displacement_m", ts.bit_axial_displacement_m.clone()),
+            column("stuck", ts.stuck.clone()),
+        ],
+    )
+}
+
+fn io(path: &Path) -> impl Fn(std::io::Error) -> StudyError + '_ {
+    move |source| StudyError::Io { path: path.display().to_string(), source }
+}
+
+/// Writes `bytes` to `path` through a temporary file renamed into place.
+pub fn write_atomically(path: &Path, write: impl FnOnce(&mut BufWriter<File>) -> Result<(), StudyError>) -> Result<(), StudyError> {
+    let tmp = path.with_extension(format!(
+        "{}.tmp",
+        path.extension().and_then(|e| e.to_str()).unwrap_or("part")
+    ));
+    let file = File::create(&tmp).map_err(io(&tmp))?;
+    let mut out = BufWriter::new(file);
+    write(&mut out)?;
+    out.flush().map_err(io(&tmp))?;
+    out.get_ref().sync_all().map_err(io(&tmp))?;
+    drop(out);
+    std::fs::rename(&tmp, path).map_err(io(path))
+}
+
+/// Writes a table as Parquet (zstd), atomically.
+pub fn write_parquet(df: &mut DataFrame, path: &Path) -> Result<(), StudyError> {
+    write_atomically(path, |out| {
+        ParquetWriter::new(out)
+            .finish(df)
+            .map(|_| ())
+            .map_err(|source| StudyError::Table { path: path.display().to_string(), source })
+    })
+}
+
+/// Writes a time series as CSV with a header row, atomically.
+pub fn write_timeseries_csv(ts: &TimeSeries, path: &Path) -> Result<(), StudyError> {
+    write_atomically(path, |out| {
+        let mut line = |text: String| writeln!(out, "{text}").map_err(io(path));
+        line("t_s,table_angle_rad,bit_angle_rad,bit_speed_rpm,bit_torque_nm,surface_torque_nm,wob_n,bit_axial_displacement_m,stuck".into())?;
+        for i in 0..ts.len() {
+            line(format!(
+                "{},{},{},{},{},{},{},{},{}",
+                ts.t_s[i],
+                ts.table_angle_rad[i],
+                ts.bit_angle_rad[i],
+                ts.bit_speed_rpm[i],
+                ts.bit_torque_nm[i],
+                ts.surface_torque_nm[i],
+                ts.wob_n[i],
+                ts.bit_axial_displacement_m[i],
+                ts.stuck[i]
+            ))?;
+        }
+        Ok(())
+    })
+}
+
+/// Writes a time series as Parquet or CSV, by the file's extension.
+pub fn write_timeseries(ts: &TimeSeries, path: &Path) -> Result<(), StudyError> {
+    match path.extension().and_then(|e| e.to_str()) {
+        Some("parquet") => {
+            let mut df = timeseries_frame(ts).map_err(|source| StudyError::Table { path: path.display().to_string(), source })?;
+            write_parquet(&mut df, path)
+        }
+        Some("csv") => write_timeseries_csv(ts, path),
+        _ => Err(StudyError::invalid("--out", format!("{}: the file must end in .parquet or .csv", path.display()))),
+    }
+}
