@@ -1,1 +1,247 @@
-fn main() {}
+//! The `stickslip` command: run, validate and simulate studies, print the study schema.
+//!
+//! Exit status: 0 when the study ran (failed samples are rows, and their count is
+//! printed), 2 when the input is invalid (nothing is written), 1 for anything else.
+
+use std::io::IsTerminal;
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+use anyhow::Context;
+use clap::{Parser, Subcommand};
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use stickslip_study::{Plan, StudyError};
+
+#[derive(Parser)]
+#[command(
+    name = "stickslip",
+    version,
+    about = "Drill-string stick-slip studies: the coupled axial-torsional model of Tian, Xiong and Liu, on every core, Parquet out"
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Expand a study, run every sample on N threads, write the tables.
+    Run {
+        /// The study file (JSON).
+        study: PathBuf,
+        /// Output directory (default: the study's output.dir, else results/<name>/).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Threads (default: one per core).
+        #[arg(long, value_parser = clap::value_parser!(u32).range(1..))]
+        threads: Option<u32>,
+        /// No progress bar and no report, only failures and errors.
+        #[arg(long)]
+        quiet: bool,
+    },
+    /// Check a study file; print the number of samples and the steps to simulate.
+    Validate {
+        /// The study file (JSON).
+        study: PathBuf,
+    },
+    /// Run one sample: its metrics as JSON on stdout, its time series to FILE.
+    Simulate {
+        /// The study file (JSON).
+        study: PathBuf,
+        /// Sample index.
+        #[arg(long, default_value_t = 0)]
+        sample: u64,
+        /// Time series file, .parquet or .csv.
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
+    /// Print the JSON Schema of the study file.
+    Schema,
+    /// Print the shape of a finished study's tables and its summary per grid point.
+    Inspect {
+        /// The study's output directory.
+        dir: PathBuf,
+    },
+}
+
+/// An error that knows its exit status.
+enum Failure {
+    Invalid(String),
+    Other(anyhow::Error),
+}
+
+impl From<StudyError> for Failure {
+    fn from(e: StudyError) -> Self {
+        if e.is_invalid() { Failure::Invalid(e.to_string()) } else { Failure::Other(e.into()) }
+    }
+}
+
+impl From<anyhow::Error> for Failure {
+    fn from(e: anyhow::Error) -> Self {
+        Failure::Other(e)
+    }
+}
+
+fn plan(path: &Path) -> Result<Plan, Failure> {
+    let study = stickslip_study::load(path)?;
+    Ok(Plan::new(study)?)
+}
+
+fn progress_bar(total: u64, quiet: bool) -> ProgressBar {
+    let visible = !quiet && std::io::stderr().is_terminal() && std::env::var_os("CI").is_none();
+    if !visible {
+        return ProgressBar::hidden();
+    }
+    let bar = ProgressBar::with_draw_target(Some(total), ProgressDrawTarget::stderr());
+    bar.set_style(
+        ProgressStyle::with_template(
+            "{elapsed_precise} [{wide_bar}] {pos}/{len} samples  {per_sec}  ETA {eta}",
+        )
+        .expect("a valid template")
+        .progress_chars("=> "),
+    );
+    bar
+}
+
+fn run(study: &Path, out: Option<&Path>, threads: Option<u32>, quiet: bool) -> Result<(), Failure> {
+    let plan = plan(study)?;
+    let dir = stickslip_study::output_dir(&plan.study, out);
+    stickslip_study::prepare_output(&dir)?;
+    let threads = threads.map_or(0, |t| t as usize);
+    let shown_threads = if threads == 0 { rayon_threads() } else { threads };
+    if !quiet {
+        eprintln!(
+            "stickslip {}: study `{}`: {} samples ({} grid point(s) x {} replicate(s)), {} steps each, on {} threads -> {}",
+            stickslip_dynamics::VERSION,
+            plan.study.name,
+            plan.samples(),
+            plan.grid_points,
+            plan.replicates,
+            plan.steps_per_sample(),
+            shown_threads,
+            dir.display()
+        );
+    }
+    let bar = progress_bar(plan.samples(), quiet);
+    let tick = || bar.inc(1);
+    let result = stickslip_study::execute(&plan, &dir, threads, &tick);
+    bar.finish_and_clear();
+    let report = result?;
+    if !quiet {
+        eprintln!(
+            "done: {} samples in {:.1} s ({:.1} samples/s); wrote {}/runs.parquet, summary.parquet, study.json",
+            report.samples,
+            report.wall_time_s,
+            report.samples as f64 / report.wall_time_s.max(1e-9),
+            report.out_dir.display()
+        );
+    }
+    if let Some((sample, reason)) = &report.first_failure {
+        eprintln!(
+            "{} of {} samples failed (first: sample {sample}: {reason}); see the `status` and `error` columns of {}",
+            report.failed,
+            report.samples,
+            report.out_dir.join("runs.parquet").display()
+        );
+    }
+    Ok(())
+}
+
+fn rayon_threads() -> usize {
+    std::thread::available_parallelism().map_or(1, |n| n.get())
+}
+
+fn validate(study: &Path) -> Result<(), Failure> {
+    let plan = plan(study)?;
+    let steps = plan.steps_per_sample();
+    println!(
+        "study `{}` is valid: {} samples ({} grid point(s) x {} replicate(s)), {} steps per sample, {} steps in all",
+        plan.study.name,
+        plan.samples(),
+        plan.grid_points,
+        plan.replicates,
+        steps,
+        plan.samples() as u128 * steps as u128
+    );
+    Ok(())
+}
+
+fn simulate(study: &Path, sample: u64, out: Option<&Path>) -> Result<(), Failure> {
+    let mut plan = plan(study)?;
+    if sample >= plan.samples() {
+        return Err(Failure::Invalid(format!(
+            "--sample: sample {sample} does not exist: the study has samples 0 to {}",
+            plan.samples() - 1
+        )));
+    }
+    if let Some(path) = out {
+        if !matches!(path.extension().and_then(|e| e.to_str()), Some("parquet" | "csv")) {
+            return Err(Failure::Invalid(format!("--out: {} must end in .parquet or .csv", path.display())));
+        }
+        plan.timeseries = vec![sample];
+    } else {
+        plan.timeseries.clear();
+    }
+    let outcome = stickslip_study::run_sample(&plan, sample);
+    let parameters: serde_json::Map<String, serde_json::Value> = plan
+        .params()
+        .iter()
+        .zip(&outcome.values)
+        .map(|(p, v)| (p.path.clone(), serde_json::json!(v)))
+        .collect();
+    let mut report = serde_json::json!({
+        "sample": outcome.sample,
+        "grid_point": outcome.grid_point,
+        "replicate": outcome.replicate,
+        "parameters": parameters,
+        "status": if outcome.ok() { "ok" } else { "failed" },
+    });
+    match &outcome.result {
+        Ok(metrics) => {
+            report["metrics"] = serde_json::to_value(metrics).context("serialising the metrics")?
+        }
+        Err(reason) => report["error"] = serde_json::json!(reason),
+    }
+    println!("{}", serde_json::to_string_pretty(&report).context("serialising the report")?);
+    if let (Some(path), Some(ts)) = (out, &outcome.timeseries) {
+        stickslip_study::tables::write_timeseries(ts, path)?;
+    }
+    match outcome.result {
+        Ok(_) => Ok(()),
+        Err(reason) => Err(Failure::Other(anyhow::anyhow!("sample {sample} failed: {reason}"))),
+    }
+}
+
+fn inspect(dir: &Path) -> Result<(), Failure> {
+    let text = stickslip_study::tables::describe(dir)?;
+    print!("{text}");
+    Ok(())
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match &cli.command {
+        Command::Run { study, out, threads, quiet } => run(study, out.as_deref(), *threads, *quiet),
+        Command::Validate { study } => validate(study),
+        Command::Simulate { study, sample, out } => simulate(study, *sample, out.as_deref()),
+        Command::Inspect { dir } => inspect(dir),
+        Command::Schema => {
+            println!(
+                "{}",
+                serde_json::to_string_pretty(&stickslip_study::schema()).expect("the schema serialises")
+            );
+            Ok(())
+        }
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(Failure::Invalid(message)) => {
+            eprintln!("error: {message}");
+            ExitCode::from(2)
+        }
+        Err(Failure::Other(e)) => {
+            eprintln!("error: {e:#}");
+            ExitCode::from(1)
+        }
+    }
+}

@@ -169,10 +169,7 @@ impl RockTorque {
             BitLaw::Stribeck => {
                 let drop = (self.static_arm - self.kinetic_arm) * fc;
                 let e = (-v / self.stribeck_speed).exp();
-                (
-                    self.wall_torque_nm + self.kinetic_arm * fc + drop * e,
-                    -drop * e / self.stribeck_speed,
-                )
+                (self.wall_torque_nm + self.kinetic_arm * fc + drop * e, -drop * e / self.stribeck_speed)
             }
         }
     }
@@ -198,14 +195,7 @@ impl RockTorque {
     /// equation of motion with the physical torque Tk(v), as it resets it to 0 on a stick.
     /// Returns `None` if the slip equation cannot be solved.
     #[inline]
-    pub fn step(
-        &self,
-        v_free: f64,
-        s: f64,
-        was_stuck: bool,
-        hold_prev: f64,
-        fc: f64,
-    ) -> Option<BitStep> {
+    pub fn step(&self, v_free: f64, s: f64, was_stuck: bool, hold_prev: f64, fc: f64) -> Option<BitStep> {
         let t_star = v_free / s;
         let hold = t_star.abs();
         let (tk0, _) = self.kinetic(0.0, fc);
@@ -223,12 +213,10 @@ impl RockTorque {
         let speed = v_free.abs();
         if !was_stuck {
             let v = match self.law {
-                BitLaw::Stribeck if fc > 0.0 => {
-                    bracketed_newton(0.0, speed, speed - s * tk0, speed, |v| {
-                        let (tk, dtk) = self.kinetic(v, fc);
-                        (v + s * tk - speed, 1.0 + s * dtk)
-                    })?
-                }
+                BitLaw::Stribeck if fc > 0.0 => bracketed_newton(0.0, speed, speed - s * tk0, speed, |v| {
+                    let (tk, dtk) = self.kinetic(v, fc);
+                    (v + s * tk - speed, 1.0 + s * dtk)
+                })?,
                 _ => speed - s * tk0,
             };
             let (tk, _) = self.kinetic(v, fc);
@@ -308,7 +296,9 @@ mod tests {
         assert!((slip.speed_rad_s - 3.24).abs() < 1e-12, "{slip:?}");
         assert!((slip.applied_torque_nm - (6000.0 - 3240.0)).abs() < 1e-9);
         let slipping = law.step(6.0, 1e-3, false, 0.0, fc).unwrap();
-        assert!((slipping.speed_rad_s - 3.0).abs() < 1e-12 && slipping.applied_torque_nm == slipping.torque_nm);
+        assert!(
+            (slipping.speed_rad_s - 3.0).abs() < 1e-12 && slipping.applied_torque_nm == slipping.torque_nm
+        );
         let restick = law.step(-2.9, 1e-3, false, 0.0, fc).unwrap();
         assert!(restick.stuck && (restick.torque_nm + 2900.0).abs() < 1e-9);
         let back = law.step(-3.5, 1e-3, false, 0.0, fc).unwrap();

@@ -116,8 +116,7 @@ pub fn discretise(model: &Model, elements: usize) -> Discretisation {
     }
     axial.mass[n - 1] += model.bit.mass_kg;
     torsion.mass[n - 1] += model.bit.inertia_kg_m2;
-    let string_mass_kg =
-        model.sections.iter().map(|s| s.density_kg_m3 * s.area_m2() * s.length_m).sum();
+    let string_mass_kg = model.sections.iter().map(|s| s.density_kg_m3 * s.area_m2() * s.length_m).sum();
     Discretisation { axial, torsion, elements_per_section: per_section, string_mass_kg }
 }
 

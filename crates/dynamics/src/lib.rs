@@ -45,8 +45,7 @@ pub mod validate;
 
 pub use metrics::{METRIC_NAMES, Metrics, Regime, TimeSeries};
 pub use model::{
-    Axial, Bit, BitLaw, Damping, Integrator, Model, Section, Simulation, Table, TorqueArm, Wall,
-    Wob,
+    Axial, Bit, BitLaw, Damping, Integrator, Model, Section, Simulation, Table, TorqueArm, Wall, Wob,
 };
 pub use simulate::{Options, Run, SimError, simulate, simulate_with};
 pub use validate::InvalidInput;

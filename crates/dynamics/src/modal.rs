@@ -87,9 +87,7 @@ impl Rayleigh {
         let w = natural_frequencies_rad_s(chain, 2);
         match w[..] {
             [w1] => Rayleigh { alpha: 2.0 * zeta * w1, beta: 0.0 },
-            [w1, w2] => {
-                Rayleigh { alpha: 2.0 * zeta * w1 * w2 / (w1 + w2), beta: 2.0 * zeta / (w1 + w2) }
-            }
+            [w1, w2] => Rayleigh { alpha: 2.0 * zeta * w1 * w2 / (w1 + w2), beta: 2.0 * zeta / (w1 + w2) },
             _ => unreachable!("a chain has at least one mode"),
         }
     }

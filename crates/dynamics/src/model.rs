@@ -77,14 +77,12 @@ impl Default for Section {
 impl Section {
     /// Cross-section area pi/4 (OD^2 - ID^2), m2.
     pub fn area_m2(&self) -> f64 {
-        std::f64::consts::FRAC_PI_4
-            * (self.outer_diameter_m.powi(2) - self.inner_diameter_m.powi(2))
+        std::f64::consts::FRAC_PI_4 * (self.outer_diameter_m.powi(2) - self.inner_diameter_m.powi(2))
     }
 
     /// Polar moment of area pi/32 (OD^4 - ID^4), m4.
     pub fn polar_moment_m4(&self) -> f64 {
-        std::f64::consts::PI / 32.0
-            * (self.outer_diameter_m.powi(4) - self.inner_diameter_m.powi(4))
+        std::f64::consts::PI / 32.0 * (self.outer_diameter_m.powi(4) - self.inner_diameter_m.powi(4))
     }
 }
 

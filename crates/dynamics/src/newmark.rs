@@ -83,19 +83,15 @@ impl<S: LinearSolver> Field<S> {
         let mut k_off = chain.stiffness_off_diagonal();
         let stiff = 1.0 + nm.a1 * rayleigh.beta;
         let inertial = nm.a0 + nm.a1 * rayleigh.alpha;
-        let diag: Vec<f64> =
-            k_diag.iter().zip(&chain.mass).map(|(k, m)| stiff * k + inertial * m).collect();
+        let diag: Vec<f64> = k_diag.iter().zip(&chain.mass).map(|(k, m)| stiff * k + inertial * m).collect();
         let off: Vec<f64> = k_off.iter().map(|k| stiff * k).collect();
         let mut solver = S::factor(&diag, &off)?;
         let mut w = vec![0.0; n];
         w[n - 1] = 1.0;
         solver.solve_in_place(&mut w);
         k_off.push(0.0);
-        let cm = [
-            nm.a0 + rayleigh.alpha * nm.a1,
-            nm.a2 + rayleigh.alpha * nm.a4,
-            nm.a3 + rayleigh.alpha * nm.a5,
-        ];
+        let cm =
+            [nm.a0 + rayleigh.alpha * nm.a1, nm.a2 + rayleigh.alpha * nm.a4, nm.a3 + rayleigh.alpha * nm.a5];
         let ck = [rayleigh.beta * nm.a1, rayleigh.beta * nm.a4, rayleigh.beta * nm.a5];
         Ok(Field {
             mass: chain.mass.clone(),
@@ -190,10 +186,7 @@ impl<S: LinearSolver> Field<S> {
         let mut q = d0 * u[0] + d2 * v[0] + d3 * a[0];
         for i in 0..n {
             let q_next = if i + 1 < n { d0 * u[i + 1] + d2 * v[i + 1] + d3 * a[i + 1] } else { 0.0 };
-            x[i] = m[i] * (c0 * u[i] + c2 * v[i] + c3 * a[i])
-                + kd[i] * q
-                + ko_prev * q_prev
-                + ko[i] * q_next;
+            x[i] = m[i] * (c0 * u[i] + c2 * v[i] + c3 * a[i]) + kd[i] * q + ko_prev * q_prev + ko[i] * q_next;
             ko_prev = ko[i];
             q_prev = q;
             q = q_next;

@@ -117,10 +117,8 @@ pub fn axial_static(d: &Discretisation, contact: &Contact, load: f64) -> Option<
 
 /// The wall friction force Ff = mu_w M g sin(inc), N, and its torque Ff OD_bottom / 2, N m.
 pub fn wall_friction(model: &Model, string_mass_kg: f64) -> (f64, f64) {
-    let ff = model.wall.friction
-        * string_mass_kg
-        * GRAVITY_M_S2
-        * model.wall.inclination_deg.to_radians().sin();
+    let ff =
+        model.wall.friction * string_mass_kg * GRAVITY_M_S2 * model.wall.inclination_deg.to_radians().sin();
     let od = model.sections.last().map_or(0.0, |s| s.outer_diameter_m);
     (ff, ff * od / 2.0)
 }

@@ -62,12 +62,7 @@ impl LinearSolver for SparseCholesky {
         let stack = MemStack::new(&mut mem);
         let mut etree = vec![0isize; n];
         let mut col_counts = vec![0usize; n];
-        simplicial::prefactorize_symbolic_cholesky(
-            &mut etree,
-            &mut col_counts,
-            upper.symbolic(),
-            stack,
-        );
+        simplicial::prefactorize_symbolic_cholesky(&mut etree, &mut col_counts, upper.symbolic(), stack);
         // SAFETY: `etree` was filled by `prefactorize_symbolic_cholesky` for this matrix.
         let etree_ref = unsafe { EliminationTreeRef::from_inner(&etree) };
         let symbolic = simplicial::factorize_simplicial_symbolic_cholesky(

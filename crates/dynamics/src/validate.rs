@@ -14,11 +14,7 @@ pub struct InvalidInput {
 }
 
 fn check(ok: bool, path: impl Into<String>, message: impl FnOnce() -> String) -> Result<(), InvalidInput> {
-    if ok {
-        Ok(())
-    } else {
-        Err(InvalidInput { path: path.into(), message: message() })
-    }
+    if ok { Ok(()) } else { Err(InvalidInput { path: path.into(), message: message() }) }
 }
 
 fn positive(value: f64, path: impl Into<String>) -> Result<(), InvalidInput> {
@@ -41,10 +37,7 @@ impl Model {
             positive(s.outer_diameter_m, p("outer_diameter_m"))?;
             non_negative(s.inner_diameter_m, p("inner_diameter_m"))?;
             check(s.inner_diameter_m < s.outer_diameter_m, p("inner_diameter_m"), || {
-                format!(
-                    "must be below outer_diameter_m ({}), got {}",
-                    s.outer_diameter_m, s.inner_diameter_m
-                )
+                format!("must be below outer_diameter_m ({}), got {}", s.outer_diameter_m, s.inner_diameter_m)
             })?;
             positive(s.density_kg_m3, p("density_kg_m3"))?;
             positive(s.youngs_modulus_pa, p("youngs_modulus_pa"))?;
@@ -77,9 +70,7 @@ impl Model {
         })?;
         let min_beta = (gamma + 0.5).powi(2) / 4.0;
         check(beta.is_finite() && beta >= min_beta, "integrator.beta", || {
-            format!(
-                "must be >= (gamma + 1/2)^2 / 4 = {min_beta} for unconditional stability, got {beta}"
-            )
+            format!("must be >= (gamma + 1/2)^2 / 4 = {min_beta} for unconditional stability, got {beta}")
         })?;
         Ok(())
     }

@@ -52,7 +52,11 @@ fn one_element_stick_slip_matches_the_closed_form() {
             m.peak_surface_torque_nm
         );
         assert!(ep < 1e-4, "{rpm} rpm: period {got_period} vs {period}, relative {ep:e} > 1e-4");
-        assert!(et < 1e-4, "{rpm} rpm: peak torque {} vs {peak}, relative {et:e} > 1e-4", m.peak_surface_torque_nm);
+        assert!(
+            et < 1e-4,
+            "{rpm} rpm: peak torque {} vs {peak}, relative {et:e} > 1e-4",
+            m.peak_surface_torque_nm
+        );
         assert!(ef < 1e-4, "{rpm} rpm: first slip {got_first} vs {first_slip}, relative {ef:e} > 1e-4");
     }
 }
@@ -117,7 +121,11 @@ fn axial_static_state_carries_the_load_through_every_element() {
     for (e, k) in d.axial.stiffness.iter().enumerate() {
         let stretch = x[e] - if e == 0 { 0.0 } else { x[e - 1] };
         let force = k * stretch;
-        assert!(relative(force, st.element_force_n) < 1e-12, "element {e}: {force} vs {}", st.element_force_n);
+        assert!(
+            relative(force, st.element_force_n) < 1e-12,
+            "element {e}: {force} vs {}",
+            st.element_force_n
+        );
     }
     assert!(relative(st.element_force_n + st.contact_force_n, load) < 1e-12);
 

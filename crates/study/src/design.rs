@@ -179,9 +179,9 @@ impl Plan {
                     return Err(StudyError::invalid(at, format!("`{path}` is an integer field; got {bad}")));
                 }
             }
-            grid_points = grid_points.checked_mul(values.len() as u64).ok_or_else(|| {
-                StudyError::invalid("grid", "the grid has more points than can be counted")
-            })?;
+            grid_points = grid_points
+                .checked_mul(values.len() as u64)
+                .ok_or_else(|| StudyError::invalid("grid", "the grid has more points than can be counted"))?;
             grid.push((param, values));
         }
 
@@ -204,28 +204,43 @@ impl Plan {
                     ));
                 }
                 if r.method == Method::Sobol && r.samples > sobol::MAX_POINTS {
-                    return Err(StudyError::invalid("random.samples", format!("Sobol' allows at most {} points", sobol::MAX_POINTS)));
+                    return Err(StudyError::invalid(
+                        "random.samples",
+                        format!("Sobol' allows at most {} points", sobol::MAX_POINTS),
+                    ));
                 }
                 if r.parameters.is_empty() {
-                    return Err(StudyError::invalid("random.parameters", "give at least one parameter to draw"));
+                    return Err(StudyError::invalid(
+                        "random.parameters",
+                        "give at least one parameter to draw",
+                    ));
                 }
                 if r.method == Method::Sobol && r.parameters.len() > sobol::MAX_DIMENSIONS {
                     return Err(StudyError::invalid(
                         "random.parameters",
-                        format!("Sobol' supports at most {} parameters, got {}", sobol::MAX_DIMENSIONS, r.parameters.len()),
+                        format!(
+                            "Sobol' supports at most {} parameters, got {}",
+                            sobol::MAX_DIMENSIONS,
+                            r.parameters.len()
+                        ),
                     ));
                 }
                 let mut params = Vec::new();
                 for (path, dist) in r.parameters.iter() {
                     let at = format!("random.parameters.{path}");
                     if study.grid.iter().any(|(g, _)| g == path) {
-                        return Err(StudyError::invalid(at, format!("`{path}` is also a grid axis; vary it in one place only")));
+                        return Err(StudyError::invalid(
+                            at,
+                            format!("`{path}` is also a grid axis; vary it in one place only"),
+                        ));
                     }
                     let param = base.resolve(path, "random.parameters")?;
                     if param.integer {
                         return Err(StudyError::invalid(
                             at,
-                            format!("`{path}` is an integer field and cannot be drawn from a distribution; put it in `grid`"),
+                            format!(
+                                "`{path}` is an integer field and cannot be drawn from a distribution; put it in `grid`"
+                            ),
                         ));
                     }
                     params.push((param, dist.sampler(&at)?));
@@ -240,9 +255,9 @@ impl Plan {
             }
         };
         let replicates = random.as_ref().map_or(1, |r| r.samples);
-        let total = grid_points
-            .checked_mul(replicates)
-            .ok_or_else(|| StudyError::invalid("random.samples", "the study has more samples than can be counted"))?;
+        let total = grid_points.checked_mul(replicates).ok_or_else(|| {
+            StudyError::invalid("random.samples", "the study has more samples than can be counted")
+        })?;
 
         let (timeseries, every) = match &study.output.timeseries {
             None => (Vec::new(), 1),
@@ -357,7 +372,8 @@ mod tests {
         assert_eq!(s(r#"{"from": 0, "to": 1, "step": 0.25}"#), vec![0.0, 0.25, 0.5, 0.75, 1.0]);
         assert_eq!(s(r#"{"from": 1, "to": 0, "step": -0.5}"#), vec![1.0, 0.5, 0.0]);
         assert_eq!(s("[3, 1, 2]"), vec![3.0, 1.0, 2.0]);
-        let bad = |text: &str| axis_values(&serde_json::from_str(text).unwrap(), "grid.x").unwrap_err().to_string();
+        let bad =
+            |text: &str| axis_values(&serde_json::from_str(text).unwrap(), "grid.x").unwrap_err().to_string();
         assert!(bad(r#"{"from": 2, "to": 1, "step": 0.5}"#).starts_with("grid.x.step: must lead"));
         assert!(bad(r#"{"from": 1, "to": 2, "steps": 0}"#).starts_with("grid.x.steps"));
         assert!(bad("[]").starts_with("grid.x: an empty list"));
@@ -390,7 +406,8 @@ mod tests {
         let d = 3;
         let x = latin_hypercube(n, d, 2024);
         for j in 0..d {
-            let mut strata: Vec<u64> = (0..n as usize).map(|r| (x[r * d + j] * n as f64).floor() as u64).collect();
+            let mut strata: Vec<u64> =
+                (0..n as usize).map(|r| (x[r * d + j] * n as f64).floor() as u64).collect();
             strata.sort_unstable();
             assert_eq!(strata, (0..n).collect::<Vec<_>>(), "dimension {j}");
         }
@@ -428,11 +445,22 @@ mod tests {
             .starts_with("random.parameters.bit.friction: `bit.friction` is also a grid axis"));
         assert!(e(r#"{"name": "x", "random": {"samples": 2, "seed": 1, "parameters": {"simulation.elements": {"dist": "uniform", "min": 4, "max": 8}}}}"#)
             .starts_with("random.parameters.simulation.elements: `simulation.elements` is an integer field"));
-        assert!(e(r#"{"name": "x", "grid": {"simulation.elements": [4.5]}}"#).starts_with("grid.simulation.elements"));
-        assert!(e(r#"{"name": "x", "model": {"sections": [{"inner_diameter_m": 0.2}]}}"#)
-            .starts_with("model.sections.0.inner_diameter_m: must be below"));
+        assert!(
+            e(r#"{"name": "x", "grid": {"simulation.elements": [4.5]}}"#)
+                .starts_with("grid.simulation.elements")
+        );
+        assert!(
+            e(r#"{"name": "x", "model": {"sections": [{"inner_diameter_m": 0.2}]}}"#)
+                .starts_with("model.sections.0.inner_diameter_m: must be below")
+        );
         assert!(e(r#"{"name": "x", "simulation": {"skip_s": 70}}"#).starts_with("simulation.skip_s"));
-        assert!(e(r#"{"name": "x", "grid": {"sections.0.inner_diameter_m": [0.1, 0.2]}}"#).contains("grid point 1"));
-        assert!(e(r#"{"name": "x", "output": {"timeseries": {"samples": [3]}}}"#).starts_with("output.timeseries.samples"));
+        assert!(
+            e(r#"{"name": "x", "grid": {"sections.0.inner_diameter_m": [0.1, 0.2]}}"#)
+                .contains("grid point 1")
+        );
+        assert!(
+            e(r#"{"name": "x", "output": {"timeseries": {"samples": [3]}}}"#)
+                .starts_with("output.timeseries.samples")
+        );
     }
 }

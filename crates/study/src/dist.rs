@@ -222,7 +222,8 @@ mod tests {
         for &p in &[1e-300, 1e-12, 0.001, 0.025, 0.3, 0.5, 0.7, 0.975, 0.999, 1.0 - 1e-12] {
             let z = normal_quantile(p);
             let back = normal_cdf(z);
-            let err = if p < 0.5 { (back - p).abs() / p } else { ((1.0 - back) - (1.0 - p)).abs() / (1.0 - p) };
+            let err =
+                if p < 0.5 { (back - p).abs() / p } else { ((1.0 - back) - (1.0 - p)).abs() / (1.0 - p) };
             assert!(err < 1e-9, "p {p}: z {z}, back {back}, err {err:e}");
         }
         assert!((normal_quantile(0.975) - 1.959963984540054).abs() < 1e-13);
@@ -241,12 +242,26 @@ mod tests {
 
     #[test]
     fn lognormal_by_mean_and_std_has_that_mean() {
-        let d = Distribution::Lognormal { median: None, sigma_ln: None, mean: Some(10.0), std: Some(2.0), min: None, max: None };
+        let d = Distribution::Lognormal {
+            median: None,
+            sigma_ln: None,
+            mean: Some(10.0),
+            std: Some(2.0),
+            min: None,
+            max: None,
+        };
         let s = d.sampler("p").unwrap();
         let n = 200_000;
         let mean: f64 = (0..n).map(|i| s.quantile((i as f64 + 0.5) / n as f64)).sum::<f64>() / n as f64;
         assert!((mean - 10.0).abs() < 1e-3, "{mean}");
-        let by_median = Distribution::Lognormal { median: Some(5400.0), sigma_ln: Some(0.1), mean: None, std: None, min: None, max: None };
+        let by_median = Distribution::Lognormal {
+            median: Some(5400.0),
+            sigma_ln: Some(0.1),
+            mean: None,
+            std: None,
+            min: None,
+            max: None,
+        };
         assert!((by_median.sampler("p").unwrap().quantile(0.5) - 5400.0).abs() < 1e-9);
     }
 
@@ -267,6 +282,9 @@ mod tests {
         );
         assert!(bad(Distribution::Uniform { min: 2.0, max: 1.0 }).contains(".min: must not exceed max"));
         assert!(bad(Distribution::Triangular { min: 0.0, mode: 3.0, max: 2.0 }).contains(".mode"));
-        assert!(bad(Distribution::Normal { mean: 0.0, std: 1.0, min: Some(40.0), max: Some(50.0) }).contains("no probability"));
+        assert!(
+            bad(Distribution::Normal { mean: 0.0, std: 1.0, min: Some(40.0), max: Some(50.0) })
+                .contains("no probability")
+        );
     }
 }

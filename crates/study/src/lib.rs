@@ -38,8 +38,9 @@ pub use spec::Study;
 /// Reads a study file. Also accepts a `study.json` written by a run (the study is
 /// taken from its `study` field), so that a result can be rerun exactly.
 pub fn load(path: &Path) -> Result<Study, StudyError> {
-    let text = std::fs::read_to_string(path)
-        .map_err(|e| StudyError::invalid(path.display().to_string(), format!("cannot read the study file: {e}")))?;
+    let text = std::fs::read_to_string(path).map_err(|e| {
+        StudyError::invalid(path.display().to_string(), format!("cannot read the study file: {e}"))
+    })?;
     if let Ok(serde_json::Value::Object(map)) = serde_json::from_str::<serde_json::Value>(&text) {
         if let (Some(_), Some(inner)) = (map.get("engine_version"), map.get("study")) {
             return Study::from_json(&inner.to_string());
@@ -119,12 +120,14 @@ pub fn write_tables(plan: &Plan, outcomes: &[Outcome], out_dir: &Path) -> Result
     let text = serde_json::to_string_pretty(&resolved(plan, out_dir)).expect("the study serialises");
     tables::write_atomically(&study_path, |out| {
         use std::io::Write;
-        writeln!(out, "{text}").map_err(|source| StudyError::Io { path: study_path.display().to_string(), source })
+        writeln!(out, "{text}")
+            .map_err(|source| StudyError::Io { path: study_path.display().to_string(), source })
     })?;
     let with_series: Vec<&Outcome> = outcomes.iter().filter(|o| o.timeseries.is_some()).collect();
     if !with_series.is_empty() {
         let dir = out_dir.join("timeseries");
-        std::fs::create_dir_all(&dir).map_err(|source| StudyError::Io { path: dir.display().to_string(), source })?;
+        std::fs::create_dir_all(&dir)
+            .map_err(|source| StudyError::Io { path: dir.display().to_string(), source })?;
         for o in with_series {
             let ts = o.timeseries.as_ref().expect("filtered on it");
             tables::write_timeseries(ts, &dir.join(format!("sample-{}.parquet", o.sample)))?;

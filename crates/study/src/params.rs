@@ -129,7 +129,9 @@ impl Base {
                 .unwrap_or_default();
             StudyError::invalid(
                 at.clone(),
-                format!("unknown parameter path `{path}`{hint} (a dotted path into the model or into `simulation`)"),
+                format!(
+                    "unknown parameter path `{path}`{hint} (a dotted path into the model or into `simulation`)"
+                ),
             )
         };
         let mut node = self.root(root);
@@ -231,7 +233,10 @@ mod tests {
     #[test]
     fn bad_paths_are_named_with_a_suggestion() {
         let e = error("bit.frction");
-        assert!(e.starts_with("grid.bit.frction: unknown parameter path") && e.contains("`bit.friction`"), "{e}");
+        assert!(
+            e.starts_with("grid.bit.frction: unknown parameter path") && e.contains("`bit.friction`"),
+            "{e}"
+        );
         assert!(error("bit.law").contains("not a numeric field (it is a string)"));
         assert!(error("axial.enabled").contains("not a numeric field (it is a boolean)"));
         assert!(error("bit").contains("not a numeric field (it is an object)"));

@@ -50,7 +50,10 @@ pub struct Sobol {
 impl Sobol {
     /// A generator of `dimensions` coordinates (1 to [`MAX_DIMENSIONS`]).
     pub fn new(dimensions: usize) -> Sobol {
-        assert!((1..=MAX_DIMENSIONS).contains(&dimensions), "Sobol' supports 1 to {MAX_DIMENSIONS} dimensions");
+        assert!(
+            (1..=MAX_DIMENSIONS).contains(&dimensions),
+            "Sobol' supports 1 to {MAX_DIMENSIONS} dimensions"
+        );
         let mut directions = Vec::with_capacity(dimensions);
         let mut first = [0u32; BITS];
         for (k, v) in first.iter_mut().enumerate() {

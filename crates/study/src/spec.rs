@@ -49,9 +49,7 @@ impl<'de, V: Deserialize<'de>> Deserialize<'de> for OrderedMap<V> {
                 let mut entries: Vec<(String, V)> = Vec::new();
                 while let Some(key) = map.next_key::<String>()? {
                     if entries.iter().any(|(k, _)| *k == key) {
-                        return Err(serde::de::Error::custom(format!(
-                            "`{key}` is given twice"
-                        )));
+                        return Err(serde::de::Error::custom(format!("`{key}` is given twice")));
                     }
                     let value = map.next_value()?;
                     entries.push((key, value));
@@ -295,7 +293,8 @@ fn explain(path: &str, message: &str) -> (String, String) {
         let names = backticked(rest);
         if let Some((&given, expected)) = names.split_first() {
             // serde_path_to_error's path already ends at the unknown name.
-            let field_path = if path.is_empty() || path == "." { given.to_string() } else { path.to_string() };
+            let field_path =
+                if path.is_empty() || path == "." { given.to_string() } else { path.to_string() };
             let kind = if message.starts_with("unknown field") { "field" } else { "value" };
             let allowed = expected.iter().map(|e| format!("`{e}`")).collect::<Vec<_>>().join(", ");
             let hint = match nearest(given, expected.iter().copied()) {
@@ -307,7 +306,8 @@ fn explain(path: &str, message: &str) -> (String, String) {
     }
     if let Some(rest) = message.strip_prefix("missing field ") {
         let field = backticked(rest).first().copied().unwrap_or(rest);
-        let field_path = if path.is_empty() || path == "." { field.to_string() } else { format!("{path}.{field}") };
+        let field_path =
+            if path.is_empty() || path == "." { field.to_string() } else { format!("{path}.{field}") };
         let why = if field == "seed" {
             "required when `random` is present (a study is reproducible or it is nothing)"
         } else {
@@ -408,7 +408,9 @@ mod tests {
         let (path, message) = invalid(r#"{"name": "x", "model": {"bit": {"frction": 0.4}}}"#);
         assert_eq!(path, "model.bit.frction");
         assert!(message.contains("did you mean `friction`"), "{message}");
-        let (path, message) = invalid(r#"{"name": "x", "random": {"samples": 4, "seed": 1, "method": "sobl", "parameters": {}}}"#);
+        let (path, message) = invalid(
+            r#"{"name": "x", "random": {"samples": 4, "seed": 1, "method": "sobl", "parameters": {}}}"#,
+        );
         assert_eq!(path, "random.method");
         assert!(message.contains("did you mean `sobol`"), "{message}");
     }

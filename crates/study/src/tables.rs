@@ -39,15 +39,14 @@ pub fn runs_frame(plan: &Plan, outcomes: &[Outcome]) -> PolarsResult<DataFrame> 
     ];
     for (j, param) in plan.params().iter().enumerate() {
         if param.integer {
-            columns.push(column(&param.path, outcomes.iter().map(|o| o.values[j] as i64).collect::<Vec<i64>>()));
+            columns
+                .push(column(&param.path, outcomes.iter().map(|o| o.values[j] as i64).collect::<Vec<i64>>()));
         } else {
             columns.push(column(&param.path, outcomes.iter().map(|o| o.values[j]).collect::<Vec<f64>>()));
         }
     }
-    let regime: Vec<&str> = outcomes
-        .iter()
-        .map(|o| o.result.as_ref().map_or("failed", |m| m.regime.as_str()))
-        .collect();
+    let regime: Vec<&str> =
+        outcomes.iter().map(|o| o.result.as_ref().map_or("failed", |m| m.regime.as_str())).collect();
     columns.push(column("regime", regime));
     columns.push(column("stick_slip_period_s", metric(outcomes, |m| m.stick_slip_period_s)));
     columns.push(column("stick_slip_cycles", metric(outcomes, |m| Some(m.stick_slip_cycles))));
@@ -62,7 +61,10 @@ pub fn runs_frame(plan: &Plan, outcomes: &[Outcome]) -> PolarsResult<DataFrame> 
     columns.push(column("min_wob_n", metric(outcomes, |m| Some(m.min_wob_n))));
     columns.push(column("bounce_fraction", metric(outcomes, |m| Some(m.bounce_fraction))));
     columns.push(column("first_slip_s", metric(outcomes, |m| m.first_slip_s)));
-    columns.push(column("status", outcomes.iter().map(|o| if o.ok() { "ok" } else { "failed" }).collect::<Vec<_>>()));
+    columns.push(column(
+        "status",
+        outcomes.iter().map(|o| if o.ok() { "ok" } else { "failed" }).collect::<Vec<_>>(),
+    ));
     columns.push(column(
         "error",
         outcomes.iter().map(|o| o.result.as_ref().err().map(String::as_str)).collect::<Vec<Option<&str>>>(),
@@ -97,7 +99,12 @@ pub fn summary_frame(plan: &Plan, runs: &DataFrame) -> PolarsResult<DataFrame> {
             aggs.push(x.clone().quantile(lit(q), QuantileMethod::Linear).alias(format!("{name}_{suffix}")));
         }
     }
-    runs.clone().lazy().group_by([col("grid_point")]).agg(aggs).sort(["grid_point"], Default::default()).collect()
+    runs.clone()
+        .lazy()
+        .group_by([col("grid_point")])
+        .agg(aggs)
+        .sort(["grid_point"], Default::default())
+        .collect()
 }
 
 /// A time series as a table: t_s, table_angle_rad, bit_angle_rad, bit_speed_rpm,
@@ -124,11 +131,12 @@ fn io(path: &Path) -> impl Fn(std::io::Error) -> StudyError + '_ {
 }
 
 /// Writes `bytes` to `path` through a temporary file renamed into place.
-pub fn write_atomically(path: &Path, write: impl FnOnce(&mut BufWriter<File>) -> Result<(), StudyError>) -> Result<(), StudyError> {
-    let tmp = path.with_extension(format!(
-        "{}.tmp",
-        path.extension().and_then(|e| e.to_str()).unwrap_or("part")
-    ));
+pub fn write_atomically(
+    path: &Path,
+    write: impl FnOnce(&mut BufWriter<File>) -> Result<(), StudyError>,
+) -> Result<(), StudyError> {
+    let tmp =
+        path.with_extension(format!("{}.tmp", path.extension().and_then(|e| e.to_str()).unwrap_or("part")));
     let file = File::create(&tmp).map_err(io(&tmp))?;
     let mut out = BufWriter::new(file);
     write(&mut out)?;
@@ -175,10 +183,74 @@ pub fn write_timeseries_csv(ts: &TimeSeries, path: &Path) -> Result<(), StudyErr
 pub fn write_timeseries(ts: &TimeSeries, path: &Path) -> Result<(), StudyError> {
     match path.extension().and_then(|e| e.to_str()) {
         Some("parquet") => {
-            let mut df = timeseries_frame(ts).map_err(|source| StudyError::Table { path: path.display().to_string(), source })?;
+            let mut df = timeseries_frame(ts)
+                .map_err(|source| StudyError::Table { path: path.display().to_string(), source })?;
             write_parquet(&mut df, path)
         }
         Some("csv") => write_timeseries_csv(ts, path),
-        _ => Err(StudyError::invalid("--out", format!("{}: the file must end in .parquet or .csv", path.display()))),
+        _ => Err(StudyError::invalid(
+            "--out",
+            format!("{}: the file must end in .parquet or .csv", path.display()),
+        )),
     }
+}
+
+fn read_parquet(path: &Path) -> Result<DataFrame, StudyError> {
+    let file = File::open(path).map_err(io(path))?;
+    ParquetReader::new(file)
+        .finish()
+        .map_err(|source| StudyError::Table { path: path.display().to_string(), source })
+}
+
+fn cell(df: &DataFrame, name: &str, row: usize) -> String {
+    match df.column(name).ok().and_then(|c| c.get(row).ok()) {
+        Some(AnyValue::Null) | None => "-".into(),
+        Some(AnyValue::Float64(x)) => format!("{x:.4}"),
+        Some(v) => v.to_string(),
+    }
+}
+
+/// A plain-text description of a finished study's tables: the shape of each, and the
+/// summary per grid point (stick-slip probability, median period and peak torque).
+pub fn describe(dir: &Path) -> Result<String, StudyError> {
+    let runs = read_parquet(&dir.join("runs.parquet"))?;
+    let summary = read_parquet(&dir.join("summary.parquet"))?;
+    let mut out = String::new();
+    for (name, df) in [("runs.parquet", &runs), ("summary.parquet", &summary)] {
+        out += &format!("{name}: {} rows x {} columns\n", df.height(), df.width());
+    }
+    let series = dir.join("timeseries");
+    if let Ok(entries) = std::fs::read_dir(&series) {
+        let mut names: Vec<String> =
+            entries.filter_map(|e| e.ok()).map(|e| e.file_name().to_string_lossy().into_owned()).collect();
+        names.sort();
+        for name in names {
+            let df = read_parquet(&series.join(&name))?;
+            out += &format!("timeseries/{name}: {} rows x {} columns\n", df.height(), df.width());
+        }
+    }
+    let skip = ["grid_point", "samples", "failed", "stick_slip_probability"];
+    let grid: Vec<String> = summary
+        .get_column_names()
+        .iter()
+        .map(|c| c.to_string())
+        .take_while(|c| !c.starts_with("stick_slip_period_s"))
+        .filter(|c| !skip.contains(&c.as_str()))
+        .collect();
+    let shown = [
+        "samples",
+        "failed",
+        "stick_slip_probability",
+        "stick_slip_period_s_p50",
+        "peak_surface_torque_nm_p50",
+        "severity_p50",
+    ];
+    let header: Vec<&str> =
+        std::iter::once("grid_point").chain(grid.iter().map(String::as_str)).chain(shown).collect();
+    out += &format!("\n{}\n", header.join("\t"));
+    for row in 0..summary.height() {
+        let cells: Vec<String> = header.iter().map(|h| cell(&summary, h, row)).collect();
+        out += &format!("{}\n", cells.join("\t"));
+    }
+    Ok(out)
 }

@@ -1,0 +1,27 @@
+# Everyday recipes. `just --list` shows them.
+
+# Build the release binary (and the test build shares its dependencies).
+build:
+    cargo build --release
+
+# The full test suite: unit tests, the MODEL.md checks, end-to-end tests of the binary.
+test:
+    cargo test --release
+
+# The two-core smoke study, as CI runs it.
+smoke:
+    cargo run --release -- run studies/ci-smoke.json --threads 2
+    ./target/release/stickslip inspect results/ci-smoke
+
+# The main study: the stick-slip map versus table speed and WOB amplitude.
+map:
+    cargo run --release -- run studies/table-speed-map.json
+
+# Benchmarks (criterion): nanoseconds per element-step at 10-1000 elements.
+bench:
+    cargo bench -p stickslip-dynamics --bench step
+
+# Formatting and lints, as a submission needs them.
+check:
+    cargo fmt --all -- --check
+    cargo clippy --release --all-targets -- -D warnings

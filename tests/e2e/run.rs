@@ -1,0 +1,254 @@
+//! `stickslip run`: the tables of STUDY.md section 2, read back and checked.
+
+use super::util::*;
+
+const METRICS: [&str; 14] = [
+    "regime",
+    "stick_slip_period_s",
+    "stick_slip_cycles",
+    "stick_fraction",
+    "peak_bit_torque_nm",
+    "peak_surface_torque_nm",
+    "severity",
+    "max_bit_speed_rpm",
+    "min_bit_speed_rpm",
+    "mean_bit_speed_rpm",
+    "peak_wob_n",
+    "min_wob_n",
+    "bounce_fraction",
+    "first_slip_s",
+];
+
+#[test]
+fn the_smoke_study_writes_every_table_with_its_rows_and_columns() {
+    let dir = scratch("smoke");
+    let out = stickslip(&[
+        "run",
+        "studies/ci-smoke.json",
+        "--out",
+        dir.to_str().unwrap(),
+        "--threads",
+        "2",
+        "--quiet",
+    ]);
+    assert_ok(&out);
+
+    let runs = read(&dir.join("runs.parquet"));
+    assert_eq!(runs.height(), 18);
+    let mut expected: Vec<&str> =
+        vec!["sample", "grid_point", "replicate", "table.speed_rpm", "wob.amplitude_n", "bit.friction"];
+    expected.extend(METRICS);
+    expected.extend(["status", "error", "wall_time_s"]);
+    let names: Vec<String> = runs.get_column_names().iter().map(|c| c.to_string()).collect();
+    assert_eq!(names, expected);
+    assert_eq!(floats(&runs, "sample"), (0..18).map(f64::from).collect::<Vec<_>>());
+    // Sample = grid_point * 3 + replicate; the first axis varies slowest.
+    assert_eq!(floats(&runs, "grid_point")[7], 2.0);
+    assert_eq!(floats(&runs, "replicate")[7], 1.0);
+    assert_eq!(floats(&runs, "table.speed_rpm")[7], 80.0);
+    assert_eq!(floats(&runs, "wob.amplitude_n")[7], 0.0);
+    // Common random numbers: replicate 1 draws the same friction at every grid point.
+    let friction = floats(&runs, "bit.friction");
+    assert!((0..6).all(|g| friction[g * 3 + 1] == friction[1]));
+    assert!(friction.iter().all(|f| (0.35..=0.65).contains(f)));
+    assert!(strings(&runs, "status").iter().all(|s| s.as_deref() == Some("ok")));
+    assert!(strings(&runs, "error").iter().all(Option::is_none));
+    // 40 rpm with the harmonic WOB sticks and slips; 120 rpm rotates.
+    let regime = strings(&runs, "regime");
+    assert!(regime[3..6].iter().all(|r| r.as_deref() == Some("stick_slip")), "{regime:?}");
+    assert!(regime[12..18].iter().all(|r| r.as_deref() == Some("rotating")), "{regime:?}");
+    let periods = floats(&runs, "stick_slip_period_s");
+    assert!(periods[3..6].iter().all(|p| (3.0..6.0).contains(p)), "{periods:?}");
+
+    let summary = read(&dir.join("summary.parquet"));
+    assert_eq!(summary.height(), 6);
+    assert_eq!(floats(&summary, "samples"), vec![3.0; 6]);
+    assert_eq!(floats(&summary, "failed"), vec![0.0; 6]);
+    assert_eq!(floats(&summary, "table.speed_rpm"), vec![40.0, 40.0, 80.0, 80.0, 120.0, 120.0]);
+    let probability = floats(&summary, "stick_slip_probability");
+    assert_eq!(probability[1], 1.0);
+    assert_eq!(probability[5], 0.0);
+    for m in
+        ["stick_slip_period_s", "peak_bit_torque_nm", "peak_surface_torque_nm", "severity", "stick_fraction"]
+    {
+        for s in ["mean", "std", "p05", "p50", "p95"] {
+            assert!(summary.column(&format!("{m}_{s}")).is_ok(), "{m}_{s}");
+        }
+    }
+    // The summary agrees with the runs: mean and median of the peak torque at grid point 1.
+    let peaks = &floats(&runs, "peak_surface_torque_nm")[3..6];
+    let mean = peaks.iter().sum::<f64>() / 3.0;
+    assert!((floats(&summary, "peak_surface_torque_nm_mean")[1] - mean).abs() < 1e-9 * mean);
+    let mut sorted = peaks.to_vec();
+    sorted.sort_by(f64::total_cmp);
+    assert_eq!(floats(&summary, "peak_surface_torque_nm_p50")[1], sorted[1]);
+
+    let study: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("study.json")).unwrap()).unwrap();
+    assert_eq!(study["engine_version"], env!("CARGO_PKG_VERSION"));
+    assert_eq!(study["samples"], 18);
+    assert_eq!(study["study"]["model"]["sections"][0]["length_m"], 3000.0);
+    assert_eq!(study["study"]["simulation"]["elements"], 10);
+
+    for sample in [0, 17] {
+        let ts = read(&dir.join(format!("timeseries/sample-{sample}.parquet")));
+        assert_eq!(ts.height(), 20000 / 10 + 1);
+        let names: Vec<String> = ts.get_column_names().iter().map(|c| c.to_string()).collect();
+        assert_eq!(
+            names,
+            [
+                "t_s",
+                "table_angle_rad",
+                "bit_angle_rad",
+                "bit_speed_rpm",
+                "bit_torque_nm",
+                "surface_torque_nm",
+                "wob_n",
+                "bit_axial_displacement_m",
+                "stuck"
+            ]
+        );
+        let t = floats(&ts, "t_s");
+        assert_eq!((t[0], t[1], *t.last().unwrap()), (0.0, 0.01, 20.0));
+    }
+    assert!(!dir.join("timeseries/sample-1.parquet").exists());
+}
+
+fn runs_without_wall_time(dir: &std::path::Path) -> polars::prelude::DataFrame {
+    read(&dir.join("runs.parquet")).drop("wall_time_s").unwrap()
+}
+
+#[test]
+fn runs_are_identical_bit_for_bit_on_one_and_two_threads() {
+    let dir = scratch("threads");
+    let study = study_file(
+        &dir,
+        "mc.json",
+        r#"{
+          "name": "threads",
+          "simulation": { "duration_s": 12, "skip_s": 4, "elements": 6 },
+          "grid": { "table.speed_rpm": [40, 90] },
+          "random": { "samples": 5, "seed": 99, "method": "monte_carlo",
+            "parameters": {
+              "bit.friction": { "dist": "normal", "mean": 0.5, "std": 0.08 },
+              "wob.amplitude_n": { "dist": "uniform", "min": 0, "max": 15000 }
+            } }
+        }"#,
+    );
+    let one = dir.join("one");
+    let two = dir.join("two");
+    assert_ok(&stickslip(&[
+        "run",
+        study.to_str().unwrap(),
+        "--out",
+        one.to_str().unwrap(),
+        "--threads",
+        "1",
+        "--quiet",
+    ]));
+    assert_ok(&stickslip(&[
+        "run",
+        study.to_str().unwrap(),
+        "--out",
+        two.to_str().unwrap(),
+        "--threads",
+        "2",
+        "--quiet",
+    ]));
+    let (a, b) = (runs_without_wall_time(&one), runs_without_wall_time(&two));
+    assert_eq!(a.height(), 10);
+    for name in a.get_column_names() {
+        let (x, y) = (a.column(name).unwrap(), b.column(name).unwrap());
+        if x.dtype() == &polars::prelude::DataType::Float64 {
+            let bits = |c: &polars::prelude::Column| -> Vec<Option<u64>> {
+                c.f64().unwrap().iter().map(|v| v.map(f64::to_bits)).collect()
+            };
+            assert_eq!(bits(x), bits(y), "column {name}");
+        } else {
+            assert!(x.as_materialized_series().equals_missing(y.as_materialized_series()), "column {name}");
+        }
+    }
+    assert!(read(&one.join("summary.parquet")).equals_missing(&read(&two.join("summary.parquet"))));
+}
+
+#[test]
+fn a_resolved_study_json_reruns_to_the_same_tables() {
+    let dir = scratch("rerun");
+    let first = dir.join("first");
+    let again = dir.join("again");
+    assert_ok(&stickslip(&["run", "studies/ci-smoke.json", "--out", first.to_str().unwrap(), "--quiet"]));
+    let resolved = first.join("study.json");
+    assert_ok(&stickslip(&["run", resolved.to_str().unwrap(), "--out", again.to_str().unwrap(), "--quiet"]));
+    assert!(runs_without_wall_time(&first).equals_missing(&runs_without_wall_time(&again)));
+}
+
+#[test]
+fn a_pure_grid_and_a_pure_random_study_have_the_right_shape() {
+    let dir = scratch("shapes");
+    let grid = study_file(
+        &dir,
+        "grid.json",
+        r#"{ "name": "g", "simulation": { "duration_s": 6, "skip_s": 2, "elements": 4 },
+             "grid": { "table.speed_rpm": { "from": 40, "to": 80, "step": 20 }, "simulation.elements": [2, 4] } }"#,
+    );
+    let out = dir.join("grid");
+    assert_ok(&stickslip(&["run", grid.to_str().unwrap(), "--out", out.to_str().unwrap(), "--quiet"]));
+    let runs = read(&out.join("runs.parquet"));
+    assert_eq!(runs.height(), 6);
+    assert_eq!(floats(&runs, "replicate"), vec![0.0; 6]);
+    assert_eq!(runs.column("simulation.elements").unwrap().dtype(), &polars::prelude::DataType::Int64);
+    assert_eq!(read(&out.join("summary.parquet")).height(), 6);
+
+    let random = study_file(
+        &dir,
+        "random.json",
+        r#"{ "name": "r", "simulation": { "duration_s": 6, "skip_s": 2, "elements": 4 },
+             "random": { "samples": 8, "seed": 3, "method": "sobol",
+                         "parameters": { "table.speed_rpm": { "dist": "uniform", "min": 40, "max": 120 } } } }"#,
+    );
+    let out = dir.join("random");
+    assert_ok(&stickslip(&["run", random.to_str().unwrap(), "--out", out.to_str().unwrap(), "--quiet"]));
+    let runs = read(&out.join("runs.parquet"));
+    let mut speeds = floats(&runs, "table.speed_rpm");
+    speeds.sort_by(f64::total_cmp);
+    // Sobol' midpoints: one point in each eighth of [40, 120].
+    assert_eq!(speeds, (0..8).map(|k| 40.0 + 10.0 * (k as f64 + 0.5)).collect::<Vec<_>>());
+    let summary = read(&out.join("summary.parquet"));
+    assert_eq!(summary.height(), 1);
+    assert_eq!(floats(&summary, "samples"), vec![8.0]);
+}
+
+#[test]
+fn samples_whose_draws_are_impossible_are_failed_rows() {
+    let dir = scratch("failed");
+    let study = study_file(
+        &dir,
+        "bad-draws.json",
+        r#"{ "name": "f", "simulation": { "duration_s": 6, "skip_s": 2, "elements": 4 },
+             "random": { "samples": 16, "seed": 5, "method": "latin_hypercube",
+                         "parameters": { "bit.friction": { "dist": "normal", "mean": 0.0, "std": 0.3 } } } }"#,
+    );
+    let out =
+        stickslip(&["run", study.to_str().unwrap(), "--out", dir.join("out").to_str().unwrap(), "--quiet"]);
+    let (code, _, stderr) = status(&out);
+    assert_eq!(code, 0, "{stderr}");
+    assert!(stderr.contains("samples failed"), "{stderr}");
+    let runs = read(&dir.join("out/runs.parquet"));
+    let friction = floats(&runs, "bit.friction");
+    let status_col = strings(&runs, "status");
+    let errors = strings(&runs, "error");
+    let regime = strings(&runs, "regime");
+    for i in 0..16 {
+        if friction[i] < 0.0 {
+            assert_eq!(status_col[i].as_deref(), Some("failed"));
+            assert_eq!(regime[i].as_deref(), Some("failed"));
+            assert!(errors[i].as_deref().unwrap().contains("bit.friction: must be >= 0"), "{:?}", errors[i]);
+            assert!(floats(&runs, "severity")[i].is_nan());
+        } else {
+            assert_eq!(status_col[i].as_deref(), Some("ok"));
+        }
+    }
+    let failed = friction.iter().filter(|f| **f < 0.0).count() as f64;
+    assert!(failed > 0.0);
+    assert_eq!(floats(&read(&dir.join("out/summary.parquet")), "failed"), vec![failed]);
+}

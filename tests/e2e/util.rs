@@ -1,0 +1,73 @@
+//! Helpers: run the binary, make scratch directories, read tables back.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+use polars::prelude::*;
+
+/// The repository root (where studies/ lives).
+pub fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+/// Runs `stickslip ARGS` from the repository root.
+pub fn stickslip(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_stickslip"))
+        .args(args)
+        .current_dir(root())
+        .env("CI", "true")
+        .output()
+        .expect("the binary runs")
+}
+
+/// Exit status, stdout and stderr of a run, for assertions and messages.
+pub fn status(out: &Output) -> (i32, String, String) {
+    (
+        out.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+/// A fresh scratch directory under the target directory, unique per call.
+pub fn scratch(name: &str) -> PathBuf {
+    static COUNT: AtomicUsize = AtomicUsize::new(0);
+    let n = COUNT.fetch_add(1, Ordering::SeqCst);
+    let dir = root().join("target").join("e2e").join(format!("{name}-{}-{n}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+/// Writes a study file into `dir` and returns its path.
+pub fn study_file(dir: &Path, name: &str, json: &str) -> PathBuf {
+    let path = dir.join(name);
+    std::fs::write(&path, json).unwrap();
+    path
+}
+
+/// Reads a Parquet table.
+pub fn read(path: &Path) -> DataFrame {
+    let file = std::fs::File::open(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    ParquetReader::new(file).finish().unwrap()
+}
+
+/// A column as f64 values (nulls as NaN).
+pub fn floats(df: &DataFrame, name: &str) -> Vec<f64> {
+    let c = df.column(name).unwrap_or_else(|_| panic!("no column {name}"));
+    let c = c.cast(&DataType::Float64).unwrap();
+    c.f64().unwrap().iter().map(|v| v.unwrap_or(f64::NAN)).collect()
+}
+
+/// A column as strings (nulls as None).
+pub fn strings(df: &DataFrame, name: &str) -> Vec<Option<String>> {
+    let c = df.column(name).unwrap_or_else(|_| panic!("no column {name}"));
+    c.str().unwrap().iter().map(|v| v.map(str::to_string)).collect()
+}
+
+/// Asserts the command succeeded, showing its output if not.
+pub fn assert_ok(out: &Output) {
+    let (code, stdout, stderr) = status(out);
+    assert_eq!(code, 0, "stdout:\n{stdout}\nstderr:\n{stderr}");
+}
