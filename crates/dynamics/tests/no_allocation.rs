@@ -1,0 +1,53 @@
+//! The step loop allocates nothing: a counting global allocator sees the same number of
+//! allocations for a run of 2 s and a run of 8 s (set-up allocates, the steps do not),
+//! with and without a time series (whose buffers are sized before the loop).
+
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+use stickslip_dynamics::{BitLaw, Model, Options, Simulation, simulate};
+
+struct Counting;
+
+static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
+
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        ALLOCATIONS.fetch_add(1, Ordering::SeqCst);
+        unsafe { System.alloc(layout) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        unsafe { System.dealloc(ptr, layout) }
+    }
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        ALLOCATIONS.fetch_add(1, Ordering::SeqCst);
+        unsafe { System.realloc(ptr, layout, new_size) }
+    }
+}
+
+#[global_allocator]
+static GLOBAL: Counting = Counting;
+
+fn allocations(model: &Model, duration_s: f64, options: Options) -> usize {
+    let sim = Simulation { duration_s, dt_s: 1e-3, skip_s: 1.0, elements: 20 };
+    let before = ALLOCATIONS.load(Ordering::SeqCst);
+    let run = simulate(model, &sim, options).unwrap();
+    let after = ALLOCATIONS.load(Ordering::SeqCst);
+    drop(run);
+    after - before
+}
+
+#[test]
+fn the_step_loop_allocates_nothing() {
+    let mut stribeck = Model::default();
+    stribeck.bit.law = BitLaw::Stribeck;
+    let mut no_axial = Model::default();
+    no_axial.axial.enabled = false;
+    for model in [Model::default(), stribeck, no_axial] {
+        for options in [Options::default(), Options { timeseries_every: Some(3) }] {
+            let short = allocations(&model, 2.0, options);
+            let long = allocations(&model, 8.0, options);
+            assert_eq!(short, long, "a run of 8 s allocated {long} times, one of 2 s {short} times");
+        }
+    }
+}
