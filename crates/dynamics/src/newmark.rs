@@ -169,11 +169,29 @@ impl<S: LinearSolver> Field<S> {
         }
     }
 
-    /// Builds the right-hand side for the next step with `f_top` on node 1 and `f_bit`
-    /// on the bit (loads at t + dt, the bit's nonlinear force left out), and solves
-    /// K^ x = rhs. Returns x at the bit.
+    /// Builds the right-hand side and solves K^ x = rhs ([`Field::assemble`] then the
+    /// factor). Returns x at the bit.
     #[inline]
     pub fn predict(&mut self, f_top: f64, f_bit: f64) -> f64 {
+        self.assemble(f_top, f_bit);
+        self.solver.solve_in_place(&mut self.x);
+        self.x[self.x.len() - 1]
+    }
+
+    /// [`Field::predict`] for two fields of the same chain at once (their solves
+    /// interleaved). Returns x at the bit of each.
+    #[inline]
+    pub fn predict_pair(a: &mut Field<S>, fa: (f64, f64), b: &mut Field<S>, fb: (f64, f64)) -> (f64, f64) {
+        a.assemble(fa.0, fa.1);
+        b.assemble(fb.0, fb.1);
+        a.solver.solve_pair_in_place(&mut a.x, &mut b.solver, &mut b.x);
+        (a.x[a.x.len() - 1], b.x[b.x.len() - 1])
+    }
+
+    /// Builds the right-hand side for the next step with `f_top` on node 1 and `f_bit`
+    /// on the bit (loads at t + dt, the bit's nonlinear force left out).
+    #[inline]
+    pub fn assemble(&mut self, f_top: f64, f_bit: f64) {
         let n = self.len();
         let [c0, c2, c3] = self.cm;
         let [d0, d2, d3] = self.ck;
@@ -193,8 +211,6 @@ impl<S: LinearSolver> Field<S> {
         }
         x[0] += f_top;
         x[n - 1] += f_bit;
-        self.solver.solve_in_place(x);
-        x[n - 1]
     }
 
     /// Response of the bit's displacement to a unit bit force, w_bit = (K^-1)_{bit,bit}.

@@ -213,10 +213,13 @@ pub fn simulate_with<S: LinearSolver>(
 
     for k in 1..=steps {
         let t = k as f64 * sim.dt_s;
-        // Axial field first, with every load at t + dt.
-        if let Some(field) = axial.as_mut() {
+        // Every load at t + dt. The two linear solves are independent and run together;
+        // then the axial field's bit first, and torsion with the new contact force.
+        let theta0 = omega * t;
+        let top = torsion.drive_force(theta0, omega);
+        let u_lin = if let Some(field) = axial.as_mut() {
             let f_app = load0 + fmax * (lobes * omega * t).sin();
-            let x_lin = field.predict(0.0, f_app);
+            let (x_lin, u_lin) = Field::predict_pair(field, (0.0, f_app), &mut torsion, (top, 0.0));
             x_bit = contact
                 .solve_step(x_lin, w_axial, x_bit)
                 .ok_or(SimError::ScalarSolve { time_s: t, field: FieldName::Axial })?;
@@ -225,10 +228,10 @@ pub fn simulate_with<S: LinearSolver>(
             if !(field.u[ab].is_finite() && field.v[ab].is_finite()) {
                 return Err(SimError::NonFinite { time_s: t, field: FieldName::Axial });
             }
-        }
-        // Then torsion with the new contact force.
-        let theta0 = omega * t;
-        let u_lin = torsion.predict(torsion.drive_force(theta0, omega), 0.0);
+            u_lin
+        } else {
+            torsion.predict(top, 0.0)
+        };
         let v_free = torsion.bit_velocity_at(u_lin);
         let bit = rock
             .step(v_free, s, stuck, hold_prev, fc)

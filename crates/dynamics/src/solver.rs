@@ -6,6 +6,14 @@
 //! ordering, and solved in place with the stored factor, sequentially, with no
 //! allocation per solve. [`DenseCholesky`] is faer's dense LL^T, kept as a reference
 //! that the sparse path is tested against.
+//!
+//! The factor of a tridiagonal matrix in the identity ordering is bidiagonal: column j
+//! of L holds L_jj and L_{j+1,j}. The per-step solve therefore runs as a bidiagonal
+//! substitution over faer's factor values, in exactly the operations and order of
+//! faer's simplicial solve (so the results are bit-identical, which a test checks), but
+//! without its general sparse indexing, and for the axial and torsional fields
+//! interleaved in one loop so that their two dependency chains overlap
+//! ([`LinearSolver::solve_pair_in_place`]). `benches/solve.rs` measures both.
 
 use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
 use faer::linalg::cholesky::llt::factor::LltRegularization;
@@ -28,12 +36,39 @@ pub trait LinearSolver: Sized {
     fn factor(diag: &[f64], off: &[f64]) -> Result<Self, FactorError>;
     /// Overwrites `rhs` with A^-1 rhs.
     fn solve_in_place(&mut self, rhs: &mut [f64]);
+
+    /// Solves two systems at once: `x` with `self`, `y` with `other`. The default
+    /// solves them one after the other.
+    fn solve_pair_in_place(&mut self, x: &mut [f64], other: &mut Self, y: &mut [f64]) {
+        self.solve_in_place(x);
+        other.solve_in_place(y);
+    }
 }
 
 /// faer's simplicial sparse LL^T of a tridiagonal matrix, identity ordering.
 pub struct SparseCholesky {
     symbolic: SymbolicSimplicialCholesky<usize>,
     values: Vec<f64>,
+    /// 1 / L_jj, as faer's solve computes it.
+    inv_diag: Vec<f64>,
+    /// L_{j+1,j}, with a trailing 0.
+    sub: Vec<f64>,
+}
+
+impl SparseCholesky {
+    /// Solves with faer's general simplicial solve (`solve_in_place_with_conj`, `Par::Seq`,
+    /// no workspace). [`LinearSolver::solve_in_place`] gives the same bits, faster.
+    pub fn solve_in_place_with_faer(&self, rhs: &mut [f64]) {
+        let n = rhs.len();
+        let llt = SimplicialLltRef::<'_, usize, f64>::new(&self.symbolic, &self.values);
+        // The simplicial solve needs no workspace (its scratch requirement is empty).
+        llt.solve_in_place_with_conj(
+            Conj::No,
+            MatMut::from_column_major_slice_mut(rhs, n, 1),
+            Par::Seq,
+            MemStack::new(&mut []),
+        );
+    }
 }
 
 fn upper_triangle(diag: &[f64], off: &[f64]) -> Result<SparseColMat<usize, f64>, FactorError> {
@@ -81,20 +116,69 @@ impl LinearSolver for SparseCholesky {
             stack,
         )
         .map_err(|e| FactorError(format!("{e:?}")))?;
-        Ok(SparseCholesky { symbolic, values })
+        // Read the bidiagonal factor out of faer's compressed columns.
+        let (col_ptr, row_idx) = (symbolic.col_ptr(), symbolic.row_idx());
+        let mut inv_diag = vec![0.0; n];
+        let mut sub = vec![0.0; n];
+        for j in 0..n {
+            let (start, end) = (col_ptr[j], col_ptr[j + 1]);
+            if row_idx[start] != j || end - start > 2 || (end - start == 2 && row_idx[start + 1] != j + 1) {
+                return Err(FactorError("the factor is not bidiagonal".into()));
+            }
+            inv_diag[j] = values[start].recip();
+            if end - start == 2 {
+                sub[j] = values[start + 1];
+            }
+        }
+        Ok(SparseCholesky { symbolic, values, inv_diag, sub })
     }
 
     #[inline]
     fn solve_in_place(&mut self, rhs: &mut [f64]) {
         let n = rhs.len();
-        let llt = SimplicialLltRef::<'_, usize, f64>::new(&self.symbolic, &self.values);
-        // The simplicial solve needs no workspace (its scratch requirement is empty).
-        llt.solve_in_place_with_conj(
-            Conj::No,
-            MatMut::from_column_major_slice_mut(rhs, n, 1),
-            Par::Seq,
-            MemStack::new(&mut []),
-        );
+        let (d, l) = (&self.inv_diag[..n], &self.sub[..n]);
+        // L y = b: y_j = b_j / L_jj, then b_{j+1} -= L_{j+1,j} y_j.
+        for j in 0..n - 1 {
+            let yj = rhs[j] * d[j];
+            rhs[j] = yj;
+            rhs[j + 1] -= l[j] * yj;
+        }
+        rhs[n - 1] *= d[n - 1];
+        // L^T x = y: x_j = (y_j - L_{j+1,j} x_{j+1}) / L_jj.
+        rhs[n - 1] *= d[n - 1];
+        for j in (0..n - 1).rev() {
+            rhs[j] = (rhs[j] - l[j] * rhs[j + 1]) * d[j];
+        }
+    }
+
+    #[inline]
+    fn solve_pair_in_place(&mut self, x: &mut [f64], other: &mut Self, y: &mut [f64]) {
+        let n = x.len();
+        if y.len() != n {
+            self.solve_in_place(x);
+            other.solve_in_place(y);
+            return;
+        }
+        let (dx, lx) = (&self.inv_diag[..n], &self.sub[..n]);
+        let (dy, ly) = (&other.inv_diag[..n], &other.sub[..n]);
+        let (x, y) = (&mut x[..n], &mut y[..n]);
+        // The same operations as `solve_in_place`, two independent chains per iteration.
+        for j in 0..n - 1 {
+            let xj = x[j] * dx[j];
+            let yj = y[j] * dy[j];
+            x[j] = xj;
+            y[j] = yj;
+            x[j + 1] -= lx[j] * xj;
+            y[j + 1] -= ly[j] * yj;
+        }
+        x[n - 1] *= dx[n - 1];
+        y[n - 1] *= dy[n - 1];
+        x[n - 1] *= dx[n - 1];
+        y[n - 1] *= dy[n - 1];
+        for j in (0..n - 1).rev() {
+            x[j] = (x[j] - lx[j] * x[j + 1]) * dx[j];
+            y[j] = (y[j] - ly[j] * y[j + 1]) * dy[j];
+        }
     }
 }
 
@@ -148,7 +232,24 @@ mod tests {
         let off: Vec<f64> = (0..n - 1).map(|i| -1.0 - 0.1 * i as f64).collect();
         let b: Vec<f64> = (0..n).map(|i| (i as f64).sin()).collect();
         let mut xs = b.clone();
-        SparseCholesky::factor(&diag, &off).unwrap().solve_in_place(&mut xs);
+        let mut sparse = SparseCholesky::factor(&diag, &off).unwrap();
+        sparse.solve_in_place(&mut xs);
+        // The bidiagonal substitution gives faer's solve to the bit.
+        let mut xf = b.clone();
+        sparse.solve_in_place_with_faer(&mut xf);
+        assert_eq!(
+            xs.iter().map(|v| v.to_bits()).collect::<Vec<_>>(),
+            xf.iter().map(|v| v.to_bits()).collect::<Vec<_>>()
+        );
+        // And two systems solved together give the same bits as one at a time.
+        let mut other =
+            SparseCholesky::factor(&diag.iter().map(|d| d + 1.0).collect::<Vec<_>>(), &off).unwrap();
+        let (mut p, mut q) = (b.clone(), b.clone());
+        sparse.solve_pair_in_place(&mut p, &mut other, &mut q);
+        let mut q1 = b.clone();
+        other.solve_in_place(&mut q1);
+        assert_eq!(p, xs);
+        assert_eq!(q, q1);
         let mut xd = b.clone();
         DenseCholesky::factor(&diag, &off).unwrap().solve_in_place(&mut xd);
         assert!(residual(&diag, &off, &xs, &b) < 1e-14);
