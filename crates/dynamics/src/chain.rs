@@ -137,17 +137,19 @@ mod tests {
 
     #[test]
     fn lumped_masses_add_up_to_the_string_and_bit() {
-        let mut model = Model::default();
-        model.sections = vec![
-            Section { length_m: 2000.0, ..Section::default() },
-            Section {
-                length_m: 1000.0,
-                outer_diameter_m: 0.17,
-                inner_diameter_m: 0.07,
-                ..Section::default()
-            },
-        ];
-        model.bit.mass_kg = 500.0;
+        let model = Model {
+            sections: vec![
+                Section { length_m: 2000.0, ..Section::default() },
+                Section {
+                    length_m: 1000.0,
+                    outer_diameter_m: 0.17,
+                    inner_diameter_m: 0.07,
+                    ..Section::default()
+                },
+            ],
+            bit: crate::model::Bit { mass_kg: 500.0, ..Default::default() },
+            ..Model::default()
+        };
         let d = discretise(&model, 9);
         assert_eq!(d.elements_per_section, vec![6, 3]);
         let total: f64 = d.axial.mass.iter().sum();

@@ -134,7 +134,8 @@ mod tests {
 
     #[test]
     fn each_impossible_value_is_refused() {
-        let cases: Vec<(&str, Box<dyn Fn(&mut Model)>)> = vec![
+        type Change = Box<dyn Fn(&mut Model)>;
+        let cases: Vec<(&str, Change)> = vec![
             ("sections.0.length_m", Box::new(|m| m.sections[0].length_m = 0.0)),
             ("sections.0.youngs_modulus_pa", Box::new(|m| m.sections[0].youngs_modulus_pa = -1.0)),
             ("sections.0.shear_modulus_pa", Box::new(|m| m.sections[0].shear_modulus_pa = 0.0)),
