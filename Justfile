@@ -17,9 +17,11 @@ smoke:
 map:
     cargo run --release -- run studies/table-speed-map.json
 
-# Benchmarks (criterion): nanoseconds per element-step at 10-1000 elements.
+# Benchmarks (criterion): the step, set-up and solve; study throughput on 1 and 2 threads.
+# BENCHMARKS.md records the figures.
 bench:
     cargo bench -p stickslip-dynamics --bench step
+    cargo bench -p stickslip-study --bench throughput
 
 # Formatting and lints, as a submission needs them.
 check:

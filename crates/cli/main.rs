@@ -104,7 +104,9 @@ fn progress_bar(total: u64, quiet: bool) -> ProgressBar {
 }
 
 fn run(study: &Path, out: Option<&Path>, threads: Option<u32>, quiet: bool) -> Result<(), Failure> {
+    let expanding = std::time::Instant::now();
     let plan = plan(study)?;
+    let expand_time_s = expanding.elapsed().as_secs_f64();
     let dir = stickslip_study::output_dir(&plan.study, out);
     stickslip_study::prepare_output(&dir)?;
     let threads = threads.map_or(0, |t| t as usize);
@@ -134,6 +136,13 @@ fn run(study: &Path, out: Option<&Path>, threads: Option<u32>, quiet: bool) -> R
             report.wall_time_s,
             report.samples as f64 / report.wall_time_s.max(1e-9),
             report.out_dir.display()
+        );
+        eprintln!(
+            "study machinery: expansion {:.3} s, tables {:.3} s ({:.2}% of the run)",
+            expand_time_s,
+            report.write_time_s,
+            100.0 * (expand_time_s + report.write_time_s)
+                / (expand_time_s + report.wall_time_s + report.write_time_s).max(1e-9)
         );
     }
     if let Some((sample, reason)) = &report.first_failure {

@@ -1,9 +1,17 @@
-//! Cost of the step loop: nanoseconds per element-step (both fields together), Table 1 at
-//! 75 rpm with axial vibration on. Criterion reports the throughput in element-steps
-//! per second; ns per element-step = 1e9 / that figure.
+//! The cost of a run, measured by criterion.
+//!
+//! - `element_step/N`: Table 1 at 75 rpm, axial vibration on, both fields, N elements,
+//!   5 s at dt = 1e-3. Criterion reports element-steps per second; ns per element-step
+//!   = 1000 / (Melem/s).
+//! - `duration/T`: the same at 20 elements for T = 5, 10, 20 s (cost linear in T).
+//! - `setup/N`: a run of one step: assembly, eigenvalues for the damping, both
+//!   factorisations and the static state (the per-run set-up).
+//! - `solve/N`: one solve of K^ x = b with faer's simplicial solve against the
+//!   bidiagonal substitution over the same factor (bit-identical results).
 
 use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
 use std::hint::black_box;
+use stickslip_dynamics::solver::{LinearSolver, SparseCholesky};
 use stickslip_dynamics::{Model, Options, Simulation, simulate};
 
 fn step_cost(c: &mut Criterion) {
@@ -20,5 +28,58 @@ fn step_cost(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, step_cost);
+fn duration_cost(c: &mut Criterion) {
+    let mut group = c.benchmark_group("duration");
+    let model = Model::default();
+    for duration_s in [5.0, 10.0, 20.0] {
+        let sim = Simulation { duration_s, dt_s: 1e-3, skip_s: 1.0, elements: 20 };
+        group.throughput(Throughput::Elements(20 * sim.steps()));
+        group.sample_size(10);
+        group.bench_with_input(BenchmarkId::from_parameter(duration_s), &sim, |b, sim| {
+            b.iter(|| simulate(black_box(&model), black_box(sim), Options::default()).unwrap())
+        });
+    }
+    group.finish();
+}
+
+fn setup_cost(c: &mut Criterion) {
+    let mut group = c.benchmark_group("setup");
+    let model = Model::default();
+    for elements in [20u32, 200] {
+        let sim = Simulation { duration_s: 1e-3, dt_s: 1e-3, skip_s: 0.0, elements };
+        group.bench_with_input(BenchmarkId::from_parameter(elements), &sim, |b, sim| {
+            b.iter(|| simulate(black_box(&model), black_box(sim), Options::default()).unwrap())
+        });
+    }
+    group.finish();
+}
+
+fn solve_cost(c: &mut Criterion) {
+    let mut group = c.benchmark_group("solve");
+    for n in [20usize, 200] {
+        let diag: Vec<f64> = (0..n).map(|i| 4.0 + (i as f64).sin()).collect();
+        let off = vec![-1.0; n - 1];
+        let mut factor = SparseCholesky::factor(&diag, &off).unwrap();
+        let rhs: Vec<f64> = (0..n).map(|i| (i as f64).cos()).collect();
+        let mut x = rhs.clone();
+        // Each iteration solves from the same right-hand side (repeated in-place solves
+        // would drift into subnormal numbers and time those instead).
+        group.throughput(Throughput::Elements(n as u64));
+        group.bench_function(BenchmarkId::new("faer", n), |b| {
+            b.iter(|| {
+                x.copy_from_slice(&rhs);
+                factor.solve_in_place_with_faer(black_box(&mut x))
+            })
+        });
+        group.bench_function(BenchmarkId::new("bidiagonal", n), |b| {
+            b.iter(|| {
+                x.copy_from_slice(&rhs);
+                factor.solve_in_place(black_box(&mut x))
+            })
+        });
+    }
+    group.finish();
+}
+
+criterion_group!(benches, step_cost, duration_cost, setup_cost, solve_cost);
 criterion_main!(benches);

@@ -76,6 +76,8 @@ pub struct Report {
     pub out_dir: PathBuf,
     /// Wall time of the samples, s.
     pub wall_time_s: f64,
+    /// Wall time spent writing the tables (runs, summary, study.json, time series), s.
+    pub write_time_s: f64,
 }
 
 /// Makes the output directory and checks that it can be written, before any work.
@@ -150,7 +152,9 @@ pub fn execute(
     let indices: Vec<u64> = (0..plan.samples()).collect();
     let outcomes = run_samples(plan, &indices, threads, progress)?;
     let wall_time_s = start.elapsed().as_secs_f64();
+    let written = Instant::now();
     write_tables(plan, &outcomes, out_dir)?;
+    let write_time_s = written.elapsed().as_secs_f64();
     let failures: Vec<&Outcome> = outcomes.iter().filter(|o| !o.ok()).collect();
     let first_failure =
         failures.first().map(|o| (o.sample, o.result.as_ref().err().cloned().unwrap_or_default()));
@@ -165,5 +169,6 @@ pub fn execute(
         first_failure,
         out_dir: out_dir.to_path_buf(),
         wall_time_s,
+        write_time_s,
     })
 }
