@@ -38,6 +38,27 @@ enum Command {
         /// No progress bar and no report, only failures and errors.
         #[arg(long)]
         quiet: bool,
+        /// Finish an interrupted run from its journal, without recomputing finished samples.
+        #[arg(long)]
+        resume: bool,
+        /// Discard the results or journal in the output directory and start over.
+        #[arg(long, conflicts_with = "resume")]
+        force: bool,
+        /// Run only shard K of N (samples with index % N == K), into DIR/shard-K-of-N/.
+        #[arg(long, value_name = "K/N")]
+        shard: Option<String>,
+        /// Stop at the first failed sample (exit status 1).
+        #[arg(long)]
+        fail_fast: bool,
+    },
+    /// Combine the shard directories of a study into its tables.
+    Merge {
+        /// The shard directories (DIR/shard-K-of-N), all N of them.
+        #[arg(required = true)]
+        dirs: Vec<PathBuf>,
+        /// Where to write the merged tables (default: the directory holding the shards).
+        #[arg(long)]
+        out: Option<PathBuf>,
     },
     /// Check a study file; print the number of samples and the steps to simulate.
     Validate {
@@ -103,42 +124,77 @@ fn progress_bar(total: u64, quiet: bool) -> ProgressBar {
     bar
 }
 
-fn run(study: &Path, out: Option<&Path>, threads: Option<u32>, quiet: bool) -> Result<(), Failure> {
+struct RunArgs<'a> {
+    study: &'a Path,
+    out: Option<&'a Path>,
+    threads: Option<u32>,
+    quiet: bool,
+    resume: bool,
+    force: bool,
+    shard: Option<&'a str>,
+    fail_fast: bool,
+}
+
+/// How often the journal is written, s: `STICKSLIP_JOURNAL_INTERVAL_S`, default 2.
+fn journal_interval() -> std::time::Duration {
+    let seconds = std::env::var("STICKSLIP_JOURNAL_INTERVAL_S").ok().and_then(|v| v.parse::<f64>().ok());
+    std::time::Duration::from_secs_f64(seconds.filter(|s| s.is_finite() && *s >= 0.0).unwrap_or(2.0))
+}
+
+fn run(args: RunArgs) -> Result<(), Failure> {
     let expanding = std::time::Instant::now();
-    let plan = plan(study)?;
+    let plan = plan(args.study)?;
+    let shard = args.shard.map(stickslip_study::Shard::parse).transpose()?;
+    let config = stickslip_study::RunConfig {
+        threads: args.threads.map_or(0, |t| t as usize),
+        resume: args.resume,
+        force: args.force,
+        shard,
+        fail_fast: args.fail_fast,
+        journal_interval: journal_interval(),
+    };
+    let dir = stickslip_study::results_dir(&stickslip_study::output_dir(&plan.study, args.out), shard);
+    let start = stickslip_study::prepare(&plan, &dir, &config)?;
     let expand_time_s = expanding.elapsed().as_secs_f64();
-    let dir = stickslip_study::output_dir(&plan.study, out);
-    stickslip_study::prepare_output(&dir)?;
-    let threads = threads.map_or(0, |t| t as usize);
-    let shown_threads = if threads == 0 { rayon_threads() } else { threads };
-    if !quiet {
+    let total = (0..plan.samples()).filter(|&i| shard.is_none_or(|s| s.holds(i))).count() as u64;
+    let resumed = match &start {
+        stickslip_study::Start::Resume(done) => done.len() as u64,
+        stickslip_study::Start::Complete => total,
+        stickslip_study::Start::Fresh => 0,
+    };
+    if !args.quiet {
+        let threads = if config.threads == 0 { rayon_threads() } else { config.threads };
+        let part = shard.map_or(String::new(), |s| format!(" (shard {}/{}: {total} of them)", s.index, s.count));
         eprintln!(
-            "stickslip {}: study `{}`: {} samples ({} grid point(s) x {} replicate(s)), {} steps each, on {} threads -> {}",
+            "stickslip {}: study `{}`: {} samples{part} ({} grid point(s) x {} replicate(s)), {} steps each, on {threads} threads -> {}",
             stickslip_dynamics::VERSION,
             plan.study.name,
             plan.samples(),
             plan.grid_points,
             plan.replicates,
             plan.steps_per_sample(),
-            shown_threads,
             dir.display()
         );
+        if resumed > 0 {
+            eprintln!("resuming: {resumed} of {total} samples are already in the journal");
+        }
     }
-    let bar = progress_bar(plan.samples(), quiet);
+    let bar = progress_bar(total - resumed, args.quiet);
     let tick = || bar.inc(1);
-    let result = stickslip_study::execute(&plan, &dir, threads, &tick);
+    let result = stickslip_study::execute(&plan, &dir, &config, start, &tick);
     bar.finish_and_clear();
     let report = result?;
-    if !quiet {
+    if !args.quiet {
         eprintln!(
-            "done: {} samples in {:.1} s ({:.1} samples/s); wrote {}/runs.parquet, summary.parquet, study.json",
-            report.samples,
+            "done: {} samples in {:.1} s ({:.1} samples/s); wrote {}/runs.parquet{}, study.json",
+            report.ran,
             report.wall_time_s,
-            report.samples as f64 / report.wall_time_s.max(1e-9),
-            report.out_dir.display()
+            report.ran as f64 / report.wall_time_s.max(1e-9),
+            report.out_dir.display(),
+            if shard.is_some() { "" } else { ", summary.parquet" }
         );
         eprintln!(
-            "study machinery: expansion {:.3} s, tables {:.3} s ({:.2}% of the run)",
+            "study machinery: expansion {:.3} s, journal and tables {:.3} s ({:.2}% of the run)",
             expand_time_s,
             report.write_time_s,
             100.0 * (expand_time_s + report.write_time_s)
@@ -153,6 +209,16 @@ fn run(study: &Path, out: Option<&Path>, threads: Option<u32>, quiet: bool) -> R
             report.out_dir.join("runs.parquet").display()
         );
     }
+    Ok(())
+}
+
+fn merge(dirs: &[PathBuf], out: Option<&Path>) -> Result<(), Failure> {
+    let (dir, samples) = stickslip_study::merge::merge(dirs, out)?;
+    eprintln!(
+        "merged {} shards: {samples} samples; wrote {}/runs.parquet, summary.parquet, study.json",
+        dirs.len(),
+        dir.display()
+    );
     Ok(())
 }
 
@@ -230,7 +296,17 @@ fn inspect(dir: &Path) -> Result<(), Failure> {
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match &cli.command {
-        Command::Run { study, out, threads, quiet } => run(study, out.as_deref(), *threads, *quiet),
+        Command::Run { study, out, threads, quiet, resume, force, shard, fail_fast } => run(RunArgs {
+            study,
+            out: out.as_deref(),
+            threads: *threads,
+            quiet: *quiet,
+            resume: *resume,
+            force: *force,
+            shard: shard.as_deref(),
+            fail_fast: *fail_fast,
+        }),
+        Command::Merge { dirs, out } => merge(dirs, out.as_deref()),
         Command::Validate { study } => validate(study),
         Command::Simulate { study, sample, out } => simulate(study, *sample, out.as_deref()),
         Command::Inspect { dir } => inspect(dir),

@@ -9,7 +9,8 @@ pub const SCALAR_TOLERANCE: f64 = 1e-12;
 /// Root of `f` in `[lo, hi]` where f(lo) <= 0 <= f(hi), by Newton's method kept inside
 /// the bracket (bisection whenever a Newton step would leave it). `f` returns the value
 /// and the derivative. Converges when a step is below `SCALAR_TOLERANCE` of the root's
-/// scale; `None` if it does not within 200 iterations or meets a non-finite value.
+/// scale; `None` if it does not within 200 iterations, meets a non-finite value, or
+/// is given a bracket that is not finite and ordered.
 pub fn bracketed_newton(
     mut lo: f64,
     mut hi: f64,
@@ -17,7 +18,10 @@ pub fn bracketed_newton(
     scale: f64,
     f: impl Fn(f64) -> (f64, f64),
 ) -> Option<f64> {
-    let mut x = guess.clamp(lo, hi);
+    if !(lo.is_finite() && hi.is_finite() && lo <= hi) {
+        return None;
+    }
+    let mut x = if guess.is_finite() { guess.clamp(lo, hi) } else { hi };
     let tol = SCALAR_TOLERANCE * scale.abs().max(f64::MIN_POSITIVE);
     for _ in 0..200 {
         let (fx, dfx) = f(x);
@@ -71,6 +75,9 @@ impl Contact {
     /// `guess` (the previous step's value) only speeds it up.
     #[inline]
     pub fn solve_step(&self, x_lin: f64, w: f64, guess: f64) -> Option<f64> {
+        if !x_lin.is_finite() {
+            return None;
+        }
         if x_lin <= 0.0 {
             return Some(x_lin);
         }
@@ -264,6 +271,9 @@ mod tests {
         let x = c.solve_step(x_lin, w, 0.0).unwrap();
         assert!((x + w * c.force(x) - x_lin).abs() < 1e-15, "{x}");
         assert_eq!(c.solve_step(-2e-4, w, 1e-4), Some(-2e-4));
+        // A non-finite state is a failed solve, never a panic.
+        assert_eq!(c.solve_step(f64::NAN, w, 0.0), None);
+        assert_eq!(c.solve_step(f64::INFINITY, w, 0.0), None);
     }
 
     #[test]

@@ -180,6 +180,21 @@ fn a_non_finite_run_fails_with_a_reason() {
     assert!(text.contains("non-finite") || text.contains("did not converge"), "{text}");
 }
 
+/// Table speeds so large that the drive overflows: a non-finite failure, not a panic.
+#[test]
+fn an_overflowing_drive_fails_without_panicking() {
+    let sim = Simulation { duration_s: 1.0, dt_s: 1e-3, skip_s: 0.5, elements: 4 };
+    for rpm in [1e306, 1e307, 1e308, f64::MAX] {
+        for axial in [true, false] {
+            let mut model = Model::default();
+            model.table.speed_rpm = rpm;
+            model.axial.enabled = axial;
+            let err = simulate(&model, &sim, Options::default()).unwrap_err().to_string();
+            assert!(err.contains("non-finite") || err.contains("did not converge"), "{rpm}: {err}");
+        }
+    }
+}
+
 /// Invalid input comes back as an error naming the field, not a panic.
 #[test]
 fn invalid_input_names_the_field() {

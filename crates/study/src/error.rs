@@ -27,6 +27,22 @@ pub enum StudyError {
         /// polars' reason.
         source: polars::error::PolarsError,
     },
+    /// `--fail-fast` stopped the run at a failed sample.
+    #[error("sample {sample} failed: {reason} (stopped by --fail-fast; the journal keeps what ran, --resume continues)")]
+    FailFast {
+        /// The failed sample.
+        sample: u64,
+        /// Its reason.
+        reason: String,
+    },
+    /// The run ended with samples missing from the journal.
+    #[error("only {done} of {total} samples are in the journal; run again with --resume")]
+    Incomplete {
+        /// Samples journaled.
+        done: u64,
+        /// Samples of the run.
+        total: u64,
+    },
     /// Every sample of the study failed.
     #[error("all {count} samples failed; the first (sample {sample}): {reason}")]
     AllFailed {

@@ -21,6 +21,9 @@
 pub mod design;
 pub mod dist;
 pub mod error;
+pub mod execution;
+pub mod identity;
+pub mod merge;
 pub mod params;
 pub mod runner;
 pub mod sobol;
@@ -28,10 +31,11 @@ pub mod spec;
 pub mod tables;
 
 use std::path::{Path, PathBuf};
-use std::time::Instant;
 
 pub use design::Plan;
 pub use error::StudyError;
+pub use execution::{Report, RunConfig, Start, execute, prepare, results_dir};
+pub use identity::Shard;
 pub use runner::{Outcome, run_sample, run_samples};
 pub use spec::Study;
 
@@ -63,34 +67,6 @@ pub fn output_dir(study: &Study, out: Option<&Path>) -> PathBuf {
     }
 }
 
-/// What a finished study reports.
-#[derive(Clone, Debug)]
-pub struct Report {
-    /// Samples run.
-    pub samples: u64,
-    /// Samples that failed.
-    pub failed: u64,
-    /// The first failed sample and its reason.
-    pub first_failure: Option<(u64, String)>,
-    /// Where the tables are.
-    pub out_dir: PathBuf,
-    /// Wall time of the samples, s.
-    pub wall_time_s: f64,
-    /// Wall time spent writing the tables (runs, summary, study.json, time series), s.
-    pub write_time_s: f64,
-}
-
-/// Makes the output directory and checks that it can be written, before any work.
-pub fn prepare_output(dir: &Path) -> Result<(), StudyError> {
-    let refuse = |e: std::io::Error| {
-        StudyError::invalid("output.dir", format!("cannot write to {}: {e}", dir.display()))
-    };
-    std::fs::create_dir_all(dir).map_err(refuse)?;
-    let probe = dir.join(".stickslip-write-probe");
-    std::fs::write(&probe, b"").map_err(refuse)?;
-    std::fs::remove_file(&probe).map_err(refuse)
-}
-
 /// The resolved study as written to study.json: every default filled in, the engine
 /// version and the counts.
 pub fn resolved(plan: &Plan, out_dir: &Path) -> serde_json::Value {
@@ -106,69 +82,11 @@ pub fn resolved(plan: &Plan, out_dir: &Path) -> serde_json::Value {
     })
 }
 
-fn table_error(path: &Path) -> impl Fn(polars::error::PolarsError) -> StudyError + '_ {
-    move |source| StudyError::Table { path: path.display().to_string(), source }
-}
-
-/// Writes the tables of a finished study into `out_dir`.
+/// Writes the final tables of `outcomes` (every sample of `plan`) into `out_dir`, as a
+/// finished run does.
 pub fn write_tables(plan: &Plan, outcomes: &[Outcome], out_dir: &Path) -> Result<(), StudyError> {
-    let runs_path = out_dir.join("runs.parquet");
-    let mut runs = tables::runs_frame(plan, outcomes).map_err(table_error(&runs_path))?;
-    let summary_path = out_dir.join("summary.parquet");
-    let mut summary = tables::summary_frame(plan, &runs).map_err(table_error(&summary_path))?;
-    tables::write_parquet(&mut runs, &runs_path)?;
-    tables::write_parquet(&mut summary, &summary_path)?;
-    let study_path = out_dir.join("study.json");
-    let text = serde_json::to_string_pretty(&resolved(plan, out_dir)).expect("the study serialises");
-    tables::write_atomically(&study_path, |out| {
-        use std::io::Write;
-        writeln!(out, "{text}")
-            .map_err(|source| StudyError::Io { path: study_path.display().to_string(), source })
-    })?;
-    let with_series: Vec<&Outcome> = outcomes.iter().filter(|o| o.timeseries.is_some()).collect();
-    if !with_series.is_empty() {
-        let dir = out_dir.join("timeseries");
-        std::fs::create_dir_all(&dir)
-            .map_err(|source| StudyError::Io { path: dir.display().to_string(), source })?;
-        for o in with_series {
-            let ts = o.timeseries.as_ref().expect("filtered on it");
-            tables::write_timeseries(ts, &dir.join(format!("sample-{}.parquet", o.sample)))?;
-        }
-    }
-    Ok(())
-}
-
-/// Runs every sample of `plan` on `threads` threads (0: all cores), calling `progress`
-/// after each, and writes the tables into `out_dir` (which [`prepare_output`] checked).
-/// Fails with [`StudyError::AllFailed`] when every sample failed (the tables are
-/// written all the same).
-pub fn execute(
-    plan: &Plan,
-    out_dir: &Path,
-    threads: usize,
-    progress: &(dyn Fn() + Sync),
-) -> Result<Report, StudyError> {
-    let start = Instant::now();
-    let indices: Vec<u64> = (0..plan.samples()).collect();
-    let outcomes = run_samples(plan, &indices, threads, progress)?;
-    let wall_time_s = start.elapsed().as_secs_f64();
-    let written = Instant::now();
-    write_tables(plan, &outcomes, out_dir)?;
-    let write_time_s = written.elapsed().as_secs_f64();
-    let failures: Vec<&Outcome> = outcomes.iter().filter(|o| !o.ok()).collect();
-    let first_failure =
-        failures.first().map(|o| (o.sample, o.result.as_ref().err().cloned().unwrap_or_default()));
-    if failures.len() == outcomes.len() {
-        if let Some((sample, reason)) = first_failure {
-            return Err(StudyError::AllFailed { count: outcomes.len() as u64, sample, reason });
-        }
-    }
-    Ok(Report {
-        samples: plan.samples(),
-        failed: failures.len() as u64,
-        first_failure,
-        out_dir: out_dir.to_path_buf(),
-        wall_time_s,
-        write_time_s,
-    })
+    let path = out_dir.join("runs.parquet");
+    let runs = tables::runs_frame(plan, outcomes)
+        .map_err(|source| StudyError::Table { path: path.display().to_string(), source })?;
+    execution::finish(plan, runs, out_dir, &identity::Identity::of(plan, None))
 }

@@ -46,9 +46,18 @@ pub fn run_sample(plan: &Plan, index: u64) -> Outcome {
     let options = Options { timeseries_every: keep.then_some(plan.every) };
     let (result, timeseries) = match plan.model_for(&values) {
         Err(reason) => (Err(format!("invalid parameters: {reason}")), None),
-        Ok((model, simulation)) => match simulate(&model, &simulation, options) {
-            Ok(run) => (Ok(run.metrics), run.timeseries),
-            Err(e) => (Err(e.to_string()), None),
+        // A bug that panics fails this sample, not the study.
+        Ok((model, simulation)) => match std::panic::catch_unwind(|| simulate(&model, &simulation, options)) {
+            Ok(Ok(run)) => (Ok(run.metrics), run.timeseries),
+            Ok(Err(e)) => (Err(e.to_string()), None),
+            Err(panic) => {
+                let what = panic
+                    .downcast_ref::<&str>()
+                    .map(|s| s.to_string())
+                    .or_else(|| panic.downcast_ref::<String>().cloned())
+                    .unwrap_or_default();
+                (Err(format!("internal error (please report it): the simulation panicked: {what}")), None)
+            }
         },
     };
     Outcome {

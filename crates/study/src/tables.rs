@@ -195,7 +195,8 @@ pub fn write_timeseries(ts: &TimeSeries, path: &Path) -> Result<(), StudyError> 
     }
 }
 
-fn read_parquet(path: &Path) -> Result<DataFrame, StudyError> {
+/// Reads a Parquet table.
+pub fn read_parquet(path: &Path) -> Result<DataFrame, StudyError> {
     let file = File::open(path).map_err(io(path))?;
     ParquetReader::new(file)
         .finish()

@@ -1,0 +1,420 @@
+//! Running a study so that it survives: samples run on a thread pool and go to one
+//! writer thread, which journals them in Parquet parts under `DIR/.journal/`; the final
+//! tables are built from the journal, written under temporary names and renamed into
+//! place, and the journal removed. After a crash (`kill -9` at any moment),
+//! `--resume` runs only the samples the journal lacks, and the final tables equal those
+//! of an uninterrupted run in every column but `wall_time_s`.
+
+use std::collections::BTreeSet;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::mpsc;
+use std::time::{Duration, Instant};
+
+use polars::prelude::*;
+use rayon::prelude::*;
+
+use crate::design::Plan;
+use crate::error::StudyError;
+use crate::identity::{Identity, Shard};
+use crate::runner::{Outcome, run_sample};
+use crate::tables;
+
+/// How to run a study.
+#[derive(Clone, Debug)]
+pub struct RunConfig {
+    /// Threads (0: one per core).
+    pub threads: usize,
+    /// Continue an interrupted run from its journal.
+    pub resume: bool,
+    /// Discard whatever results the directory holds and start over.
+    pub force: bool,
+    /// Run only this shard of the samples.
+    pub shard: Option<Shard>,
+    /// Stop at the first failed sample.
+    pub fail_fast: bool,
+    /// How often the writer thread journals what it has, at the latest.
+    pub journal_interval: Duration,
+}
+
+impl Default for RunConfig {
+    fn default() -> Self {
+        RunConfig {
+            threads: 0,
+            resume: false,
+            force: false,
+            shard: None,
+            fail_fast: false,
+            journal_interval: Duration::from_secs(2),
+        }
+    }
+}
+
+/// Where a run writes: the output directory, or `shard-K-of-N/` inside it for a shard.
+pub fn results_dir(out_dir: &Path, shard: Option<Shard>) -> PathBuf {
+    match shard {
+        Some(s) => out_dir.join(s.dir_name()),
+        None => out_dir.to_path_buf(),
+    }
+}
+
+/// What a checked directory means for the run.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Start {
+    /// Nothing of this study is there: run every sample.
+    Fresh,
+    /// An interrupted run of this study: these samples are done.
+    Resume(BTreeSet<u64>),
+    /// This study's results are there, complete (with `--resume`): nothing to run.
+    Complete,
+}
+
+const JOURNAL: &str = ".journal";
+const IDENTITY: &str = "identity.json";
+
+fn io(path: &Path) -> impl Fn(std::io::Error) -> StudyError + '_ {
+    move |source| StudyError::Io { path: path.display().to_string(), source }
+}
+
+fn table(path: &Path) -> impl Fn(PolarsError) -> StudyError + '_ {
+    move |source| StudyError::Table { path: path.display().to_string(), source }
+}
+
+fn read_identity(path: &Path) -> Option<Identity> {
+    let text = std::fs::read_to_string(path).ok()?;
+    let value: serde_json::Value = serde_json::from_str(&text).ok()?;
+    serde_json::from_value(value.get("identity").cloned().unwrap_or(value)).ok()
+}
+
+/// The journal parts in `dir`, in order.
+fn parts(journal: &Path) -> Result<Vec<PathBuf>, StudyError> {
+    let mut parts: Vec<PathBuf> = match std::fs::read_dir(journal) {
+        Ok(entries) => entries
+            .filter_map(|e| e.ok().map(|e| e.path()))
+            .filter(|p| p.extension().is_some_and(|e| e == "parquet"))
+            .collect(),
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => Vec::new(),
+        Err(e) => return Err(io(journal)(e)),
+    };
+    parts.sort();
+    Ok(parts)
+}
+
+/// Every journaled row, sorted by sample.
+fn journaled_runs(journal: &Path) -> Result<Option<DataFrame>, StudyError> {
+    let mut all: Option<DataFrame> = None;
+    for part in parts(journal)? {
+        let df = tables::read_parquet(&part)?;
+        match all.as_mut() {
+            None => all = Some(df),
+            Some(acc) => {
+                acc.vstack_mut(&df).map_err(table(&part))?;
+            }
+        }
+    }
+    match all {
+        None => Ok(None),
+        Some(df) => Ok(Some(df.sort(["sample"], SortMultipleOptions::default()).map_err(table(journal))?)),
+    }
+}
+
+fn refusal(dir: &Path, what: &str, found: &Identity, wanted: &Identity) -> StudyError {
+    let diffs = found.differences(wanted, 6);
+    StudyError::invalid(
+        "output.dir",
+        format!(
+            "{} holds {what} of another study ({}); use --force to start over, or another --out",
+            dir.display(),
+            if diffs.is_empty() { "its identity differs".to_string() } else { diffs.join("; ") }
+        ),
+    )
+}
+
+/// Removes what a run of stickslip writes in `dir` (and nothing else).
+fn clear(dir: &Path) -> Result<(), StudyError> {
+    for name in ["runs.parquet", "summary.parquet", "study.json"] {
+        let p = dir.join(name);
+        if p.exists() {
+            std::fs::remove_file(&p).map_err(io(&p))?;
+        }
+    }
+    for sub in [JOURNAL, "timeseries"] {
+        let p = dir.join(sub);
+        if p.exists() {
+            std::fs::remove_dir_all(&p).map_err(io(&p))?;
+        }
+    }
+    Ok(())
+}
+
+/// Checks `dir` against the study before any work: refuses another study's results or
+/// journal (saying what differs), refuses to overwrite an interrupted run without
+/// `--resume` or `--force`, and makes sure the directory can be written.
+pub fn prepare(plan: &Plan, dir: &Path, config: &RunConfig) -> Result<Start, StudyError> {
+    let wanted = Identity::of(plan, config.shard);
+    let journal = dir.join(JOURNAL);
+    let in_journal = read_identity(&journal.join(IDENTITY));
+    let finished = read_identity(&dir.join("study.json"));
+    let start = if config.force {
+        Start::Fresh
+    } else if let Some(found) = &in_journal {
+        if !found.same_as(&wanted) {
+            return Err(refusal(dir, "an interrupted run", found, &wanted));
+        }
+        if !config.resume {
+            return Err(StudyError::invalid(
+                "output.dir",
+                format!(
+                    "{} holds an interrupted run of this study: --resume to finish it, --force to start over",
+                    dir.display()
+                ),
+            ));
+        }
+        let done = match journaled_runs(&journal)? {
+            Some(runs) => {
+                let col = runs.column("sample").map_err(table(&journal))?;
+                col.u64().map_err(table(&journal))?.iter().flatten().collect()
+            }
+            None => BTreeSet::new(),
+        };
+        Start::Resume(done)
+    } else if let Some(found) = &finished {
+        if !found.same_as(&wanted) {
+            return Err(refusal(dir, "the results", found, &wanted));
+        }
+        if config.resume { Start::Complete } else { Start::Fresh }
+    } else {
+        Start::Fresh
+    };
+    let refuse = |e: std::io::Error| StudyError::invalid("output.dir", format!("cannot write to {}: {e}", dir.display()));
+    std::fs::create_dir_all(dir).map_err(refuse)?;
+    let probe = dir.join(".stickslip-write-probe");
+    std::fs::write(&probe, b"").map_err(refuse)?;
+    std::fs::remove_file(&probe).map_err(refuse)?;
+    if start == Start::Fresh {
+        clear(dir)?;
+    }
+    Ok(start)
+}
+
+/// What a finished run reports.
+#[derive(Clone, Debug)]
+pub struct Report {
+    /// Samples of this run (the shard's, for a shard).
+    pub samples: u64,
+    /// Samples run now (the others came from the journal).
+    pub ran: u64,
+    /// Samples that failed, over all of them.
+    pub failed: u64,
+    /// The first failed sample and its reason.
+    pub first_failure: Option<(u64, String)>,
+    /// Where the tables are.
+    pub out_dir: PathBuf,
+    /// Wall time of the samples run now, s.
+    pub wall_time_s: f64,
+    /// Wall time spent writing the journal and the final tables, s.
+    pub write_time_s: f64,
+}
+
+/// The journal's writer: buffers outcomes, writes their time series, and journals a
+/// part whenever `interval` has passed.
+struct Writer<'a> {
+    plan: &'a Plan,
+    dir: &'a Path,
+    journal: PathBuf,
+    next_part: usize,
+    buffer: Vec<Outcome>,
+    last: Instant,
+    interval: Duration,
+    busy_s: f64,
+}
+
+impl Writer<'_> {
+    fn take(&mut self, mut outcome: Outcome) -> Result<(), StudyError> {
+        let start = Instant::now();
+        if let Some(ts) = outcome.timeseries.take() {
+            let dir = self.dir.join("timeseries");
+            std::fs::create_dir_all(&dir).map_err(io(&dir))?;
+            tables::write_timeseries(&ts, &dir.join(format!("sample-{}.parquet", outcome.sample)))?;
+        }
+        self.buffer.push(outcome);
+        self.busy_s += start.elapsed().as_secs_f64();
+        if self.last.elapsed() >= self.interval {
+            self.flush()?;
+        }
+        Ok(())
+    }
+
+    fn flush(&mut self) -> Result<(), StudyError> {
+        self.last = Instant::now();
+        if self.buffer.is_empty() {
+            return Ok(());
+        }
+        let start = Instant::now();
+        let path = self.journal.join(format!("part-{:06}.parquet", self.next_part));
+        let mut df = tables::runs_frame(self.plan, &self.buffer).map_err(table(&path))?;
+        tables::write_parquet(&mut df, &path)?;
+        self.next_part += 1;
+        self.buffer.clear();
+        self.busy_s += start.elapsed().as_secs_f64();
+        Ok(())
+    }
+}
+
+/// Runs what `start` leaves to run and writes the final tables into `dir` (checked by
+/// [`prepare`]). Calls `progress` after each sample.
+pub fn execute(
+    plan: &Plan,
+    dir: &Path,
+    config: &RunConfig,
+    start: Start,
+    progress: &(dyn Fn() + Sync),
+) -> Result<Report, StudyError> {
+    let identity = Identity::of(plan, config.shard);
+    let journal = dir.join(JOURNAL);
+    let done = match &start {
+        Start::Complete => None,
+        Start::Fresh => Some(BTreeSet::new()),
+        Start::Resume(done) => Some(done.clone()),
+    };
+    let all: Vec<u64> = (0..plan.samples()).filter(|&i| config.shard.is_none_or(|s| s.holds(i))).collect();
+    let mut ran = 0;
+    let mut wall_time_s = 0.0;
+    let mut write_time_s = 0.0;
+    if let Some(done) = done {
+        std::fs::create_dir_all(&journal).map_err(io(&journal))?;
+        let id_path = journal.join(IDENTITY);
+        let text = serde_json::to_string_pretty(&identity).expect("the identity serialises");
+        tables::write_atomically(&id_path, |out| {
+            use std::io::Write;
+            writeln!(out, "{text}").map_err(io(&id_path))
+        })?;
+        // Leftovers of a write that a crash cut short.
+        for dir in [journal.clone(), dir.join("timeseries")] {
+            if let Ok(entries) = std::fs::read_dir(&dir) {
+                for e in entries.flatten() {
+                    if e.path().extension().is_some_and(|x| x == "tmp") {
+                        let _ = std::fs::remove_file(e.path());
+                    }
+                }
+            }
+        }
+        let todo: Vec<u64> = all.iter().copied().filter(|i| !done.contains(i)).collect();
+        let started = Instant::now();
+        let stop = AtomicBool::new(false);
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(config.threads)
+            .build()
+            .map_err(|e| StudyError::invalid("--threads", e.to_string()))?;
+        let (sender, receiver) = mpsc::channel::<Outcome>();
+        let mut writer = Writer {
+            plan,
+            dir,
+            journal: journal.clone(),
+            next_part: parts(&journal)?.iter().filter_map(|p| part_number(p)).max().map_or(0, |n| n + 1),
+            buffer: Vec::new(),
+            last: Instant::now(),
+            interval: config.journal_interval,
+            busy_s: 0.0,
+        };
+        let written = std::thread::scope(|scope| {
+            let handle = scope.spawn(move || -> Result<f64, StudyError> {
+                for outcome in receiver {
+                    writer.take(outcome)?;
+                }
+                writer.flush()?;
+                Ok(writer.busy_s)
+            });
+            pool.install(|| {
+                todo.par_iter().for_each_with(sender, |sender, &i| {
+                    if stop.load(Ordering::Relaxed) {
+                        return;
+                    }
+                    let outcome = run_sample(plan, i);
+                    if config.fail_fast && !outcome.ok() {
+                        stop.store(true, Ordering::Relaxed);
+                    }
+                    progress();
+                    // The writer only stops early on an I/O error, reported below.
+                    let _ = sender.send(outcome);
+                });
+            });
+            handle.join().expect("the writer thread does not panic")
+        })?;
+        ran = todo.len() as u64;
+        wall_time_s = started.elapsed().as_secs_f64() - written;
+        write_time_s += written;
+    }
+
+    let finishing = Instant::now();
+    let runs = match journaled_runs(&journal)? {
+        Some(runs) => runs,
+        None => tables::read_parquet(&dir.join("runs.parquet"))?,
+    };
+    let statuses: Vec<(u64, bool, Option<String>)> = {
+        let sample = runs.column("sample").map_err(table(dir))?.u64().map_err(table(dir))?.clone();
+        let status = runs.column("status").map_err(table(dir))?.str().map_err(table(dir))?.clone();
+        let error = runs.column("error").map_err(table(dir))?.str().map_err(table(dir))?.clone();
+        sample
+            .iter()
+            .zip(status.iter())
+            .zip(error.iter())
+            .map(|((s, st), e)| (s.unwrap_or(0), st == Some("ok"), e.map(str::to_string)))
+            .collect()
+    };
+    let failures: Vec<&(u64, bool, Option<String>)> = statuses.iter().filter(|(_, ok, _)| !ok).collect();
+    let first_failure = failures.first().map(|(s, _, e)| (*s, e.clone().unwrap_or_default()));
+    if config.fail_fast {
+        if let Some((sample, reason)) = &first_failure {
+            return Err(StudyError::FailFast { sample: *sample, reason: reason.clone() });
+        }
+    }
+    if (statuses.len() as u64) < all.len() as u64 {
+        return Err(StudyError::Incomplete { done: statuses.len() as u64, total: all.len() as u64 });
+    }
+    finish(plan, runs, dir, &identity)?;
+    write_time_s += finishing.elapsed().as_secs_f64();
+    if !failures.is_empty() && failures.len() == statuses.len() {
+        let (sample, reason) = first_failure.clone().expect("there are failures");
+        return Err(StudyError::AllFailed { count: statuses.len() as u64, sample, reason });
+    }
+    Ok(Report {
+        samples: all.len() as u64,
+        ran,
+        failed: failures.len() as u64,
+        first_failure,
+        out_dir: dir.to_path_buf(),
+        wall_time_s,
+        write_time_s,
+    })
+}
+
+fn part_number(path: &Path) -> Option<usize> {
+    path.file_stem()?.to_str()?.strip_prefix("part-")?.parse().ok()
+}
+
+/// Writes the final tables of a complete set of runs: runs.parquet, summary.parquet
+/// (not for a shard: `merge` makes it), study.json with the identity; then removes the
+/// journal.
+pub fn finish(plan: &Plan, mut runs: DataFrame, dir: &Path, identity: &Identity) -> Result<(), StudyError> {
+    let runs_path = dir.join("runs.parquet");
+    tables::write_parquet(&mut runs, &runs_path)?;
+    if identity.shard.is_none() {
+        let summary_path = dir.join("summary.parquet");
+        let mut summary = tables::summary_frame(plan, &runs).map_err(table(&summary_path))?;
+        tables::write_parquet(&mut summary, &summary_path)?;
+    }
+    let study_path = dir.join("study.json");
+    let mut resolved = crate::resolved(plan, dir);
+    resolved["identity"] = serde_json::to_value(identity).expect("the identity serialises");
+    let text = serde_json::to_string_pretty(&resolved).expect("the study serialises");
+    tables::write_atomically(&study_path, |out| {
+        use std::io::Write;
+        writeln!(out, "{text}").map_err(io(&study_path))
+    })?;
+    let journal = dir.join(JOURNAL);
+    if journal.exists() {
+        std::fs::remove_dir_all(&journal).map_err(io(&journal))?;
+    }
+    Ok(())
+}

@@ -1,0 +1,150 @@
+//! What identifies a study's results: a hash of its resolved form (every default filled
+//! in; the output directory and the description, which change no result, left out),
+//! and for a shard, which shard it is.
+
+use serde::{Deserialize, Serialize};
+use serde_json::Value;
+
+use crate::design::Plan;
+use crate::error::StudyError;
+
+/// One of N deterministic parts of a study's samples: those with index % count == index.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Shard {
+    /// K, from 0.
+    pub index: u64,
+    /// N.
+    pub count: u64,
+}
+
+impl Shard {
+    /// Parses `K/N` (0 <= K < N).
+    pub fn parse(text: &str) -> Result<Shard, StudyError> {
+        let bad = || StudyError::invalid("--shard", format!("must be K/N with 0 <= K < N, got `{text}`"));
+        let (k, n) = text.split_once('/').ok_or_else(bad)?;
+        let (index, count) = (k.trim().parse::<u64>().map_err(|_| bad())?, n.trim().parse::<u64>().map_err(|_| bad())?);
+        if count == 0 || index >= count {
+            return Err(bad());
+        }
+        Ok(Shard { index, count })
+    }
+
+    /// Whether sample `i` belongs to this shard.
+    pub fn holds(&self, i: u64) -> bool {
+        i % self.count == self.index
+    }
+
+    /// The directory name of this shard's results, `shard-K-of-N`.
+    pub fn dir_name(&self) -> String {
+        format!("shard-{}-of-{}", self.index, self.count)
+    }
+}
+
+/// FNV-1a, 64 bits: a hash whose value is fixed by its definition, so results written
+/// by one build are recognised by the next.
+pub fn fnv1a(bytes: &[u8]) -> u64 {
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    for &b in bytes {
+        h ^= b as u64;
+        h = h.wrapping_mul(0x0000_0100_0000_01b3);
+    }
+    h
+}
+
+/// The identity of a run's results.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Identity {
+    /// Hash of `study`, as 16 hex digits.
+    pub hash: String,
+    /// The resolved study without its output directory and description.
+    pub study: Value,
+    /// The shard, if the run is one.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub shard: Option<Shard>,
+}
+
+impl Identity {
+    /// The identity of `plan` (run whole, or as `shard`).
+    pub fn of(plan: &Plan, shard: Option<Shard>) -> Identity {
+        let mut study = plan.study.clone();
+        study.output.dir = None;
+        study.description = String::new();
+        let study = serde_json::to_value(&study).expect("the study serialises");
+        let hash = format!("{:016x}", fnv1a(study.to_string().as_bytes()));
+        Identity { hash, study, shard }
+    }
+
+    /// Whether two identities name the same results.
+    pub fn same_as(&self, other: &Identity) -> bool {
+        self.hash == other.hash && self.study == other.study && self.shard == other.shard
+    }
+
+    /// What differs between `self` (found) and `other` (asked for), one line each, at
+    /// most `limit` lines.
+    pub fn differences(&self, other: &Identity, limit: usize) -> Vec<String> {
+        let mut out = Vec::new();
+        if self.shard != other.shard {
+            let show = |s: &Option<Shard>| s.map_or("the whole study".to_string(), |s| format!("shard {}/{}", s.index, s.count));
+            out.push(format!("shard: {} there, {} asked for", show(&self.shard), show(&other.shard)));
+        }
+        diff(&self.study, &other.study, String::new(), &mut out, limit);
+        out.truncate(limit);
+        out
+    }
+}
+
+fn diff(a: &Value, b: &Value, path: String, out: &mut Vec<String>, limit: usize) {
+    if out.len() >= limit || a == b {
+        return;
+    }
+    let at = |k: &str| if path.is_empty() { k.to_string() } else { format!("{path}.{k}") };
+    match (a, b) {
+        (Value::Object(x), Value::Object(y)) => {
+            for (k, va) in x {
+                diff(va, y.get(k).unwrap_or(&Value::Null), at(k), out, limit);
+            }
+            for (k, vb) in y {
+                if !x.contains_key(k) {
+                    diff(&Value::Null, vb, at(k), out, limit);
+                }
+            }
+        }
+        (Value::Array(x), Value::Array(y)) if x.len() == y.len() => {
+            for (i, (va, vb)) in x.iter().zip(y).enumerate() {
+                diff(va, vb, at(&i.to_string()), out, limit);
+            }
+        }
+        _ => out.push(format!("{}: {a} there, {b} in this study", if path.is_empty() { "study" } else { &path })),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::spec::Study;
+
+    fn identity(text: &str) -> Identity {
+        Identity::of(&Plan::new(Study::from_json(text).unwrap()).unwrap(), None)
+    }
+
+    #[test]
+    fn the_hash_ignores_the_output_directory_and_sees_everything_else() {
+        let a = identity(r#"{"name": "x", "output": {"dir": "a"}}"#);
+        let b = identity(r#"{"name": "x", "output": {"dir": "b"}}"#);
+        let c = identity(r#"{"name": "x", "simulation": {"duration_s": 30}}"#);
+        assert!(a.same_as(&b));
+        assert!(!a.same_as(&c));
+        assert_eq!(a.differences(&c, 5), vec!["simulation.duration_s: 60.0 there, 30.0 in this study"]);
+    }
+
+    #[test]
+    fn shards_parse_and_partition() {
+        let s = Shard::parse("1/3").unwrap();
+        assert_eq!(s, Shard { index: 1, count: 3 });
+        assert!(s.holds(4) && !s.holds(3));
+        for bad in ["3/3", "1", "a/2", "0/0"] {
+            assert!(Shard::parse(bad).is_err(), "{bad}");
+        }
+        assert_eq!(fnv1a(b"a"), 0xaf63dc4c8601ec8c);
+    }
+}
