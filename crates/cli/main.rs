@@ -164,7 +164,8 @@ fn run(args: RunArgs) -> Result<(), Failure> {
     };
     if !args.quiet {
         let threads = if config.threads == 0 { rayon_threads() } else { config.threads };
-        let part = shard.map_or(String::new(), |s| format!(" (shard {}/{}: {total} of them)", s.index, s.count));
+        let part =
+            shard.map_or(String::new(), |s| format!(" (shard {}/{}: {total} of them)", s.index, s.count));
         eprintln!(
             "stickslip {}: study `{}`: {} samples{part} ({} grid point(s) x {} replicate(s)), {} steps each, on {threads} threads -> {}",
             stickslip_dynamics::VERSION,

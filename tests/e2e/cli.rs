@@ -94,36 +94,68 @@ fn refused(json: &str, expect: &[&str]) {
     assert!(!out_dir.exists(), "an invalid study wrote {}", out_dir.display());
 }
 
+/// The catalogue of bad input (issue 5): each case is a study file that `run` refuses
+/// with exit status 2, a message naming the field by its path and what is allowed, and
+/// nothing written.
 #[test]
-fn bad_studies_are_refused_with_the_field_named() {
-    refused(
-        r#"{"name": "x", "model": {"bit": {"frction": 0.4}}}"#,
-        &["model.bit.frction", "did you mean `friction`"],
-    );
-    refused(
-        r#"{"name": "x", "grid": {"bit.frction": [0.4]}}"#,
-        &["grid.bit.frction", "did you mean `bit.friction`"],
-    );
-    refused(
-        r#"{"name": "x", "random": {"samples": 4, "seed": 1, "parameters": {"bit.friction": {"dist": "normal", "mean": 0.5, "std": -0.05}}}}"#,
-        &["random.parameters.bit.friction.std: must be > 0, got -0.05"],
-    );
-    refused(
-        r#"{"name": "x", "random": {"samples": 6, "seed": 1, "method": "sobol", "parameters": {"bit.friction": {"dist": "uniform", "min": 0, "max": 1}}}}"#,
-        &["random.samples", "power of two"],
-    );
-    refused(r#"{"name": "x", "random": {"samples": 6, "parameters": {}}}"#, &["random.seed"]);
-    refused(
-        r#"{"name": "x", "model": {"sections": [{"inner_diameter_m": 0.3}]}}"#,
-        &["model.sections.0.inner_diameter_m", "below outer_diameter_m"],
-    );
-    refused("{\"name\": \"x\",\n \"grid\": {,}}", &["malformed JSON at line 2"]);
-    refused(r#"{"name": "x", "grid": {"bit.law": [1]}}"#, &["grid.bit.law", "not a numeric field"]);
-    refused(
-        r#"{"name": "x", "grid": {"table.speed_rpm": {"from": 100, "to": 50, "step": 10}}}"#,
-        &["grid.table.speed_rpm.step"],
-    );
-    refused(r#"{"model": {}}"#, &["name", "required"]);
+fn the_catalogue_of_bad_input_is_refused_with_the_field_named() {
+    let u = r#""bit.friction": {"dist": "uniform", "min": 0.4, "max": 0.6}"#;
+    let cases: Vec<(String, Vec<&str>)> = vec![
+        ("{\"name\": \"x\",\n \"grid\": {,}}".into(), vec!["malformed JSON at line 2, column"]),
+        (r#"{"name": "x", "model": {"bit": {"frction": 0.4}}}"#.into(), vec!["model.bit.frction", "did you mean `friction`", "allowed:"]),
+        (r#"{"name": "x", "simulation": {"duration_s": "sixty"}}"#.into(), vec!["simulation.duration_s", "invalid type", "expected f64"]),
+        (r#"{"model": {}}"#.into(), vec!["name: required field is missing"]),
+        (r#"{"name": "x", "model": {"sections": [{"inner_diameter_m": 0.3}]}}"#.into(), vec!["model.sections.0.inner_diameter_m: must be below outer_diameter_m (0.1397), got 0.3"]),
+        (r#"{"name": "x", "model": {"sections": [{"length_m": 0}]}}"#.into(), vec!["model.sections.0.length_m: must be > 0, got 0"]),
+        (r#"{"name": "x", "model": {"sections": [{"youngs_modulus_pa": -2e11}]}}"#.into(), vec!["model.sections.0.youngs_modulus_pa: must be > 0"]),
+        (r#"{"name": "x", "model": {"sections": [{"shear_modulus_pa": 0}]}}"#.into(), vec!["model.sections.0.shear_modulus_pa: must be > 0"]),
+        (r#"{"name": "x", "model": {"sections": [{"density_kg_m3": 0}]}}"#.into(), vec!["model.sections.0.density_kg_m3: must be > 0"]),
+        (r#"{"name": "x", "model": {"bit": {"radius_m": 0}}}"#.into(), vec!["model.bit.radius_m: must be > 0, got 0"]),
+        (r#"{"name": "x", "simulation": {"dt_s": 0}}"#.into(), vec!["simulation.dt_s: must be > 0, got 0"]),
+        (r#"{"name": "x", "model": {"bit": {"friction": -0.1}}}"#.into(), vec!["model.bit.friction: must be >= 0, got -0.1"]),
+        (r#"{"name": "x", "model": {"damping": {"torsional_ratio": -0.01}}}"#.into(), vec!["model.damping.torsional_ratio: must be >= 0"]),
+        (r#"{"name": "x", "simulation": {"skip_s": 60}}"#.into(), vec!["simulation.skip_s: must be below duration_s (60), got 60"]),
+        (r#"{"name": "x", "simulation": {"elements": 0}}"#.into(), vec!["simulation.elements: must be at least 1, got 0"]),
+        (r#"{"name": "x", "model": {"wall": {"inclination_deg": 120}}}"#.into(), vec!["model.wall.inclination_deg: must be between 0 and 90"]),
+        (r#"{"name": "x", "model": {"bit": {"law": "coulomb"}}}"#.into(), vec!["model.bit.law", "unknown value `coulomb`", "`threshold`", "`stribeck`"]),
+        (r#"{"name": "x", "grid": {"bit.frction": [0.4]}}"#.into(), vec!["grid.bit.frction: unknown parameter path", "did you mean `bit.friction`"]),
+        (r#"{"name": "x", "grid": {"bit.law": [1]}}"#.into(), vec!["grid.bit.law", "is not a numeric field (it is a string)"]),
+        (r#"{"name": "x", "random": {"samples": 4, "seed": 1, "parameters": {"simulation.elements": {"dist": "uniform", "min": 4, "max": 8}}}}"#.into(), vec!["random.parameters.simulation.elements", "integer field", "put it in `grid`"]),
+        (format!(r#"{{"name": "x", "grid": {{"bit.friction": [0.5]}}, "random": {{"samples": 4, "seed": 1, "parameters": {{{u}}}}}}}"#), vec!["random.parameters.bit.friction", "also a grid axis"]),
+        (r#"{"name": "x", "grid": {"table.speed_rpm": []}}"#.into(), vec!["grid.table.speed_rpm: an empty list: give at least one value"]),
+        (r#"{"name": "x", "grid": {"table.speed_rpm": {"from": 30, "to": 90, "steps": 0}}}"#.into(), vec!["grid.table.speed_rpm.steps: must be between 1 and"]),
+        (r#"{"name": "x", "grid": {"table.speed_rpm": {"from": 100, "to": 50, "step": 10}}}"#.into(), vec!["grid.table.speed_rpm.step: must lead from `from` (100) towards `to` (50)"]),
+        (r#"{"name": "x", "random": {"samples": 4, "seed": 1, "parameters": {"bit.friction": {"dist": "uniform", "min": 0.6, "max": 0.4}}}}"#.into(), vec!["random.parameters.bit.friction.min: must not exceed max (0.4), got 0.6"]),
+        (r#"{"name": "x", "random": {"samples": 4, "seed": 1, "parameters": {"bit.friction": {"dist": "normal", "mean": 0.5, "std": -0.05}}}}"#.into(), vec!["random.parameters.bit.friction.std: must be > 0, got -0.05"]),
+        (format!(r#"{{"name": "x", "random": {{"samples": 6, "seed": 1, "method": "sobol", "parameters": {{{u}}}}}}}"#), vec!["random.samples: Sobol' needs a power of two, got 6; use 4 or 8"]),
+        (format!(r#"{{"name": "x", "random": {{"samples": 6, "parameters": {{{u}}}}}}}"#), vec!["random.seed: required when `random` is present"]),
+        (r#"{"name": "x", "random": {"samples": 4, "seed": 1, "parameters": {"bit.friction": {"dist": "gauss", "mean": 0.5}}}}"#.into(), vec!["random.parameters.bit.friction", "unknown value `gauss`", "`normal`"]),
+        (r#"{"name": "x", "output": {"timeseries": {"samples": [5]}}}"#.into(), vec!["output.timeseries.samples: sample 5 does not exist: the study has samples 0 to 0"]),
+    ];
+    assert!(cases.len() >= 25);
+    for (json, expect) in &cases {
+        refused(json, expect);
+    }
+}
+
+#[test]
+fn a_missing_or_unreadable_study_file_and_an_unwritable_output_are_invalid_input() {
+    let dir = scratch("unreadable");
+    let out = stickslip(&["run", "studies/no-such-study.json", "--out", dir.join("out").to_str().unwrap()]);
+    let (code, _, stderr) = status(&out);
+    assert_eq!(code, 2, "{stderr}");
+    assert!(stderr.contains("studies/no-such-study.json: cannot read the study file"), "{stderr}");
+    assert!(!dir.join("out").exists());
+    // A directory is not a readable study file.
+    let (code, _, stderr) = status(&stickslip(&["run", dir.to_str().unwrap()]));
+    assert_eq!(code, 2, "{stderr}");
+    assert!(stderr.contains("cannot read the study file"), "{stderr}");
+    // An output directory below a file cannot be made.
+    let file = study_file(&dir, "a-file", "not a directory");
+    let (code, _, stderr) =
+        status(&stickslip(&["run", "studies/ci-smoke.json", "--out", file.join("out").to_str().unwrap()]));
+    assert_eq!(code, 2, "{stderr}");
+    assert!(stderr.contains("output.dir: cannot write to"), "{stderr}");
 }
 
 #[test]

@@ -1,3 +1,4 @@
 mod cli;
 mod run;
+mod survive;
 mod util;

@@ -28,7 +28,9 @@ pub enum StudyError {
         source: polars::error::PolarsError,
     },
     /// `--fail-fast` stopped the run at a failed sample.
-    #[error("sample {sample} failed: {reason} (stopped by --fail-fast; the journal keeps what ran, --resume continues)")]
+    #[error(
+        "sample {sample} failed: {reason} (stopped by --fail-fast; the journal keeps what ran, --resume continues)"
+    )]
     FailFast {
         /// The failed sample.
         sample: u64,

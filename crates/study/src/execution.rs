@@ -186,7 +186,9 @@ pub fn prepare(plan: &Plan, dir: &Path, config: &RunConfig) -> Result<Start, Stu
     } else {
         Start::Fresh
     };
-    let refuse = |e: std::io::Error| StudyError::invalid("output.dir", format!("cannot write to {}: {e}", dir.display()));
+    let refuse = |e: std::io::Error| {
+        StudyError::invalid("output.dir", format!("cannot write to {}: {e}", dir.display()))
+    };
     std::fs::create_dir_all(dir).map_err(refuse)?;
     let probe = dir.join(".stickslip-write-probe");
     std::fs::write(&probe, b"").map_err(refuse)?;

@@ -22,7 +22,8 @@ impl Shard {
     pub fn parse(text: &str) -> Result<Shard, StudyError> {
         let bad = || StudyError::invalid("--shard", format!("must be K/N with 0 <= K < N, got `{text}`"));
         let (k, n) = text.split_once('/').ok_or_else(bad)?;
-        let (index, count) = (k.trim().parse::<u64>().map_err(|_| bad())?, n.trim().parse::<u64>().map_err(|_| bad())?);
+        let (index, count) =
+            (k.trim().parse::<u64>().map_err(|_| bad())?, n.trim().parse::<u64>().map_err(|_| bad())?);
         if count == 0 || index >= count {
             return Err(bad());
         }
@@ -84,7 +85,9 @@ impl Identity {
     pub fn differences(&self, other: &Identity, limit: usize) -> Vec<String> {
         let mut out = Vec::new();
         if self.shard != other.shard {
-            let show = |s: &Option<Shard>| s.map_or("the whole study".to_string(), |s| format!("shard {}/{}", s.index, s.count));
+            let show = |s: &Option<Shard>| {
+                s.map_or("the whole study".to_string(), |s| format!("shard {}/{}", s.index, s.count))
+            };
             out.push(format!("shard: {} there, {} asked for", show(&self.shard), show(&other.shard)));
         }
         diff(&self.study, &other.study, String::new(), &mut out, limit);
@@ -114,7 +117,8 @@ fn diff(a: &Value, b: &Value, path: String, out: &mut Vec<String>, limit: usize)
                 diff(va, vb, at(&i.to_string()), out, limit);
             }
         }
-        _ => out.push(format!("{}: {a} there, {b} in this study", if path.is_empty() { "study" } else { &path })),
+        _ => out
+            .push(format!("{}: {a} there, {b} in this study", if path.is_empty() { "study" } else { &path })),
     }
 }
 

@@ -19,7 +19,10 @@ fn invalid(message: String) -> StudyError {
 
 fn identity_of(dir: &Path) -> Result<Identity, StudyError> {
     if dir.join(".journal").exists() {
-        return Err(invalid(format!("{} is an unfinished shard: finish it with `run --shard ... --resume`", dir.display())));
+        return Err(invalid(format!(
+            "{} is an unfinished shard: finish it with `run --shard ... --resume`",
+            dir.display()
+        )));
     }
     let path = dir.join("study.json");
     let text = std::fs::read_to_string(&path)
@@ -88,13 +91,16 @@ pub fn merge(dirs: &[PathBuf], out: Option<&Path>) -> Result<(PathBuf, u64), Stu
         match runs.as_mut() {
             None => runs = Some(part),
             Some(all) => {
-                all.vstack_mut(&part).map_err(|source| StudyError::Table { path: dir.display().to_string(), source })?;
+                all.vstack_mut(&part)
+                    .map_err(|source| StudyError::Table { path: dir.display().to_string(), source })?;
             }
         }
     }
     let table = |source| StudyError::Table { path: "merged runs".into(), source };
-    let runs = runs.expect("at least one shard").sort(["sample"], SortMultipleOptions::default()).map_err(table)?;
-    let samples: Vec<u64> = runs.column("sample").map_err(table)?.u64().map_err(table)?.iter().flatten().collect();
+    let runs =
+        runs.expect("at least one shard").sort(["sample"], SortMultipleOptions::default()).map_err(table)?;
+    let samples: Vec<u64> =
+        runs.column("sample").map_err(table)?.u64().map_err(table)?.iter().flatten().collect();
     if samples != (0..plan.samples()).collect::<Vec<_>>() {
         return Err(invalid(format!(
             "the shards hold {} rows where the study has {} samples",

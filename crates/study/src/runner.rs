@@ -47,18 +47,20 @@ pub fn run_sample(plan: &Plan, index: u64) -> Outcome {
     let (result, timeseries) = match plan.model_for(&values) {
         Err(reason) => (Err(format!("invalid parameters: {reason}")), None),
         // A bug that panics fails this sample, not the study.
-        Ok((model, simulation)) => match std::panic::catch_unwind(|| simulate(&model, &simulation, options)) {
-            Ok(Ok(run)) => (Ok(run.metrics), run.timeseries),
-            Ok(Err(e)) => (Err(e.to_string()), None),
-            Err(panic) => {
-                let what = panic
-                    .downcast_ref::<&str>()
-                    .map(|s| s.to_string())
-                    .or_else(|| panic.downcast_ref::<String>().cloned())
-                    .unwrap_or_default();
-                (Err(format!("internal error (please report it): the simulation panicked: {what}")), None)
+        Ok((model, simulation)) => {
+            match std::panic::catch_unwind(|| simulate(&model, &simulation, options)) {
+                Ok(Ok(run)) => (Ok(run.metrics), run.timeseries),
+                Ok(Err(e)) => (Err(e.to_string()), None),
+                Err(panic) => {
+                    let what = panic
+                        .downcast_ref::<&str>()
+                        .map(|s| s.to_string())
+                        .or_else(|| panic.downcast_ref::<String>().cloned())
+                        .unwrap_or_default();
+                    (Err(format!("internal error (please report it): the simulation panicked: {what}")), None)
+                }
             }
-        },
+        }
     };
     Outcome {
         sample: index,

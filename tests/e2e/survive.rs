@@ -1,0 +1,315 @@
+//! Studies that survive: kill -9 and --resume, shards and merge, failures as rows.
+
+use std::process::Command;
+use std::time::{Duration, Instant};
+
+use super::util::*;
+
+const LONG: &str = r#"{
+  "name": "long",
+  "simulation": { "duration_s": 20, "skip_s": 8, "elements": 10 },
+  "grid": { "table.speed_rpm": { "from": 30, "to": 150, "steps": 25 }, "wob.amplitude_n": [0, 15000] },
+  "random": { "samples": 16, "seed": 4, "method": "monte_carlo",
+    "parameters": { "bit.friction": { "dist": "uniform", "min": 0.4, "max": 0.6 } } },
+  "output": { "timeseries": { "samples": [0, 799], "every": 50 } }
+}"#;
+
+fn without_wall_time(dir: &std::path::Path, table: &str) -> polars::prelude::DataFrame {
+    let df = read(&dir.join(table));
+    if table == "runs.parquet" { df.drop("wall_time_s").unwrap() } else { df }
+}
+
+#[test]
+fn a_run_killed_part_way_resumes_to_the_tables_of_an_uninterrupted_run() {
+    let dir = scratch("kill");
+    let study = study_file(&dir, "long.json", LONG);
+    let killed = dir.join("killed");
+    let mut child = Command::new(env!("CARGO_BIN_EXE_stickslip"))
+        .args([
+            "run",
+            study.to_str().unwrap(),
+            "--out",
+            killed.to_str().unwrap(),
+            "--threads",
+            "2",
+            "--quiet",
+        ])
+        .env("STICKSLIP_JOURNAL_INTERVAL_S", "0.05")
+        .spawn()
+        .unwrap();
+    // Kill -9 as soon as the journal holds a part.
+    let started = Instant::now();
+    let journal = killed.join(".journal");
+    loop {
+        let has_part = std::fs::read_dir(&journal)
+            .map(|mut d| d.any(|e| e.unwrap().path().extension().is_some_and(|x| x == "parquet")))
+            .unwrap_or(false);
+        if has_part {
+            break;
+        }
+        assert!(child.try_wait().unwrap().is_none(), "the run ended before its journal was seen");
+        assert!(started.elapsed() < Duration::from_secs(60));
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    child.kill().unwrap();
+    child.wait().unwrap();
+    assert!(!killed.join("runs.parquet").exists(), "the run finished before it was killed");
+
+    // Without --resume the interrupted run is not overwritten.
+    let out = stickslip(&["run", study.to_str().unwrap(), "--out", killed.to_str().unwrap(), "--quiet"]);
+    let (code, _, stderr) = status(&out);
+    assert_eq!(code, 2, "{stderr}");
+    assert!(stderr.contains("holds an interrupted run of this study: --resume"), "{stderr}");
+
+    let out = Command::new(env!("CARGO_BIN_EXE_stickslip"))
+        .args([
+            "run",
+            study.to_str().unwrap(),
+            "--out",
+            killed.to_str().unwrap(),
+            "--resume",
+            "--threads",
+            "2",
+        ])
+        .env("CI", "true")
+        .output()
+        .unwrap();
+    assert_ok(&out);
+    let stderr = String::from_utf8_lossy(&out.stderr).into_owned();
+    let done: u64 = stderr
+        .split("resuming: ")
+        .nth(1)
+        .and_then(|rest| rest.split(' ').next())
+        .and_then(|n| n.parse().ok())
+        .unwrap_or_else(|| panic!("no resume line in: {stderr}"));
+    assert!(done > 0 && done < 800, "{done} samples were journaled before the kill");
+    assert!(!journal.exists(), "the journal is removed once the tables are written");
+
+    let whole = dir.join("whole");
+    assert_ok(&stickslip(&["run", study.to_str().unwrap(), "--out", whole.to_str().unwrap(), "--quiet"]));
+    for table in ["runs.parquet", "summary.parquet"] {
+        assert!(
+            without_wall_time(&killed, table).equals_missing(&without_wall_time(&whole, table)),
+            "{table} differs"
+        );
+    }
+    for sample in [0, 799] {
+        let name = format!("timeseries/sample-{sample}.parquet");
+        assert!(read(&killed.join(&name)).equals_missing(&read(&whole.join(&name))), "{name} differs");
+    }
+}
+
+#[test]
+fn a_changed_study_or_another_studys_directory_is_refused_with_what_differs() {
+    let dir = scratch("identity");
+    let out = dir.join("out");
+    assert_ok(&stickslip(&["run", "studies/ci-smoke.json", "--out", out.to_str().unwrap(), "--quiet"]));
+    let changed = study_file(
+        &dir,
+        "changed.json",
+        &std::fs::read_to_string(root().join("studies/ci-smoke.json"))
+            .unwrap()
+            .replace("\"duration_s\": 20", "\"duration_s\": 16"),
+    );
+    let refused = stickslip(&["run", changed.to_str().unwrap(), "--out", out.to_str().unwrap(), "--resume"]);
+    let (code, _, stderr) = status(&refused);
+    assert_eq!(code, 2, "{stderr}");
+    assert!(stderr.contains("simulation.duration_s: 20.0 there, 16.0 in this study"), "{stderr}");
+    assert!(stderr.contains("--force"), "{stderr}");
+    // --force starts over; --resume of the finished study has nothing to do.
+    assert_ok(&stickslip(&[
+        "run",
+        changed.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--force",
+        "--quiet",
+    ]));
+    assert!(
+        !out.join("timeseries/sample-17.parquet").exists()
+            || read(&out.join("timeseries/sample-17.parquet")).height() == 1601
+    );
+    let again = stickslip(&["run", changed.to_str().unwrap(), "--out", out.to_str().unwrap(), "--resume"]);
+    assert_ok(&again);
+    assert!(status(&again).2.contains("done: 0 samples"), "{}", status(&again).2);
+}
+
+#[test]
+fn three_shards_merge_to_the_tables_of_a_one_shot_run() {
+    let dir = scratch("shards");
+    let sharded = dir.join("sharded");
+    for k in 0..3 {
+        let shard = format!("{k}/3");
+        assert_ok(&stickslip(&[
+            "run",
+            "studies/ci-smoke.json",
+            "--out",
+            sharded.to_str().unwrap(),
+            "--shard",
+            &shard,
+            "--quiet",
+        ]));
+        let part = read(&sharded.join(format!("shard-{k}-of-3/runs.parquet")));
+        assert_eq!(part.height(), 6);
+        assert!(floats(&part, "sample").iter().all(|s| *s as u64 % 3 == k));
+    }
+    let shard_dirs: Vec<String> =
+        (0..3).map(|k| sharded.join(format!("shard-{k}-of-3")).display().to_string()).collect();
+    let args = |dirs: &[&String]| {
+        let mut a = vec!["merge"];
+        a.extend(dirs.iter().map(|d| d.as_str()));
+        stickslip(&a)
+    };
+    // Missing, duplicated and foreign shards are refused, naming them.
+    let (code, _, stderr) = status(&args(&[&shard_dirs[0], &shard_dirs[2]]));
+    assert_eq!(code, 2);
+    assert!(stderr.contains("missing shard(s) 1 of 3"), "{stderr}");
+    let (code, _, stderr) = status(&args(&[&shard_dirs[0], &shard_dirs[1], &shard_dirs[1]]));
+    assert_eq!(code, 2);
+    assert!(stderr.contains("shard 1/3 is given twice"), "{stderr}");
+    let other = dir.join("other");
+    let changed = study_file(
+        &dir,
+        "other.json",
+        &std::fs::read_to_string(root().join("studies/ci-smoke.json"))
+            .unwrap()
+            .replace("\"seed\": 11", "\"seed\": 12"),
+    );
+    assert_ok(&stickslip(&[
+        "run",
+        changed.to_str().unwrap(),
+        "--out",
+        other.to_str().unwrap(),
+        "--shard",
+        "2/3",
+        "--quiet",
+    ]));
+    let foreign = other.join("shard-2-of-3").display().to_string();
+    let (code, _, stderr) = status(&args(&[&shard_dirs[0], &shard_dirs[1], &foreign]));
+    assert_eq!(code, 2);
+    assert!(stderr.contains("parts of different studies") && stderr.contains("random.seed"), "{stderr}");
+
+    assert_ok(&args(&[&shard_dirs[0], &shard_dirs[1], &shard_dirs[2]]));
+    let whole = dir.join("whole");
+    assert_ok(&stickslip(&["run", "studies/ci-smoke.json", "--out", whole.to_str().unwrap(), "--quiet"]));
+    for table in
+        ["runs.parquet", "summary.parquet", "timeseries/sample-0.parquet", "timeseries/sample-17.parquet"]
+    {
+        assert!(
+            without_wall_time(&sharded, table).equals_missing(&without_wall_time(&whole, table)),
+            "{table} differs"
+        );
+    }
+}
+
+const FAILING: &str = r#"{
+  "name": "failing",
+  "simulation": { "duration_s": 3, "skip_s": 1, "elements": 4 },
+  "grid": { "table.speed_rpm": [60, 1e306], "wob.amplitude_n": [0, 1e300] },
+  "random": { "samples": 8, "seed": 3, "method": "latin_hypercube",
+    "parameters": { "bit.friction": { "dist": "normal", "mean": 0.1, "std": 0.2 } } }
+}"#;
+
+#[test]
+fn each_kind_of_failure_is_a_row_and_the_study_finishes() {
+    let dir = scratch("failures");
+    let study = study_file(&dir, "failing.json", FAILING);
+    let out_dir = dir.join("out");
+    let out = stickslip(&["run", study.to_str().unwrap(), "--out", out_dir.to_str().unwrap()]);
+    let (code, _, stderr) = status(&out);
+    assert_eq!(code, 0, "{stderr}");
+    assert!(stderr.contains("samples failed (first: sample"), "{stderr}");
+    let runs = read(&out_dir.join("runs.parquet"));
+    let errors = strings(&runs, "error");
+    let friction = floats(&runs, "bit.friction");
+    let (speed, amplitude) = (floats(&runs, "table.speed_rpm"), floats(&runs, "wob.amplitude_n"));
+    let mut kinds = [0; 3];
+    for i in 0..32 {
+        let e = errors[i].clone().unwrap_or_default();
+        if friction[i] < 0.0 {
+            assert!(e.starts_with("invalid input: bit.friction: must be >= 0"), "{e}");
+            kinds[0] += 1;
+        } else if amplitude[i] > 1e200 && speed[i] > 1e300 {
+            // Both at once: whichever field gives out first.
+            assert!(e.contains("did not converge") || e.contains("non-finite"), "{i}: {e}");
+        } else if amplitude[i] > 1e200 {
+            assert!(e.contains("axial bit equation did not converge"), "{i}: {e}");
+            kinds[1] += 1;
+        } else if speed[i] > 1e300 {
+            assert!(e.contains("torsional state became non-finite"), "{i}: {e}");
+            kinds[2] += 1;
+        } else {
+            assert!(errors[i].is_none(), "{i}: {e}");
+        }
+    }
+    assert!(kinds.iter().all(|&k| k > 0), "{kinds:?}");
+    // The summary counts the failures per grid point.
+    let summary = read(&out_dir.join("summary.parquet"));
+    let failed = floats(&summary, "failed");
+    let bad_draws = friction[..8].iter().filter(|f| **f < 0.0).count() as f64;
+    assert_eq!(failed, vec![bad_draws, 8.0, 8.0, 8.0]);
+
+    // --fail-fast stops at the first failure with exit status 1.
+    let out = stickslip(&[
+        "run",
+        study.to_str().unwrap(),
+        "--out",
+        dir.join("fast").to_str().unwrap(),
+        "--fail-fast",
+        "--threads",
+        "1",
+    ]);
+    let (code, _, stderr) = status(&out);
+    assert_eq!(code, 1, "{stderr}");
+    assert!(stderr.contains("stopped by --fail-fast"), "{stderr}");
+}
+
+#[test]
+fn a_study_whose_samples_all_fail_exits_1_with_the_first_reason() {
+    let dir = scratch("all-fail");
+    let study = study_file(
+        &dir,
+        "all.json",
+        r#"{ "name": "all", "simulation": { "duration_s": 3, "skip_s": 1, "elements": 4 },
+             "grid": { "wob.amplitude_n": [1e300, 1e301] } }"#,
+    );
+    let out = stickslip(&["run", study.to_str().unwrap(), "--out", dir.join("out").to_str().unwrap()]);
+    let (code, _, stderr) = status(&out);
+    assert_eq!(code, 1, "{stderr}");
+    assert!(
+        stderr
+            .contains("all 2 samples failed; the first (sample 0): the axial bit equation did not converge"),
+        "{stderr}"
+    );
+}
+
+/// The Slurm scripts, run as Slurm would run them (one task per shard, then the merge),
+/// give the tables of a one-shot run.
+#[test]
+fn the_slurm_scripts_run_shards_and_merge() {
+    let dir = scratch("slurm");
+    let out = dir.join("out");
+    let env = |cmd: &mut Command| {
+        cmd.current_dir(root())
+            .env("STICKSLIP", env!("CARGO_BIN_EXE_stickslip"))
+            .env("STUDY", "studies/ci-smoke.json")
+            .env("SHARDS", "2")
+            .env("OUT", &out)
+            .env("SLURM_CPUS_PER_TASK", "1");
+    };
+    for task in ["0", "1"] {
+        let mut cmd = Command::new("bash");
+        cmd.arg("scripts/slurm/shard.sbatch").env("SLURM_ARRAY_TASK_ID", task);
+        env(&mut cmd);
+        assert_ok(&cmd.output().unwrap());
+    }
+    let mut cmd = Command::new("bash");
+    cmd.arg("scripts/slurm/merge.sbatch");
+    env(&mut cmd);
+    assert_ok(&cmd.output().unwrap());
+    let whole = dir.join("whole");
+    assert_ok(&stickslip(&["run", "studies/ci-smoke.json", "--out", whole.to_str().unwrap(), "--quiet"]));
+    assert!(
+        without_wall_time(&out, "runs.parquet").equals_missing(&without_wall_time(&whole, "runs.parquet"))
+    );
+}
