@@ -43,7 +43,7 @@ pub mod simulate;
 pub mod solver;
 pub mod validate;
 
-pub use metrics::{METRIC_NAMES, Metrics, Regime, TimeSeries};
+pub use metrics::{Metrics, Regime, TimeSeries};
 pub use model::{
     Axial, Bit, BitLaw, Damping, Integrator, Model, Section, Simulation, Table, TorqueArm, Wall, Wob,
 };

@@ -66,24 +66,6 @@ pub struct Metrics {
     pub first_slip_s: Option<f64>,
 }
 
-/// Names of the metric columns, in table order.
-pub const METRIC_NAMES: [&str; 14] = [
-    "regime",
-    "stick_slip_period_s",
-    "stick_slip_cycles",
-    "stick_fraction",
-    "peak_bit_torque_nm",
-    "peak_surface_torque_nm",
-    "severity",
-    "max_bit_speed_rpm",
-    "min_bit_speed_rpm",
-    "mean_bit_speed_rpm",
-    "peak_wob_n",
-    "min_wob_n",
-    "bounce_fraction",
-    "first_slip_s",
-];
-
 /// A decimated time series, one entry per kept step (MODEL.md section 6).
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct TimeSeries {
