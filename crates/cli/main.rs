@@ -50,6 +50,17 @@ enum Command {
         /// Stop at the first failed sample (exit status 1).
         #[arg(long)]
         fail_fast: bool,
+        /// Do not draw the figures at the end.
+        #[arg(long)]
+        no_plot: bool,
+    },
+    /// Draw the figures of a finished study into DIR/figures/ (PNG and SVG).
+    Plot {
+        /// The study's output directory.
+        dir: PathBuf,
+        /// The summary column that colours the map (e.g. severity_p95; `severity` means severity_mean).
+        #[arg(long)]
+        metric: Option<String>,
     },
     /// Combine the shard directories of a study into its tables.
     Merge {
@@ -133,6 +144,7 @@ struct RunArgs<'a> {
     force: bool,
     shard: Option<&'a str>,
     fail_fast: bool,
+    no_plot: bool,
 }
 
 /// How often the journal is written, s: `STICKSLIP_JOURNAL_INTERVAL_S`, default 2.
@@ -209,6 +221,23 @@ fn run(args: RunArgs) -> Result<(), Failure> {
             report.samples,
             report.out_dir.join("runs.parquet").display()
         );
+    }
+    // A shard's figures come from the merged study.
+    if !args.no_plot && shard.is_none() {
+        plot(&report.out_dir, None, args.quiet)?;
+    }
+    Ok(())
+}
+
+fn plot(dir: &Path, metric: Option<&str>, quiet: bool) -> Result<(), Failure> {
+    let options = stickslip_plot::PlotOptions { metric: metric.map(str::to_string) };
+    let files = stickslip_plot::plot_study(dir, &options).map_err(|e| match e {
+        stickslip_plot::PlotError::NoSuchMetric { .. } => Failure::Invalid(e.to_string()),
+        stickslip_plot::PlotError::Study(e) => Failure::from(e),
+        e => Failure::Other(e.into()),
+    })?;
+    if !quiet {
+        eprintln!("drew {} figures into {}", files.len(), dir.join("figures").display());
     }
     Ok(())
 }
@@ -297,16 +326,20 @@ fn inspect(dir: &Path) -> Result<(), Failure> {
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match &cli.command {
-        Command::Run { study, out, threads, quiet, resume, force, shard, fail_fast } => run(RunArgs {
-            study,
-            out: out.as_deref(),
-            threads: *threads,
-            quiet: *quiet,
-            resume: *resume,
-            force: *force,
-            shard: shard.as_deref(),
-            fail_fast: *fail_fast,
-        }),
+        Command::Run { study, out, threads, quiet, resume, force, shard, fail_fast, no_plot } => {
+            run(RunArgs {
+                study,
+                out: out.as_deref(),
+                threads: *threads,
+                quiet: *quiet,
+                resume: *resume,
+                force: *force,
+                shard: shard.as_deref(),
+                fail_fast: *fail_fast,
+                no_plot: *no_plot,
+            })
+        }
+        Command::Plot { dir, metric } => plot(dir, metric.as_deref(), false),
         Command::Merge { dirs, out } => merge(dirs, out.as_deref()),
         Command::Validate { study } => validate(study),
         Command::Simulate { study, sample, out } => simulate(study, *sample, out.as_deref()),

@@ -174,7 +174,14 @@ impl Plan {
             let at = format!("grid.{path}");
             let param = base.resolve(path, "grid")?;
             let values = axis_values(axis, &at)?;
-            if param.integer {
+            if param.boolean {
+                if let Some(bad) = values.iter().find(|v| **v != 0.0 && **v != 1.0) {
+                    return Err(StudyError::invalid(
+                        at,
+                        format!("`{path}` is a boolean: give 0 (false) or 1 (true), got {bad}"),
+                    ));
+                }
+            } else if param.integer {
                 if let Some(bad) = values.iter().find(|v| v.fract() != 0.0 || **v < 0.0) {
                     return Err(StudyError::invalid(at, format!("`{path}` is an integer field; got {bad}")));
                 }

@@ -4,6 +4,8 @@
 //! The base model and simulation are held as JSON trees; a parameter is a path to a
 //! leaf. Whether a leaf is numeric, and whether it is an integer, is asked of the types
 //! themselves by trial deserialisation, so the checks cannot drift from the structs.
+//! A boolean field (`axial.enabled`) is a parameter too, with the values 0 and 1, so
+//! that a grid can switch a feature on and off; it cannot be drawn at random.
 
 use serde_json::Value;
 use stickslip_dynamics::{Model, Simulation};
@@ -31,8 +33,11 @@ pub struct Param {
     pub path: String,
     root: Root,
     keys: Vec<Key>,
-    /// Whether the field is an integer (`simulation.elements`, `wob.lobes`).
+    /// Whether the field is an integer (`simulation.elements`, `wob.lobes`) or a
+    /// boolean (0 or 1).
     pub integer: bool,
+    /// Whether the field is a boolean (`axial.enabled`), given as 0 or 1.
+    pub boolean: bool,
 }
 
 /// The base model and simulation as JSON trees, into which samples set their values.
@@ -160,6 +165,9 @@ impl Base {
                 _ => return Err(unknown()),
             };
         }
+        if node.is_boolean() {
+            return Ok(Param { path: path.to_string(), root, keys, integer: true, boolean: true });
+        }
         if !self.accepts(root, &keys, Value::from(1u64)) {
             return Err(StudyError::invalid(
                 at,
@@ -167,7 +175,7 @@ impl Base {
             ));
         }
         let integer = !self.accepts(root, &keys, Value::from(0.5));
-        Ok(Param { path: path.to_string(), root, keys, integer })
+        Ok(Param { path: path.to_string(), root, keys, integer, boolean: false })
     }
 
     /// The model and simulation with `values` set at their parameters. Fails with a
@@ -179,7 +187,12 @@ impl Base {
     ) -> Result<(Model, Simulation), String> {
         let (mut model, mut simulation) = (self.model.clone(), self.simulation.clone());
         for (param, x) in values {
-            let json = if param.integer {
+            let json = if param.boolean {
+                if x != 0.0 && x != 1.0 {
+                    return Err(format!("{}: a boolean takes 0 (false) or 1 (true), got {x}", param.path));
+                }
+                Value::Bool(x == 1.0)
+            } else if param.integer {
                 if x.fract() != 0.0 || x < 0.0 || !x.is_finite() {
                     return Err(format!("{}: must be a whole number >= 0, got {x}", param.path));
                 }
@@ -238,7 +251,10 @@ mod tests {
             "{e}"
         );
         assert!(error("bit.law").contains("not a numeric field (it is a string)"));
-        assert!(error("axial.enabled").contains("not a numeric field (it is a boolean)"));
+        let on = base().resolve("axial.enabled", "grid").unwrap();
+        assert!(on.boolean && on.integer);
+        assert!(!base().instantiate([(&on, 0.0)]).unwrap().0.axial.enabled);
+        assert!(base().instantiate([(&on, 0.5)]).unwrap_err().contains("0 (false) or 1 (true)"));
         assert!(error("bit").contains("not a numeric field (it is an object)"));
         assert!(error("sections.3.length_m").contains("not an index below 1"));
         assert!(base().resolve("wob.lobes", "grid").unwrap().integer);

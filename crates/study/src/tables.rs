@@ -255,3 +255,69 @@ pub fn describe(dir: &Path) -> Result<String, StudyError> {
     }
     Ok(out)
 }
+
+/// One column of a table as plain Rust values.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Values {
+    /// A numeric column as f64 (nulls as NaN).
+    Numbers(Vec<f64>),
+    /// A string column.
+    Strings(Vec<Option<String>>),
+    /// A boolean column (nulls as false).
+    Booleans(Vec<bool>),
+}
+
+/// A table read into plain columns, for code that should not depend on polars.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Columns {
+    /// Column names, in table order.
+    pub names: Vec<String>,
+    /// The columns, by name.
+    pub columns: std::collections::HashMap<String, Values>,
+    /// Number of rows.
+    pub rows: usize,
+}
+
+impl Columns {
+    /// A numeric column (booleans as 0 and 1), if there is one by that name.
+    pub fn numbers(&self, name: &str) -> Option<Vec<f64>> {
+        match self.columns.get(name)? {
+            Values::Numbers(v) => Some(v.clone()),
+            Values::Booleans(v) => Some(v.iter().map(|&b| f64::from(u8::from(b))).collect()),
+            Values::Strings(_) => None,
+        }
+    }
+
+    /// A string column, if there is one by that name.
+    pub fn strings(&self, name: &str) -> Option<&[Option<String>]> {
+        match self.columns.get(name)? {
+            Values::Strings(v) => Some(v),
+            _ => None,
+        }
+    }
+}
+
+/// Reads a Parquet table into plain columns: numbers as f64, strings, booleans.
+pub fn read_columns(path: &Path) -> Result<Columns, StudyError> {
+    let df = read_parquet(path)?;
+    let err = |source| StudyError::Table { path: path.display().to_string(), source };
+    let mut out = Columns { rows: df.height(), ..Columns::default() };
+    for column in df.columns() {
+        let name = column.name().to_string();
+        let values = match column.dtype() {
+            DataType::String => {
+                Values::Strings(column.str().map_err(err)?.iter().map(|v| v.map(str::to_string)).collect())
+            }
+            DataType::Boolean => {
+                Values::Booleans(column.bool().map_err(err)?.iter().map(|v| v.unwrap_or(false)).collect())
+            }
+            _ => {
+                let cast = column.cast(&DataType::Float64).map_err(err)?;
+                Values::Numbers(cast.f64().map_err(err)?.iter().map(|v| v.unwrap_or(f64::NAN)).collect())
+            }
+        };
+        out.names.push(name.clone());
+        out.columns.insert(name, values);
+    }
+    Ok(out)
+}

@@ -1,0 +1,178 @@
+//! Rendering one figure as PNG and SVG from the same drawing code, with an embedded
+//! font (DejaVu Sans through ab_glyph) so that PNG text needs no system font.
+
+use std::path::{Path, PathBuf};
+use std::sync::Once;
+
+use plotters::coord::Shift;
+use plotters::prelude::*;
+
+use crate::PlotError;
+
+/// The font family every figure uses.
+pub const FONT: &str = "sans-serif";
+
+static FONTS: Once = Once::new();
+
+/// Registers DejaVu Sans (regular and bold) as the figures' font, once.
+pub fn register_fonts() {
+    FONTS.call_once(|| {
+        // The bytes are DejaVu's own TTF files: registering cannot fail on them.
+        let _ = plotters::style::register_font(FONT, FontStyle::Normal, dejavu::sans::regular());
+        let _ = plotters::style::register_font(FONT, FontStyle::Bold, dejavu::sans::bold());
+    });
+}
+
+/// A figure that draws itself on any plotters backend.
+pub trait Figure {
+    /// Pixel size (width, height).
+    fn size(&self) -> (u32, u32);
+    /// Draws the figure on `root`.
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), String>;
+}
+
+/// Turns a plotters error into our message.
+pub fn err<E: std::fmt::Display>(e: E) -> String {
+    e.to_string()
+}
+
+/// Draws `figure` into `stem.png` and `stem.svg`; returns the two paths.
+pub fn render(figure: &impl Figure, stem: &Path) -> Result<Vec<PathBuf>, PlotError> {
+    register_fonts();
+    let png = stem.with_extension("png");
+    let svg = stem.with_extension("svg");
+    let fail = |path: &Path| {
+        let path = path.display().to_string();
+        move |message: String| PlotError::Draw { path: path.clone(), message }
+    };
+    {
+        let root = BitMapBackend::new(&png, figure.size()).into_drawing_area();
+        root.fill(&WHITE).map_err(err).map_err(fail(&png))?;
+        figure.draw(&root).map_err(fail(&png))?;
+        root.present().map_err(err).map_err(fail(&png))?;
+    }
+    {
+        let root = SVGBackend::new(&svg, figure.size()).into_drawing_area();
+        root.fill(&WHITE).map_err(err).map_err(fail(&svg))?;
+        figure.draw(&root).map_err(fail(&svg))?;
+        root.present().map_err(err).map_err(fail(&svg))?;
+    }
+    Ok(vec![png, svg])
+}
+
+/// An axis title from a parameter path or column name, with its unit from the suffix:
+/// `table.speed_rpm` -> "table speed (rpm)", `wob.amplitude_n` -> "WOB amplitude (N)".
+pub fn label(path: &str) -> String {
+    const UNITS: [(&str, &str); 14] = [
+        ("_rad_s", "rad/s"),
+        ("_kg_m3", "kg/m³"),
+        ("_kg_m2", "kg m²"),
+        ("_rpm", "rpm"),
+        ("_nm", "N m"),
+        ("_pa", "Pa"),
+        ("_kg", "kg"),
+        ("_deg", "deg"),
+        ("_rad", "rad"),
+        ("_m", "m"),
+        ("_n", "N"),
+        ("_s", "s"),
+        ("_ratio", ""),
+        ("_fraction", ""),
+    ];
+    let last = path.rsplit('.').next().unwrap_or(path);
+    let parent = path.rsplit('.').nth(1);
+    let (stem, unit) = UNITS
+        .iter()
+        .find_map(|(suffix, unit)| last.strip_suffix(suffix).map(|s| (s, *unit)))
+        .unwrap_or((last, ""));
+    let stem = if *stem == *"ratio" { last } else { stem };
+    let mut words = String::new();
+    if let Some(p) = parent {
+        if !p.chars().all(|c| c.is_ascii_digit()) && p != "simulation" {
+            words.push_str(p);
+            words.push(' ');
+        }
+    }
+    words.push_str(&stem.replace('_', " "));
+    let words = words.replace("stick slip", "stick-slip");
+    let words = words.split(' ').map(|w| if w == "wob" { "WOB" } else { w }).collect::<Vec<_>>().join(" ");
+    if unit.is_empty() { words } else { format!("{words} ({unit})") }
+}
+
+/// A nice range around `values` (finite ones), padded by 5%, never empty.
+pub fn range(values: impl IntoIterator<Item = f64>) -> (f64, f64) {
+    let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+    for v in values.into_iter().filter(|v| v.is_finite()) {
+        lo = lo.min(v);
+        hi = hi.max(v);
+    }
+    if !lo.is_finite() {
+        return (0.0, 1.0);
+    }
+    // A (nearly) constant signal gets a span of 0.1% of its size, so that it shows as
+    // the flat line it is rather than as noise magnified to fill the panel.
+    let min_span = 1e-3 * lo.abs().max(hi.abs()).max(1e-9);
+    if hi - lo < min_span {
+        let mid = 0.5 * (lo + hi);
+        return (mid - min_span, mid + min_span);
+    }
+    let pad = 0.05 * (hi - lo);
+    (lo - pad, hi + pad)
+}
+
+/// A tick label with as many decimals as a span of `span` needs.
+pub fn tick(value: f64, span: f64) -> String {
+    let decimals = if span > 0.0 { (1.0 - span.log10().floor()).clamp(0.0, 6.0) as usize } else { 2 };
+    let text = format!("{value:.decimals$}");
+    if text.starts_with('-') && text.trim_start_matches(['-', '0', '.']).is_empty() {
+        text[1..].to_string()
+    } else {
+        text
+    }
+}
+
+/// `label(path) = value` with the unit after the value: "WOB amplitude = 7500 N".
+pub fn label_with_value(path: &str, value: f64) -> String {
+    let text = label(path);
+    let value =
+        if value.fract() == 0.0 && value.abs() < 1e15 { format!("{value:.0}") } else { format!("{value}") };
+    match text.rsplit_once(" (") {
+        Some((name, unit)) => format!("{name} = {value} {}", unit.trim_end_matches(')')),
+        None => format!("{text} = {value}"),
+    }
+}
+
+/// Distinct, colour-blind-safe line colours (Okabe-Ito).
+pub const PALETTE: [RGBColor; 7] = [
+    RGBColor(0, 114, 178),
+    RGBColor(213, 94, 0),
+    RGBColor(0, 158, 115),
+    RGBColor(204, 121, 167),
+    RGBColor(230, 159, 0),
+    RGBColor(86, 180, 233),
+    RGBColor(0, 0, 0),
+];
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn labels_carry_their_units() {
+        assert_eq!(label("table.speed_rpm"), "table speed (rpm)");
+        assert_eq!(label("wob.amplitude_n"), "WOB amplitude (N)");
+        assert_eq!(label("bit.friction"), "bit friction");
+        assert_eq!(label("peak_surface_torque_nm"), "peak surface torque (N m)");
+        assert_eq!(label("stick_slip_period_s"), "stick-slip period (s)");
+        assert_eq!(label("wob_n"), "WOB (N)");
+        assert_eq!(label_with_value("wob.amplitude_n", 7500.0), "WOB amplitude = 7500 N");
+        assert_eq!(label_with_value("bit.friction", 0.45), "bit friction = 0.45");
+        assert_eq!(tick(18000.0, 20000.0), "18000");
+        assert_eq!(tick(0.25, 1.0), "0.2");
+        assert_eq!(tick(0.25, 0.5), "0.25");
+        assert_eq!(tick(-0.0001, 1.0), "0.0");
+        assert_eq!(label("sections.0.length_m"), "length (m)");
+        assert_eq!(label("simulation.dt_s"), "dt (s)");
+        assert_eq!(label("damping.torsional_ratio"), "damping torsional ratio");
+    }
+}

@@ -1,0 +1,154 @@
+//! Metrics against table speed: stick-slip period, peak surface torque and severity,
+//! one line per value of the second grid axis, the p05-p95 band shaded when the study
+//! has random samples.
+
+use plotters::coord::Shift;
+use plotters::prelude::*;
+
+use crate::figure::{FONT, Figure, PALETTE, err, label, range, tick};
+
+/// One line: its legend, x values, and p50 (or the single value), p05 and p95 per x.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Line {
+    /// Legend text.
+    pub name: String,
+    /// x values, sorted.
+    pub xs: Vec<f64>,
+    /// Median (or the value of a pure grid), NaN where undefined.
+    pub mid: Vec<f64>,
+    /// 5th percentile.
+    pub low: Vec<f64>,
+    /// 95th percentile.
+    pub high: Vec<f64>,
+}
+
+/// One panel: a metric and its lines.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Panel {
+    /// The metric's column stem (`stick_slip_period_s`).
+    pub metric: String,
+    /// The lines.
+    pub lines: Vec<Line>,
+}
+
+/// Stacked panels sharing the x axis.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Lines {
+    /// Title.
+    pub title: String,
+    /// Parameter path of the x axis.
+    pub x_path: String,
+    /// The panels, top to bottom.
+    pub panels: Vec<Panel>,
+    /// Whether to shade the p05-p95 band.
+    pub bands: bool,
+}
+
+/// Runs of consecutive indices where every value is finite.
+fn finite_runs(values: &[&[f64]]) -> Vec<std::ops::Range<usize>> {
+    let n = values.first().map_or(0, |v| v.len());
+    let ok = |i: usize| values.iter().all(|v| v[i].is_finite());
+    let mut runs = Vec::new();
+    let mut i = 0;
+    while i < n {
+        if ok(i) {
+            let start = i;
+            while i < n && ok(i) {
+                i += 1;
+            }
+            runs.push(start..i);
+        } else {
+            i += 1;
+        }
+    }
+    runs
+}
+
+impl Figure for Lines {
+    fn size(&self) -> (u32, u32) {
+        (1100, 330 * self.panels.len() as u32 + 60)
+    }
+
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), String> {
+        let root = root.titled(&self.title, (FONT, 26)).map_err(err)?;
+        let areas = root.split_evenly((self.panels.len(), 1));
+        let all_x = self.panels.iter().flat_map(|p| p.lines.iter().flat_map(|l| l.xs.iter().copied()));
+        let (x0, x1) = range(all_x);
+        for (panel, area) in self.panels.iter().zip(&areas) {
+            let values = panel.lines.iter().flat_map(|l| {
+                let band =
+                    if self.bands { [l.low.as_slice(), l.high.as_slice()] } else { [&[][..], &[][..]] };
+                l.mid.iter().chain(band[0]).chain(band[1]).copied().collect::<Vec<_>>()
+            });
+            let (y0, y1) = range(values);
+            let mut chart = ChartBuilder::on(area)
+                .margin(12)
+                .margin_right(30)
+                .x_label_area_size(48)
+                .y_label_area_size(90)
+                .build_cartesian_2d(x0..x1, y0..y1)
+                .map_err(err)?;
+            chart
+                .configure_mesh()
+                .x_desc(label(&self.x_path))
+                .y_desc(label(&panel.metric))
+                .x_label_formatter(&|v| tick(*v, x1 - x0))
+                .y_label_formatter(&|v| tick(*v, y1 - y0))
+                .axis_desc_style((FONT, 18))
+                .label_style((FONT, 15))
+                .light_line_style(RGBColor(235, 235, 235))
+                .draw()
+                .map_err(err)?;
+            for (k, line) in panel.lines.iter().enumerate() {
+                let colour = PALETTE[k % PALETTE.len()];
+                if self.bands {
+                    for run in finite_runs(&[&line.low, &line.high]) {
+                        let mut polygon: Vec<(f64, f64)> =
+                            run.clone().map(|i| (line.xs[i], line.low[i])).collect();
+                        polygon.extend(run.rev().map(|i| (line.xs[i], line.high[i])));
+                        chart
+                            .draw_series(std::iter::once(Polygon::new(polygon, colour.mix(0.18).filled())))
+                            .map_err(err)?;
+                    }
+                }
+                let mut labelled = false;
+                for run in finite_runs(&[&line.mid]) {
+                    let points: Vec<(f64, f64)> = run.map(|i| (line.xs[i], line.mid[i])).collect();
+                    let marks = points.clone();
+                    let series =
+                        chart.draw_series(LineSeries::new(points, colour.stroke_width(2))).map_err(err)?;
+                    if !labelled {
+                        series.label(&line.name).legend(move |(x, y)| {
+                            PathElement::new(vec![(x, y), (x + 24, y)], colour.stroke_width(3))
+                        });
+                        labelled = true;
+                    }
+                    chart
+                        .draw_series(marks.into_iter().map(|p| Circle::new(p, 3, colour.filled())))
+                        .map_err(err)?;
+                }
+            }
+            chart
+                .configure_series_labels()
+                .position(SeriesLabelPosition::UpperRight)
+                .background_style(WHITE.mix(0.85))
+                .border_style(BLACK)
+                .label_font((FONT, 15))
+                .draw()
+                .map_err(err)?;
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn lines_break_where_a_value_is_undefined() {
+        let nan = f64::NAN;
+        let v = [1.0, 2.0, nan, 3.0, nan, nan, 4.0, 5.0];
+        assert_eq!(finite_runs(&[&v]), vec![0..2, 3..4, 6..8]);
+    }
+}

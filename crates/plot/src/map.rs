@@ -1,0 +1,215 @@
+//! The stick-slip map: a heat map over table speed (x) and a second grid axis (y), with
+//! a labelled colour bar and the stick-slip boundary (probability 1/2) as a contour.
+
+use plotters::coord::Shift;
+use plotters::prelude::*;
+
+use crate::colormap::colour;
+use crate::contour::segments;
+use crate::figure::{FONT, Figure, err, label, tick};
+
+/// A map's data: values at grid points, row j for ys[j], column i for xs[i].
+#[derive(Clone, Debug, PartialEq)]
+pub struct Map {
+    /// Title.
+    pub title: String,
+    /// Parameter path of the x axis.
+    pub x_path: String,
+    /// Parameter path of the y axis.
+    pub y_path: String,
+    /// Sorted x values.
+    pub xs: Vec<f64>,
+    /// Sorted y values.
+    pub ys: Vec<f64>,
+    /// Name of the coloured metric.
+    pub metric: String,
+    /// The coloured values, `values[j][i]`.
+    pub values: Vec<Vec<f64>>,
+    /// Stick-slip probability at each point, for the boundary.
+    pub probability: Vec<Vec<f64>>,
+}
+
+/// Cell edges around sorted centres: midpoints, and half a spacing beyond the ends.
+pub fn edges(centres: &[f64]) -> Vec<f64> {
+    match centres {
+        [] => vec![0.0, 1.0],
+        [c] => vec![c - 0.5 * c.abs().max(1.0), c + 0.5 * c.abs().max(1.0)],
+        _ => {
+            let n = centres.len();
+            let mut e = Vec::with_capacity(n + 1);
+            e.push(centres[0] - 0.5 * (centres[1] - centres[0]));
+            for w in centres.windows(2) {
+                e.push(0.5 * (w[0] + w[1]));
+            }
+            e.push(centres[n - 1] + 0.5 * (centres[n - 1] - centres[n - 2]));
+            e
+        }
+    }
+}
+
+impl Map {
+    /// The colour scale: [0, 1] for a probability or fraction, else the values' range.
+    pub fn scale(&self) -> (f64, f64) {
+        if self.metric.contains("probability") || self.metric.contains("fraction") {
+            return (0.0, 1.0);
+        }
+        let finite = self.values.iter().flatten().copied().filter(|v| v.is_finite());
+        let (lo, hi) = finite.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| (a.min(v), b.max(v)));
+        if !lo.is_finite() {
+            (0.0, 1.0)
+        } else if hi > lo {
+            (lo, hi)
+        } else {
+            (lo, lo + 1.0)
+        }
+    }
+
+    /// The colour of cell (i, j).
+    pub fn cell_colour(&self, i: usize, j: usize) -> (u8, u8, u8) {
+        let (lo, hi) = self.scale();
+        colour(self.values[j][i], lo, hi)
+    }
+}
+
+impl Figure for Map {
+    fn size(&self) -> (u32, u32) {
+        (1100, 720)
+    }
+
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), String> {
+        let root = root.titled(&self.title, (FONT, 26)).map_err(err)?;
+        let (main, bar) = root.split_horizontally(920);
+        let (xe, ye) = (edges(&self.xs), edges(&self.ys));
+        let mut chart = ChartBuilder::on(&main)
+            .margin(16)
+            .x_label_area_size(56)
+            .y_label_area_size(84)
+            .build_cartesian_2d(xe[0]..xe[xe.len() - 1], ye[0]..ye[ye.len() - 1])
+            .map_err(err)?;
+        chart
+            .configure_mesh()
+            .disable_mesh()
+            .x_desc(label(&self.x_path))
+            .y_desc(label(&self.y_path))
+            .x_label_formatter(&|v| tick(*v, xe[xe.len() - 1] - xe[0]))
+            .y_label_formatter(&|v| tick(*v, ye[ye.len() - 1] - ye[0]))
+            .axis_desc_style((FONT, 20))
+            .label_style((FONT, 16))
+            .draw()
+            .map_err(err)?;
+        let mut cells = Vec::new();
+        for j in 0..self.ys.len() {
+            for i in 0..self.xs.len() {
+                let (r, g, b) = self.cell_colour(i, j);
+                cells.push(Rectangle::new(
+                    [(xe[i], ye[j]), (xe[i + 1], ye[j + 1])],
+                    RGBColor(r, g, b).filled(),
+                ));
+            }
+        }
+        chart.draw_series(cells).map_err(err)?;
+        // A white line edged in black reads on dark and light cells alike.
+        let boundary = segments(&self.xs, &self.ys, &self.probability, 0.5);
+        let edge = ShapeStyle { color: BLACK.to_rgba(), filled: false, stroke_width: 6 };
+        let line = ShapeStyle { color: WHITE.to_rgba(), filled: false, stroke_width: 3 };
+        for &(a, b) in &boundary {
+            chart.draw_series(LineSeries::new(vec![a, b], edge)).map_err(err)?;
+        }
+        let mut first = true;
+        for (a, b) in boundary {
+            let series = chart.draw_series(LineSeries::new(vec![a, b], line)).map_err(err)?;
+            if first {
+                series.label("stick-slip boundary (probability 1/2)").legend(move |(x, y)| {
+                    PathElement::new(
+                        vec![(x, y), (x + 24, y)],
+                        ShapeStyle { color: BLACK.to_rgba(), filled: false, stroke_width: 4 },
+                    )
+                });
+                first = false;
+            }
+        }
+        if !first {
+            chart
+                .configure_series_labels()
+                .position(SeriesLabelPosition::UpperRight)
+                .background_style(WHITE.mix(0.85))
+                .border_style(BLACK)
+                .label_font((FONT, 16))
+                .draw()
+                .map_err(err)?;
+        }
+
+        // The colour bar.
+        let (lo, hi) = self.scale();
+        let mut bar_chart = ChartBuilder::on(&bar)
+            .margin_top(16)
+            .margin_bottom(72)
+            .margin_right(8)
+            .y_label_area_size(110)
+            .build_cartesian_2d(0.0..1.0, lo..hi)
+            .map_err(err)?;
+        bar_chart
+            .configure_mesh()
+            .disable_mesh()
+            .disable_x_axis()
+            .y_desc(label(&self.metric))
+            .y_label_formatter(&|v| tick(*v, hi - lo))
+            .axis_desc_style((FONT, 18))
+            .label_style((FONT, 15))
+            .draw()
+            .map_err(err)?;
+        let steps = 100;
+        bar_chart
+            .draw_series((0..steps).map(|k| {
+                let (a, b) = (
+                    lo + (hi - lo) * k as f64 / steps as f64,
+                    lo + (hi - lo) * (k + 1) as f64 / steps as f64,
+                );
+                let (r, g, bl) = colour(0.5 * (a + b), lo, hi);
+                Rectangle::new([(0.0, a), (1.0, b)], RGBColor(r, g, bl).filled())
+            }))
+            .map_err(err)?;
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn map() -> Map {
+        Map {
+            title: "t".into(),
+            x_path: "table.speed_rpm".into(),
+            y_path: "wob.amplitude_n".into(),
+            xs: vec![30.0, 60.0, 90.0],
+            ys: vec![0.0, 15000.0],
+            metric: "stick_slip_probability".into(),
+            values: vec![vec![1.0, 0.5, 0.0], vec![1.0, 1.0, 0.25]],
+            probability: vec![vec![1.0, 0.5, 0.0], vec![1.0, 1.0, 0.25]],
+        }
+    }
+
+    #[test]
+    fn each_cell_gets_the_colour_of_its_value() {
+        let m = map();
+        assert_eq!(m.scale(), (0.0, 1.0));
+        assert_eq!(m.cell_colour(0, 0), (253, 231, 37)); // probability 1: yellow
+        assert_eq!(m.cell_colour(1, 0), (33, 144, 141)); // 1/2: the middle of viridis
+        assert_eq!(m.cell_colour(2, 0), (68, 1, 84)); // 0: dark purple
+        assert_eq!(m.cell_colour(2, 1), (59, 81, 139)); // 1/4
+        let severity = Map {
+            metric: "severity_mean".into(),
+            values: vec![vec![2.0, 1.0, 0.0], vec![2.0, 1.5, 0.5]],
+            ..m
+        };
+        assert_eq!(severity.scale(), (0.0, 2.0));
+        assert_eq!(severity.cell_colour(1, 0), (33, 144, 141));
+    }
+
+    #[test]
+    fn cells_are_centred_on_the_grid_values() {
+        assert_eq!(edges(&[30.0, 60.0, 90.0]), vec![15.0, 45.0, 75.0, 105.0]);
+        assert_eq!(edges(&[0.0, 7500.0, 15000.0]), vec![-3750.0, 3750.0, 11250.0, 18750.0]);
+    }
+}

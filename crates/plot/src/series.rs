@@ -1,0 +1,93 @@
+//! A time series in the style of the paper's Figs 2-4: bit speed (with the table speed
+//! marked), bit torque, surface torque and weight on bit against time.
+
+use plotters::coord::Shift;
+use plotters::prelude::*;
+
+use crate::figure::{FONT, Figure, PALETTE, err, label, range, tick};
+
+/// The columns of one sample's time series.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Series {
+    /// Title.
+    pub title: String,
+    /// A second line under the title (the sample's parameters).
+    pub subtitle: String,
+    /// Table speed, rpm (marked on the bit speed panel).
+    pub table_speed_rpm: f64,
+    /// Time, s.
+    pub t_s: Vec<f64>,
+    /// (column name, values) of the four panels, top to bottom.
+    pub panels: Vec<(String, Vec<f64>)>,
+}
+
+impl Figure for Series {
+    fn size(&self) -> (u32, u32) {
+        (1100, 1100)
+    }
+
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), String> {
+        let (head, body) = root.split_vertically(64);
+        head.draw_text(&self.title, &(FONT, 22).into_text_style(&head), (16, 6)).map_err(err)?;
+        head.draw_text(&self.subtitle, &(FONT, 15).into_text_style(&head), (16, 38)).map_err(err)?;
+        let areas = body.split_evenly((self.panels.len(), 1));
+        let (t0, t1) = (self.t_s.first().copied().unwrap_or(0.0), self.t_s.last().copied().unwrap_or(1.0));
+        for (k, ((name, values), area)) in self.panels.iter().zip(&areas).enumerate() {
+            let marked = name == "bit_speed_rpm";
+            let extra = if marked { vec![self.table_speed_rpm, 0.0] } else { vec![] };
+            let (y0, y1) = range(values.iter().copied().chain(extra));
+            let mut chart = ChartBuilder::on(area)
+                .margin(12)
+                .margin_right(30)
+                .x_label_area_size(if k + 1 == self.panels.len() { 46 } else { 30 })
+                .y_label_area_size(90)
+                .build_cartesian_2d(t0..t1.max(t0 + 1e-9), y0..y1)
+                .map_err(err)?;
+            let mut mesh = chart.configure_mesh();
+            let span = y1 - y0;
+            let formatter = move |v: &f64| tick(*v, span);
+            let t_formatter = move |v: &f64| tick(*v, t1 - t0);
+            mesh.y_desc(label(name))
+                .y_label_formatter(&formatter)
+                .x_label_formatter(&t_formatter)
+                .axis_desc_style((FONT, 17))
+                .label_style((FONT, 14))
+                .light_line_style(RGBColor(235, 235, 235));
+            if k + 1 == self.panels.len() {
+                mesh.x_desc("time (s)");
+            }
+            mesh.draw().map_err(err)?;
+            let colour = PALETTE[k % PALETTE.len()];
+            chart
+                .draw_series(LineSeries::new(
+                    self.t_s.iter().copied().zip(values.iter().copied()),
+                    colour.stroke_width(1),
+                ))
+                .map_err(err)?
+                .label(label(name))
+                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], colour.stroke_width(2)));
+            if marked {
+                let table = self.table_speed_rpm;
+                chart
+                    .draw_series(DashedLineSeries::new(
+                        vec![(t0, table), (t1, table)],
+                        8,
+                        6,
+                        BLACK.stroke_width(2),
+                    ))
+                    .map_err(err)?
+                    .label(format!("table speed {table:.0} rpm"))
+                    .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], BLACK.stroke_width(2)));
+            }
+            chart
+                .configure_series_labels()
+                .position(SeriesLabelPosition::UpperRight)
+                .background_style(WHITE.mix(0.85))
+                .border_style(BLACK)
+                .label_font((FONT, 14))
+                .draw()
+                .map_err(err)?;
+        }
+        Ok(())
+    }
+}
