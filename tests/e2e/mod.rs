@@ -1,4 +1,5 @@
 mod cli;
+mod plot;
 mod run;
 mod survive;
 mod util;

@@ -63,7 +63,7 @@ pub fn render(figure: &impl Figure, stem: &Path) -> Result<Vec<PathBuf>, PlotErr
 /// An axis title from a parameter path or column name, with its unit from the suffix:
 /// `table.speed_rpm` -> "table speed (rpm)", `wob.amplitude_n` -> "WOB amplitude (N)".
 pub fn label(path: &str) -> String {
-    const UNITS: [(&str, &str); 14] = [
+    const UNITS: [(&str, &str); 12] = [
         ("_rad_s", "rad/s"),
         ("_kg_m3", "kg/m³"),
         ("_kg_m2", "kg m²"),
@@ -76,8 +76,6 @@ pub fn label(path: &str) -> String {
         ("_m", "m"),
         ("_n", "N"),
         ("_s", "s"),
-        ("_ratio", ""),
-        ("_fraction", ""),
     ];
     let last = path.rsplit('.').next().unwrap_or(path);
     let parent = path.rsplit('.').nth(1);
@@ -85,7 +83,6 @@ pub fn label(path: &str) -> String {
         .iter()
         .find_map(|(suffix, unit)| last.strip_suffix(suffix).map(|s| (s, *unit)))
         .unwrap_or((last, ""));
-    let stem = if *stem == *"ratio" { last } else { stem };
     let mut words = String::new();
     if let Some(p) = parent {
         if !p.chars().all(|c| c.is_ascii_digit()) && p != "simulation" {

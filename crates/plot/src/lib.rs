@@ -192,7 +192,10 @@ pub fn plot_study(dir: &Path, options: &PlotOptions) -> Result<Vec<PathBuf>, Plo
             format!("{name}: against {}", figure::label(x_path))
         };
         let lines = Lines { title, x_path: x_path.clone(), panels, bands: random };
-        written.extend(render(&lines, &figures.join("lines"))?);
+        // Lines against a switch (a boolean axis) say nothing the time series do not.
+        if !plan.grid[xi].0.boolean {
+            written.extend(render(&lines, &figures.join("lines"))?);
+        }
     } else {
         let ok: Vec<bool> =
             runs.strings("status").unwrap_or(&[]).iter().map(|s| s.as_deref() == Some("ok")).collect();

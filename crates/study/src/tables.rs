@@ -38,7 +38,9 @@ pub fn runs_frame(plan: &Plan, outcomes: &[Outcome]) -> PolarsResult<DataFrame> 
         column("replicate", outcomes.iter().map(|o| o.replicate).collect::<Vec<u64>>()),
     ];
     for (j, param) in plan.params().iter().enumerate() {
-        if param.integer {
+        if param.boolean {
+            columns.push(column(&param.path, outcomes.iter().map(|o| o.values[j] == 1.0).collect::<Vec<bool>>()));
+        } else if param.integer {
             columns
                 .push(column(&param.path, outcomes.iter().map(|o| o.values[j] as i64).collect::<Vec<i64>>()));
         } else {
