@@ -37,8 +37,10 @@ fn the_smoke_study_draws_every_figure_at_its_size() {
         assert_eq!(png_size(&figures.join(format!("{name}.png"))), size, "{name}.png");
         assert_svg(&figures.join(format!("{name}.svg")), size);
     }
-    let mut names: Vec<String> =
-        std::fs::read_dir(&figures).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).collect();
+    let mut names: Vec<String> = std::fs::read_dir(&figures)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
     names.sort();
     assert_eq!(names.len(), 8, "{names:?}");
 
@@ -63,7 +65,14 @@ fn no_plot_draws_nothing_and_a_pure_monte_carlo_study_gets_histograms() {
                "table.speed_rpm": { "dist": "uniform", "min": 30, "max": 120 } } } }"#,
     );
     let quiet = dir.join("quiet");
-    assert_ok(&stickslip(&["run", study.to_str().unwrap(), "--out", quiet.to_str().unwrap(), "--quiet", "--no-plot"]));
+    assert_ok(&stickslip(&[
+        "run",
+        study.to_str().unwrap(),
+        "--out",
+        quiet.to_str().unwrap(),
+        "--quiet",
+        "--no-plot",
+    ]));
     assert!(!quiet.join("figures").exists());
     assert_ok(&stickslip(&["plot", quiet.to_str().unwrap()]));
     assert_eq!(png_size(&quiet.join("figures/histograms.png")), (1000, 2 * 380 + 60));

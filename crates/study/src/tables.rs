@@ -39,7 +39,10 @@ pub fn runs_frame(plan: &Plan, outcomes: &[Outcome]) -> PolarsResult<DataFrame> 
     ];
     for (j, param) in plan.params().iter().enumerate() {
         if param.boolean {
-            columns.push(column(&param.path, outcomes.iter().map(|o| o.values[j] == 1.0).collect::<Vec<bool>>()));
+            columns.push(column(
+                &param.path,
+                outcomes.iter().map(|o| o.values[j] == 1.0).collect::<Vec<bool>>(),
+            ));
         } else if param.integer {
             columns
                 .push(column(&param.path, outcomes.iter().map(|o| o.values[j] as i64).collect::<Vec<i64>>()));
