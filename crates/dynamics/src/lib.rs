@@ -30,6 +30,21 @@
 //!   exceeds the kinetic torque: the effective threshold is the larger of the two.
 //! - `first_slip_s` is interpolated within the breakaway step (see [`Metrics`]), so that
 //!   it resolves eq (23) below the time step.
+//!
+//! ## Where we refine MODEL.md's step, and why
+//!
+//! The breakaway step (stuck -> slip) is integrated so that the rock torque's impulse
+//! over the step is the exact one for a breakaway at the instant within the step where
+//! the holding torque reaches Ts (linear between the two steps). After the step, the
+//! bit's acceleration is reset to the equation of motion with the kinetic torque, just
+//! as MODEL.md resets it to 0 on a stick. Newmark's trapezoid applied to the step as
+//! printed starts every slip at the middle of its breakaway step. That is an O(dt)
+//! error, and it locks the stick-slip cycle to a whole number of steps: at 75 rpm the
+//! one-element check gave a period 1.0e-4 and a peak torque 1.7e-4 away from the closed
+//! form at dt = 1e-3. With the refinement they are 2e-5 and 1e-8
+//! ([`bit::RockTorque::step`]). Every other step is exactly MODEL.md's. So an
+//! implementation that follows MODEL.md to the letter differs from ours in the slip
+//! phases, by O(dt).
 
 #![warn(missing_docs)]
 
