@@ -5,7 +5,7 @@
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
-use crate::figure::{FONT, Figure, PALETTE, err, label, range, tick};
+use crate::figure::{FONT, Figure, PALETTE, err, label, legend, range, tick};
 
 /// One line: its legend, x values, and p50 (or the single value), p05 and p95 per x.
 #[derive(Clone, Debug, PartialEq)]
@@ -128,14 +128,7 @@ impl Figure for Lines {
                         .map_err(err)?;
                 }
             }
-            chart
-                .configure_series_labels()
-                .position(SeriesLabelPosition::UpperRight)
-                .background_style(WHITE.mix(0.85))
-                .border_style(BLACK)
-                .label_font((FONT, 15))
-                .draw()
-                .map_err(err)?;
+            legend(&mut chart, 15)?;
         }
         Ok(())
     }

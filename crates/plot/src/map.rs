@@ -6,7 +6,7 @@ use plotters::prelude::*;
 
 use crate::colormap::colour;
 use crate::contour::segments;
-use crate::figure::{FONT, Figure, err, label, tick};
+use crate::figure::{FONT, Figure, err, label, legend, tick};
 
 /// A map's data: values at grid points, row j for ys[j], column i for xs[i].
 #[derive(Clone, Debug, PartialEq)]
@@ -45,6 +45,14 @@ pub fn edges(centres: &[f64]) -> Vec<f64> {
             e
         }
     }
+}
+
+/// `v` if it lies within the span of the grid values (the outer half-cells get no
+/// tick labels, which would show values the study never ran, such as negative WOB).
+fn within(v: f64, centres: &[f64]) -> Option<f64> {
+    let (lo, hi) = (centres.first()?, centres.last()?);
+    let slack = 1e-9 * (hi - lo).abs().max(1.0);
+    (v >= lo - slack && v <= hi + slack).then_some(v)
 }
 
 impl Map {
@@ -91,8 +99,12 @@ impl Figure for Map {
             .disable_mesh()
             .x_desc(label(&self.x_path))
             .y_desc(label(&self.y_path))
-            .x_label_formatter(&|v| tick(*v, xe[xe.len() - 1] - xe[0]))
-            .y_label_formatter(&|v| tick(*v, ye[ye.len() - 1] - ye[0]))
+            .x_label_formatter(&|v| {
+                within(*v, &self.xs).map_or(String::new(), |v| tick(v, xe[xe.len() - 1] - xe[0]))
+            })
+            .y_label_formatter(&|v| {
+                within(*v, &self.ys).map_or(String::new(), |v| tick(v, ye[ye.len() - 1] - ye[0]))
+            })
             .axis_desc_style((FONT, 20))
             .label_style((FONT, 16))
             .draw()
@@ -129,14 +141,7 @@ impl Figure for Map {
             }
         }
         if !first {
-            chart
-                .configure_series_labels()
-                .position(SeriesLabelPosition::UpperRight)
-                .background_style(WHITE.mix(0.85))
-                .border_style(BLACK)
-                .label_font((FONT, 16))
-                .draw()
-                .map_err(err)?;
+            legend(&mut chart, 16)?;
         }
 
         // The colour bar.
@@ -205,6 +210,13 @@ mod tests {
         };
         assert_eq!(severity.scale(), (0.0, 2.0));
         assert_eq!(severity.cell_colour(1, 0), (33, 144, 141));
+    }
+
+    #[test]
+    fn ticks_stay_within_the_grid() {
+        assert_eq!(within(-2000.0, &[0.0, 15000.0]), None);
+        assert_eq!(within(0.0, &[0.0, 15000.0]), Some(0.0));
+        assert_eq!(within(16000.0, &[0.0, 15000.0]), None);
     }
 
     #[test]

@@ -4,7 +4,7 @@
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
-use crate::figure::{FONT, Figure, PALETTE, err, label, range, tick};
+use crate::figure::{FONT, Figure, PALETTE, err, label, legend, range, tick};
 
 /// The columns of one sample's time series.
 #[derive(Clone, Debug, PartialEq)]
@@ -79,14 +79,7 @@ impl Figure for Series {
                     .label(format!("table speed {table:.0} rpm"))
                     .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], BLACK.stroke_width(2)));
             }
-            chart
-                .configure_series_labels()
-                .position(SeriesLabelPosition::UpperRight)
-                .background_style(WHITE.mix(0.85))
-                .border_style(BLACK)
-                .label_font((FONT, 14))
-                .draw()
-                .map_err(err)?;
+            legend(&mut chart, 14)?;
         }
         Ok(())
     }
