@@ -207,11 +207,12 @@ fn run(args: RunArgs) -> Result<(), Failure> {
             if shard.is_some() { "" } else { ", summary.parquet" }
         );
         eprintln!(
-            "study machinery: expansion {:.3} s, journal and tables {:.3} s ({:.2}% of the run)",
+            "study machinery: expansion {:.3} s, journal {:.3} s, tables {:.3} s ({:.2}% of the run)",
             expand_time_s,
-            report.write_time_s,
-            100.0 * (expand_time_s + report.write_time_s)
-                / (expand_time_s + report.wall_time_s + report.write_time_s).max(1e-9)
+            report.journal_time_s,
+            report.finish_time_s,
+            100.0 * (expand_time_s + report.journal_time_s + report.finish_time_s)
+                / (expand_time_s + report.wall_time_s + report.finish_time_s).max(1e-9)
         );
     }
     if let Some((sample, reason)) = &report.first_failure {

@@ -214,8 +214,11 @@ pub struct Report {
     pub out_dir: PathBuf,
     /// Wall time of the samples run now, s.
     pub wall_time_s: f64,
-    /// Wall time spent writing the journal and the final tables, s.
-    pub write_time_s: f64,
+    /// Time the writer thread spent journaling, beside the samples (within
+    /// `wall_time_s`), s.
+    pub journal_time_s: f64,
+    /// Time spent building and writing the final tables after the samples, s.
+    pub finish_time_s: f64,
 }
 
 /// The journal's writer: buffers outcomes, writes their time series, and journals a
@@ -282,7 +285,7 @@ pub fn execute(
     let all: Vec<u64> = (0..plan.samples()).filter(|&i| config.shard.is_none_or(|s| s.holds(i))).collect();
     let mut ran = 0;
     let mut wall_time_s = 0.0;
-    let mut write_time_s = 0.0;
+    let mut journal_time_s = 0.0;
     if let Some(done) = done {
         std::fs::create_dir_all(&journal).map_err(io(&journal))?;
         let id_path = journal.join(IDENTITY);
@@ -344,8 +347,9 @@ pub fn execute(
             handle.join().expect("the writer thread does not panic")
         })?;
         ran = todo.len() as u64;
-        wall_time_s = started.elapsed().as_secs_f64() - written;
-        write_time_s += written;
+        // The writer works beside the samples, so its time is part of this wall time too.
+        wall_time_s = started.elapsed().as_secs_f64();
+        journal_time_s = written;
     }
 
     let finishing = Instant::now();
@@ -375,7 +379,7 @@ pub fn execute(
         return Err(StudyError::Incomplete { done: statuses.len() as u64, total: all.len() as u64 });
     }
     finish(plan, runs, dir, &identity)?;
-    write_time_s += finishing.elapsed().as_secs_f64();
+    let finish_time_s = finishing.elapsed().as_secs_f64();
     if !failures.is_empty() && failures.len() == statuses.len() {
         let (sample, reason) = first_failure.clone().expect("there are failures");
         return Err(StudyError::AllFailed { count: statuses.len() as u64, sample, reason });
@@ -387,7 +391,8 @@ pub fn execute(
         first_failure,
         out_dir: dir.to_path_buf(),
         wall_time_s,
-        write_time_s,
+        journal_time_s,
+        finish_time_s,
     })
 }
 
