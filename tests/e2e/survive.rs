@@ -313,3 +313,48 @@ fn the_slurm_scripts_run_shards_and_merge() {
         without_wall_time(&out, "runs.parquet").equals_missing(&without_wall_time(&whole, "runs.parquet"))
     );
 }
+
+/// A directory whose files stickslip did not write is never cleared: here the output
+/// directory holds the study file itself, named study.json, and other files of the user.
+#[test]
+fn files_stickslip_did_not_write_are_never_removed() {
+    let dir = scratch("foreign");
+    let text = std::fs::read_to_string(root().join("studies/ci-smoke.json")).unwrap();
+    let study = study_file(&dir, "study.json", &text);
+    std::fs::create_dir_all(dir.join("timeseries")).unwrap();
+    std::fs::write(dir.join("timeseries/notes.txt"), "mine").unwrap();
+    for force in [false, true] {
+        let mut args = vec!["run", study.to_str().unwrap(), "--out", dir.to_str().unwrap(), "--quiet"];
+        if force {
+            args.push("--force");
+        }
+        let (code, _, stderr) = status(&stickslip(&args));
+        assert_eq!(code, 2, "{stderr}");
+        assert!(stderr.contains("holds study.json that stickslip did not write"), "{stderr}");
+        assert_eq!(std::fs::read_to_string(&study).unwrap(), text);
+    }
+    // In a directory of its own the run succeeds, and a rerun with --force keeps the
+    // user's other files.
+    let out = dir.join("out");
+    std::fs::create_dir_all(out.join("timeseries")).unwrap();
+    std::fs::write(out.join("timeseries/notes.txt"), "mine").unwrap();
+    assert_ok(&stickslip(&[
+        "run",
+        study.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--quiet",
+        "--no-plot",
+    ]));
+    assert_ok(&stickslip(&[
+        "run",
+        study.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--quiet",
+        "--no-plot",
+        "--force",
+    ]));
+    assert_eq!(std::fs::read_to_string(out.join("timeseries/notes.txt")).unwrap(), "mine");
+    assert!(out.join("timeseries/sample-0.parquet").exists());
+}

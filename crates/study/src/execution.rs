@@ -130,7 +130,18 @@ fn refusal(dir: &Path, what: &str, found: &Identity, wanted: &Identity) -> Study
     )
 }
 
-/// Removes what a run of stickslip writes in `dir` (and nothing else).
+/// Whether `name` is a time series file a run writes (`sample-<i>.parquet`, or its
+/// temporary `.tmp`).
+fn is_series_file(name: &str) -> bool {
+    let stem = name.strip_suffix(".tmp").unwrap_or(name);
+    stem.strip_prefix("sample-")
+        .and_then(|s| s.strip_suffix(".parquet"))
+        .is_some_and(|n| !n.is_empty() && n.chars().all(|c| c.is_ascii_digit()))
+}
+
+/// Removes what a run of stickslip wrote in `dir`, and nothing else: the tables and
+/// study.json (only called once study.json is known to be ours, or absent), the
+/// journal's parts and identity, and the time series files.
 fn clear(dir: &Path) -> Result<(), StudyError> {
     for name in ["runs.parquet", "summary.parquet", "study.json"] {
         let p = dir.join(name);
@@ -138,13 +149,39 @@ fn clear(dir: &Path) -> Result<(), StudyError> {
             std::fs::remove_file(&p).map_err(io(&p))?;
         }
     }
-    for sub in [JOURNAL, "timeseries"] {
-        let p = dir.join(sub);
-        if p.exists() {
-            std::fs::remove_dir_all(&p).map_err(io(&p))?;
+    let journal = dir.join(JOURNAL);
+    if let Ok(entries) = std::fs::read_dir(&journal) {
+        for e in entries.flatten() {
+            let name = e.file_name().to_string_lossy().into_owned();
+            let ours = name.starts_with(IDENTITY) || (name.starts_with("part-") && name.contains(".parquet"));
+            if ours {
+                std::fs::remove_file(e.path()).map_err(io(&e.path()))?;
+            }
         }
+        let _ = std::fs::remove_dir(&journal);
+    }
+    let series = dir.join("timeseries");
+    if let Ok(entries) = std::fs::read_dir(&series) {
+        for e in entries.flatten() {
+            if is_series_file(&e.file_name().to_string_lossy()) {
+                std::fs::remove_file(e.path()).map_err(io(&e.path()))?;
+            }
+        }
+        let _ = std::fs::remove_dir(&series);
     }
     Ok(())
+}
+
+/// Files in `dir` that a run would overwrite but that stickslip did not write.
+fn foreign_files(dir: &Path, ours: bool) -> Vec<String> {
+    if ours {
+        return Vec::new();
+    }
+    ["runs.parquet", "summary.parquet", "study.json"]
+        .iter()
+        .filter(|name| dir.join(name).exists())
+        .map(|name| name.to_string())
+        .collect()
 }
 
 /// Checks `dir` against the study before any work: refuses another study's results or
@@ -155,6 +192,18 @@ pub fn prepare(plan: &Plan, dir: &Path, config: &RunConfig) -> Result<Start, Stu
     let journal = dir.join(JOURNAL);
     let in_journal = read_identity(&journal.join(IDENTITY));
     let finished = read_identity(&dir.join("study.json"));
+    // Never overwrite or delete a file that stickslip did not write, --force or not.
+    let foreign = foreign_files(dir, finished.is_some());
+    if !foreign.is_empty() {
+        return Err(StudyError::invalid(
+            "output.dir",
+            format!(
+                "{} holds {} that stickslip did not write; choose another --out (or move them away)",
+                dir.display(),
+                foreign.join(", ")
+            ),
+        ));
+    }
     let start = if config.force {
         Start::Fresh
     } else if let Some(found) = &in_journal {
@@ -424,4 +473,18 @@ pub fn finish(plan: &Plan, mut runs: DataFrame, dir: &Path, identity: &Identity)
         std::fs::remove_dir_all(&journal).map_err(io(&journal))?;
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn only_our_series_files_are_recognised() {
+        assert!(is_series_file("sample-12.parquet"));
+        assert!(is_series_file("sample-0.parquet.tmp"));
+        assert!(!is_series_file("sample-.parquet"));
+        assert!(!is_series_file("notes.txt"));
+        assert!(!is_series_file("sample-1-old.parquet"));
+    }
 }
