@@ -165,3 +165,20 @@ fn a_missing_study_file_is_invalid_input() {
     assert_eq!(code, 2);
     assert!(stderr.contains("no-such-study.json: cannot read the study file"), "{stderr}");
 }
+
+/// Every study shipped in studies/ is valid as it is.
+#[test]
+fn every_shipped_study_validates() {
+    let mut count = 0;
+    for entry in std::fs::read_dir(root().join("studies")).unwrap() {
+        let path = entry.unwrap().path();
+        if path.extension().is_some_and(|e| e == "json") {
+            let out = stickslip(&["validate", path.to_str().unwrap()]);
+            let (code, stdout, stderr) = status(&out);
+            assert_eq!(code, 0, "{}: {stderr}", path.display());
+            assert!(stdout.contains("is valid"), "{stdout}");
+            count += 1;
+        }
+    }
+    assert!(count >= 5, "{count} studies");
+}
