@@ -266,10 +266,11 @@ pub fn simulate_with<S: LinearSolver>(
         if k >= window_start {
             acc.add(&sample, stuck);
         }
-        if every > 0 && k % every == 0 {
-            if let Some(ts) = series.as_mut() {
-                ts.push(&sample);
-            }
+        if every > 0
+            && k % every == 0
+            && let Some(ts) = series.as_mut()
+        {
+            ts.push(&sample);
         }
         stuck = bit.stuck;
     }

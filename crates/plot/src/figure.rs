@@ -100,11 +100,12 @@ pub fn label(path: &str) -> String {
         .find_map(|(suffix, unit)| last.strip_suffix(suffix).map(|s| (s, *unit)))
         .unwrap_or((last, ""));
     let mut words = String::new();
-    if let Some(p) = parent {
-        if !p.chars().all(|c| c.is_ascii_digit()) && p != "simulation" {
-            words.push_str(p);
-            words.push(' ');
-        }
+    if let Some(p) = parent
+        && !p.chars().all(|c| c.is_ascii_digit())
+        && p != "simulation"
+    {
+        words.push_str(p);
+        words.push(' ');
     }
     words.push_str(&stem.replace('_', " "));
     let words = words.replace("stick slip", "stick-slip");

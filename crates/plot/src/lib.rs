@@ -84,11 +84,11 @@ fn matrix(summary: &Columns, x: &str, xs: &[f64], y: Option<(&str, &[f64])>, col
             Some(col) => ys.iter().position(|&v| v == col[r]),
             None => Some(0),
         };
-        if let (Some(i), Some(j)) = (i, j) {
-            if values[r].is_finite() {
-                sum[j][i] += values[r];
-                count[j][i] += 1;
-            }
+        if let (Some(i), Some(j)) = (i, j)
+            && values[r].is_finite()
+        {
+            sum[j][i] += values[r];
+            count[j][i] += 1;
         }
     }
     sum.iter()

@@ -181,10 +181,10 @@ impl Plan {
                         format!("`{path}` is a boolean: give 0 (false) or 1 (true), got {bad}"),
                     ));
                 }
-            } else if param.integer {
-                if let Some(bad) = values.iter().find(|v| v.fract() != 0.0 || **v < 0.0) {
-                    return Err(StudyError::invalid(at, format!("`{path}` is an integer field; got {bad}")));
-                }
+            } else if param.integer
+                && let Some(bad) = values.iter().find(|v| v.fract() != 0.0 || **v < 0.0)
+            {
+                return Err(StudyError::invalid(at, format!("`{path}` is an integer field; got {bad}")));
             }
             grid_points = grid_points
                 .checked_mul(values.len() as u64)

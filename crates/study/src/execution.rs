@@ -419,10 +419,10 @@ pub fn execute(
     };
     let failures: Vec<&(u64, bool, Option<String>)> = statuses.iter().filter(|(_, ok, _)| !ok).collect();
     let first_failure = failures.first().map(|(s, _, e)| (*s, e.clone().unwrap_or_default()));
-    if config.fail_fast {
-        if let Some((sample, reason)) = &first_failure {
-            return Err(StudyError::FailFast { sample: *sample, reason: reason.clone() });
-        }
+    if config.fail_fast
+        && let Some((sample, reason)) = &first_failure
+    {
+        return Err(StudyError::FailFast { sample: *sample, reason: reason.clone() });
     }
     if (statuses.len() as u64) < all.len() as u64 {
         return Err(StudyError::Incomplete { done: statuses.len() as u64, total: all.len() as u64 });

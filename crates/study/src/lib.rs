@@ -45,10 +45,10 @@ pub fn load(path: &Path) -> Result<Study, StudyError> {
     let text = std::fs::read_to_string(path).map_err(|e| {
         StudyError::invalid(path.display().to_string(), format!("cannot read the study file: {e}"))
     })?;
-    if let Ok(serde_json::Value::Object(map)) = serde_json::from_str::<serde_json::Value>(&text) {
-        if let (Some(_), Some(inner)) = (map.get("engine_version"), map.get("study")) {
-            return Study::from_json(&inner.to_string());
-        }
+    if let Ok(serde_json::Value::Object(map)) = serde_json::from_str::<serde_json::Value>(&text)
+        && let (Some(_), Some(inner)) = (map.get("engine_version"), map.get("study"))
+    {
+        return Study::from_json(&inner.to_string());
     }
     Study::from_json(&text)
 }
