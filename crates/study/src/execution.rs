@@ -80,10 +80,20 @@ fn table(path: &Path) -> impl Fn(PolarsError) -> StudyError + '_ {
     move |source| StudyError::Table { path: path.display().to_string(), source }
 }
 
+/// The identity recorded in a file that stickslip wrote: a journal's identity.json, or
+/// a finished run's study.json. A study.json without an `identity` field (written by an
+/// earlier version) is identified from the study it holds. `None` for anything else.
 fn read_identity(path: &Path) -> Option<Identity> {
     let text = std::fs::read_to_string(path).ok()?;
     let value: serde_json::Value = serde_json::from_str(&text).ok()?;
-    serde_json::from_value(value.get("identity").cloned().unwrap_or(value)).ok()
+    if let Some(identity) = value.get("identity") {
+        return serde_json::from_value(identity.clone()).ok();
+    }
+    if value.get("engine_version").is_some() {
+        let study = crate::spec::Study::from_json(&value.get("study")?.to_string()).ok()?;
+        return Some(Identity::of(&Plan::new(study).ok()?, None));
+    }
+    serde_json::from_value(value).ok()
 }
 
 /// The journal parts in `dir`, in order.
@@ -478,6 +488,23 @@ pub fn finish(plan: &Plan, mut runs: DataFrame, dir: &Path, identity: &Identity)
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_study_json_without_an_identity_is_identified_from_its_study() {
+        let plan = Plan::new(
+            crate::spec::Study::from_json(r#"{"name": "x", "grid": {"table.speed_rpm": [40, 80]}}"#).unwrap(),
+        )
+        .unwrap();
+        let dir = std::env::temp_dir().join(format!("stickslip-identity-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("study.json");
+        std::fs::write(&path, crate::resolved(&plan, &dir).to_string()).unwrap();
+        let found = read_identity(&path).unwrap();
+        assert!(found.same_as(&Identity::of(&plan, None)));
+        std::fs::write(&path, r#"{"name": "x"}"#).unwrap();
+        assert!(read_identity(&path).is_none(), "a study file is not a result");
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
 
     #[test]
     fn only_our_series_files_are_recognised() {
