@@ -24,19 +24,18 @@ fn a_run_killed_part_way_resumes_to_the_tables_of_an_uninterrupted_run() {
     let dir = scratch("kill");
     let study = study_file(&dir, "long.json", LONG);
     let killed = dir.join("killed");
-    let mut child = Command::new(env!("CARGO_BIN_EXE_stickslip"))
-        .args([
-            "run",
-            study.to_str().unwrap(),
-            "--out",
-            killed.to_str().unwrap(),
-            "--threads",
-            "2",
-            "--quiet",
-        ])
-        .env("STICKSLIP_JOURNAL_INTERVAL_S", "0.05")
-        .spawn()
-        .unwrap();
+    let mut child = command(&[
+        "run",
+        study.to_str().unwrap(),
+        "--out",
+        killed.to_str().unwrap(),
+        "--threads",
+        "2",
+        "--quiet",
+    ])
+    .env("STICKSLIP_JOURNAL_INTERVAL_S", "0.05")
+    .spawn()
+    .unwrap();
     // Kill -9 as soon as the journal holds a part.
     let started = Instant::now();
     let journal = killed.join(".journal");
@@ -61,19 +60,15 @@ fn a_run_killed_part_way_resumes_to_the_tables_of_an_uninterrupted_run() {
     assert_eq!(code, 2, "{stderr}");
     assert!(stderr.contains("holds an interrupted run of this study: --resume"), "{stderr}");
 
-    let out = Command::new(env!("CARGO_BIN_EXE_stickslip"))
-        .args([
-            "run",
-            study.to_str().unwrap(),
-            "--out",
-            killed.to_str().unwrap(),
-            "--resume",
-            "--threads",
-            "2",
-        ])
-        .env("CI", "true")
-        .output()
-        .unwrap();
+    let out = stickslip(&[
+        "run",
+        study.to_str().unwrap(),
+        "--out",
+        killed.to_str().unwrap(),
+        "--resume",
+        "--threads",
+        "2",
+    ]);
     assert_ok(&out);
     let stderr = String::from_utf8_lossy(&out.stderr).into_owned();
     let done: u64 = stderr

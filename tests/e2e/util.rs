@@ -11,14 +11,16 @@ pub fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
 }
 
+/// `stickslip ARGS` to be run from the repository root, as CI would (CI=true).
+pub fn command(args: &[&str]) -> Command {
+    let mut cmd = Command::new(env!("CARGO_BIN_EXE_stickslip"));
+    cmd.args(args).current_dir(root()).env("CI", "true");
+    cmd
+}
+
 /// Runs `stickslip ARGS` from the repository root.
 pub fn stickslip(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_stickslip"))
-        .args(args)
-        .current_dir(root())
-        .env("CI", "true")
-        .output()
-        .expect("the binary runs")
+    command(args).output().expect("the binary runs")
 }
 
 /// Exit status, stdout and stderr of a run, for assertions and messages.

@@ -111,8 +111,7 @@ pub fn plot_study(dir: &Path, options: &PlotOptions) -> Result<Vec<PathBuf>, Plo
     let summary = read_columns(&dir.join("summary.parquet"))?;
     let runs = read_columns(&dir.join("runs.parquet"))?;
     let figures = dir.join("figures");
-    std::fs::create_dir_all(&figures)
-        .map_err(|source| StudyError::Io { path: figures.display().to_string(), source })?;
+    std::fs::create_dir_all(&figures).map_err(StudyError::io(&figures))?;
     let mut written = Vec::new();
     let random = plan.random.is_some();
     let name = &plan.study.name;

@@ -63,6 +63,16 @@ impl StudyError {
         StudyError::Invalid { path: path.into(), message: message.into() }
     }
 
+    /// Maps an I/O error on `path` (`.map_err(StudyError::io(&path))`).
+    pub fn io(path: &std::path::Path) -> impl Fn(std::io::Error) -> StudyError + '_ {
+        move |source| StudyError::Io { path: path.display().to_string(), source }
+    }
+
+    /// Maps a polars error on the table at `path`.
+    pub fn table(path: &std::path::Path) -> impl Fn(polars::error::PolarsError) -> StudyError + '_ {
+        move |source| StudyError::Table { path: path.display().to_string(), source }
+    }
+
     /// Whether this is invalid input (exit status 2) rather than a failure to run (1).
     pub fn is_invalid(&self) -> bool {
         matches!(self, StudyError::Invalid { .. })

@@ -72,14 +72,6 @@ pub enum Start {
 const JOURNAL: &str = ".journal";
 const IDENTITY: &str = "identity.json";
 
-fn io(path: &Path) -> impl Fn(std::io::Error) -> StudyError + '_ {
-    move |source| StudyError::Io { path: path.display().to_string(), source }
-}
-
-fn table(path: &Path) -> impl Fn(PolarsError) -> StudyError + '_ {
-    move |source| StudyError::Table { path: path.display().to_string(), source }
-}
-
 /// The identity recorded in a file that stickslip wrote: a journal's identity.json, or
 /// a finished run's study.json. A study.json without an `identity` field (written by an
 /// earlier version) is identified from the study it holds. `None` for anything else.
@@ -104,7 +96,7 @@ fn parts(journal: &Path) -> Result<Vec<PathBuf>, StudyError> {
             .filter(|p| p.extension().is_some_and(|e| e == "parquet"))
             .collect(),
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => Vec::new(),
-        Err(e) => return Err(io(journal)(e)),
+        Err(e) => return Err(StudyError::io(journal)(e)),
     };
     parts.sort();
     Ok(parts)
@@ -118,13 +110,15 @@ fn journaled_runs(journal: &Path) -> Result<Option<DataFrame>, StudyError> {
         match all.as_mut() {
             None => all = Some(df),
             Some(acc) => {
-                acc.vstack_mut(&df).map_err(table(&part))?;
+                acc.vstack_mut(&df).map_err(StudyError::table(&part))?;
             }
         }
     }
     match all {
         None => Ok(None),
-        Some(df) => Ok(Some(df.sort(["sample"], SortMultipleOptions::default()).map_err(table(journal))?)),
+        Some(df) => {
+            Ok(Some(df.sort(["sample"], SortMultipleOptions::default()).map_err(StudyError::table(journal))?))
+        }
     }
 }
 
@@ -156,7 +150,7 @@ fn clear(dir: &Path) -> Result<(), StudyError> {
     for name in ["runs.parquet", "summary.parquet", "study.json"] {
         let p = dir.join(name);
         if p.exists() {
-            std::fs::remove_file(&p).map_err(io(&p))?;
+            std::fs::remove_file(&p).map_err(StudyError::io(&p))?;
         }
     }
     let journal = dir.join(JOURNAL);
@@ -165,7 +159,7 @@ fn clear(dir: &Path) -> Result<(), StudyError> {
             let name = e.file_name().to_string_lossy().into_owned();
             let ours = name.starts_with(IDENTITY) || (name.starts_with("part-") && name.contains(".parquet"));
             if ours {
-                std::fs::remove_file(e.path()).map_err(io(&e.path()))?;
+                std::fs::remove_file(e.path()).map_err(StudyError::io(&e.path()))?;
             }
         }
         let _ = std::fs::remove_dir(&journal);
@@ -174,7 +168,7 @@ fn clear(dir: &Path) -> Result<(), StudyError> {
     if let Ok(entries) = std::fs::read_dir(&series) {
         for e in entries.flatten() {
             if is_series_file(&e.file_name().to_string_lossy()) {
-                std::fs::remove_file(e.path()).map_err(io(&e.path()))?;
+                std::fs::remove_file(e.path()).map_err(StudyError::io(&e.path()))?;
             }
         }
         let _ = std::fs::remove_dir(&series);
@@ -231,8 +225,8 @@ pub fn prepare(plan: &Plan, dir: &Path, config: &RunConfig) -> Result<Start, Stu
         }
         let done = match journaled_runs(&journal)? {
             Some(runs) => {
-                let col = runs.column("sample").map_err(table(&journal))?;
-                col.u64().map_err(table(&journal))?.iter().flatten().collect()
+                let col = runs.column("sample").map_err(StudyError::table(&journal))?;
+                col.u64().map_err(StudyError::table(&journal))?.iter().flatten().collect()
             }
             None => BTreeSet::new(),
         };
@@ -298,7 +292,7 @@ impl Writer<'_> {
         let start = Instant::now();
         if let Some(ts) = outcome.timeseries.take() {
             let dir = self.dir.join("timeseries");
-            std::fs::create_dir_all(&dir).map_err(io(&dir))?;
+            std::fs::create_dir_all(&dir).map_err(StudyError::io(&dir))?;
             tables::write_timeseries(&ts, &dir.join(format!("sample-{}.parquet", outcome.sample)))?;
         }
         self.buffer.push(outcome);
@@ -316,7 +310,7 @@ impl Writer<'_> {
         }
         let start = Instant::now();
         let path = self.journal.join(format!("part-{:06}.parquet", self.next_part));
-        let mut df = tables::runs_frame(self.plan, &self.buffer).map_err(table(&path))?;
+        let mut df = tables::runs_frame(self.plan, &self.buffer).map_err(StudyError::table(&path))?;
         tables::write_parquet(&mut df, &path)?;
         self.next_part += 1;
         self.buffer.clear();
@@ -346,12 +340,12 @@ pub fn execute(
     let mut wall_time_s = 0.0;
     let mut journal_time_s = 0.0;
     if let Some(done) = done {
-        std::fs::create_dir_all(&journal).map_err(io(&journal))?;
+        std::fs::create_dir_all(&journal).map_err(StudyError::io(&journal))?;
         let id_path = journal.join(IDENTITY);
         let text = serde_json::to_string_pretty(&identity).expect("the identity serialises");
         tables::write_atomically(&id_path, |out| {
             use std::io::Write;
-            writeln!(out, "{text}").map_err(io(&id_path))
+            writeln!(out, "{text}").map_err(StudyError::io(&id_path))
         })?;
         // Leftovers of a write that a crash cut short.
         for dir in [journal.clone(), dir.join("timeseries")] {
@@ -366,10 +360,7 @@ pub fn execute(
         let todo: Vec<u64> = all.iter().copied().filter(|i| !done.contains(i)).collect();
         let started = Instant::now();
         let stop = AtomicBool::new(false);
-        let pool = rayon::ThreadPoolBuilder::new()
-            .num_threads(config.threads)
-            .build()
-            .map_err(|e| StudyError::invalid("--threads", e.to_string()))?;
+        let pool = crate::runner::pool(config.threads)?;
         let (sender, receiver) = mpsc::channel::<Outcome>();
         let mut writer = Writer {
             plan,
@@ -417,9 +408,24 @@ pub fn execute(
         None => tables::read_parquet(&dir.join("runs.parquet"))?,
     };
     let statuses: Vec<(u64, bool, Option<String>)> = {
-        let sample = runs.column("sample").map_err(table(dir))?.u64().map_err(table(dir))?.clone();
-        let status = runs.column("status").map_err(table(dir))?.str().map_err(table(dir))?.clone();
-        let error = runs.column("error").map_err(table(dir))?.str().map_err(table(dir))?.clone();
+        let sample = runs
+            .column("sample")
+            .map_err(StudyError::table(dir))?
+            .u64()
+            .map_err(StudyError::table(dir))?
+            .clone();
+        let status = runs
+            .column("status")
+            .map_err(StudyError::table(dir))?
+            .str()
+            .map_err(StudyError::table(dir))?
+            .clone();
+        let error = runs
+            .column("error")
+            .map_err(StudyError::table(dir))?
+            .str()
+            .map_err(StudyError::table(dir))?
+            .clone();
         sample
             .iter()
             .zip(status.iter())
@@ -467,7 +473,7 @@ pub fn finish(plan: &Plan, mut runs: DataFrame, dir: &Path, identity: &Identity)
     tables::write_parquet(&mut runs, &runs_path)?;
     if identity.shard.is_none() {
         let summary_path = dir.join("summary.parquet");
-        let mut summary = tables::summary_frame(plan, &runs).map_err(table(&summary_path))?;
+        let mut summary = tables::summary_frame(plan, &runs).map_err(StudyError::table(&summary_path))?;
         tables::write_parquet(&mut summary, &summary_path)?;
     }
     let study_path = dir.join("study.json");
@@ -476,11 +482,11 @@ pub fn finish(plan: &Plan, mut runs: DataFrame, dir: &Path, identity: &Identity)
     let text = serde_json::to_string_pretty(&resolved).expect("the study serialises");
     tables::write_atomically(&study_path, |out| {
         use std::io::Write;
-        writeln!(out, "{text}").map_err(io(&study_path))
+        writeln!(out, "{text}").map_err(StudyError::io(&study_path))
     })?;
     let journal = dir.join(JOURNAL);
     if journal.exists() {
-        std::fs::remove_dir_all(&journal).map_err(io(&journal))?;
+        std::fs::remove_dir_all(&journal).map_err(StudyError::io(&journal))?;
     }
     Ok(())
 }

@@ -86,7 +86,6 @@ pub fn resolved(plan: &Plan, out_dir: &Path) -> serde_json::Value {
 /// finished run does.
 pub fn write_tables(plan: &Plan, outcomes: &[Outcome], out_dir: &Path) -> Result<(), StudyError> {
     let path = out_dir.join("runs.parquet");
-    let runs = tables::runs_frame(plan, outcomes)
-        .map_err(|source| StudyError::Table { path: path.display().to_string(), source })?;
+    let runs = tables::runs_frame(plan, outcomes).map_err(StudyError::table(&path))?;
     execution::finish(plan, runs, out_dir, &identity::Identity::of(plan, None))
 }

@@ -91,8 +91,7 @@ pub fn merge(dirs: &[PathBuf], out: Option<&Path>) -> Result<(PathBuf, u64), Stu
         match runs.as_mut() {
             None => runs = Some(part),
             Some(all) => {
-                all.vstack_mut(&part)
-                    .map_err(|source| StudyError::Table { path: dir.display().to_string(), source })?;
+                all.vstack_mut(&part).map_err(StudyError::table(dir))?;
             }
         }
     }
@@ -118,13 +117,11 @@ pub fn merge(dirs: &[PathBuf], out: Option<&Path>) -> Result<(PathBuf, u64), Stu
         let series = dir.join("timeseries");
         if let Ok(entries) = std::fs::read_dir(&series) {
             let target = out.join("timeseries");
-            std::fs::create_dir_all(&target)
-                .map_err(|source| StudyError::Io { path: target.display().to_string(), source })?;
+            std::fs::create_dir_all(&target).map_err(StudyError::io(&target))?;
             for e in entries.flatten() {
                 if e.path().extension().is_some_and(|x| x == "parquet") {
                     let to = target.join(e.file_name());
-                    std::fs::copy(e.path(), &to)
-                        .map_err(|source| StudyError::Io { path: to.display().to_string(), source })?;
+                    std::fs::copy(e.path(), &to).map_err(StudyError::io(&to))?;
                 }
             }
         }

@@ -73,6 +73,14 @@ pub fn run_sample(plan: &Plan, index: u64) -> Outcome {
     }
 }
 
+/// A pool of `threads` threads (0: one per core) for a study's samples.
+pub fn pool(threads: usize) -> Result<rayon::ThreadPool, StudyError> {
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .map_err(|e| StudyError::invalid("--threads", e.to_string()))
+}
+
 /// Runs `indices` of `plan` on `threads` threads (0: one per core), calling `progress`
 /// after each sample. Outcomes come back in the order of `indices`.
 pub fn run_samples(
@@ -81,11 +89,7 @@ pub fn run_samples(
     threads: usize,
     progress: &(dyn Fn() + Sync),
 ) -> Result<Vec<Outcome>, StudyError> {
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(threads)
-        .build()
-        .map_err(|e| StudyError::invalid("--threads", e.to_string()))?;
-    Ok(pool.install(|| {
+    Ok(pool(threads)?.install(|| {
         indices
             .par_iter()
             .map(|&i| {

@@ -131,10 +131,6 @@ pub fn timeseries_frame(ts: &TimeSeries) -> PolarsResult<DataFrame> {
     )
 }
 
-fn io(path: &Path) -> impl Fn(std::io::Error) -> StudyError + '_ {
-    move |source| StudyError::Io { path: path.display().to_string(), source }
-}
-
 /// Writes `bytes` to `path` through a temporary file renamed into place.
 pub fn write_atomically(
     path: &Path,
@@ -142,29 +138,26 @@ pub fn write_atomically(
 ) -> Result<(), StudyError> {
     let tmp =
         path.with_extension(format!("{}.tmp", path.extension().and_then(|e| e.to_str()).unwrap_or("part")));
-    let file = File::create(&tmp).map_err(io(&tmp))?;
+    let file = File::create(&tmp).map_err(StudyError::io(&tmp))?;
     let mut out = BufWriter::new(file);
     write(&mut out)?;
-    out.flush().map_err(io(&tmp))?;
-    out.get_ref().sync_all().map_err(io(&tmp))?;
+    out.flush().map_err(StudyError::io(&tmp))?;
+    out.get_ref().sync_all().map_err(StudyError::io(&tmp))?;
     drop(out);
-    std::fs::rename(&tmp, path).map_err(io(path))
+    std::fs::rename(&tmp, path).map_err(StudyError::io(path))
 }
 
 /// Writes a table as Parquet (zstd), atomically.
 pub fn write_parquet(df: &mut DataFrame, path: &Path) -> Result<(), StudyError> {
     write_atomically(path, |out| {
-        ParquetWriter::new(out)
-            .finish(df)
-            .map(|_| ())
-            .map_err(|source| StudyError::Table { path: path.display().to_string(), source })
+        ParquetWriter::new(out).finish(df).map(|_| ()).map_err(StudyError::table(path))
     })
 }
 
 /// Writes a time series as CSV with a header row, atomically.
 pub fn write_timeseries_csv(ts: &TimeSeries, path: &Path) -> Result<(), StudyError> {
     write_atomically(path, |out| {
-        let mut line = |text: String| writeln!(out, "{text}").map_err(io(path));
+        let mut line = |text: String| writeln!(out, "{text}").map_err(StudyError::io(path));
         line("t_s,table_angle_rad,bit_angle_rad,bit_speed_rpm,bit_torque_nm,surface_torque_nm,wob_n,bit_axial_displacement_m,stuck".into())?;
         for i in 0..ts.len() {
             line(format!(
@@ -188,8 +181,7 @@ pub fn write_timeseries_csv(ts: &TimeSeries, path: &Path) -> Result<(), StudyErr
 pub fn write_timeseries(ts: &TimeSeries, path: &Path) -> Result<(), StudyError> {
     match path.extension().and_then(|e| e.to_str()) {
         Some("parquet") => {
-            let mut df = timeseries_frame(ts)
-                .map_err(|source| StudyError::Table { path: path.display().to_string(), source })?;
+            let mut df = timeseries_frame(ts).map_err(StudyError::table(path))?;
             write_parquet(&mut df, path)
         }
         Some("csv") => write_timeseries_csv(ts, path),
@@ -202,10 +194,8 @@ pub fn write_timeseries(ts: &TimeSeries, path: &Path) -> Result<(), StudyError> 
 
 /// Reads a Parquet table.
 pub fn read_parquet(path: &Path) -> Result<DataFrame, StudyError> {
-    let file = File::open(path).map_err(io(path))?;
-    ParquetReader::new(file)
-        .finish()
-        .map_err(|source| StudyError::Table { path: path.display().to_string(), source })
+    let file = File::open(path).map_err(StudyError::io(path))?;
+    ParquetReader::new(file).finish().map_err(StudyError::table(path))
 }
 
 fn cell(df: &DataFrame, name: &str, row: usize) -> String {
@@ -305,20 +295,20 @@ impl Columns {
 /// Reads a Parquet table into plain columns: numbers as f64, strings, booleans.
 pub fn read_columns(path: &Path) -> Result<Columns, StudyError> {
     let df = read_parquet(path)?;
-    let err = |source| StudyError::Table { path: path.display().to_string(), source };
+    let err = StudyError::table(path);
     let mut out = Columns { rows: df.height(), ..Columns::default() };
     for column in df.columns() {
         let name = column.name().to_string();
         let values = match column.dtype() {
             DataType::String => {
-                Values::Strings(column.str().map_err(err)?.iter().map(|v| v.map(str::to_string)).collect())
+                Values::Strings(column.str().map_err(&err)?.iter().map(|v| v.map(str::to_string)).collect())
             }
             DataType::Boolean => {
-                Values::Booleans(column.bool().map_err(err)?.iter().map(|v| v.unwrap_or(false)).collect())
+                Values::Booleans(column.bool().map_err(&err)?.iter().map(|v| v.unwrap_or(false)).collect())
             }
             _ => {
-                let cast = column.cast(&DataType::Float64).map_err(err)?;
-                Values::Numbers(cast.f64().map_err(err)?.iter().map(|v| v.unwrap_or(f64::NAN)).collect())
+                let cast = column.cast(&DataType::Float64).map_err(&err)?;
+                Values::Numbers(cast.f64().map_err(&err)?.iter().map(|v| v.unwrap_or(f64::NAN)).collect())
             }
         };
         out.names.push(name.clone());
