@@ -330,10 +330,10 @@ pub fn execute(
 ) -> Result<Report, StudyError> {
     let identity = Identity::of(plan, config.shard);
     let journal = dir.join(JOURNAL);
-    let done = match &start {
+    let done = match start {
         Start::Complete => None,
         Start::Fresh => Some(BTreeSet::new()),
-        Start::Resume(done) => Some(done.clone()),
+        Start::Resume(done) => Some(done),
     };
     let all: Vec<u64> = (0..plan.samples()).filter(|&i| config.shard.is_none_or(|s| s.holds(i))).collect();
     let mut ran = 0;
@@ -347,11 +347,13 @@ pub fn execute(
             use std::io::Write;
             writeln!(out, "{text}").map_err(StudyError::io(&id_path))
         })?;
-        // Leftovers of a write that a crash cut short.
-        for dir in [journal.clone(), dir.join("timeseries")] {
+        // Leftovers of a write that a crash cut short: temporary files in the journal,
+        // and temporary time series (only ours: `sample-<i>.parquet.tmp`).
+        for (dir, ours) in [(journal.clone(), true), (dir.join("timeseries"), false)] {
             if let Ok(entries) = std::fs::read_dir(&dir) {
                 for e in entries.flatten() {
-                    if e.path().extension().is_some_and(|x| x == "tmp") {
+                    let name = e.file_name().to_string_lossy().into_owned();
+                    if name.ends_with(".tmp") && (ours || is_series_file(&name)) {
                         let _ = std::fs::remove_file(e.path());
                     }
                 }
