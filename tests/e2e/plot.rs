@@ -33,6 +33,7 @@ fn the_smoke_study_draws_every_figure_at_its_size() {
         ("lines", (1100, 3 * 330 + 60)),
         ("timeseries-0", (1100, 1100)),
         ("timeseries-17", (1100, 1100)),
+        ("overlay", (1100, 44 + 5 * 250)),
     ] {
         assert_eq!(png_size(&figures.join(format!("{name}.png"))), size, "{name}.png");
         assert_svg(&figures.join(format!("{name}.svg")), size);
@@ -42,7 +43,12 @@ fn the_smoke_study_draws_every_figure_at_its_size() {
         .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
         .collect();
     names.sort();
-    assert_eq!(names.len(), 8, "{names:?}");
+    assert_eq!(names.len(), 10, "{names:?}");
+    // The overlay names each sample by its parameters and draws the bit angle (Fig. 3).
+    let overlay = std::fs::read_to_string(figures.join("overlay.svg")).unwrap();
+    for text in ["2 time series overlaid", "bit angle (rad)", "table speed = 40 rpm, WOB amplitude = 0 N"] {
+        assert!(overlay.contains(text), "overlay.svg lacks `{text}`");
+    }
 
     // `plot --metric` recolours the map; an unknown metric is invalid input.
     let out = stickslip(&["plot", dir.to_str().unwrap(), "--metric", "severity"]);

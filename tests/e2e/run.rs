@@ -1,4 +1,4 @@
-//! `stickslip run`: the tables of STUDY.md section 2, read back and checked.
+//! `stickslip run`: the tables of docs/study.md section 2, read back and checked.
 
 use super::util::*;
 

@@ -1,5 +1,5 @@
 //! The bit: Hertz rock contact (eqs 15-18), the rock torque laws (eqs 19-29) and the
-//! scalar equations they leave at each step (MODEL.md sections 2, 3, 5).
+//! scalar equations they leave at each step (docs/model.md sections 2, 3, 5).
 
 use crate::model::{BitLaw, Model};
 
@@ -119,21 +119,46 @@ pub struct RockTorque {
     wall_torque_nm: f64,
 }
 
+/// The bit's stick/slip state carried from one step to the next.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct BitState {
+    /// Whether the bit is stuck.
+    pub stuck: bool,
+    /// The torque on the bit at the end of the step, signed as the rotation it resists:
+    /// the holding torque while stuck, the kinetic torque (with the sign of the bit
+    /// speed) while slipping, N m.
+    pub torque_nm: f64,
+    /// The largest holding torque a stuck bit can take, max(Ts, Tk(0)), at the end of
+    /// the step, N m.
+    pub threshold_nm: f64,
+    /// The kinetic torque at rest Tk(0) at the end of the step, N m.
+    pub kinetic_rest_nm: f64,
+}
+
 /// What the bit does in one step.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct BitStep {
-    /// The torque on the bit that resists rotation at t + dt, N m.
+    /// The state at t + dt, to pass to the next step.
+    pub state: BitState,
+    /// The torque on the bit that resists rotation at t + dt, signed as the rotation it
+    /// resists, N m.
     pub torque_nm: f64,
     /// The torque that enters the Newmark step. Equal to `torque_nm` except in a
     /// breakaway step, where it is the impulse-equivalent torque (see [`RockTorque::step`]).
     pub applied_torque_nm: f64,
-    /// Whether the bit is stuck at the end of the step.
-    pub stuck: bool,
     /// The bit speed at t + dt, rad/s.
     pub speed_rad_s: f64,
     /// In a breakaway step, the fraction of the step at which the holding torque
-    /// reached the static threshold; `None` otherwise.
+    /// reached the threshold; `None` otherwise.
     pub breakaway_fraction: Option<f64>,
+}
+
+impl BitStep {
+    /// Whether the bit is stuck at the end of the step.
+    #[inline]
+    pub fn stuck(&self) -> bool {
+        self.state.stuck
+    }
 }
 
 impl RockTorque {
@@ -181,44 +206,82 @@ impl RockTorque {
         }
     }
 
-    /// The set-valued stick/slip law for one step. `v_free` is the bit speed at t + dt
-    /// with no rock torque, `s` > 0 its compliance (v = v_free - s T), `was_stuck` the
-    /// previous state, `hold_prev` the holding torque |T| of the previous step (when it
-    /// was stuck), `fc` the contact force at t + dt.
+    /// The state of a bit at rest, stuck, with no holding torque yet, under contact
+    /// force `fc`.
+    pub fn at_rest(&self, fc: f64) -> BitState {
+        let kinetic_rest_nm = self.kinetic(0.0, fc).0;
+        BitState {
+            stuck: true,
+            torque_nm: 0.0,
+            threshold_nm: self.static_threshold(fc).max(kinetic_rest_nm),
+            kinetic_rest_nm,
+        }
+    }
+
+    /// The set-valued stick/slip law for one step. `prev` is the state at t, `v_free`
+    /// the bit speed at t + dt with no rock torque, `s` > 0 its compliance
+    /// (v = v_free - s T), `fc` the contact force at t + dt.
     ///
-    /// With T* = v_free / s: a stuck bit stays stuck while |T*| <= Ts, a slipping bit
-    /// sticks when |T*| <= Tk(0); a bit that would have to slip backwards against a
-    /// kinetic torque above |T*| cannot slip and stays stuck. Otherwise it slips with
+    /// With T* = v_free / s the torque that stops the bit within the step, and the
+    /// threshold Te = max(Ts, Tk(0)): a stuck bit stays stuck while |T*| <= Te. A bit
+    /// slipping in direction d (+1 or -1) sticks when d T* <= Tk(0): its speed would
+    /// reach zero within the step, and a bit cannot reverse without stopping (a T* of
+    /// the other sign is the inertia of its deceleration, not a torque that turns it
+    /// back; if the holding torque exceeds Te, the next step breaks it free the other
+    /// way). A bit whose static threshold lies below
+    /// its kinetic torque at rest (Tk(0) > Ts) cannot slip until the holding torque
+    /// exceeds Tk(0), and then slips with no torque drop. Otherwise the bit slips with
     /// T = sign(T*) Tk(v), v in [0, |v_free|] solving v = |v_free| - s Tk(v).
     ///
     /// Breakaway (stuck -> slip) happens inside the step, at the fraction f where the
-    /// holding torque, linear between `hold_prev` and |T*|, reaches Ts. Newmark's
-    /// trapezoid would otherwise start the slip at the middle of every breakaway step,
-    /// an O(dt) error that locks the stick-slip cycle to a whole number of steps. So
-    /// in that step the torque put into Newmark is the one whose trapezoidal impulse
-    /// equals the exact impulse (stuck for f dt, slipping for (1 - f) dt):
-    /// T_a = |T*| - (1 - f) (Ts - Tk(0) + |T*| - Tk(v)), and the bit speed is
+    /// excess g = |T| - Te of the holding torque over the threshold, linear between the
+    /// two steps, crosses zero: f = g(t) / (g(t) - g(t + dt)). The threshold may move
+    /// within the step (a Stribeck threshold under harmonic WOB, a contact lost), so it
+    /// is the excess that is interpolated, not the holding torque against the
+    /// end-of-step threshold. Newmark's trapezoid would otherwise start the slip at the
+    /// middle of every breakaway step, an O(dt) error that locks the stick-slip cycle
+    /// to a whole number of steps. So in that step the torque put into Newmark is the
+    /// one whose trapezoidal impulse equals the exact impulse (stuck for f dt with the
+    /// holding torque rising to Te_f, slipping for (1 - f) dt from Tk_f(0) to Tk(v),
+    /// where Te_f and Tk_f(0) are the values at the breakaway instant):
+    /// T_a = |T*| - (1 - f) (Te_f - Tk_f(0) + |T*| - Tk(v)), and the bit speed is
     /// v = s (|T*| - T_a). The caller then resets the bit's acceleration to the
     /// equation of motion with the physical torque Tk(v), as it resets it to 0 on a stick.
     /// Returns `None` if the slip equation cannot be solved.
     #[inline]
-    pub fn step(&self, v_free: f64, s: f64, was_stuck: bool, hold_prev: f64, fc: f64) -> Option<BitStep> {
+    pub fn step(&self, prev: &BitState, v_free: f64, s: f64, fc: f64) -> Option<BitStep> {
         let t_star = v_free / s;
         let hold = t_star.abs();
         let (tk0, _) = self.kinetic(0.0, fc);
-        let ts = self.static_threshold(fc);
-        let stays = if was_stuck { hold <= ts } else { hold <= tk0 };
-        if stays || hold <= tk0 {
+        let threshold = self.static_threshold(fc).max(tk0);
+        let sticks = if prev.stuck { hold <= threshold } else { t_star * prev.torque_nm.signum() <= tk0 };
+        if sticks {
+            // The holding torque of a stick step carries the inertia of the deceleration;
+            // the next step, stuck, gives the static one. Keep it within the threshold.
+            let torque_nm = t_star.clamp(-threshold, threshold);
             return Some(BitStep {
+                state: BitState { stuck: true, torque_nm, threshold_nm: threshold, kinetic_rest_nm: tk0 },
                 torque_nm: t_star,
                 applied_torque_nm: t_star,
-                stuck: true,
                 speed_rad_s: 0.0,
                 breakaway_fraction: None,
             });
         }
+        let slipping = |v: f64, tk: f64, applied: f64, fraction| BitStep {
+            state: BitState {
+                stuck: false,
+                torque_nm: tk.copysign(t_star),
+                threshold_nm: threshold,
+                kinetic_rest_nm: tk0,
+            },
+            torque_nm: tk.copysign(t_star),
+            // T_a may be negative (a breakaway early in the step): a sign, not copysign.
+            applied_torque_nm: applied * t_star.signum(),
+            speed_rad_s: v.copysign(v_free),
+            breakaway_fraction: fraction,
+        };
         let speed = v_free.abs();
-        if !was_stuck {
+        if !prev.stuck {
             let v = match self.law {
                 BitLaw::Stribeck if fc > 0.0 => bracketed_newton(0.0, speed, speed - s * tk0, speed, |v| {
                     let (tk, dtk) = self.kinetic(v, fc);
@@ -227,36 +290,28 @@ impl RockTorque {
                 _ => speed - s * tk0,
             };
             let (tk, _) = self.kinetic(v, fc);
-            return Some(BitStep {
-                torque_nm: tk.copysign(t_star),
-                applied_torque_nm: tk.copysign(t_star),
-                stuck: false,
-                speed_rad_s: v.copysign(v_free),
-                breakaway_fraction: None,
-            });
+            return Some(slipping(v, tk, tk, None));
         }
-        let f = ((ts.max(tk0) - hold_prev) / (hold - hold_prev)).clamp(0.0, 1.0);
+        // The excess of the holding torque over the threshold: <= 0 at t, > 0 at t + dt.
+        let (excess_prev, excess) = (prev.torque_nm.abs() - prev.threshold_nm, hold - threshold);
+        let f = (excess_prev / (excess_prev - excess)).clamp(0.0, 1.0);
         let late = 1.0 - f;
-        // v = s (1 - f) (Ts - Tk(0) + |T*| - Tk(v)).
+        let threshold_f = prev.threshold_nm + f * (threshold - prev.threshold_nm);
+        let tk0_f = prev.kinetic_rest_nm + f * (tk0 - prev.kinetic_rest_nm);
+        // v = s (1 - f) (Te_f - Tk_f(0) + |T*| - Tk(v)).
+        let drive = threshold_f - tk0_f + hold;
         let v = match self.law {
             BitLaw::Stribeck if fc > 0.0 => {
-                let hi = s * late * (ts + hold).max(hold);
-                bracketed_newton(0.0, hi, s * late * (hold - tk0), hi, |v| {
+                let hi = s * late * drive.max(hold);
+                bracketed_newton(0.0, hi, s * late * (drive - tk0), hi, |v| {
                     let (tk, dtk) = self.kinetic(v, fc);
-                    (v - s * late * (ts - tk0 + hold - tk), 1.0 - s * late * dtk)
+                    (v - s * late * (drive - tk), 1.0 + s * late * dtk)
                 })?
             }
-            _ => s * late * (ts - tk0 + hold - tk0),
+            _ => s * late * (drive - tk0),
         };
         let (tk, _) = self.kinetic(v, fc);
-        let applied = hold - v / s;
-        Some(BitStep {
-            torque_nm: tk.copysign(t_star),
-            applied_torque_nm: applied.copysign(t_star),
-            stuck: false,
-            speed_rad_s: v.copysign(v_free),
-            breakaway_fraction: Some(f),
-        })
+        Some(slipping(v, tk, hold - v / s, Some(f)))
     }
 }
 
@@ -291,29 +346,143 @@ mod tests {
         assert!((km - expected).abs() < 1e-6 * expected);
     }
 
+    /// A stuck bit holding `hold` under contact force `fc`.
+    fn held(law: &RockTorque, hold: f64, fc: f64) -> BitState {
+        BitState { torque_nm: hold, ..law.at_rest(fc) }
+    }
+
+    /// A bit slipping forwards (`direction` 1) or backwards (-1) under contact force `fc`.
+    fn slipping(law: &RockTorque, fc: f64, direction: f64) -> BitState {
+        let rest = law.at_rest(fc);
+        BitState { stuck: false, torque_nm: direction * rest.kinetic_rest_nm, ..rest }
+    }
+
     #[test]
-    fn threshold_law_sticks_slips_and_resticks() {
+    fn a_stuck_bit_stays_stuck_up_to_the_threshold() {
         let law = RockTorque::of(&Model::default(), 0.0);
         let fc = 30000.0;
         // Tk = 0.5 * 0.2 * 30000 = 3000, Ts = 5400, s = 1e-3.
-        let hold = law.step(5.0, 1e-3, true, 4000.0, fc).unwrap();
-        assert!(hold.stuck && hold.torque_nm == 5000.0 && hold.speed_rad_s == 0.0);
-        // Breakaway from 5000 to 6000 N m crosses Ts = 5400 at f = 0.4.
-        let slip = law.step(6.0, 1e-3, true, 5000.0, fc).unwrap();
-        assert!(!slip.stuck && (slip.torque_nm - 3000.0).abs() < 1e-9);
+        let hold = law.step(&held(&law, 4000.0, fc), 5.0, 1e-3, fc).unwrap();
+        assert!(hold.stuck() && hold.torque_nm == 5000.0 && hold.speed_rad_s == 0.0);
+        assert_eq!(hold.state.torque_nm, 5000.0);
+        // Exactly at the threshold it holds; backwards too.
+        let at = law.step(&held(&law, 5000.0, fc), -5.4, 1e-3, fc).unwrap();
+        assert!(at.stuck() && at.torque_nm == -5400.0 && at.breakaway_fraction.is_none());
+    }
+
+    #[test]
+    fn breakaway_starts_the_slip_inside_the_step() {
+        let law = RockTorque::of(&Model::default(), 0.0);
+        let fc = 30000.0;
+        // From 5000 to 6000 N m the holding torque crosses Ts = 5400 at f = 0.4.
+        let slip = law.step(&held(&law, 5000.0, fc), 6.0, 1e-3, fc).unwrap();
+        assert!(!slip.stuck() && (slip.torque_nm - 3000.0).abs() < 1e-9);
         assert!((slip.breakaway_fraction.unwrap() - 0.4).abs() < 1e-12);
         // v = s (1 - f) (Ts - Tk + |T*| - Tk) = 1e-3 * 0.6 * (2400 + 3000).
         assert!((slip.speed_rad_s - 3.24).abs() < 1e-12, "{slip:?}");
         assert!((slip.applied_torque_nm - (6000.0 - 3240.0)).abs() < 1e-9);
-        let slipping = law.step(6.0, 1e-3, false, 0.0, fc).unwrap();
-        assert!(
-            (slipping.speed_rad_s - 3.0).abs() < 1e-12 && slipping.applied_torque_nm == slipping.torque_nm
-        );
-        let restick = law.step(-2.9, 1e-3, false, 0.0, fc).unwrap();
-        assert!(restick.stuck && (restick.torque_nm + 2900.0).abs() < 1e-9);
-        let back = law.step(-3.5, 1e-3, false, 0.0, fc).unwrap();
-        assert!(!back.stuck && (back.torque_nm + 3000.0).abs() < 1e-9);
+        assert_eq!(slip.state.torque_nm, 3000.0);
+        // Backwards, the mirror image.
+        let back = law.step(&held(&law, 5000.0, fc), -6.0, 1e-3, fc).unwrap();
+        assert_eq!(back.speed_rad_s, -slip.speed_rad_s);
+        assert_eq!(back.applied_torque_nm, -slip.applied_torque_nm);
+    }
+
+    /// A breakaway early in the step needs a negative torque at its end for the
+    /// trapezoid to carry the exact impulse (Ts > 2 Tk here). Its sign follows T*: it
+    /// used to be copysign'd to positive, which slowed every such slip start and put
+    /// the one-element check's peak torque 1.1e-4 off.
+    #[test]
+    fn an_early_breakaway_applies_a_torque_of_either_sign() {
+        let law = RockTorque::of(&Model::default(), 0.0);
+        let fc = 20000.0;
+        // Tk = 2000, Ts = 5400: from 5399.9 to 5410 N m, f = 0.1 / 10.1.
+        let step = law.step(&held(&law, 5399.9, fc), 5.41, 1e-3, fc).unwrap();
+        let f = step.breakaway_fraction.unwrap();
+        assert!((f - 0.1 / 10.1).abs() < 1e-12, "{f}");
+        let v = 1e-3 * (1.0 - f) * (5400.0 - 2000.0 + 5410.0 - 2000.0);
+        assert!((step.speed_rad_s - v).abs() < 1e-12, "{step:?}");
+        let applied = 5410.0 - v / 1e-3;
+        assert!(applied < 0.0 && (step.applied_torque_nm - applied).abs() < 1e-9, "{step:?}");
+        let back = law.step(&held(&law, 5399.9, fc), -5.41, 1e-3, fc).unwrap();
+        assert_eq!(back.applied_torque_nm, -step.applied_torque_nm);
+        assert_eq!(back.speed_rad_s, -step.speed_rad_s);
+    }
+
+    #[test]
+    fn a_slipping_bit_slips_and_resticks() {
+        let law = RockTorque::of(&Model::default(), 0.0);
+        let fc = 30000.0;
+        let forwards = slipping(&law, fc, 1.0);
+        let slip = law.step(&forwards, 6.0, 1e-3, fc).unwrap();
+        assert!((slip.speed_rad_s - 3.0).abs() < 1e-12 && slip.applied_torque_nm == slip.torque_nm);
+        assert!(slip.breakaway_fraction.is_none() && !slip.stuck());
+        assert_eq!(slip.state.torque_nm, 3000.0);
+        let restick = law.step(&forwards, 2.9, 1e-3, fc).unwrap();
+        assert!(restick.stuck() && (restick.torque_nm - 2900.0).abs() < 1e-9);
+        // Slipping backwards, the mirror image.
+        let backwards = slipping(&law, fc, -1.0);
+        let back = law.step(&backwards, -3.5, 1e-3, fc).unwrap();
+        assert!(!back.stuck() && (back.torque_nm + 3000.0).abs() < 1e-9);
         assert!((back.speed_rad_s + 0.5).abs() < 1e-12);
+        assert_eq!(back.state.torque_nm, -3000.0);
+        assert!(law.step(&backwards, -2.9, 1e-3, fc).unwrap().stuck());
+    }
+
+    /// A bit slipping forwards whose speed would reach zero early in the step has a T*
+    /// of the other sign (the inertia of its deceleration): it sticks, it does not
+    /// turn back. It used to slip backwards whenever |T*| > Tk(0), which gave the
+    /// one-element check errors above 1e-4 for Ts > 2 Td.
+    #[test]
+    fn a_slipping_bit_sticks_rather_than_reverse_within_a_step() {
+        let law = RockTorque::of(&Model::default(), 0.0);
+        let fc = 30000.0;
+        let step = law.step(&slipping(&law, fc, 1.0), -3.5, 1e-3, fc).unwrap();
+        assert!(step.stuck() && step.speed_rad_s == 0.0 && step.torque_nm == -3500.0, "{step:?}");
+        assert_eq!(step.applied_torque_nm, -3500.0);
+        // The state keeps the holding torque within the threshold.
+        let hard = law.step(&slipping(&law, fc, 1.0), -9.0, 1e-3, fc).unwrap();
+        assert!(hard.stuck() && hard.state.torque_nm == -5400.0, "{hard:?}");
+    }
+
+    /// Issue 9: with Tk(0) > Ts the bit holds up to Tk(0), breaks away where the holding
+    /// torque reaches Tk(0), and starts slipping forwards with no torque drop (the
+    /// speed used to come from Ts, which kicked the bit backwards).
+    #[test]
+    fn kinetic_torque_above_the_static_threshold_breaks_away_forwards() {
+        let law = RockTorque::of(&Model::default(), 0.0);
+        let fc = 60000.0;
+        // Tk(0) = 0.1 * 60000 = 6000 > Ts = 5400.
+        assert_eq!(law.at_rest(fc).threshold_nm, 6000.0);
+        let hold = law.step(&held(&law, 5500.0, fc), 5.9, 1e-3, fc).unwrap();
+        assert!(hold.stuck() && hold.torque_nm == 5900.0);
+        // From 5900 to 6400 N m the holding torque reaches Tk(0) at f = 0.2.
+        let slip = law.step(&held(&law, 5900.0, fc), 6.4, 1e-3, fc).unwrap();
+        let f = slip.breakaway_fraction.unwrap();
+        assert!((f - 0.2).abs() < 1e-12, "{f}");
+        // v = s (1 - f) (|T*| - Tk(0)) = 1e-3 * 0.8 * 400.
+        assert!((slip.speed_rad_s - 0.32).abs() < 1e-12, "{slip:?}");
+        assert!(slip.speed_rad_s > 0.0 && (slip.torque_nm - 6000.0).abs() < 1e-9);
+    }
+
+    /// Issue 9: a threshold that moves within the step is interpolated with the holding
+    /// torque (their difference crosses zero), not held at its end-of-step value.
+    #[test]
+    fn a_moving_threshold_is_interpolated_with_the_holding_torque() {
+        let mut m = Model::default();
+        m.bit.law = crate::model::BitLaw::Stribeck;
+        let law = RockTorque::of(&m, 0.0);
+        // mu_s r = 0.18: Ts = 5400 at 30 kN, 5040 at 28 kN.
+        let prev = held(&law, 5000.0, 30000.0);
+        assert!((prev.threshold_nm - 5400.0).abs() < 1e-9);
+        let step = law.step(&prev, 5.2, 1e-3, 28000.0).unwrap();
+        // Excess -400 at t, 5200 - 5040 = 160 at t + dt: f = 400 / 560.
+        let f = step.breakaway_fraction.unwrap();
+        assert!((f - 400.0 / 560.0).abs() < 1e-12, "{f}");
+        // v = s (1 - f) (Te_f - Tk_f(0) + |T*| - Tk(v)), and Te = Tk(0) for Stribeck.
+        let (tk, _) = law.kinetic(step.speed_rad_s, 28000.0);
+        let want = 1e-3 * (1.0 - f) * (5200.0 - tk);
+        assert!((step.speed_rad_s - want).abs() < 1e-12 * want, "{step:?}");
     }
 
     #[test]
@@ -323,18 +492,34 @@ mod tests {
         let law = RockTorque::of(&m, 100.0);
         let fc = 30000.0;
         assert!((law.static_threshold(fc) - 5500.0).abs() < 1e-9);
-        let step = law.step(8.0, 1e-3, false, 0.0, fc).unwrap();
-        assert!(!step.stuck);
+        let step = law.step(&slipping(&law, fc, 1.0), 8.0, 1e-3, fc).unwrap();
+        assert!(!step.stuck());
         let v = step.speed_rad_s;
         let (tk, _) = law.kinetic(v, fc);
         assert!((v - (8.0 - 1e-3 * tk)).abs() < 1e-12 * 8.0, "{v}");
         assert!((step.torque_nm - tk).abs() < 1e-12 * tk);
         // Breakaway: v = s (1 - f) (Ts - Tk(0) + |T*| - Tk(v)), Ts = Tk(0) for Stribeck.
-        let b = law.step(8.0, 1e-3, true, 5000.0, fc).unwrap();
+        let b = law.step(&held(&law, 5000.0, fc), 8.0, 1e-3, fc).unwrap();
         let f = b.breakaway_fraction.unwrap();
+        assert!((f - 500.0 / 3000.0).abs() < 1e-12);
         let (tk, _) = law.kinetic(b.speed_rad_s, fc);
         let want = 1e-3 * (1.0 - f) * (8000.0 - tk);
         assert!((b.speed_rad_s - want).abs() < 1e-12 * want, "{b:?}");
+    }
+
+    /// A bounce (contact lost) leaves only the wall torque: a stuck bit holding more
+    /// breaks away where the falling threshold meets the holding torque.
+    #[test]
+    fn losing_contact_breaks_a_stuck_bit_free() {
+        let law = RockTorque::of(&Model::default(), 250.0);
+        let prev = held(&law, 2000.0, 30000.0);
+        assert_eq!(prev.threshold_nm, 5650.0);
+        let step = law.step(&prev, 2.0, 1e-3, 0.0).unwrap();
+        // Excess -3650 at t, 2000 - 250 = 1750 at t + dt.
+        let f = step.breakaway_fraction.unwrap();
+        assert!((f - 3650.0 / 5400.0).abs() < 1e-12, "{f}");
+        assert_eq!(step.torque_nm, 250.0);
+        assert!(step.speed_rad_s > 0.0 && step.speed_rad_s < 2.0);
     }
 
     #[test]

@@ -1,4 +1,4 @@
-//! The lumped finite-element chain: element split, lumped mass and stiffness (MODEL.md 1).
+//! The lumped finite-element chain: element split, lumped mass and stiffness (docs/model.md 1).
 //!
 //! Nodes 0..n, node 0 the table / hook, node n the bit. The free degrees of freedom
 //! are nodes 1..n, stored at indices 0..n-1; element e (index 0..n-1) joins node e to

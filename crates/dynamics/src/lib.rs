@@ -6,12 +6,16 @@
 //! bit's Hertz contact and stick/slip torque law (`bit`), and implicit Newmark-beta
 //! (`newmark`) with the effective stiffness factored once per run by faer's sparse
 //! Cholesky (`solver`). [`simulate`] runs one model and returns the metrics of
-//! MODEL.md section 6 and, when asked, a decimated time series.
+//! docs/model.md section 6 and, when asked, a decimated time series.
 //!
 //! The model is data ([`Model`], [`Simulation`]): serde types whose defaults are the
 //! paper's Table 1, so `{}` is the paper's case.
 //!
-//! ## Where we depart from the paper, on purpose
+//! ## The contract
+//!
+//! `docs/model.md` in the repository states every equation as implemented, with its
+//! symbols, units and defaults, the metrics, and the checks (each a named test with its
+//! tolerance). In short, where we depart from the paper on purpose:
 //!
 //! - Stiffness is assembled element by element; the paper prints 2 on every diagonal of
 //!   eq (10), which would tie the bit to the table by a spring that does not exist.
@@ -25,26 +29,19 @@
 //!   gives one E); `bit.contact_stiffness` overrides it.
 //! - The paper gives no damping; we use Rayleigh damping with ratio 0.05 on the two
 //!   lowest modes of each field.
-//! - When a stuck bit's static threshold lies below the kinetic torque at zero speed
-//!   (possible with `torque_arm = "paper"`), the bit cannot slip until the holding torque
-//!   exceeds the kinetic torque: the effective threshold is the larger of the two.
-//! - `first_slip_s` is interpolated within the breakaway step (see [`Metrics`]), so that
-//!   it resolves eq (23) below the time step.
+//! - When the kinetic torque at rest exceeds the static threshold (Tk(0) > Ts), a stuck
+//!   bit cannot slip until the holding torque exceeds Tk(0), and then slips with no
+//!   torque drop: the threshold is max(Ts, Tk(0)).
 //!
-//! ## Where we refine MODEL.md's step, and why
-//!
-//! The breakaway step (stuck -> slip) is integrated so that the rock torque's impulse
-//! over the step is the exact one for a breakaway at the instant within the step where
-//! the holding torque reaches Ts (linear between the two steps). After the step, the
-//! bit's acceleration is reset to the equation of motion with the kinetic torque, just
-//! as MODEL.md resets it to 0 on a stick. Newmark's trapezoid applied to the step as
-//! printed starts every slip at the middle of its breakaway step. That is an O(dt)
-//! error, and it locks the stick-slip cycle to a whole number of steps: at 75 rpm the
-//! one-element check gave a period 1.0e-4 and a peak torque 1.7e-4 away from the closed
-//! form at dt = 1e-3. With the refinement they are 2e-5 and 1e-8
-//! ([`bit::RockTorque::step`]). Every other step is exactly MODEL.md's. So an
-//! implementation that follows MODEL.md to the letter differs from ours in the slip
-//! phases, by O(dt).
+//! And where we refine the plain Newmark step: the breakaway step (stuck -> slip) is
+//! integrated so that the torque's impulse over the step is the exact one for a
+//! breakaway at the instant within the step where the excess of the holding torque over
+//! the threshold crosses zero; then the bit's acceleration is reset to the equation of
+//! motion with the kinetic torque ([`bit::RockTorque::step`], docs/model.md section
+//! 5.3). Without it every slip starts, in effect, at the middle of its breakaway step,
+//! an O(dt) error; with it the whole stick-slip cycle converges at second order.
+//! `first_slip_s` is interpolated within the breakaway step, so that it resolves eq (23)
+//! below the time step.
 
 #![warn(missing_docs)]
 

@@ -1,4 +1,4 @@
-//! What a run reports (MODEL.md section 6): metrics over the window skip_s < t <= duration_s,
+//! What a run reports (docs/model.md section 6): metrics over the window skip_s < t <= duration_s,
 //! and the optional decimated time series.
 
 use serde::{Deserialize, Serialize};
@@ -30,7 +30,7 @@ impl Regime {
     }
 }
 
-/// Every metric of MODEL.md section 6.
+/// Every metric of docs/model.md section 6.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Metrics {
     /// Stick-slip, stuck or rotating.
@@ -66,7 +66,7 @@ pub struct Metrics {
     pub first_slip_s: Option<f64>,
 }
 
-/// A decimated time series, one entry per kept step (MODEL.md section 6).
+/// A decimated time series, one entry per kept step (docs/model.md section 6).
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct TimeSeries {
     /// Time, s.

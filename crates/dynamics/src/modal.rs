@@ -1,4 +1,4 @@
-//! Natural frequencies of a lumped chain and the Rayleigh damping they set (MODEL.md 4).
+//! Natural frequencies of a lumped chain and the Rayleigh damping they set (docs/model.md 4).
 //!
 //! The generalised problem K phi = w^2 M phi, K tridiagonal and M diagonal, is solved
 //! for single eigenvalues by Sturm-sequence bisection on K - lambda M: O(n) per probe,

@@ -6,7 +6,7 @@
 use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 
-/// The drill string, bit, loads, damping and integrator of one run (MODEL.md sections 1-5).
+/// The drill string, bit, loads, damping and integrator of one run (docs/model.md sections 1-5).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(default, deny_unknown_fields)]
 pub struct Model {
@@ -43,7 +43,7 @@ impl Default for Model {
     }
 }
 
-/// One uniform section of pipe (MODEL.md section 1; Table 1 by default).
+/// One uniform section of pipe (docs/model.md section 1; Table 1 by default).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(default, deny_unknown_fields)]
 pub struct Section {
@@ -86,7 +86,7 @@ impl Section {
     }
 }
 
-/// The bit-rock torque law (MODEL.md section 3).
+/// The bit-rock torque law (docs/model.md section 3).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
 #[serde(rename_all = "snake_case")]
 pub enum BitLaw {
@@ -98,7 +98,7 @@ pub enum BitLaw {
     Stribeck,
 }
 
-/// The arm r = R * arm that turns bit friction into torque (MODEL.md section 3).
+/// The arm r = R * arm that turns bit friction into torque (docs/model.md section 3).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
 #[serde(rename_all = "snake_case")]
 pub enum TorqueArm {
@@ -122,7 +122,7 @@ impl TorqueArm {
     }
 }
 
-/// The bit (MODEL.md sections 2-3).
+/// The bit (docs/model.md sections 2-3).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(default, deny_unknown_fields)]
 pub struct Bit {
@@ -167,7 +167,7 @@ impl Default for Bit {
     }
 }
 
-/// The rotary table (MODEL.md section 2).
+/// The rotary table (docs/model.md section 2).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(default, deny_unknown_fields)]
 pub struct Table {
@@ -224,22 +224,28 @@ impl Default for Wall {
     }
 }
 
-/// The axial field (MODEL.md section 2).
+/// The axial field (docs/model.md section 2).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(default, deny_unknown_fields)]
 pub struct Axial {
-    /// Integrate the axial field. When false the contact force is F0 - Ff at all times
-    /// ("ignoring axial vibration", the paper's Fig. 5). Default true.
+    /// Integrate the axial field. When false no axial equation is integrated and the
+    /// contact force is F0 - Ff at all times ("ignoring axial vibration", the paper's
+    /// Fig. 5), or the applied WOB itself with `quasi_static_wob`. Default true.
     pub enabled: bool,
+    /// With `enabled` false: the rock feels the applied WOB as it varies,
+    /// Fc = max(F0 - Ff + Fmax sin(lobes Omega t), 0), with no axial dynamics (the
+    /// control that separates the harmonic WOB from the axial waves). Ignored when
+    /// `enabled` is true. Default false.
+    pub quasi_static_wob: bool,
 }
 
 impl Default for Axial {
     fn default() -> Self {
-        Axial { enabled: true }
+        Axial { enabled: true, quasi_static_wob: false }
     }
 }
 
-/// Rayleigh damping ratios (MODEL.md section 4; the paper gives none).
+/// Rayleigh damping ratios (docs/model.md section 4; the paper gives none).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(default, deny_unknown_fields)]
 pub struct Damping {
@@ -255,7 +261,7 @@ impl Default for Damping {
     }
 }
 
-/// Newmark-beta parameters (MODEL.md section 5). The defaults are the average-acceleration
+/// Newmark-beta parameters (docs/model.md section 5). The defaults are the average-acceleration
 /// rule, unconditionally stable and second order.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(default, deny_unknown_fields)]
@@ -272,7 +278,7 @@ impl Default for Integrator {
     }
 }
 
-/// How long and how finely to simulate (MODEL.md sections 1, 5, 6).
+/// How long and how finely to simulate (docs/model.md sections 1, 5, 6).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(default, deny_unknown_fields)]
 pub struct Simulation {

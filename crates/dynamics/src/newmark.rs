@@ -1,10 +1,20 @@
 //! Implicit Newmark-beta on one field of the chain, with the bit condensed out
-//! (MODEL.md section 5).
+//! (docs/model.md section 5).
 //!
 //! Each step is: build the right-hand side without the bit's nonlinear force, solve
-//! K^ x = rhs with the stored factor ([`Field::predict`]), let the caller find the bit
+//! K^ y = rhs with the stored factor ([`Field::predict`]), let the caller find the bit
 //! force g from one scalar equation (the bit's displacement and velocity are affine in g
-//! through w = K^-1 e_bit), then update every node with u = x + g w ([`Field::correct`]).
+//! through w = K^-1 e_bit), then update every node with y + g w ([`Field::correct`]).
+//!
+//! The step is written in predictor form. With the predictors
+//! u~ = u + dt v + dt^2 (1/2 - beta) a and v~ = v + dt (1 - gamma) a, Newmark-beta is
+//! u' = u~ + y, v' = v~ + a1 y, a' = a0 y, where K^ y = f' - K u~ - C v~ and
+//! K^ = K + a0 M + a1 C as usual. This is the textbook displacement form,
+//! K^ u' = f' + M (a0 u + a2 v + a3 a) + C (a1 u + a4 v + a5 a), rearranged: the same
+//! in exact arithmetic. In floating point the displacement form loses eps |u| a0 in
+//! every new acceleration a0 (u' - u) - a2 v - a3 a, which at dt = 6.25e-5 and a bit
+//! angle of tens of radians is an error of 1e-6 rad per slip, larger than the scheme's
+//! own; here the acceleration is a0 y with y computed to its own precision.
 
 use crate::chain::Chain;
 use crate::modal::Rayleigh;
@@ -15,6 +25,8 @@ use crate::solver::{FactorError, LinearSolver};
 pub struct Newmark {
     /// Time step, s.
     pub dt: f64,
+    /// beta.
+    pub beta: f64,
     /// gamma.
     pub gamma: f64,
     /// 1 / (beta dt^2).
@@ -36,6 +48,7 @@ impl Newmark {
     pub fn new(dt: f64, beta: f64, gamma: f64) -> Newmark {
         Newmark {
             dt,
+            beta,
             gamma,
             a0: 1.0 / (beta * dt * dt),
             a1: gamma / (beta * dt),
@@ -57,17 +70,20 @@ pub struct Field<S> {
     k_top: f64,
     rayleigh: Rayleigh,
     nm: Newmark,
-    /// Coefficients of u, v, a in the mass part of the right-hand side.
-    cm: [f64; 3],
-    /// Coefficients of u, v, a in the stiffness-proportional damping part.
-    ck: [f64; 3],
+    /// dt and dt^2 (1/2 - beta): the displacement predictor's coefficients of v and a.
+    pu: [f64; 2],
+    /// dt (1 - gamma): the velocity predictor's coefficient of a.
+    pv: f64,
+    /// A constant load per unit mass on every node (N/kg or N m/(kg m2)): m_i g.
+    body: f64,
     /// Displacement (m or rad), velocity and acceleration of the free nodes.
     pub u: Vec<f64>,
     /// Velocity of the free nodes, m/s or rad/s.
     pub v: Vec<f64>,
     /// Acceleration of the free nodes, m/s2 or rad/s2.
     pub a: Vec<f64>,
-    /// Right-hand side, then the linear solution x = K^-1 rhs.
+    /// Right-hand side, then the linear solution y = K^-1 rhs: the displacement beyond
+    /// the predictor without the bit force.
     x: Vec<f64>,
     /// K^-1 e_bit: the response of every node to a unit force at the bit.
     w: Vec<f64>,
@@ -90,9 +106,8 @@ impl<S: LinearSolver> Field<S> {
         w[n - 1] = 1.0;
         solver.solve_in_place(&mut w);
         k_off.push(0.0);
-        let cm =
-            [nm.a0 + rayleigh.alpha * nm.a1, nm.a2 + rayleigh.alpha * nm.a4, nm.a3 + rayleigh.alpha * nm.a5];
-        let ck = [rayleigh.beta * nm.a1, rayleigh.beta * nm.a4, rayleigh.beta * nm.a5];
+        let pu = [nm.dt, nm.dt * nm.dt * (0.5 - nm.beta)];
+        let pv = nm.dt * (1.0 - nm.gamma);
         Ok(Field {
             mass: chain.mass.clone(),
             k_diag,
@@ -100,8 +115,9 @@ impl<S: LinearSolver> Field<S> {
             k_top: chain.stiffness[0],
             rayleigh,
             nm,
-            cm,
-            ck,
+            pu,
+            pv,
+            body: 0.0,
             u: vec![0.0; n],
             v: vec![0.0; n],
             a: vec![0.0; n],
@@ -136,14 +152,15 @@ impl<S: LinearSolver> Field<S> {
         self.rayleigh
     }
 
-    /// The force the table puts on node 1 through the top element: k_1 theta_0 plus the
-    /// stiffness-proportional damping share beta k_1 theta_0'.
-    pub fn drive_force(&self, top_displacement: f64, top_velocity: f64) -> f64 {
-        self.k_top * (top_displacement + self.rayleigh.beta * top_velocity)
+    /// Puts a constant load m_i g on every node i, in every step from now on (the mass-
+    /// proportional damping of a rigid rotation, when the field is integrated relative
+    /// to it). Default 0.
+    pub fn set_body_load(&mut self, g: f64) {
+        self.body = g;
     }
 
     /// Sets the accelerations from the equations of motion, a = M^-1 (f - C v - K u),
-    /// with `f_top` on node 1 and `f_bit` on the bit node.
+    /// with `f_top` on node 1, `f_bit` on the bit node and the body load on every node.
     pub fn set_consistent_acceleration(&mut self, f_top: f64, f_bit: f64) {
         let n = self.len();
         let (alpha, beta) = (self.rayleigh.alpha, self.rayleigh.beta);
@@ -165,12 +182,14 @@ impl<S: LinearSolver> Field<S> {
             if i == n - 1 {
                 f += f_bit;
             }
-            self.a[i] = (f - alpha * self.mass[i] * self.v[i] - beta * kv - ku) / self.mass[i];
+            self.a[i] = (f - alpha * self.mass[i] * self.v[i] - beta * kv - ku) / self.mass[i] + self.body;
         }
     }
 
     /// Builds the right-hand side and solves K^ x = rhs ([`Field::assemble`] then the
-    /// factor). Returns x at the bit.
+    /// factor). Returns y at the bit: its displacement beyond the predictor without the
+    /// bit force ([`Field::bit_displacement_at`] and [`Field::bit_velocity_at`] turn it
+    /// into the bit's displacement and velocity).
     #[inline]
     pub fn predict(&mut self, f_top: f64, f_bit: f64) -> f64 {
         self.assemble(f_top, f_bit);
@@ -188,26 +207,34 @@ impl<S: LinearSolver> Field<S> {
         (a.x[a.x.len() - 1], b.x[b.x.len() - 1])
     }
 
-    /// Builds the right-hand side for the next step with `f_top` on node 1 and `f_bit`
-    /// on the bit (loads at t + dt, the bit's nonlinear force left out).
+    /// Builds the right-hand side for the next step with `f_top` on node 1, `f_bit` on
+    /// the bit and the body load on every node (loads at t + dt, the bit's nonlinear
+    /// force left out).
     #[inline]
     pub fn assemble(&mut self, f_top: f64, f_bit: f64) {
         let n = self.len();
-        let [c0, c2, c3] = self.cm;
-        let [d0, d2, d3] = self.ck;
+        let ([p1, p2], p3) = (self.pu, self.pv);
+        let (alpha, beta) = (self.rayleigh.alpha, self.rayleigh.beta);
+        let g = self.body;
         let (u, v, a) = (&self.u[..n], &self.v[..n], &self.a[..n]);
         let (m, kd, ko) = (&self.mass[..n], &self.k_diag[..n], &self.k_off[..n]);
         let x = &mut self.x[..n];
-        // q = beta (a1 u + a4 v + a5 a): the stiffness-proportional damping's argument.
+        // rhs = f - K (u~ + beta v~) - alpha M v~: q = u~ + beta v~ is what K multiplies
+        // (the elastic force and the stiffness-proportional damping).
+        let predict = |i: usize| {
+            let vp = v[i] + p3 * a[i];
+            (u[i] + p1 * v[i] + p2 * a[i] + beta * vp, vp)
+        };
         let mut q_prev = 0.0;
         let mut ko_prev = 0.0;
-        let mut q = d0 * u[0] + d2 * v[0] + d3 * a[0];
+        let (mut q, mut vp) = predict(0);
         for i in 0..n {
-            let q_next = if i + 1 < n { d0 * u[i + 1] + d2 * v[i + 1] + d3 * a[i + 1] } else { 0.0 };
-            x[i] = m[i] * (c0 * u[i] + c2 * v[i] + c3 * a[i]) + kd[i] * q + ko_prev * q_prev + ko[i] * q_next;
+            let (q_next, vp_next) = if i + 1 < n { predict(i + 1) } else { (0.0, 0.0) };
+            x[i] = m[i] * (g - alpha * vp) - kd[i] * q - ko_prev * q_prev - ko[i] * q_next;
             ko_prev = ko[i];
             q_prev = q;
             q = q_next;
+            vp = vp_next;
         }
         x[0] += f_top;
         x[n - 1] += f_bit;
@@ -218,13 +245,18 @@ impl<S: LinearSolver> Field<S> {
         self.w[self.bit()]
     }
 
-    /// The bit's velocity at t + dt if its new displacement is `u_bit`.
+    /// The bit's displacement at t + dt if it moves `y_bit` beyond its predictor.
     #[inline]
-    pub fn bit_velocity_at(&self, u_bit: f64) -> f64 {
+    pub fn bit_displacement_at(&self, y_bit: f64) -> f64 {
         let b = self.bit();
-        let nm = &self.nm;
-        let a_new = nm.a0 * (u_bit - self.u[b]) - nm.a2 * self.v[b] - nm.a3 * self.a[b];
-        self.v[b] + nm.dt * ((1.0 - nm.gamma) * self.a[b] + nm.gamma * a_new)
+        self.u[b] + self.pu[0] * self.v[b] + self.pu[1] * self.a[b] + y_bit
+    }
+
+    /// The bit's velocity at t + dt if it moves `y_bit` beyond its predictor.
+    #[inline]
+    pub fn bit_velocity_at(&self, y_bit: f64) -> f64 {
+        let b = self.bit();
+        self.v[b] + self.pv * self.a[b] + self.nm.a1 * y_bit
     }
 
     /// Bit velocity per unit bit force: v_bit = v_free + a1 w_bit g.
@@ -232,21 +264,20 @@ impl<S: LinearSolver> Field<S> {
         self.nm.a1 * self.bit_compliance()
     }
 
-    /// Completes the step with bit force `g`: u = x + g w, then the Newmark updates of
-    /// acceleration and velocity at every node.
+    /// Completes the step with bit force `g`: y = x + g w beyond the predictors, then the
+    /// Newmark updates of displacement, velocity and acceleration at every node.
     #[inline]
     pub fn correct(&mut self, g: f64) {
         let n = self.len();
         let nm = self.nm;
-        let (b0, b1) = (nm.dt * (1.0 - nm.gamma), nm.dt * nm.gamma);
+        let ([p1, p2], p3) = (self.pu, self.pv);
         let (x, w) = (&self.x[..n], &self.w[..n]);
         let (u, v, a) = (&mut self.u[..n], &mut self.v[..n], &mut self.a[..n]);
         for i in 0..n {
-            let u_new = x[i] + g * w[i];
-            let a_new = nm.a0 * (u_new - u[i]) - nm.a2 * v[i] - nm.a3 * a[i];
-            v[i] += b0 * a[i] + b1 * a_new;
-            u[i] = u_new;
-            a[i] = a_new;
+            let y = x[i] + g * w[i];
+            u[i] += p1 * v[i] + p2 * a[i] + y;
+            v[i] += p3 * a[i] + nm.a1 * y;
+            a[i] = nm.a0 * y;
         }
     }
 
@@ -280,7 +311,7 @@ mod tests {
         }
     }
 
-    /// MODEL.md 7.3: average acceleration conserves the discrete energy of a free,
+    /// docs/model.md check 3: average acceleration conserves the discrete energy of a free,
     /// undamped vibration to round-off.
     #[test]
     fn undamped_newmark_conserves_energy_to_round_off() {
@@ -301,7 +332,7 @@ mod tests {
         assert!(worst < 1e-12, "relative energy drift {worst:e} (tolerance 1e-12)");
     }
 
-    /// MODEL.md 7.3: the phase error of average acceleration is second order: halving
+    /// docs/model.md check 3: the phase error of average acceleration is second order: halving
     /// dt quarters it. One mass on one spring, x(0) = 1, compared with cos(w t).
     #[test]
     fn newmark_phase_error_is_second_order() {
@@ -338,8 +369,8 @@ mod tests {
             f.set_consistent_acceleration(1.0, 0.0);
         }
         // a: the bit force -3 condensed; b: the same force put in the right-hand side.
-        let x_bit = a.predict(1.0, 0.0);
-        let v_pred = a.bit_velocity_at(x_bit - 3.0 * a.bit_compliance());
+        let y_bit = a.predict(1.0, 0.0);
+        let v_pred = a.bit_velocity_at(y_bit - 3.0 * a.bit_compliance());
         a.correct(-3.0);
         b.predict(1.0, -3.0);
         b.correct(0.0);

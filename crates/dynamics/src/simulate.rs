@@ -1,5 +1,5 @@
 //! One run: set-up (discretise, damping, factor once, static state), the step loop, and
-//! its metrics (MODEL.md sections 2-6).
+//! its metrics (docs/model.md sections 2-6).
 
 use crate::bit::{Contact, RockTorque};
 use crate::chain::{Discretisation, discretise};
@@ -23,7 +23,7 @@ pub struct Options {
 /// The result of a run that completed.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Run {
-    /// Every metric of MODEL.md section 6.
+    /// Every metric of docs/model.md section 6.
     pub metrics: Metrics,
     /// The decimated time series, when asked for.
     pub timeseries: Option<TimeSeries>,
@@ -84,7 +84,7 @@ pub fn simulate(model: &Model, sim: &Simulation, options: Options) -> Result<Run
     simulate_with::<SparseCholesky>(model, sim, options)
 }
 
-/// The static axial state under F0 - Ff (MODEL.md section 5): every element carries
+/// The static axial state under F0 - Ff (docs/model.md section 5): every element carries
 /// P = F0 - Ff - Fc, x_i = P sum_{e<=i} 1/ka_e, and F0 - Ff = km x_n^(3/2) + k_eq x_n.
 #[derive(Clone, Debug, PartialEq)]
 pub struct AxialStatic {
@@ -178,8 +178,17 @@ pub fn simulate_with<S: LinearSolver>(
     } else {
         None
     };
-    // Torsion at rest with the bit stuck; the table already turns at Omega.
-    torsion.set_consistent_acceleration(torsion.drive_force(0.0, omega), 0.0);
+    // Torsion is integrated in the twist phi = theta - Omega t, relative to the table's
+    // rigid rotation, so that its unknowns stay bounded (the absolute angle grows
+    // without bound, and Newmark's a0 (u_new - u) would lose a0 eps |theta| to
+    // round-off every step). The rigid rotation is free of stiffness force, and the
+    // drive's damping share cancels its stiffness-proportional damping, so what is left
+    // of it is the mass-proportional damping -alpha Omega m_i on every node.
+    torsion.set_body_load(-torsion.rayleigh().alpha * omega);
+    // At rest with the bit stuck (theta' = 0, so phi' = -Omega); the table already
+    // turns at Omega.
+    torsion.v.fill(-omega);
+    torsion.set_consistent_acceleration(0.0, 0.0);
     let tb = torsion.bit();
     torsion.a[tb] = 0.0;
     let s = torsion.bit_velocity_compliance();
@@ -190,11 +199,12 @@ pub fn simulate_with<S: LinearSolver>(
     let window_start = first_window_step(sim);
     let mut series = (every > 0).then(|| TimeSeries::with_capacity((steps / every.max(1) + 1) as usize));
     let mut acc = Accumulator::new(omega);
-    let mut stuck = true;
-    let mut hold_prev = 0.0;
     let mut first_slip_s = None;
-    // With the axial field off the rock feels F0 - Ff at all times.
+    // With the axial field off the rock feels F0 - Ff at all times, or the applied WOB
+    // as it varies (quasi-static).
+    let quasi_static = axial.is_none() && model.axial.quasi_static_wob;
     let mut fc = if axial.is_some() { static_state.contact_force_n } else { load0.max(0.0) };
+    let mut state = rock.at_rest(fc);
     let mut x_bit = x_bit_static;
     let mut sample = Sample {
         t_s: 0.0,
@@ -216,29 +226,32 @@ pub fn simulate_with<S: LinearSolver>(
         // Every load at t + dt. The two linear solves are independent and run together;
         // then the axial field's bit first, and torsion with the new contact force.
         let theta0 = omega * t;
-        let top = torsion.drive_force(theta0, omega);
-        let u_lin = if let Some(field) = axial.as_mut() {
+        let y_torsion = if let Some(field) = axial.as_mut() {
             let f_app = load0 + fmax * (lobes * omega * t).sin();
-            let (x_lin, u_lin) = Field::predict_pair(field, (0.0, f_app), &mut torsion, (top, 0.0));
+            let (y_axial, y_torsion) = Field::predict_pair(field, (0.0, f_app), &mut torsion, (0.0, 0.0));
             x_bit = contact
-                .solve_step(x_lin, w_axial, x_bit)
+                .solve_step(field.bit_displacement_at(y_axial), w_axial, x_bit)
                 .ok_or(SimError::ScalarSolve { time_s: t, field: FieldName::Axial })?;
             fc = contact.force(x_bit);
             field.correct(-fc);
             if !(field.u[ab].is_finite() && field.v[ab].is_finite()) {
                 return Err(SimError::NonFinite { time_s: t, field: FieldName::Axial });
             }
-            u_lin
+            y_torsion
         } else {
-            torsion.predict(top, 0.0)
+            if quasi_static {
+                fc = (load0 + fmax * (lobes * omega * t).sin()).max(0.0);
+            }
+            torsion.predict(0.0, 0.0)
         };
-        let v_free = torsion.bit_velocity_at(u_lin);
+        // The bit law works on the bit's own speed, theta' = phi' + Omega.
+        let v_free = torsion.bit_velocity_at(y_torsion) + omega;
         let bit = rock
-            .step(v_free, s, stuck, hold_prev, fc)
+            .step(&state, v_free, s, fc)
             .ok_or(SimError::ScalarSolve { time_s: t, field: FieldName::Torsional })?;
         torsion.correct(-bit.applied_torque_nm);
-        if bit.stuck {
-            torsion.v[tb] = 0.0;
+        if bit.stuck() {
+            torsion.v[tb] = -omega;
             torsion.a[tb] = 0.0;
         } else if let Some(f) = bit.breakaway_fraction {
             // The acceleration from the equation of motion with the physical torque.
@@ -250,21 +263,20 @@ pub fn simulate_with<S: LinearSolver>(
         if !(torsion.u[tb].is_finite() && torsion.v[tb].is_finite()) {
             return Err(SimError::NonFinite { time_s: t, field: FieldName::Torsional });
         }
-        hold_prev = bit.torque_nm.abs();
 
         sample = Sample {
             t_s: t,
             table_angle_rad: theta0,
-            bit_angle_rad: torsion.u[tb],
-            bit_speed_rad_s: torsion.v[tb],
+            bit_angle_rad: theta0 + torsion.u[tb],
+            bit_speed_rad_s: torsion.v[tb] + omega,
             bit_torque_nm: bit.torque_nm,
-            surface_torque_nm: torsion.k_top() * (theta0 - torsion.u[0]),
+            surface_torque_nm: -torsion.k_top() * torsion.u[0],
             wob_n: fc,
             bit_axial_displacement_m: x_bit,
-            stuck: bit.stuck,
+            stuck: bit.stuck(),
         };
         if k >= window_start {
-            acc.add(&sample, stuck);
+            acc.add(&sample, state.stuck);
         }
         if every > 0
             && k % every == 0
@@ -272,7 +284,7 @@ pub fn simulate_with<S: LinearSolver>(
         {
             ts.push(&sample);
         }
-        stuck = bit.stuck;
+        state = bit.state;
     }
     Ok(Run { metrics: acc.finish(first_slip_s), timeseries: series })
 }

@@ -1,5 +1,5 @@
 //! The linear solve of each Newmark step: K^ x = rhs with K^ fixed for the whole run
-//! (MODEL.md section 5).
+//! (docs/model.md section 5).
 //!
 //! [`SparseCholesky`] is the production path: K^ assembled as a sparse (tridiagonal)
 //! matrix, factored once with faer's simplicial sparse Cholesky in the identity

@@ -1,4 +1,4 @@
-//! The checks of MODEL.md section 7, each with its tolerance in the assertion.
+//! The checks of docs/model.md section 7, each with its tolerance in the assertion.
 
 use stickslip_dynamics::bit::Contact;
 use stickslip_dynamics::chain::discretise;
@@ -11,57 +11,227 @@ fn relative(got: f64, want: f64) -> f64 {
     (got - want).abs() / want.abs()
 }
 
-/// MODEL.md 7.1: one element, no damping, axial off is a driven pendulum whose
-/// stick-slip is exact. Period, peak surface torque and first slip to 1e-4 relative
-/// at dt = 1e-3 over table speeds 30-120 rpm.
-#[test]
-fn one_element_stick_slip_matches_the_closed_form() {
-    let sim = Simulation { duration_s: 60.0, dt_s: 1e-3, skip_s: 20.0, elements: 1 };
-    for rpm in [30.0, 45.0, 60.0, 75.0, 90.0, 105.0, 120.0] {
-        let mut model = Model::default();
-        model.table.speed_rpm = rpm;
-        model.axial.enabled = false;
-        model.damping.torsional_ratio = 0.0;
-        model.damping.axial_ratio = 0.0;
+/// The one-element pendulum of check 1 (docs/model.md): inertia J = rho Jp L / 2,
+/// stiffness k = G Jp / L, driven at Omega through its spring, with static threshold Ts
+/// and kinetic torque Td < Ts <= 3 Td (so that each slip ends in a stick).
+#[derive(Clone, Copy, Debug)]
+struct Pendulum {
+    j: f64,
+    k: f64,
+    omega: f64,
+    ts: f64,
+    td: f64,
+}
+
+impl Pendulum {
+    /// The pendulum of `model` (one element, axial off, no damping).
+    fn of(model: &Model) -> Pendulum {
         let s = &model.sections[0];
         let (jp, l) = (s.polar_moment_m4(), s.length_m);
-        let j = s.density_kg_m3 * jp * l / 2.0;
-        let k = s.shear_modulus_pa * jp / l;
-        let omega = model.table.speed_rad_s();
-        let ts = model.bit.static_torque_nm;
-        let td = model.bit.friction * model.bit.radius_m * model.wob.static_n;
-        let dt_torque = ts - td;
-        let wn = (k / j).sqrt();
-        let alpha = (wn * dt_torque / (k * omega)).atan();
-        let period = 2.0 * dt_torque / (k * omega) + (2.0 * std::f64::consts::PI - 2.0 * alpha) / wn;
-        let peak = td + (dt_torque.powi(2) + (k * omega / wn).powi(2)).sqrt();
-        let first_slip = ts / (k * omega);
+        Pendulum {
+            j: s.density_kg_m3 * jp * l / 2.0,
+            k: s.shear_modulus_pa * jp / l,
+            omega: model.table.speed_rad_s(),
+            ts: model.bit.static_torque_nm,
+            td: model.bit.friction * model.bit.radius_m * model.wob.static_n,
+        }
+    }
 
-        let m = simulate(&model, &sim, Options::default()).unwrap().metrics;
-        assert_eq!(m.regime, Regime::StickSlip, "{rpm} rpm");
-        let got_period = m.stick_slip_period_s.unwrap();
-        let got_first = m.first_slip_s.unwrap();
-        let (ep, et, ef) = (
-            relative(got_period, period),
-            relative(m.peak_surface_torque_nm, peak),
-            relative(got_first, first_slip),
-        );
-        eprintln!(
-            "{rpm:>5} rpm: period {got_period:.6} vs {period:.6} ({ep:.1e}), peak torque \
-             {:.3} vs {peak:.3} ({et:.1e}), first slip {got_first:.6} vs {first_slip:.6} ({ef:.1e})",
-            m.peak_surface_torque_nm
-        );
-        assert!(ep < 1e-4, "{rpm} rpm: period {got_period} vs {period}, relative {ep:e} > 1e-4");
-        assert!(
-            et < 1e-4,
-            "{rpm} rpm: peak torque {} vs {peak}, relative {et:e} > 1e-4",
-            m.peak_surface_torque_nm
-        );
-        assert!(ef < 1e-4, "{rpm} rpm: first slip {got_first} vs {first_slip}, relative {ef:e} > 1e-4");
+    fn wn(&self) -> f64 {
+        (self.k / self.j).sqrt()
+    }
+
+    /// Duration of one slip: (2 pi - 2 alpha) / wn, alpha = atan(wn dT / (k Omega)).
+    fn slip_s(&self) -> f64 {
+        let alpha = (self.wn() * (self.ts - self.td) / (self.k * self.omega)).atan();
+        (2.0 * std::f64::consts::PI - 2.0 * alpha) / self.wn()
+    }
+
+    /// Stick-slip period: 2 dT / (k Omega) + slip.
+    fn period_s(&self) -> f64 {
+        2.0 * (self.ts - self.td) / (self.k * self.omega) + self.slip_s()
+    }
+
+    /// Peak spring torque: Td + sqrt(dT^2 + (k Omega / wn)^2).
+    fn peak_torque_nm(&self) -> f64 {
+        self.td + ((self.ts - self.td).powi(2) + (self.k * self.omega / self.wn()).powi(2)).sqrt()
+    }
+
+    /// First slip, eq (23): Ts / (k Omega).
+    fn first_slip_s(&self) -> f64 {
+        self.ts / (self.k * self.omega)
+    }
+
+    /// The exact bit angle at time `t`, event by event: stuck while the spring torque
+    /// k (Omega t - theta) rises to Ts; then a slip in which the excess torque
+    /// psi = k (Omega t - theta) - Td is harmonic, psi(tau) = dT cos(wn tau) +
+    /// (k Omega / wn) sin(wn tau), until the bit stops with the spring at Td - dT and
+    /// sticks again.
+    fn bit_angle(&self, t: f64) -> f64 {
+        let (k, omega, wn, dt) = (self.k, self.omega, self.wn(), self.ts - self.td);
+        let (mut stuck_from, mut theta, mut spring) = (0.0, 0.0, 0.0);
+        loop {
+            let breakaway = stuck_from + (self.ts - spring) / (k * omega);
+            if t <= breakaway {
+                return theta;
+            }
+            let tau = t - breakaway;
+            if tau <= self.slip_s() {
+                let psi = dt * (wn * tau).cos() + k * omega / wn * (wn * tau).sin();
+                return omega * t - (self.td + psi) / k;
+            }
+            stuck_from = breakaway + self.slip_s();
+            spring = self.td - dt;
+            theta = omega * stuck_from - spring / k;
+        }
     }
 }
 
-/// MODEL.md 7.2: the lumped natural frequencies converge to the fixed-free bar's,
+/// One element, no damping, axial off, at `rpm`.
+fn pendulum_model(rpm: f64) -> Model {
+    let mut model = Model::default();
+    model.table.speed_rpm = rpm;
+    model.axial.enabled = false;
+    model.damping.torsional_ratio = 0.0;
+    model.damping.axial_ratio = 0.0;
+    model
+}
+
+/// Period, peak surface torque and first slip of the one-element run against the
+/// closed form, as relative errors.
+fn closed_form_errors(model: &Model) -> (f64, f64, f64) {
+    let sim = Simulation { duration_s: 100.0, dt_s: 1e-3, skip_s: 20.0, elements: 1 };
+    let p = Pendulum::of(model);
+    let m = simulate(model, &sim, Options::default()).unwrap().metrics;
+    assert_eq!(m.regime, Regime::StickSlip, "{p:?}");
+    let got_period = m.stick_slip_period_s.unwrap();
+    let got_first = m.first_slip_s.unwrap();
+    let errors = (
+        relative(got_period, p.period_s()),
+        relative(m.peak_surface_torque_nm, p.peak_torque_nm()),
+        relative(got_first, p.first_slip_s()),
+    );
+    eprintln!(
+        "{:>6.1} rpm Ts {:>7.1} Td {:>7.1}: period {got_period:.6} vs {:.6} ({:.1e}), peak torque \
+         {:.3} vs {:.3} ({:.1e}), first slip {got_first:.6} vs {:.6} ({:.1e})",
+        model.table.speed_rpm,
+        p.ts,
+        p.td,
+        p.period_s(),
+        errors.0,
+        m.peak_surface_torque_nm,
+        p.peak_torque_nm(),
+        errors.1,
+        p.first_slip_s(),
+        errors.2
+    );
+    errors
+}
+
+/// Check 1a (docs/model.md section 7): one element, no damping, axial off is a driven pendulum
+/// whose stick-slip is exact. Period, peak surface torque and first slip to 1e-4
+/// relative at dt = 1e-3 over table speeds 30-120 rpm, with Table 1's bit.
+#[test]
+fn one_element_stick_slip_matches_the_closed_form() {
+    for rpm in [30.0, 45.0, 60.0, 75.0, 90.0, 105.0, 120.0] {
+        let (ep, et, ef) = closed_form_errors(&pendulum_model(rpm));
+        assert!(ep < 1e-4 && et < 1e-4 && ef < 1e-4, "{rpm} rpm: errors {ep:e} {et:e} {ef:e} > 1e-4");
+    }
+}
+
+/// Check 1 over the whole range the closed form covers: static torque, friction,
+/// static WOB and table speed drawn at random (a fixed seed), keeping Td < Ts <= 3 Td
+/// (each slip ends in a stick), all to 1e-4 at dt = 1e-3.
+#[test]
+fn one_element_closed_form_holds_for_any_bit() {
+    // SplitMix64: a fixed, portable stream of uniforms in [0, 1).
+    let mut state = 0x5eed_0009_u64;
+    let mut uniform = move || {
+        state = state.wrapping_add(0x9e37_79b9_7f4a_7c15);
+        let mut z = state;
+        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+        (z ^ (z >> 31)) as f64 / 2f64.powi(64)
+    };
+    let mut cases = 0;
+    while cases < 24 {
+        let mut model = pendulum_model(30.0 + 90.0 * uniform());
+        model.bit.friction = 0.1 + 0.8 * uniform();
+        model.wob.static_n = 5e3 + 95e3 * uniform();
+        let td = model.bit.friction * model.bit.radius_m * model.wob.static_n;
+        // Ts between 1.05 Td and 2.9 Td, and at most 20 kN m.
+        model.bit.static_torque_nm = td * (1.05 + 1.85 * uniform());
+        if model.bit.static_torque_nm > 2e4 {
+            continue;
+        }
+        cases += 1;
+        let (ep, et, ef) = closed_form_errors(&model);
+        assert!(ep < 1e-4 && et < 1e-4 && ef < 1e-4, "{:?}: errors {ep:e} {et:e} {ef:e} > 1e-4", model.bit);
+    }
+}
+
+/// The whole stick-slip cycle converges at second order: the one-element pendulum's
+/// bit angle at a fixed time (after three breakaways and two sticks), against its exact
+/// event-by-event solution, falls about 4x per halving of dt over four halvings.
+#[test]
+fn the_stick_slip_cycle_converges_at_second_order() {
+    let model = pendulum_model(75.0);
+    let p = Pendulum::of(&model);
+    let t_end = 12.0;
+    let exact = p.bit_angle(t_end);
+    let errors: Vec<f64> = (0..5)
+        .map(|h| {
+            let dt = 1e-3 / 2f64.powi(h);
+            let sim = Simulation { duration_s: t_end, dt_s: dt, skip_s: 0.0, elements: 1 };
+            let steps = sim.steps();
+            let run = simulate(&model, &sim, Options { timeseries_every: Some(steps) }).unwrap();
+            let ts = run.timeseries.unwrap();
+            assert!((ts.t_s.last().unwrap() - t_end).abs() < 1e-9);
+            (ts.bit_angle_rad.last().unwrap() - exact).abs()
+        })
+        .collect();
+    let ratios: Vec<f64> = errors.windows(2).map(|e| e[0] / e[1]).collect();
+    eprintln!("bit angle at {t_end} s: exact {exact}, errors {errors:?}, ratios {ratios:?}");
+    for r in &ratios {
+        assert!((3.0..5.0).contains(r), "error ratios {ratios:?} (errors {errors:?}), want about 4");
+    }
+}
+
+/// Issue 9: with Tk(0) > Ts (30 kN of harmonic WOB pushes the contact force above
+/// 54 kN) the period converges as dt falls, and the bit never turns backwards.
+#[test]
+fn kinetic_above_static_threshold_converges() {
+    let model: Model =
+        serde_json::from_str(r#"{"table": {"speed_rpm": 40}, "wob": {"amplitude_n": 30000}}"#).unwrap();
+    let run = |dt: f64| {
+        let sim = Simulation { duration_s: 60.0, dt_s: dt, skip_s: 20.0, elements: 20 };
+        simulate(&model, &sim, Options::default()).unwrap().metrics
+    };
+    let (a, b, c) = (run(5e-4), run(2.5e-4), run(5e-4 / 8.0));
+    let periods =
+        [a.stick_slip_period_s.unwrap(), b.stick_slip_period_s.unwrap(), c.stick_slip_period_s.unwrap()];
+    eprintln!(
+        "periods {periods:?}, cycles {} {} {}, min bit speed {} {} {} rpm, peak wob {}",
+        a.stick_slip_cycles,
+        b.stick_slip_cycles,
+        c.stick_slip_cycles,
+        a.min_bit_speed_rpm,
+        b.min_bit_speed_rpm,
+        c.min_bit_speed_rpm,
+        a.peak_wob_n
+    );
+    assert!(a.peak_wob_n > 54_000.0, "the case must reach Tk(0) > Ts: peak WOB {}", a.peak_wob_n);
+    assert!(relative(periods[0], periods[1]) < 0.01, "{periods:?}");
+    assert!(
+        relative(periods[0], periods[2]) < 0.01 && relative(periods[1], periods[2]) < 0.01,
+        "{periods:?}"
+    );
+    for m in [&a, &b, &c] {
+        assert!(m.min_bit_speed_rpm >= 0.0, "the bit turned backwards: {m:?}");
+    }
+}
+
+/// docs/model.md check 2: the lumped natural frequencies converge to the fixed-free bar's,
 /// f_k = (2k - 1) c / (4 L), at second order in 1/elements: doubling the elements
 /// divides the error by 4 (ratio within 3.8-4.2) for the two lowest modes of both fields.
 #[test]
@@ -95,7 +265,7 @@ fn lumped_natural_frequencies_converge_at_second_order() {
     }
 }
 
-/// MODEL.md 7.4: the axial static state carries F0 - Ff through every element to the
+/// docs/model.md check 4: the axial static state carries F0 - Ff through every element to the
 /// rock: each element's force equals P, and P + Fc = F0 - Ff, to 1e-12 relative. A run
 /// with no harmonic WOB then stays in that state (bit displacement fixed to 1e-9).
 #[test]
@@ -138,7 +308,7 @@ fn axial_static_state_carries_the_load_through_every_element() {
     }
 }
 
-/// MODEL.md 5 and issue 2: the faer sparse Cholesky path agrees with a dense solve on a
+/// docs/model.md check 5: the faer sparse Cholesky path agrees with a dense solve on a
 /// small case, every metric to 1e-9 relative (Table 1, axial on, 8 elements, 10 s).
 #[test]
 fn sparse_solve_agrees_with_a_dense_solve_on_a_small_case() {
@@ -206,7 +376,7 @@ fn invalid_input_names_the_field() {
 
 /// `{}` is the paper's case (Table 1). With the default 5% damping and 20 elements
 /// the string sticks and slips at 40 rpm and rotates steadily-ish at 120 rpm; axial
-/// vibration makes the bit speed rougher at 75 rpm (MODEL.md 7.5, reported, not tuned).
+/// vibration makes the bit speed rougher at 75 rpm (docs/model.md check 7, reported, not tuned).
 #[test]
 fn table_1_sticks_and_slips_at_low_table_speed() {
     let model: Model = serde_json::from_str("{}").unwrap();
@@ -226,4 +396,30 @@ fn table_1_sticks_and_slips_at_low_table_speed() {
     let (on, off) = (at(75.0, true), at(75.0, false));
     eprintln!("75 rpm severity: axial on {:.3}, off {:.3}", on.severity, off.severity);
     assert!(on.severity > off.severity);
+}
+
+/// `axial.quasi_static_wob`: with the axial field off, the rock feels the applied WOB
+/// as it varies, max(F0 - Ff + Fmax sin(lobes Omega t), 0), at every step; with no
+/// harmonic part the run is the plain axial-off run, bit for bit.
+#[test]
+fn quasi_static_wob_follows_the_applied_force() {
+    let mut model = Model::default();
+    model.axial.enabled = false;
+    model.axial.quasi_static_wob = true;
+    model.wob.amplitude_n = 40000.0;
+    let sim = Simulation { duration_s: 4.0, dt_s: 1e-3, skip_s: 1.0, elements: 10 };
+    let run = simulate(&model, &sim, Options { timeseries_every: Some(1) }).unwrap();
+    let ts = run.timeseries.unwrap();
+    let omega = model.table.speed_rad_s();
+    for (t, wob) in ts.t_s.iter().zip(&ts.wob_n) {
+        let want = (30000.0 + 40000.0 * (3.0 * omega * t).sin()).max(0.0);
+        assert!((wob - want).abs() <= 1e-9 * 70000.0, "t {t}: {wob} vs {want}");
+    }
+    assert!(run.metrics.bounce_fraction > 0.0 && run.metrics.min_wob_n == 0.0);
+
+    model.wob.amplitude_n = 0.0;
+    let quasi = simulate(&model, &sim, Options::default()).unwrap().metrics;
+    model.axial.quasi_static_wob = false;
+    let held = simulate(&model, &sim, Options::default()).unwrap().metrics;
+    assert_eq!(quasi, held);
 }

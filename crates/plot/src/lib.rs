@@ -11,6 +11,9 @@
 //!   one line per value of the second axis, the p05-p95 band shaded with random samples;
 //! - `timeseries-<i>`: bit speed, bit torque, surface torque and WOB against time for
 //!   every sample with a time series;
+//! - `overlay`: with two to seven time series, all of them in one figure (bit speed,
+//!   bit angle, bit torque, surface torque, WOB), one colour per sample, as the paper's
+//!   Figs 2-5 overlay their cases;
 //! - `histograms`: period and peak surface torque of a pure Monte-Carlo study.
 //!
 //! With more than two grid axes, the map and the lines average over the others.
@@ -23,6 +26,7 @@ pub mod figure;
 pub mod hist;
 pub mod lines;
 pub mod map;
+pub mod overlay;
 pub mod series;
 
 use std::path::{Path, PathBuf};
@@ -30,10 +34,14 @@ use std::path::{Path, PathBuf};
 use stickslip_study::tables::{Columns, read_columns};
 use stickslip_study::{Plan, StudyError};
 
-use crate::figure::render;
+use crate::figure::{PALETTE, render};
+
+/// The most traces an overlay draws: one per colour of the palette.
+const PALETTE_LEN: usize = PALETTE.len();
 use crate::hist::Histograms;
 use crate::lines::{Line, Lines, Panel};
 use crate::map::Map;
+use crate::overlay::{OVERLAY_COLUMNS, Overlay, Trace};
 use crate::series::Series;
 
 /// Why figures could not be drawn.
@@ -217,6 +225,7 @@ pub fn plot_study(dir: &Path, options: &PlotOptions) -> Result<Vec<PathBuf>, Plo
         .unwrap_or_default();
     files.sort();
     let samples = runs.numbers("sample").unwrap_or_default();
+    let mut traces = Vec::new();
     for file in files {
         let Some(index) = file
             .file_stem()
@@ -244,6 +253,11 @@ pub fn plot_study(dir: &Path, options: &PlotOptions) -> Result<Vec<PathBuf>, Plo
         let regime = row
             .and_then(|r| runs.strings("regime").and_then(|c| c[r].clone()))
             .map_or(String::new(), |r| format!(" ({})", r.replace('_', "-")));
+        traces.push(Trace {
+            name: if params.is_empty() { format!("sample {index}") } else { params.join(", ") },
+            t_s: ts.numbers("t_s").unwrap_or_default(),
+            values: OVERLAY_COLUMNS.iter().map(|c| ts.numbers(c).unwrap_or_default()).collect(),
+        });
         let series = Series {
             title: format!("{name}, sample {index}{regime}"),
             subtitle: if params.is_empty() { "the base model".to_string() } else { params.join(", ") },
@@ -255,6 +269,14 @@ pub fn plot_study(dir: &Path, options: &PlotOptions) -> Result<Vec<PathBuf>, Plo
                 .collect(),
         };
         written.extend(render(&series, &figures.join(format!("timeseries-{index}")))?);
+    }
+    if (2..=PALETTE_LEN).contains(&traces.len()) {
+        let overlay = Overlay {
+            title: format!("{name}: {} time series overlaid", traces.len()),
+            panels: OVERLAY_COLUMNS.iter().map(|c| c.to_string()).collect(),
+            traces,
+        };
+        written.extend(render(&overlay, &figures.join("overlay"))?);
     }
     Ok(written)
 }

@@ -1,4 +1,4 @@
-//! Expansion of a study into samples (STUDY.md section 1): the grid's full factorial
+//! Expansion of a study into samples (docs/study.md section 1): the grid's full factorial
 //! product crossed with the random design. Sample index = grid_point * replicates +
 //! replicate; a sample's values depend only on the study and its index.
 

@@ -1,6 +1,6 @@
 //! # stickslip-study
 //!
-//! A study is one JSON file (STUDY.md): a base model, the simulation settings, which
+//! A study is one JSON file (docs/study.md): a base model, the simulation settings, which
 //! parameters to vary (a grid, a random design, or both crossed) and what to write.
 //! [`Plan::new`] checks the whole file and expands it; [`execute`] runs every sample on
 //! a pool of threads and writes runs.parquet, summary.parquet, study.json and the

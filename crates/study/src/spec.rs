@@ -1,4 +1,4 @@
-//! The study file (STUDY.md section 1): serde types, parsing with field-named errors.
+//! The study file (docs/study.md section 1): serde types, parsing with field-named errors.
 
 use std::borrow::Cow;
 use std::fmt;

@@ -1,4 +1,4 @@
-//! The tables of STUDY.md section 2, built and written with polars: runs.parquet,
+//! The tables of docs/study.md section 2, built and written with polars: runs.parquet,
 //! summary.parquet (group-by and quantiles), timeseries/sample-<i>.parquet. Every file
 //! is written to a temporary name and renamed into place, so a reader never sees a
 //! half-written table.
@@ -14,7 +14,7 @@ use crate::design::Plan;
 use crate::error::StudyError;
 use crate::runner::Outcome;
 
-/// Metrics summarised per grid point (STUDY.md section 2).
+/// Metrics summarised per grid point (docs/study.md section 2).
 pub const SUMMARISED: [&str; 5] =
     ["stick_slip_period_s", "peak_bit_torque_nm", "peak_surface_torque_nm", "severity", "stick_fraction"];
 

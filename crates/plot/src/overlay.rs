@@ -1,0 +1,97 @@
+//! Several samples' time series overlaid in one figure, as the paper's Figs 2-5 draw
+//! them: bit speed, bit angle, bit torque, surface torque and weight on bit against
+//! time, one colour per sample.
+
+use plotters::coord::Shift;
+use plotters::prelude::*;
+
+use crate::figure::{FONT, Figure, PALETTE, err, label, legend, range, tick};
+
+/// One sample's trace.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Trace {
+    /// Legend entry (the sample's parameters).
+    pub name: String,
+    /// Time, s.
+    pub t_s: Vec<f64>,
+    /// Values of each panel's column, in the order of [`Overlay::panels`].
+    pub values: Vec<Vec<f64>>,
+}
+
+/// The overlay figure.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Overlay {
+    /// Title.
+    pub title: String,
+    /// Column names of the panels, top to bottom.
+    pub panels: Vec<String>,
+    /// One trace per sample.
+    pub traces: Vec<Trace>,
+}
+
+/// The time-series columns an overlay draws.
+pub const OVERLAY_COLUMNS: [&str; 5] =
+    ["bit_speed_rpm", "bit_angle_rad", "bit_torque_nm", "surface_torque_nm", "wob_n"];
+
+impl Figure for Overlay {
+    fn size(&self) -> (u32, u32) {
+        (1100, 44 + 250 * self.panels.len() as u32)
+    }
+
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), String> {
+        let (head, body) = root.split_vertically(44);
+        head.draw_text(&self.title, &(FONT, 22).into_text_style(&head), (16, 8)).map_err(err)?;
+        let areas = body.split_evenly((self.panels.len(), 1));
+        let (mut t0, mut t1) = (f64::INFINITY, f64::NEG_INFINITY);
+        for t in self.traces.iter().flat_map(|tr| tr.t_s.iter()) {
+            t0 = t0.min(*t);
+            t1 = t1.max(*t);
+        }
+        if !t0.is_finite() {
+            (t0, t1) = (0.0, 1.0);
+        }
+        for (k, (name, area)) in self.panels.iter().zip(&areas).enumerate() {
+            let last = k + 1 == self.panels.len();
+            let (y0, y1) = range(self.traces.iter().flat_map(|tr| tr.values[k].iter().copied()));
+            let mut chart = ChartBuilder::on(area)
+                .margin(10)
+                .margin_right(30)
+                .x_label_area_size(if last { 46 } else { 30 })
+                .y_label_area_size(90)
+                .build_cartesian_2d(t0..t1.max(t0 + 1e-9), y0..y1)
+                .map_err(err)?;
+            let mut mesh = chart.configure_mesh();
+            let span = y1 - y0;
+            let formatter = move |v: &f64| tick(*v, span);
+            let t_formatter = move |v: &f64| tick(*v, t1 - t0);
+            mesh.y_desc(label(name))
+                .y_label_formatter(&formatter)
+                .x_label_formatter(&t_formatter)
+                .axis_desc_style((FONT, 17))
+                .label_style((FONT, 14))
+                .light_line_style(RGBColor(235, 235, 235));
+            if last {
+                mesh.x_desc("time (s)");
+            }
+            mesh.draw().map_err(err)?;
+            for (j, trace) in self.traces.iter().enumerate() {
+                let colour = PALETTE[j % PALETTE.len()];
+                let series = chart
+                    .draw_series(LineSeries::new(
+                        trace.t_s.iter().copied().zip(trace.values[k].iter().copied()),
+                        colour.stroke_width(1),
+                    ))
+                    .map_err(err)?;
+                if k == 0 {
+                    series.label(trace.name.clone()).legend(move |(x, y)| {
+                        PathElement::new(vec![(x, y), (x + 24, y)], colour.stroke_width(3))
+                    });
+                }
+            }
+            if k == 0 {
+                legend(&mut chart, 14)?;
+            }
+        }
+        Ok(())
+    }
+}
