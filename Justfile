@@ -4,7 +4,7 @@
 build:
     cargo build --release
 
-# The full test suite: unit tests, the MODEL.md checks, end-to-end tests of the binary.
+# The full test suite: unit tests, the docs/model.md checks, end-to-end tests of the binary.
 test:
     cargo test --release
 

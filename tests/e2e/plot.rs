@@ -46,7 +46,9 @@ fn the_smoke_study_draws_every_figure_at_its_size() {
     assert_eq!(names.len(), 10, "{names:?}");
     // The overlay names each sample by its parameters and draws the bit angle (Fig. 3).
     let overlay = std::fs::read_to_string(figures.join("overlay.svg")).unwrap();
-    for text in ["2 time series overlaid", "bit angle (rad)", "table speed = 40 rpm, WOB amplitude = 0 N"] {
+    for text in
+        ["2 time series overlaid, t = 8-18 s", "bit angle (rad)", "table speed = 40 rpm, WOB amplitude = 0 N"]
+    {
         assert!(overlay.contains(text), "overlay.svg lacks `{text}`");
     }
 

@@ -12,8 +12,8 @@
 //! - `timeseries-<i>`: bit speed, bit torque, surface torque and WOB against time for
 //!   every sample with a time series;
 //! - `overlay`: with two to seven time series, all of them in one figure (bit speed,
-//!   bit angle, bit torque, surface torque, WOB), one colour per sample, as the paper's
-//!   Figs 2-5 overlay their cases;
+//!   bit angle, bit torque, surface torque, WOB) over the first 10 s of the metrics
+//!   window, one colour per sample, as the paper's Figs 2-5 overlay their cases;
 //! - `histograms`: period and peak surface torque of a pure Monte-Carlo study.
 //!
 //! With more than two grid axes, the map and the lines average over the others.
@@ -271,8 +271,17 @@ pub fn plot_study(dir: &Path, options: &PlotOptions) -> Result<Vec<PathBuf>, Plo
         written.extend(render(&series, &figures.join(format!("timeseries-{index}")))?);
     }
     if (2..=PALETTE_LEN).contains(&traces.len()) {
+        // Ten seconds from the start of the metrics window (or the whole run if shorter).
+        let sim = &plan.study.simulation;
+        let window = (sim.skip_s, (sim.skip_s + 10.0).min(sim.duration_s));
         let overlay = Overlay {
-            title: format!("{name}: {} time series overlaid", traces.len()),
+            title: format!(
+                "{name}: {} time series overlaid, t = {}-{} s",
+                traces.len(),
+                figure::tick(window.0, 10.0),
+                figure::tick(window.1, 10.0)
+            ),
+            window,
             panels: OVERLAY_COLUMNS.iter().map(|c| c.to_string()).collect(),
             traces,
         };

@@ -23,6 +23,9 @@ pub struct Trace {
 pub struct Overlay {
     /// Title.
     pub title: String,
+    /// The span of time drawn, s (a steady stretch: 60 s of a 3.75 Hz WOB would be a
+    /// solid band).
+    pub window: (f64, f64),
     /// Column names of the panels, top to bottom.
     pub panels: Vec<String>,
     /// One trace per sample.
@@ -42,17 +45,14 @@ impl Figure for Overlay {
         let (head, body) = root.split_vertically(44);
         head.draw_text(&self.title, &(FONT, 22).into_text_style(&head), (16, 8)).map_err(err)?;
         let areas = body.split_evenly((self.panels.len(), 1));
-        let (mut t0, mut t1) = (f64::INFINITY, f64::NEG_INFINITY);
-        for t in self.traces.iter().flat_map(|tr| tr.t_s.iter()) {
-            t0 = t0.min(*t);
-            t1 = t1.max(*t);
-        }
-        if !t0.is_finite() {
-            (t0, t1) = (0.0, 1.0);
-        }
+        let (t0, t1) = self.window;
+        let inside = |t: &f64| (t0..=t1).contains(t);
         for (k, (name, area)) in self.panels.iter().zip(&areas).enumerate() {
             let last = k + 1 == self.panels.len();
-            let (y0, y1) = range(self.traces.iter().flat_map(|tr| tr.values[k].iter().copied()));
+            let (y0, y1) =
+                range(self.traces.iter().flat_map(|tr| {
+                    tr.t_s.iter().zip(&tr.values[k]).filter(|(t, _)| inside(t)).map(|(_, v)| *v)
+                }));
             let mut chart = ChartBuilder::on(area)
                 .margin(10)
                 .margin_right(30)
@@ -78,7 +78,12 @@ impl Figure for Overlay {
                 let colour = PALETTE[j % PALETTE.len()];
                 let series = chart
                     .draw_series(LineSeries::new(
-                        trace.t_s.iter().copied().zip(trace.values[k].iter().copied()),
+                        trace
+                            .t_s
+                            .iter()
+                            .copied()
+                            .zip(trace.values[k].iter().copied())
+                            .filter(|(t, _)| inside(t)),
                         colour.stroke_width(1),
                     ))
                     .map_err(err)?;
