@@ -33,6 +33,15 @@ pub fn normal_quantile(p: f64) -> f64 {
     if p > 0.5 { -z } else { z }
 }
 
+/// Which probabilities a truncated normal is drawn in.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Tail {
+    /// Through the CDF Phi (windows that reach below the mean).
+    Lower,
+    /// Through the survival function 1 - Phi (windows above the mean).
+    Upper,
+}
+
 /// A checked distribution, ready to map u in [0, 1) to a value.
 #[derive(Clone, Debug, PartialEq)]
 pub enum Sampler {
@@ -43,16 +52,23 @@ pub enum Sampler {
         /// Upper bound.
         max: f64,
     },
-    /// exp(mu) or mu plus sigma Phi^-1(p_lo + u (p_hi - p_lo)); `log` for lognormal.
+    /// mu + sigma z, or its exponential for a lognormal, with z the standard normal
+    /// quantile of u within the truncation: Phi^-1(start + u width) through the CDF, or
+    /// -Phi^-1(start - u width) through the survival function for a window above the
+    /// mean.
     Gaussian {
         /// Location (of ln x when `log`).
         mu: f64,
         /// Scale (of ln x when `log`).
         sigma: f64,
-        /// CDF at the lower truncation.
-        p_lo: f64,
-        /// CDF at the upper truncation.
-        p_hi: f64,
+        /// Which tail's probabilities the window is drawn in.
+        tail: Tail,
+        /// The CDF (lower) or survival function (upper) at the window's lower bound.
+        start: f64,
+        /// The window's probability.
+        width: f64,
+        /// The window, in the variable's own units (infinite where unbounded).
+        bounds: (f64, f64),
         /// Lognormal when true.
         log: bool,
     },
@@ -154,35 +170,46 @@ fn gaussian(
     log: bool,
     path: &str,
 ) -> Result<Sampler, StudyError> {
-    let standard = |x: f64| if log { (x.ln() - mu) / sigma } else { (x - mu) / sigma };
-    let p_lo = match min {
-        Some(m) => {
-            finite(m, path, "min")?;
-            if log && m <= 0.0 { 0.0 } else { normal_cdf(standard(m)) }
-        }
-        None => 0.0,
-    };
-    let p_hi = match max {
-        Some(m) => {
-            finite(m, path, "max")?;
-            if log && m <= 0.0 { 0.0 } else { normal_cdf(standard(m)) }
-        }
-        None => 1.0,
-    };
+    if let Some(m) = min {
+        finite(m, path, "min")?;
+    }
+    if let Some(m) = max {
+        finite(m, path, "max")?;
+    }
     if let (Some(a), Some(b)) = (min, max) {
         ordered(a, b, path)?;
     }
-    if p_hi <= p_lo {
+    // The window in standard units; a lognormal's bound at or below 0 is no bound.
+    let standard = |x: f64| {
+        if log { if x <= 0.0 { f64::NEG_INFINITY } else { (x.ln() - mu) / sigma } } else { (x - mu) / sigma }
+    };
+    let a = min.map_or(f64::NEG_INFINITY, standard);
+    let b = max.map_or(f64::INFINITY, standard);
+    // A window above the mean is drawn through the survival function, as SciPy's
+    // truncnorm does: its probabilities are small numbers, known to full precision,
+    // where 1 - (a number near 1) would keep only a few digits.
+    let (tail, start, width) = if a > 0.0 {
+        let (q_lo, q_hi) = (normal_cdf(-a), normal_cdf(-b));
+        (Tail::Upper, q_lo, q_lo - q_hi)
+    } else {
+        let (p_lo, p_hi) = (normal_cdf(a), normal_cdf(b));
+        (Tail::Lower, p_lo, p_hi - p_lo)
+    };
+    // Below the smallest normal double the quantile function has no precision left.
+    if width.is_nan() || width < f64::MIN_POSITIVE {
         return Err(StudyError::invalid(
             path,
             format!(
-                "the truncation [{}, {}] holds no probability of this distribution",
+                "the truncation [{}, {}] holds a probability of {width:e} of this distribution, \
+                 too far in its tail to draw from (at least {:e} is needed)",
                 min.map_or("-inf".into(), |v| v.to_string()),
-                max.map_or("inf".into(), |v| v.to_string())
+                max.map_or("inf".into(), |v| v.to_string()),
+                f64::MIN_POSITIVE
             ),
         ));
     }
-    Ok(Sampler::Gaussian { mu, sigma, p_lo, p_hi, log })
+    let bounds = (min.unwrap_or(f64::NEG_INFINITY), max.unwrap_or(f64::INFINITY));
+    Ok(Sampler::Gaussian { mu, sigma, tail, start, width, bounds, log })
 }
 
 impl Sampler {
@@ -190,12 +217,17 @@ impl Sampler {
     pub fn quantile(&self, u: f64) -> f64 {
         match *self {
             Sampler::Uniform { min, max } => min + u * (max - min),
-            Sampler::Gaussian { mu, sigma, p_lo, p_hi, log } => {
-                let p = p_lo + u * (p_hi - p_lo);
-                // Keep p strictly inside (p_lo, p_hi) and (0, 1).
-                let p = p.clamp(p_lo.max(f64::MIN_POSITIVE), p_hi.min(1.0 - f64::EPSILON / 2.0));
-                let x = mu + sigma * normal_quantile(p);
-                if log { x.exp() } else { x }
+            Sampler::Gaussian { mu, sigma, tail, start, width, bounds, log } => {
+                // The smallest positive double keeps the quantile finite at the ends.
+                let tiny = f64::MIN_POSITIVE * f64::EPSILON;
+                let z = match tail {
+                    Tail::Lower => normal_quantile((start + u * width).clamp(tiny, 1.0 - f64::EPSILON / 2.0)),
+                    Tail::Upper => -normal_quantile((start - u * width).max(tiny)),
+                };
+                let x = mu + sigma * z;
+                let x = if log { x.exp() } else { x };
+                // Round-off never puts a draw outside its window (min <= max is checked).
+                x.max(bounds.0).min(bounds.1)
             }
             Sampler::Triangular { min, mode, max } => {
                 let width = max - min;
@@ -238,6 +270,63 @@ mod tests {
         assert!((s.quantile(1.0 - 1e-16) - 0.7).abs() < 1e-6);
         let mid = s.quantile(0.5);
         assert!(mid > 0.45 && mid < 0.7);
+    }
+
+    /// Issue 11: a window deep in the upper tail is drawn through the survival
+    /// function, to 1e-12 sigma of SciPy's truncnorm.ppf at the same points (values from
+    /// SciPy 1.x, `truncnorm.ppf(u, a, b)`), at 8 sigma and beyond too; its mirror image
+    /// likewise. It used to be off by 4e-2 sigma at 7 sigma, and to refuse 8.3 sigma.
+    #[test]
+    fn deep_tails_match_scipy_truncnorm() {
+        let inf = f64::INFINITY;
+        let cases: [((f64, f64), [f64; 4]); 7] = [
+            ((6.0, inf), [6.017085062660678, 6.111565061813439, 6.363414284520762, 7.036366493709704]),
+            ((8.0, inf), [8.012963049607274, 8.084911007391545, 8.2788033416912, 8.810652760920766]),
+            ((8.3, inf), [8.312508097800421, 8.381955091578632, 8.569305065990973, 9.084567898840247]),
+            ((7.0, 9.0), [7.014746492023456, 7.096472643454135, 7.3157421698095115, 7.910680825431226]),
+            ((-inf, -8.0), [-8.2788033416912, -8.084911007391545, -8.012963049607274, -8.00012319264935]),
+            ((-1.0, 2.0), [-0.704647821094745, 0.17116391801782482, 1.2557153641502152, 1.985063085944169]),
+            ((30.0, inf), [30.00350792324418, 30.023070467827313, 30.076570337034944, 30.2291304309514]),
+        ];
+        let (mean, std) = (3.0, 2.0);
+        for ((a, b), want) in cases {
+            let bound = |z: f64| z.is_finite().then_some(mean + std * z);
+            let s = Distribution::Normal { mean, std, min: bound(a), max: bound(b) }.sampler("p").unwrap();
+            for (u, z) in [0.1, 0.5, 0.9, 0.999].into_iter().zip(want) {
+                let got = (s.quantile(u) - mean) / std;
+                assert!((got - z).abs() < 1e-12, "[{a}, {b}] at u = {u}: {got} vs SciPy's {z}");
+            }
+            if a.is_finite() {
+                let at = (s.quantile(0.0) - mean) / std;
+                assert!(at >= a && at - a < 1e-12, "[{a}, {b}]: {at}");
+            }
+        }
+    }
+
+    /// Issue 11: a window whose probability is subnormal is refused with the field named
+    /// (it used to pass and then panic in every sample); nothing in `quantile` panics.
+    #[test]
+    fn windows_too_far_in_the_tail_are_refused_and_nothing_panics() {
+        let e = Distribution::Normal { mean: 0.0, std: 1.0, min: None, max: Some(-37.8) }
+            .sampler("random.parameters.bit.friction")
+            .unwrap_err()
+            .to_string();
+        assert!(e.starts_with("random.parameters.bit.friction: the truncation [-inf, -37.8]"), "{e}");
+        assert!(
+            Distribution::Normal { mean: 0.0, std: 1.0, min: Some(37.8), max: None }.sampler("p").is_err()
+        );
+        let s =
+            Distribution::Normal { mean: 0.0, std: 1.0, min: Some(37.0), max: None }.sampler("p").unwrap();
+        for u in [0.0, 0.5, 1.0 - 1e-16, 1.0] {
+            let x = s.quantile(u);
+            assert!(x.is_finite() && x >= 37.0, "{u}: {x}");
+        }
+        let s =
+            Distribution::Normal { mean: 0.0, std: 1.0, min: None, max: Some(-37.0) }.sampler("p").unwrap();
+        for u in [0.0, 1e-300, 0.5, 1.0 - 1e-16] {
+            let x = s.quantile(u);
+            assert!(x.is_finite() && x <= -37.0, "{u}: {x}");
+        }
     }
 
     #[test]
@@ -284,7 +373,7 @@ mod tests {
         assert!(bad(Distribution::Triangular { min: 0.0, mode: 3.0, max: 2.0 }).contains(".mode"));
         assert!(
             bad(Distribution::Normal { mean: 0.0, std: 1.0, min: Some(40.0), max: Some(50.0) })
-                .contains("no probability")
+                .contains("too far in its tail")
         );
     }
 }
