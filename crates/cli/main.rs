@@ -223,6 +223,7 @@ fn run(args: RunArgs) -> Result<(), Failure> {
             report.out_dir.join("runs.parquet").display()
         );
     }
+    warn(&report.warnings);
     // A shard's figures come from the merged study.
     if !args.no_plot && shard.is_none() {
         plot(&report.out_dir, None, args.quiet)?;
@@ -244,13 +245,22 @@ fn plot(dir: &Path, metric: Option<&str>, quiet: bool) -> Result<(), Failure> {
 }
 
 fn merge(dirs: &[PathBuf], out: Option<&Path>) -> Result<(), Failure> {
-    let (dir, samples) = stickslip_study::merge::merge(dirs, out)?;
+    let merged = stickslip_study::merge::merge(dirs, out)?;
     eprintln!(
-        "merged {} shards: {samples} samples; wrote {}/runs.parquet, summary.parquet, study.json",
+        "merged {} shards: {} samples; wrote {}/runs.parquet, summary.parquet, study.json",
         dirs.len(),
-        dir.display()
+        merged.samples,
+        merged.dir.display()
     );
+    warn(&merged.warnings);
     Ok(())
+}
+
+/// Prints what a reader of the tables should know, even with --quiet.
+fn warn(warnings: &[String]) {
+    for w in warnings {
+        eprintln!("warning: {w}");
+    }
 }
 
 fn rayon_threads() -> usize {

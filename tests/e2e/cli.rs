@@ -77,7 +77,7 @@ fn inspect_describes_a_finished_study() {
     assert_ok(&out);
     let (_, stdout, _) = status(&out);
     assert!(stdout.contains("runs.parquet: 18 rows x 23 columns"), "{stdout}");
-    assert!(stdout.contains("summary.parquet: 6 rows x 31 columns"), "{stdout}");
+    assert!(stdout.contains("summary.parquet: 6 rows x 58 columns"), "{stdout}");
 }
 
 /// Bad input: exit status 2, one message naming the field, nothing written.

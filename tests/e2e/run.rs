@@ -71,7 +71,7 @@ fn the_smoke_study_writes_every_table_with_its_rows_and_columns() {
     for m in
         ["stick_slip_period_s", "peak_bit_torque_nm", "peak_surface_torque_nm", "severity", "stick_fraction"]
     {
-        for s in ["mean", "std", "p05", "p50", "p95"] {
+        for s in ["n", "mean", "std", "p05", "p50", "p50_lo", "p50_hi", "p95", "p95_lo", "p95_hi"] {
             assert!(summary.column(&format!("{m}_{s}")).is_ok(), "{m}_{s}");
         }
     }
@@ -251,4 +251,93 @@ fn samples_whose_draws_are_impossible_are_failed_rows() {
     let failed = friction.iter().filter(|f| **f < 0.0).count() as f64;
     assert!(failed > 0.0);
     assert_eq!(floats(&read(&dir.join("out/summary.parquet")), "failed"), vec![failed]);
+}
+
+/// Issue 11: every estimate in the summary carries its count and, where the sample
+/// count allows one, its 95% interval; a window too short for the period is counted and
+/// warned about, not dropped without a word.
+#[test]
+fn the_summary_gives_counts_and_intervals_and_warns_of_missing_periods() {
+    let dir = scratch("intervals");
+    // 80 samples per grid point; 6 s with the window from 2 s is too short for a period
+    // at 30 rpm (one stick onset or none), long enough at 60 rpm.
+    let study = study_file(
+        &dir,
+        "ci.json",
+        r#"{ "name": "ci", "simulation": { "duration_s": 6, "skip_s": 2, "elements": 4 },
+             "grid": { "table.speed_rpm": [30, 60] },
+             "random": { "samples": 80, "seed": 5, "method": "latin_hypercube", "parameters": {
+               "bit.friction": { "dist": "uniform", "min": 0.3, "max": 0.7 } } } }"#,
+    );
+    let out = stickslip(&[
+        "run",
+        study.to_str().unwrap(),
+        "--out",
+        dir.join("out").to_str().unwrap(),
+        "--quiet",
+        "--no-plot",
+    ]);
+    assert_ok(&out);
+    let (_, _, stderr) = status(&out);
+    let runs = read(&dir.join("out/runs.parquet"));
+    let summary = read(&dir.join("out/summary.parquet"));
+    let regime = strings(&runs, "regime");
+    let periods = floats(&runs, "stick_slip_period_s");
+    for g in 0..2 {
+        let rows = g * 80..(g + 1) * 80;
+        let stick_slip: Vec<usize> = rows.filter(|&i| regime[i].as_deref() == Some("stick_slip")).collect();
+        let with_period = stick_slip.iter().filter(|&&i| periods[i].is_finite()).count();
+        // `_n` counts what the statistics used.
+        assert_eq!(floats(&summary, "stick_slip_period_s_n")[g], with_period as f64, "grid point {g}");
+        assert_eq!(floats(&summary, "severity_n")[g], 80.0);
+        let missing = stick_slip.len() - with_period;
+        let warned = stderr.contains(&format!("warning: grid point {g} (table.speed_rpm = "));
+        assert_eq!(
+            warned,
+            missing * 10 > stick_slip.len(),
+            "grid point {g}: {missing} of {}: {stderr}",
+            stick_slip.len()
+        );
+        // Wilson's interval holds the probability.
+        let (p, lo, hi) = (
+            floats(&summary, "stick_slip_probability")[g],
+            floats(&summary, "stick_slip_probability_lo")[g],
+            floats(&summary, "stick_slip_probability_hi")[g],
+        );
+        assert!(lo <= p && p <= hi && hi - lo > 0.0 && hi - lo < 0.25, "{lo} {p} {hi}");
+        // With 80 samples the median and p95 of severity have order-statistic intervals,
+        // and each bound is a sample's value.
+        let severity = floats(&runs, "severity")[g * 80..(g + 1) * 80].to_vec();
+        for q in ["p50", "p95"] {
+            let (lo, mid, hi) = (
+                floats(&summary, &format!("severity_{q}_lo"))[g],
+                floats(&summary, &format!("severity_{q}"))[g],
+                floats(&summary, &format!("severity_{q}_hi"))[g],
+            );
+            assert!(lo <= mid && mid <= hi, "{q}: {lo} {mid} {hi}");
+            assert!(severity.contains(&lo) && severity.contains(&hi), "{q}");
+        }
+    }
+    assert!(stderr.contains("warning: grid point 0 (table.speed_rpm = 30)"), "{stderr}");
+    // Too few samples for an interval: null, not a made-up number.
+    let few = dir.join("few");
+    let study = study_file(
+        &dir,
+        "few.json",
+        r#"{ "name": "few", "simulation": { "duration_s": 4, "skip_s": 2, "elements": 4 },
+             "random": { "samples": 5, "seed": 5, "parameters": {
+               "bit.friction": { "dist": "uniform", "min": 0.3, "max": 0.7 } } } }"#,
+    );
+    assert_ok(&stickslip(&[
+        "run",
+        study.to_str().unwrap(),
+        "--out",
+        few.to_str().unwrap(),
+        "--quiet",
+        "--no-plot",
+    ]));
+    let summary = read(&few.join("summary.parquet"));
+    for c in ["severity_p50_lo", "severity_p50_hi", "severity_p95_lo", "severity_p95_hi"] {
+        assert!(floats(&summary, c)[0].is_nan(), "{c} should be null with 5 samples");
+    }
 }

@@ -272,6 +272,9 @@ pub struct Report {
     pub journal_time_s: f64,
     /// Time spent building and writing the final tables after the samples, s.
     pub finish_time_s: f64,
+    /// What a reader of the tables should know (grid points whose period statistics
+    /// leave out many stick-slip samples).
+    pub warnings: Vec<String>,
 }
 
 /// The journal's writer: buffers outcomes, writes their time series, and journals a
@@ -445,7 +448,7 @@ pub fn execute(
     if (statuses.len() as u64) < all.len() as u64 {
         return Err(StudyError::Incomplete { done: statuses.len() as u64, total: all.len() as u64 });
     }
-    finish(plan, runs, dir, &identity)?;
+    let warnings = finish(plan, runs, dir, &identity)?;
     let finish_time_s = finishing.elapsed().as_secs_f64();
     if !failures.is_empty() && failures.len() == statuses.len() {
         let (sample, reason) = first_failure.clone().expect("there are failures");
@@ -460,6 +463,7 @@ pub fn execute(
         wall_time_s,
         journal_time_s,
         finish_time_s,
+        warnings,
     })
 }
 
@@ -469,13 +473,21 @@ fn part_number(path: &Path) -> Option<usize> {
 
 /// Writes the final tables of a complete set of runs: runs.parquet, summary.parquet
 /// (not for a shard: `merge` makes it), study.json with the identity; then removes the
-/// journal.
-pub fn finish(plan: &Plan, mut runs: DataFrame, dir: &Path, identity: &Identity) -> Result<(), StudyError> {
+/// journal. Returns the summary's warnings for the reader.
+pub fn finish(
+    plan: &Plan,
+    mut runs: DataFrame,
+    dir: &Path,
+    identity: &Identity,
+) -> Result<Vec<String>, StudyError> {
+    let mut warnings = Vec::new();
     let runs_path = dir.join("runs.parquet");
     tables::write_parquet(&mut runs, &runs_path)?;
     if identity.shard.is_none() {
         let summary_path = dir.join("summary.parquet");
-        let mut summary = tables::summary_frame(plan, &runs).map_err(StudyError::table(&summary_path))?;
+        let (mut summary, found) =
+            crate::summary::summary_frame(plan, &runs).map_err(StudyError::table(&summary_path))?;
+        warnings = found;
         tables::write_parquet(&mut summary, &summary_path)?;
     }
     let study_path = dir.join("study.json");
@@ -490,7 +502,7 @@ pub fn finish(plan: &Plan, mut runs: DataFrame, dir: &Path, identity: &Identity)
     if journal.exists() {
         std::fs::remove_dir_all(&journal).map_err(StudyError::io(&journal))?;
     }
-    Ok(())
+    Ok(warnings)
 }
 
 #[cfg(test)]

@@ -28,6 +28,7 @@ pub mod params;
 pub mod runner;
 pub mod sobol;
 pub mod spec;
+pub mod summary;
 pub mod tables;
 
 use std::path::{Path, PathBuf};
@@ -87,5 +88,5 @@ pub fn resolved(plan: &Plan, out_dir: &Path) -> serde_json::Value {
 pub fn write_tables(plan: &Plan, outcomes: &[Outcome], out_dir: &Path) -> Result<(), StudyError> {
     let path = out_dir.join("runs.parquet");
     let runs = tables::runs_frame(plan, outcomes).map_err(StudyError::table(&path))?;
-    execution::finish(plan, runs, out_dir, &identity::Identity::of(plan, None))
+    execution::finish(plan, runs, out_dir, &identity::Identity::of(plan, None)).map(|_| ())
 }

@@ -40,10 +40,21 @@ fn identity_of(dir: &Path) -> Result<Identity, StudyError> {
     Ok(identity)
 }
 
+/// What a merge wrote.
+#[derive(Clone, Debug)]
+pub struct Merged {
+    /// Where the tables went.
+    pub dir: PathBuf,
+    /// Samples of the study.
+    pub samples: u64,
+    /// What a reader of the tables should know (as [`crate::execution::Report`]'s).
+    pub warnings: Vec<String>,
+}
+
 /// Merges the shard directories `dirs` into `out` (default: the directory that holds
 /// the first shard). Refuses parts of different studies, missing shards and duplicates,
-/// naming them. Returns where the tables went and the number of samples.
-pub fn merge(dirs: &[PathBuf], out: Option<&Path>) -> Result<(PathBuf, u64), StudyError> {
+/// naming them.
+pub fn merge(dirs: &[PathBuf], out: Option<&Path>) -> Result<Merged, StudyError> {
     let first_dir = dirs.first().ok_or_else(|| invalid("give the shard directories to merge".into()))?;
     let first = identity_of(first_dir)?;
     let count = first.shard.expect("checked").count;
@@ -126,6 +137,6 @@ pub fn merge(dirs: &[PathBuf], out: Option<&Path>) -> Result<(PathBuf, u64), Stu
             }
         }
     }
-    finish(&plan, runs, &out, &Identity::of(&plan, None))?;
-    Ok((out, plan.samples()))
+    let warnings = finish(&plan, runs, &out, &Identity::of(&plan, None))?;
+    Ok(Merged { dir: out, samples: plan.samples(), warnings })
 }

@@ -1,5 +1,5 @@
-//! The tables of docs/study.md section 2, built and written with polars: runs.parquet,
-//! summary.parquet (group-by and quantiles), timeseries/sample-<i>.parquet. Every file
+//! The tables of docs/study.md section 2, built and written with polars: runs.parquet
+//! and timeseries/sample-<i>.parquet (summary.parquet is built in `summary`). Every file
 //! is written to a temporary name and renamed into place, so a reader never sees a
 //! half-written table.
 
@@ -12,11 +12,8 @@ use stickslip_dynamics::TimeSeries;
 
 use crate::design::Plan;
 use crate::error::StudyError;
+use crate::params::Param;
 use crate::runner::Outcome;
-
-/// Metrics summarised per grid point (docs/study.md section 2).
-pub const SUMMARISED: [&str; 5] =
-    ["stick_slip_period_s", "peak_bit_torque_nm", "peak_surface_torque_nm", "severity", "stick_fraction"];
 
 fn metric<T>(outcomes: &[Outcome], f: impl Fn(&stickslip_dynamics::Metrics) -> Option<T>) -> Vec<Option<T>> {
     outcomes.iter().map(|o| o.result.as_ref().ok().and_then(&f)).collect()
@@ -29,6 +26,29 @@ where
     Series::new(name.into(), values).into()
 }
 
+/// The column of a varied parameter: Boolean for a boolean field (given as 0 or 1),
+/// Int64 for an integer field, Float64 otherwise.
+pub fn param_column(param: &Param, values: Vec<f64>) -> Column {
+    if param.boolean {
+        column(&param.path, values.iter().map(|v| *v == 1.0).collect::<Vec<bool>>())
+    } else if param.integer {
+        column(&param.path, values.iter().map(|v| *v as i64).collect::<Vec<i64>>())
+    } else {
+        column(&param.path, values)
+    }
+}
+
+/// A numeric column of runs.parquet as f64 (integers converted), nulls kept.
+pub fn runs_numbers(runs: &DataFrame, name: &str) -> PolarsResult<Vec<Option<f64>>> {
+    let c = runs.column(name)?.cast(&DataType::Float64)?;
+    Ok(c.f64()?.iter().collect())
+}
+
+/// A string column of runs.parquet, nulls kept.
+pub fn runs_strings(runs: &DataFrame, name: &str) -> PolarsResult<Vec<Option<String>>> {
+    Ok(runs.column(name)?.str()?.iter().map(|s| s.map(str::to_string)).collect())
+}
+
 /// runs.parquet: one row per sample, with the parameters, every metric, status, error
 /// and wall time.
 pub fn runs_frame(plan: &Plan, outcomes: &[Outcome]) -> PolarsResult<DataFrame> {
@@ -38,17 +58,7 @@ pub fn runs_frame(plan: &Plan, outcomes: &[Outcome]) -> PolarsResult<DataFrame> 
         column("replicate", outcomes.iter().map(|o| o.replicate).collect::<Vec<u64>>()),
     ];
     for (j, param) in plan.params().iter().enumerate() {
-        if param.boolean {
-            columns.push(column(
-                &param.path,
-                outcomes.iter().map(|o| o.values[j] == 1.0).collect::<Vec<bool>>(),
-            ));
-        } else if param.integer {
-            columns
-                .push(column(&param.path, outcomes.iter().map(|o| o.values[j] as i64).collect::<Vec<i64>>()));
-        } else {
-            columns.push(column(&param.path, outcomes.iter().map(|o| o.values[j]).collect::<Vec<f64>>()));
-        }
+        columns.push(param_column(param, outcomes.iter().map(|o| o.values[j]).collect()));
     }
     let regime: Vec<&str> =
         outcomes.iter().map(|o| o.result.as_ref().map_or("failed", |m| m.regime.as_str())).collect();
@@ -76,40 +86,6 @@ pub fn runs_frame(plan: &Plan, outcomes: &[Outcome]) -> PolarsResult<DataFrame> 
     ));
     columns.push(column("wall_time_s", outcomes.iter().map(|o| o.wall_time_s).collect::<Vec<f64>>()));
     DataFrame::new(outcomes.len(), columns)
-}
-
-/// summary.parquet: one row per grid point with the grid columns, `samples`, `failed`,
-/// `stick_slip_probability` (over ok samples) and mean/std/p05/p50/p95 of the
-/// summarised metrics over ok samples (the period over the samples in stick-slip).
-/// Quantiles are linear between order statistics; std has ddof = 1.
-pub fn summary_frame(plan: &Plan, runs: &DataFrame) -> PolarsResult<DataFrame> {
-    let ok = col("status").eq(lit("ok"));
-    let mut aggs: Vec<Expr> = plan.grid.iter().map(|(p, _)| col(p.path.as_str()).first()).collect();
-    aggs.push(len().cast(DataType::UInt64).alias("samples"));
-    aggs.push(col("status").eq(lit("failed")).cast(DataType::UInt64).sum().alias("failed"));
-    aggs.push(
-        (col("regime").eq(lit("stick_slip")).cast(DataType::Float64).sum()
-            / ok.clone().cast(DataType::Float64).sum())
-        .alias("stick_slip_probability"),
-    );
-    for name in SUMMARISED {
-        let x = if name == "stick_slip_period_s" {
-            col(name).filter(col("regime").eq(lit("stick_slip")))
-        } else {
-            col(name).filter(ok.clone())
-        };
-        aggs.push(x.clone().mean().alias(format!("{name}_mean")));
-        aggs.push(x.clone().std(1).alias(format!("{name}_std")));
-        for (q, suffix) in [(0.05, "p05"), (0.5, "p50"), (0.95, "p95")] {
-            aggs.push(x.clone().quantile(lit(q), QuantileMethod::Linear).alias(format!("{name}_{suffix}")));
-        }
-    }
-    runs.clone()
-        .lazy()
-        .group_by([col("grid_point")])
-        .agg(aggs)
-        .sort(["grid_point"], Default::default())
-        .collect()
 }
 
 /// A time series as a table: t_s, table_angle_rad, bit_angle_rad, bit_speed_rpm,
