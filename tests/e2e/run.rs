@@ -341,3 +341,152 @@ fn the_summary_gives_counts_and_intervals_and_warns_of_missing_periods() {
         assert!(floats(&summary, c)[0].is_nan(), "{c} should be null with 5 samples");
     }
 }
+
+/// Issue 11: a sensitivity study runs Saltelli's design crossed with the grid, says in
+/// runs.parquet where each run sits, and writes Sobol' indices that anyone can
+/// recompute from that table; the same on 1 and 2 threads.
+#[test]
+fn a_sensitivity_study_writes_indices_that_the_runs_table_reproduces() {
+    let dir = scratch("sensitivity");
+    let text = r#"{ "name": "sens", "simulation": { "duration_s": 6, "skip_s": 2, "elements": 4 },
+        "grid": { "table.speed_rpm": [40, 140] },
+        "sensitivity": { "samples": 8, "seed": 7, "bootstrap": 50,
+          "metrics": ["severity", "stick_slip", "stick_slip_period_s"],
+          "parameters": {
+            "bit.friction": { "dist": "uniform", "min": 0.3, "max": 0.7 },
+            "bit.static_torque_nm": { "dist": "lognormal", "median": 5400, "sigma_ln": 0.1 } } } }"#;
+    let study = study_file(&dir, "sens.json", text);
+    let (one, two) = (dir.join("one"), dir.join("two"));
+    for (out, threads) in [(&one, "1"), (&two, "2")] {
+        assert_ok(&stickslip(&[
+            "run",
+            study.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+            "--threads",
+            threads,
+            "--quiet",
+            "--no-plot",
+        ]));
+    }
+    for table in ["runs.parquet", "sensitivity.parquet"] {
+        let (a, b) = (read(&one.join(table)), read(&two.join(table)));
+        let a = a.drop("wall_time_s").unwrap_or(a);
+        let b = b.drop("wall_time_s").unwrap_or(b);
+        assert!(a.equals_missing(&b), "{table} differs between 1 and 2 threads");
+    }
+
+    // N (d + 2) = 8 * 4 runs per grid point, in SALib's order A, AB_0, AB_1, B per row.
+    let runs = read(&one.join("runs.parquet"));
+    assert_eq!(runs.height(), 64);
+    let block = strings(&runs, "design_block");
+    let column = floats(&runs, "design_column");
+    let row = floats(&runs, "design_row");
+    let friction = floats(&runs, "bit.friction");
+    let torque = floats(&runs, "bit.static_torque_nm");
+    for g in 0..2 {
+        for j in 0..8 {
+            let at = |k: usize| g * 32 + j * 4 + k;
+            let blocks: Vec<_> = (0..4).map(|k| block[at(k)].as_deref().unwrap().to_string()).collect();
+            assert_eq!(blocks, ["A", "AB", "AB", "B"]);
+            assert!((0..4).all(|k| row[at(k)] == j as f64));
+            assert!(
+                column[at(0)].is_nan()
+                    && column[at(1)] == 0.0
+                    && column[at(2)] == 1.0
+                    && column[at(3)].is_nan()
+            );
+            // AB_i is A with column i taken from B.
+            assert_eq!((friction[at(1)], torque[at(1)]), (friction[at(3)], torque[at(0)]));
+            assert_eq!((friction[at(2)], torque[at(2)]), (friction[at(0)], torque[at(3)]));
+            // Common random numbers across the grid.
+            assert_eq!(friction[at(0)], friction[j * 4]);
+        }
+    }
+
+    let s = read(&one.join("sensitivity.parquet"));
+    let names: Vec<String> = s.get_column_names().iter().map(|c| c.to_string()).collect();
+    assert_eq!(
+        names,
+        [
+            "grid_point",
+            "table.speed_rpm",
+            "metric",
+            "parameter",
+            "S1",
+            "S1_lo",
+            "S1_hi",
+            "ST",
+            "ST_lo",
+            "ST_hi",
+            "n",
+            "missing",
+            "note"
+        ]
+    );
+    assert_eq!(s.height(), 2 * 3 * 2);
+    let (metric, parameter, note) = (strings(&s, "metric"), strings(&s, "parameter"), strings(&s, "note"));
+    let (s1, lo, hi) = (floats(&s, "S1"), floats(&s, "S1_lo"), floats(&s, "S1_hi"));
+    assert!(floats(&s, "n").iter().all(|&n| n == 8.0));
+
+    // Recompute S1 of severity at 40 rpm from the runs table, as SALib would.
+    let severity = floats(&runs, "severity");
+    let y: Vec<f64> = severity[..32].to_vec();
+    let mean_all = y.iter().sum::<f64>() / 32.0;
+    let c: Vec<f64> = y.iter().map(|v| v - mean_all).collect();
+    let (a, b): (Vec<f64>, Vec<f64>) =
+        ((0..8).map(|j| c[j * 4]).collect(), (0..8).map(|j| c[j * 4 + 3]).collect());
+    let m = a.iter().chain(&b).sum::<f64>() / 16.0;
+    let var = a.iter().chain(&b).map(|v| (v - m) * (v - m)).sum::<f64>() / 16.0;
+    for i in 0..2 {
+        let want = (0..8).map(|j| b[j] * (c[j * 4 + 1 + i] - a[j])).sum::<f64>() / 8.0 / var;
+        let r = (0..s.height())
+            .find(|&r| {
+                floats(&s, "grid_point")[r] == 0.0
+                    && metric[r].as_deref() == Some("severity")
+                    && parameter[r].as_deref() == Some(["bit.friction", "bit.static_torque_nm"][i])
+            })
+            .unwrap();
+        assert!((s1[r] - want).abs() < 1e-12, "S1 {} vs {want}", s1[r]);
+        assert!(lo[r] <= hi[r] && note[r].is_none());
+    }
+    // At 140 rpm the string rotates in every run: stick_slip does not vary, and the
+    // period exists nowhere; both get null indices and the table says why.
+    for r in 0..s.height() {
+        if floats(&s, "grid_point")[r] == 1.0 {
+            match metric[r].as_deref() {
+                Some("stick_slip") => {
+                    assert!(
+                        s1[r].is_nan() && note[r].as_deref().unwrap().contains("does not vary"),
+                        "{:?}",
+                        note[r]
+                    )
+                }
+                Some("stick_slip_period_s") => {
+                    assert!(s1[r].is_nan() && floats(&s, "missing")[r] == 32.0);
+                    assert!(
+                        note[r].as_deref().unwrap().contains("32 of 32 runs have no value"),
+                        "{:?}",
+                        note[r]
+                    );
+                }
+                _ => assert!(s1[r].is_finite()),
+            }
+        }
+    }
+
+    // Bad sections are refused with the field named.
+    for (bad, expect) in [
+        (text.replace(r#""samples": 8"#, r#""samples": 12"#), "sensitivity.samples: the base matrices need a power of two"),
+        (text.replace(r#""stick_slip", "#, r#""stick_slp", "#), "sensitivity.metrics.1: `stick_slp` is not a metric; did you mean `stick_slip`?"),
+        (
+            text.replace(r#""grid": "#, r#""random": {"samples": 2, "seed": 1, "parameters": {"wob.amplitude_n": {"dist": "uniform", "min": 0, "max": 1}}}, "grid": "#),
+            "sensitivity: a study has either `random` or `sensitivity`",
+        ),
+    ] {
+        let file = study_file(&dir, "bad.json", &bad);
+        let (code, _, stderr) = status(&stickslip(&["validate", file.to_str().unwrap()]));
+        assert_eq!(code, 2, "{stderr}");
+        assert!(stderr.contains(expect), "expected `{expect}` in {stderr}");
+    }
+}

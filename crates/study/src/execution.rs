@@ -69,6 +69,9 @@ pub enum Start {
     Complete,
 }
 
+/// The final files of a run, which it writes and may replace: the one list of them.
+const TABLES: [&str; 4] = ["runs.parquet", "summary.parquet", "sensitivity.parquet", "study.json"];
+
 const JOURNAL: &str = ".journal";
 const IDENTITY: &str = "identity.json";
 
@@ -147,7 +150,7 @@ fn is_series_file(name: &str) -> bool {
 /// study.json (only called once study.json is known to be ours, or absent), the
 /// journal's parts and identity, and the time series files.
 fn clear(dir: &Path) -> Result<(), StudyError> {
-    for name in ["runs.parquet", "summary.parquet", "study.json"] {
+    for name in TABLES {
         let p = dir.join(name);
         if p.exists() {
             std::fs::remove_file(&p).map_err(StudyError::io(&p))?;
@@ -181,11 +184,7 @@ fn foreign_files(dir: &Path, ours: bool) -> Vec<String> {
     if ours {
         return Vec::new();
     }
-    ["runs.parquet", "summary.parquet", "study.json"]
-        .iter()
-        .filter(|name| dir.join(name).exists())
-        .map(|name| name.to_string())
-        .collect()
+    TABLES.iter().filter(|name| dir.join(name).exists()).map(|name| name.to_string()).collect()
 }
 
 /// Checks `dir` against the study before any work: refuses another study's results or
@@ -489,6 +488,12 @@ pub fn finish(
             crate::summary::summary_frame(plan, &runs).map_err(StudyError::table(&summary_path))?;
         warnings = found;
         tables::write_parquet(&mut summary, &summary_path)?;
+        let sensitivity_path = dir.join("sensitivity.parquet");
+        if let Some(mut sensitivity) = crate::sensitivity::sensitivity_frame(plan, &runs)
+            .map_err(StudyError::table(&sensitivity_path))?
+        {
+            tables::write_parquet(&mut sensitivity, &sensitivity_path)?;
+        }
     }
     let study_path = dir.join("study.json");
     let mut resolved = crate::resolved(plan, dir);

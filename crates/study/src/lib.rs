@@ -26,6 +26,7 @@ pub mod identity;
 pub mod merge;
 pub mod params;
 pub mod runner;
+pub mod sensitivity;
 pub mod sobol;
 pub mod spec;
 pub mod summary;

@@ -101,6 +101,10 @@ pub struct Study {
     /// A random design crossed with every grid point.
     #[serde(default)]
     pub random: Option<Random>,
+    /// A Saltelli design for Sobol' sensitivity indices, crossed with every grid point
+    /// (instead of `random`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub sensitivity: Option<Sensitivity>,
     /// Where and what to write.
     #[serde(default)]
     pub output: Output,
@@ -157,6 +161,36 @@ pub struct Random {
     pub method: Method,
     /// Parameter path -> distribution.
     pub parameters: OrderedMap<Distribution>,
+}
+
+/// Sobol' sensitivity indices by Saltelli's design (docs/study.md section 1).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct Sensitivity {
+    /// N, the rows of each base matrix A and B (a power of two): the design has
+    /// N (d + 2) runs per grid point for d parameters.
+    pub samples: u64,
+    /// Seed of the design's random shift and of the bootstrap. Required.
+    pub seed: u64,
+    /// Bootstrap resamples of the N base rows for the intervals. Default 1000.
+    #[serde(default = "default_bootstrap")]
+    pub bootstrap: u64,
+    /// Confidence of the intervals, in (0, 1). Default 0.95.
+    #[serde(default = "default_confidence")]
+    pub confidence: f64,
+    /// Metrics to analyse: columns of runs.parquet, or `stick_slip` (the 0/1 indicator
+    /// of the regime).
+    pub metrics: Vec<String>,
+    /// Parameter path -> distribution (1 to 10 parameters).
+    pub parameters: OrderedMap<Distribution>,
+}
+
+fn default_bootstrap() -> u64 {
+    1000
+}
+
+fn default_confidence() -> f64 {
+    0.95
 }
 
 /// How the random design's unit-cube points are drawn.

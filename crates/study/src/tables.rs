@@ -57,6 +57,21 @@ pub fn runs_frame(plan: &Plan, outcomes: &[Outcome]) -> PolarsResult<DataFrame> 
         column("grid_point", outcomes.iter().map(|o| o.grid_point).collect::<Vec<u64>>()),
         column("replicate", outcomes.iter().map(|o| o.replicate).collect::<Vec<u64>>()),
     ];
+    // A sensitivity study says where each run sits in Saltelli's design.
+    if let Some(saltelli) = plan.random.as_ref().and_then(|r| r.saltelli.as_ref()) {
+        let at: Vec<_> = outcomes.iter().map(|o| saltelli.position(o.replicate)).collect();
+        columns.push(column("design_block", at.iter().map(|(b, _)| b.as_str()).collect::<Vec<_>>()));
+        columns.push(column(
+            "design_column",
+            at.iter()
+                .map(|(b, _)| match b {
+                    crate::design::Block::Ab(i) => Some(*i as i64),
+                    _ => None,
+                })
+                .collect::<Vec<Option<i64>>>(),
+        ));
+        columns.push(column("design_row", at.iter().map(|(_, r)| *r).collect::<Vec<u64>>()));
+    }
     for (j, param) in plan.params().iter().enumerate() {
         columns.push(param_column(param, outcomes.iter().map(|o| o.values[j]).collect()));
     }

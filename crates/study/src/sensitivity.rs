@@ -1,0 +1,330 @@
+//! Sobol' sensitivity indices from Saltelli's design (docs/study.md section 2):
+//! sensitivity.parquet, one row per grid point, metric and parameter.
+//!
+//! The estimators are SALib's `sobol.analyze` (first order by Saltelli et al. 2010,
+//! total by Jansen 1999, the variance from A and B together, the outputs centred
+//! first); the intervals are percentile intervals of a seeded bootstrap over the N base
+//! rows, so they are reproducible bit for bit. (SALib reports z times the bootstrap's
+//! standard deviation instead; the two agree where the bootstrap distribution is
+//! normal, and the percentile interval keeps its asymmetry where it is not.)
+
+use polars::prelude::*;
+use rand::RngExt;
+
+use crate::design::{Block, Plan, stream};
+use crate::summary::quantile;
+use crate::tables::{param_column, runs_numbers, runs_strings};
+
+/// The metrics a sensitivity study may analyse: `stick_slip`, the 0/1 indicator of the
+/// regime, and every numeric metric column of runs.parquet.
+pub const METRICS: [&str; 14] = [
+    "stick_slip",
+    "stick_slip_period_s",
+    "stick_slip_cycles",
+    "stick_fraction",
+    "peak_bit_torque_nm",
+    "peak_surface_torque_nm",
+    "severity",
+    "max_bit_speed_rpm",
+    "min_bit_speed_rpm",
+    "mean_bit_speed_rpm",
+    "peak_wob_n",
+    "min_wob_n",
+    "bounce_fraction",
+    "first_slip_s",
+];
+
+/// First-order and total indices of every parameter, with their intervals.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Indices {
+    /// S1 of each parameter.
+    pub s1: Vec<f64>,
+    /// (lo, hi) of each S1.
+    pub s1_ci: Vec<(f64, f64)>,
+    /// ST of each parameter.
+    pub st: Vec<f64>,
+    /// (lo, hi) of each ST.
+    pub st_ci: Vec<(f64, f64)>,
+}
+
+/// The point estimates on rows `rows` of the (centred) outputs: S1 by Saltelli 2010,
+/// mean(f_B (f_ABi - f_A)) / V, ST by Jansen 1999, mean((f_A - f_ABi)^2) / (2 V), with V
+/// the variance (ddof 0) of f_A and f_B together. `None` without variance.
+fn estimate(a: &[f64], b: &[f64], ab: &[Vec<f64>], rows: &[usize]) -> Option<(Vec<f64>, Vec<f64>)> {
+    let n = rows.len() as f64;
+    let mean = rows.iter().map(|&j| a[j] + b[j]).sum::<f64>() / (2.0 * n);
+    let var = rows.iter().map(|&j| (a[j] - mean).powi(2) + (b[j] - mean).powi(2)).sum::<f64>() / (2.0 * n);
+    if !(var > 0.0 && var.is_finite()) {
+        return None;
+    }
+    let s1 =
+        ab.iter().map(|abi| rows.iter().map(|&j| b[j] * (abi[j] - a[j])).sum::<f64>() / n / var).collect();
+    let st = ab
+        .iter()
+        .map(|abi| rows.iter().map(|&j| (a[j] - abi[j]).powi(2)).sum::<f64>() / n / (2.0 * var))
+        .collect();
+    Some((s1, st))
+}
+
+/// Sobol' indices of outputs `a` (f_A), `b` (f_B) and `ab[i]` (f_ABi), N values each,
+/// with `bootstrap` resamples of the N rows drawn from `rng` for intervals at
+/// `confidence`. `None` when the outputs do not vary.
+pub fn analyze(
+    a: &[f64],
+    b: &[f64],
+    ab: &[Vec<f64>],
+    bootstrap: u64,
+    confidence: f64,
+    rng: &mut impl rand::Rng,
+) -> Option<Indices> {
+    let n = a.len();
+    // Centre by the mean of every output, as SALib does before estimating.
+    let all =
+        (a.iter().chain(b).sum::<f64>() + ab.iter().flatten().sum::<f64>()) / (n * (ab.len() + 2)) as f64;
+    let centre = |v: &[f64]| v.iter().map(|x| x - all).collect::<Vec<f64>>();
+    let (a, b) = (centre(a), centre(b));
+    let ab: Vec<Vec<f64>> = ab.iter().map(|v| centre(v)).collect();
+    let rows: Vec<usize> = (0..n).collect();
+    let (s1, st) = estimate(&a, &b, &ab, &rows)?;
+    let d = ab.len();
+    let (mut s1_boot, mut st_boot) = (vec![Vec::new(); d], vec![Vec::new(); d]);
+    let mut resample = vec![0usize; n];
+    for _ in 0..bootstrap {
+        for r in resample.iter_mut() {
+            *r = rng.random_range(0..n);
+        }
+        // A resample without variance has no indices; it is left out.
+        if let Some((s, t)) = estimate(&a, &b, &ab, &resample) {
+            for i in 0..d {
+                s1_boot[i].push(s[i]);
+                st_boot[i].push(t[i]);
+            }
+        }
+    }
+    let tail = (1.0 - confidence) / 2.0;
+    let interval = |mut v: Vec<f64>, at: f64| {
+        v.sort_by(f64::total_cmp);
+        match (quantile(&v, tail), quantile(&v, 1.0 - tail)) {
+            (Some(lo), Some(hi)) => (lo, hi),
+            _ => (at, at),
+        }
+    };
+    Some(Indices {
+        s1_ci: s1_boot.into_iter().zip(&s1).map(|(v, &x)| interval(v, x)).collect(),
+        st_ci: st_boot.into_iter().zip(&st).map(|(v, &x)| interval(v, x)).collect(),
+        s1,
+        st,
+    })
+}
+
+/// The bootstrap's stream for grid point `g` (one per grid point, shared by its metrics).
+fn bootstrap_stream(seed: u64, g: u64) -> rand::rngs::Xoshiro256PlusPlus {
+    stream(seed, (u64::MAX / 4).wrapping_add(g))
+}
+
+/// sensitivity.parquet of a sensitivity study (`None` for any other): runs must be
+/// complete and sorted by sample.
+pub fn sensitivity_frame(plan: &Plan, runs: &DataFrame) -> PolarsResult<Option<DataFrame>> {
+    let Some(random) = &plan.random else { return Ok(None) };
+    let Some(saltelli) = &random.saltelli else { return Ok(None) };
+    let (d, n, per_point) = (saltelli.dimensions(), saltelli.rows as usize, plan.replicates as usize);
+    let regime = runs_strings(runs, "regime")?;
+    let status = runs_strings(runs, "status")?;
+    let positions: Vec<(Block, u64)> = (0..per_point as u64).map(|r| saltelli.position(r)).collect();
+
+    let mut grid_point = Vec::new();
+    let mut grid_values: Vec<Vec<f64>> = vec![Vec::new(); plan.grid.len()];
+    let (mut metric, mut parameter, mut note) = (Vec::new(), Vec::new(), Vec::new());
+    let mut values: [Vec<Option<f64>>; 6] = Default::default();
+    let (mut rows, mut missing) = (Vec::new(), Vec::new());
+    for name in &saltelli.metrics {
+        let column: Vec<Option<f64>> = if name == "stick_slip" {
+            regime
+                .iter()
+                .zip(&status)
+                .map(|(r, s)| {
+                    (s.as_deref() == Some("ok")).then(|| f64::from(r.as_deref() == Some("stick_slip")))
+                })
+                .collect()
+        } else {
+            runs_numbers(runs, name)?
+        };
+        for g in 0..plan.grid_points {
+            let at = &column[g as usize * per_point..(g as usize + 1) * per_point];
+            let (mut a, mut b, mut ab) = (vec![0.0; n], vec![0.0; n], vec![vec![0.0; n]; d]);
+            let mut absent = 0u64;
+            for (r, y) in at.iter().enumerate() {
+                let (block, row) = positions[r];
+                let y = y.unwrap_or_else(|| {
+                    absent += 1;
+                    f64::NAN
+                });
+                match block {
+                    Block::A => a[row as usize] = y,
+                    Block::B => b[row as usize] = y,
+                    Block::Ab(i) => ab[i][row as usize] = y,
+                }
+            }
+            let mut rng = bootstrap_stream(saltelli.seed, g);
+            let indices = if absent > 0 {
+                Err(format!(
+                    "{absent} of {per_point} runs have no value of {name} (failed, or undefined there): no indices"
+                ))
+            } else {
+                analyze(&a, &b, &ab, saltelli.bootstrap, saltelli.confidence, &mut rng)
+                    .ok_or_else(|| format!("{name} does not vary at this grid point: no indices"))
+            };
+            let grid = plan.grid_values(g);
+            for (i, (param, _)) in random.params.iter().enumerate() {
+                grid_point.push(g);
+                for (k, v) in grid.iter().enumerate() {
+                    grid_values[k].push(*v);
+                }
+                metric.push(name.clone());
+                parameter.push(param.path.clone());
+                rows.push(n as u64);
+                missing.push(absent);
+                let row: [Option<f64>; 6] = match &indices {
+                    Ok(x) => [
+                        Some(x.s1[i]),
+                        Some(x.s1_ci[i].0),
+                        Some(x.s1_ci[i].1),
+                        Some(x.st[i]),
+                        Some(x.st_ci[i].0),
+                        Some(x.st_ci[i].1),
+                    ],
+                    Err(_) => [None; 6],
+                };
+                for (column, v) in values.iter_mut().zip(row) {
+                    column.push(v);
+                }
+                note.push(indices.as_ref().err().cloned());
+            }
+        }
+    }
+    let height = grid_point.len();
+    let mut columns = vec![Column::new("grid_point".into(), grid_point)];
+    for ((param, _), v) in plan.grid.iter().zip(grid_values) {
+        columns.push(param_column(param, v));
+    }
+    columns.push(Column::new("metric".into(), metric));
+    columns.push(Column::new("parameter".into(), parameter));
+    for (name, v) in ["S1", "S1_lo", "S1_hi", "ST", "ST_lo", "ST_hi"].iter().zip(values) {
+        columns.push(Column::new((*name).into(), v));
+    }
+    columns.push(Column::new("n".into(), rows));
+    columns.push(Column::new("missing".into(), missing));
+    columns.push(Column::new("note".into(), note));
+    Ok(Some(DataFrame::new(height, columns)?))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::sobol::Sobol;
+
+    /// Base matrices A, B of `n` rows in `d` dimensions from a shifted Sobol' sequence of
+    /// dimension 2d (as a study draws them), mapped to `scale`.
+    fn design(n: u64, d: usize, seed: u64, scale: impl Fn(f64) -> f64) -> (Vec<Vec<f64>>, Vec<Vec<f64>>) {
+        let sobol = Sobol::new(2 * d);
+        let mut rng = stream(seed, 1);
+        let shift: Vec<f64> = (0..2 * d).map(|_| rng.random::<f64>()).collect();
+        let point = |row: u64, j: usize| scale((sobol.coordinate(row, j) + shift[j]).fract());
+        let a = (0..n).map(|r| (0..d).map(|j| point(r, j)).collect()).collect();
+        let b = (0..n).map(|r| (0..d).map(|j| point(r, d + j)).collect()).collect();
+        (a, b)
+    }
+
+    /// The outputs of `f` on A, B and every AB_i.
+    fn outputs(
+        a: &[Vec<f64>],
+        b: &[Vec<f64>],
+        f: impl Fn(&[f64]) -> f64,
+    ) -> (Vec<f64>, Vec<f64>, Vec<Vec<f64>>) {
+        let d = a[0].len();
+        let fa = a.iter().map(|x| f(x)).collect();
+        let fb = b.iter().map(|x| f(x)).collect();
+        let fab = (0..d)
+            .map(|i| {
+                a.iter()
+                    .zip(b)
+                    .map(|(x, y)| {
+                        let mut z = x.clone();
+                        z[i] = y[i];
+                        f(&z)
+                    })
+                    .collect()
+            })
+            .collect();
+        (fa, fb, fab)
+    }
+
+    fn ishigami(x: &[f64]) -> f64 {
+        x[0].sin() + 7.0 * x[1].sin().powi(2) + 0.1 * x[2].powi(4) * x[0].sin()
+    }
+
+    const ISHIGAMI_S1: [f64; 3] = [0.3139, 0.4424, 0.0];
+    const ISHIGAMI_ST: [f64; 3] = [0.5576, 0.4424, 0.2437];
+
+    /// Issue 11: the Ishigami function (a = 7, b = 0.1) at N = 2^14: every index within
+    /// 0.01 of its analytic value.
+    #[test]
+    fn ishigami_indices_at_2_to_the_14() {
+        let pi = std::f64::consts::PI;
+        let (a, b) = design(1 << 14, 3, 7, |u| -pi + 2.0 * pi * u);
+        let (fa, fb, fab) = outputs(&a, &b, ishigami);
+        let x = analyze(&fa, &fb, &fab, 100, 0.95, &mut stream(7, 2)).unwrap();
+        eprintln!("Ishigami at N = 2^14: {x:?}");
+        for i in 0..3 {
+            assert!((x.s1[i] - ISHIGAMI_S1[i]).abs() < 0.01, "S1[{i}] = {} vs {}", x.s1[i], ISHIGAMI_S1[i]);
+            assert!((x.st[i] - ISHIGAMI_ST[i]).abs() < 0.01, "ST[{i}] = {} vs {}", x.st[i], ISHIGAMI_ST[i]);
+            assert!(x.s1_ci[i].0 <= x.s1[i] && x.s1[i] <= x.s1_ci[i].1, "{x:?}");
+        }
+    }
+
+    /// Issue 11: over 20 seeds (design shift and bootstrap), each analytic Ishigami index
+    /// lies inside its bootstrap interval for most of them (at least 15), at N = 2^10.
+    #[test]
+    fn ishigami_intervals_hold_the_analytic_values_for_most_seeds() {
+        let pi = std::f64::consts::PI;
+        let mut inside = [[0; 3]; 2];
+        for seed in 0..20 {
+            let (a, b) = design(1 << 10, 3, seed, |u| -pi + 2.0 * pi * u);
+            let (fa, fb, fab) = outputs(&a, &b, ishigami);
+            let x = analyze(&fa, &fb, &fab, 300, 0.95, &mut stream(seed, 2)).unwrap();
+            for i in 0..3 {
+                inside[0][i] += usize::from(x.s1_ci[i].0 <= ISHIGAMI_S1[i] && ISHIGAMI_S1[i] <= x.s1_ci[i].1);
+                inside[1][i] += usize::from(x.st_ci[i].0 <= ISHIGAMI_ST[i] && ISHIGAMI_ST[i] <= x.st_ci[i].1);
+            }
+        }
+        eprintln!("of 20 seeds, the analytic S1 and ST inside their intervals: {inside:?}");
+        assert!(inside.iter().flatten().all(|&k| k >= 15), "of 20 seeds, inside: {inside:?}");
+    }
+
+    /// A linear model Y = x0 + 2 x1 + 3 x2 of independent uniforms: S1_i = ST_i =
+    /// c_i^2 / sum c^2 = 1/14, 4/14, 9/14 in closed form.
+    #[test]
+    fn a_linear_model_has_its_closed_form_indices() {
+        let (a, b) = design(1 << 12, 3, 3, |u| u);
+        let (fa, fb, fab) = outputs(&a, &b, |x| x[0] + 2.0 * x[1] + 3.0 * x[2]);
+        let x = analyze(&fa, &fb, &fab, 200, 0.95, &mut stream(3, 2)).unwrap();
+        for (i, c) in [1.0, 4.0, 9.0].iter().enumerate() {
+            assert!((x.s1[i] - c / 14.0).abs() < 0.01, "S1[{i}] = {}", x.s1[i]);
+            assert!((x.st[i] - c / 14.0).abs() < 0.01, "ST[{i}] = {}", x.st[i]);
+        }
+        // A constant has no variance and so no indices.
+        let ones = vec![1.0; 8];
+        assert!(analyze(&ones, &ones, &[ones.clone()], 10, 0.95, &mut stream(3, 2)).is_none());
+    }
+
+    /// The same seed gives the same intervals, bit for bit.
+    #[test]
+    fn the_bootstrap_is_reproducible() {
+        let (a, b) = design(256, 2, 9, |u| u);
+        let (fa, fb, fab) = outputs(&a, &b, |x| x[0] * x[0] + x[1]);
+        let one = analyze(&fa, &fb, &fab, 100, 0.9, &mut stream(9, 2)).unwrap();
+        let two = analyze(&fa, &fb, &fab, 100, 0.9, &mut stream(9, 2)).unwrap();
+        assert_eq!(one, two);
+        assert_ne!(one, analyze(&fa, &fb, &fab, 100, 0.9, &mut stream(10, 2)).unwrap());
+    }
+}
