@@ -71,6 +71,19 @@ enum Command {
         #[arg(long)]
         out: Option<PathBuf>,
     },
+    /// Write every sample's index, grid point, replicate, design position and parameter
+    /// values without running anything (to FILE, .parquet or .csv, or as CSV on stdout),
+    /// and print the estimated run time.
+    Design {
+        /// The study file (JSON).
+        study: PathBuf,
+        /// The design table, .parquet or .csv (default: CSV on stdout).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Threads the estimate assumes (default: one per core).
+        #[arg(long, value_parser = clap::value_parser!(u32).range(1..))]
+        threads: Option<u32>,
+    },
     /// Check a study file; print the number of samples and the steps to simulate.
     Validate {
         /// The study file (JSON).
@@ -267,6 +280,63 @@ fn rayon_threads() -> usize {
     std::thread::available_parallelism().map_or(1, |n| n.get())
 }
 
+/// The most rows `design` writes: a larger design is for `validate` to count.
+const MAX_DESIGN_ROWS: u64 = 50_000_000;
+
+/// Cost of one step on this machine class: a straight line through BENCHMARKS.md's
+/// `element_step` figures (175 ns per step at 10 elements, 2.54 µs at 200; Table 1 with
+/// axial vibration on), 12.5 ns per element-step plus 50 ns per step.
+const NS_PER_ELEMENT_STEP: f64 = 12.5;
+const NS_PER_STEP: f64 = 50.0;
+
+fn design(study: &Path, out: Option<&Path>, threads: Option<u32>) -> Result<(), Failure> {
+    let plan = plan(study)?;
+    let samples = plan.samples();
+    if samples > MAX_DESIGN_ROWS {
+        return Err(Failure::Invalid(format!(
+            "the study has {samples} samples; `design` writes at most {MAX_DESIGN_ROWS} rows (`validate` counts any number)"
+        )));
+    }
+    if let Some(path) = out
+        && !matches!(path.extension().and_then(|e| e.to_str()), Some("parquet" | "csv"))
+    {
+        return Err(Failure::Invalid(format!("--out: {} must end in .parquet or .csv", path.display())));
+    }
+    stickslip_study::tables::write_design(&plan, out)?;
+    // Each grid point may simulate its own duration, step or elements.
+    let mut element_steps = 0.0;
+    let mut steps = 0.0;
+    for g in 0..plan.grid_points {
+        if let Ok((_, sim)) = plan.sample(g * plan.replicates) {
+            let n = sim.steps() as f64 * plan.replicates as f64;
+            steps += n;
+            element_steps += n * f64::from(sim.elements);
+        }
+    }
+    let threads = threads.map_or_else(rayon_threads, |t| t as usize);
+    let seconds = (element_steps * NS_PER_ELEMENT_STEP + steps * NS_PER_STEP) * 1e-9 / threads as f64;
+    eprintln!(
+        "study `{}`: {samples} samples ({} grid point(s) x {} replicate(s)){}; estimated run time {} on {threads} thread(s) \
+         (at {NS_PER_ELEMENT_STEP} ns per element-step and {NS_PER_STEP} ns per step, this machine class's benchmark: a guide, not a promise)",
+        plan.study.name,
+        plan.grid_points,
+        plan.replicates,
+        out.map_or(String::new(), |p| format!("; wrote {}", p.display())),
+        duration(seconds)
+    );
+    Ok(())
+}
+
+/// A duration for people: seconds, minutes, hours or days.
+fn duration(seconds: f64) -> String {
+    match seconds {
+        s if s < 120.0 => format!("{s:.1} s"),
+        s if s < 7200.0 => format!("{:.1} min", s / 60.0),
+        s if s < 172_800.0 => format!("{:.1} h", s / 3600.0),
+        s => format!("{:.1} days", s / 86_400.0),
+    }
+}
+
 fn validate(study: &Path) -> Result<(), Failure> {
     let plan = plan(study)?;
     let steps = plan.steps_per_sample();
@@ -352,6 +422,7 @@ fn main() -> ExitCode {
         }
         Command::Plot { dir, metric } => plot(dir, metric.as_deref(), false),
         Command::Merge { dirs, out } => merge(dirs, out.as_deref()),
+        Command::Design { study, out, threads } => design(study, out.as_deref(), *threads),
         Command::Validate { study } => validate(study),
         Command::Simulate { study, sample, out } => simulate(study, *sample, out.as_deref()),
         Command::Inspect { dir } => inspect(dir),

@@ -475,6 +475,48 @@ fn a_sensitivity_study_writes_indices_that_the_runs_table_reproduces() {
         }
     }
 
+    // The figure: S1 and ST against table speed, one panel per metric.
+    assert_ok(&stickslip(&["plot", one.to_str().unwrap()]));
+    let svg = std::fs::read_to_string(one.join("figures/sensitivity.svg")).unwrap();
+    for text in [
+        "indices S1 (dots) and ST (triangles)",
+        "table speed (rpm)",
+        "S1 bit friction",
+        "ST bit static torque (N m)",
+        "stick-slip (0/1)",
+    ] {
+        assert!(svg.contains(text), "sensitivity.svg lacks `{text}`");
+    }
+
+    // `design` writes the same sample columns without running anything.
+    let design = dir.join("design.parquet");
+    let out = stickslip(&["design", study.to_str().unwrap(), "--out", design.to_str().unwrap()]);
+    assert_ok(&out);
+    assert!(status(&out).2.contains("estimated run time"), "{}", status(&out).2);
+    let table = read(&design);
+    let names: Vec<String> = table.get_column_names().iter().map(|c| c.to_string()).collect();
+    assert_eq!(
+        names,
+        [
+            "sample",
+            "grid_point",
+            "replicate",
+            "design_block",
+            "design_column",
+            "design_row",
+            "table.speed_rpm",
+            "bit.friction",
+            "bit.static_torque_nm"
+        ]
+    );
+    let leading = runs.select(names.iter().map(String::as_str)).unwrap();
+    assert!(leading.equals_missing(&table), "the design differs from the runs' own columns");
+    let (code, csv, _) = status(&stickslip(&["design", study.to_str().unwrap()]));
+    assert_eq!(code, 0);
+    assert_eq!(csv.lines().count(), 65);
+    assert!(csv.starts_with("sample,grid_point,replicate,design_block,design_column,design_row,"), "{csv}");
+    assert!(csv.lines().nth(1).unwrap().starts_with("0,0,0,A,,0,40.0,"), "{csv}");
+
     // Bad sections are refused with the field named.
     for (bad, expect) in [
         (text.replace(r#""samples": 8"#, r#""samples": 12"#), "sensitivity.samples: the base matrices need a power of two"),

@@ -14,7 +14,9 @@
 //! - `overlay`: with two to seven time series, all of them in one figure (bit speed,
 //!   bit angle, bit torque, surface torque, WOB) over the first 10 s of the metrics
 //!   window, one colour per sample, as the paper's Figs 2-5 overlay their cases;
-//! - `histograms`: period and peak surface torque of a pure Monte-Carlo study.
+//! - `histograms`: period and peak surface torque of a pure Monte-Carlo study;
+//! - `sensitivity`: for a sensitivity study, S1 and ST of each parameter with their
+//!   intervals against the grid's first axis, one panel per metric (bars without a grid).
 //!
 //! With more than two grid axes, the map and the lines average over the others.
 
@@ -27,6 +29,7 @@ pub mod hist;
 pub mod lines;
 pub mod map;
 pub mod overlay;
+pub mod sensitivity;
 pub mod series;
 
 use std::path::{Path, PathBuf};
@@ -42,6 +45,7 @@ use crate::hist::Histograms;
 use crate::lines::{Line, Lines, Panel};
 use crate::map::Map;
 use crate::overlay::{OVERLAY_COLUMNS, Overlay, Trace};
+use crate::sensitivity::Sensitivity;
 use crate::series::Series;
 
 /// Why figures could not be drawn.
@@ -110,6 +114,89 @@ fn sorted(values: &[f64]) -> Vec<f64> {
     v.sort_by(f64::total_cmp);
     v.dedup();
     v
+}
+
+/// The sensitivity figure from sensitivity.parquet: against grid axis `x` at the first
+/// value of every other axis, or bars for a study without a grid.
+fn sensitivity_figure(table: &Columns, plan: &Plan, name: &str, x: Option<&str>) -> Sensitivity {
+    let metric = table.strings("metric").unwrap_or(&[]);
+    let parameter = table.strings("parameter").unwrap_or(&[]);
+    let grid_point = table.numbers("grid_point").unwrap_or_default();
+    let number = |c: &str| table.numbers(c).unwrap_or_else(|| vec![f64::NAN; table.rows]);
+    let columns: Vec<Vec<f64>> =
+        ["S1", "S1_lo", "S1_hi", "ST", "ST_lo", "ST_hi"].iter().map(|c| number(c)).collect();
+    // The grid points on the x axis: every value of `x`, the other axes at their first.
+    let points: Vec<(u64, f64)> = (0..plan.grid_points)
+        .filter_map(|g| {
+            let values = plan.grid_values(g);
+            let mut at = None;
+            for ((p, axis), v) in plan.grid.iter().zip(&values) {
+                if Some(p.path.as_str()) == x {
+                    at = Some(*v);
+                } else if *v != axis[0] {
+                    return None;
+                }
+            }
+            Some((g, at.unwrap_or(0.0)))
+        })
+        .collect();
+    let mut metrics: Vec<String> = Vec::new();
+    let mut params: Vec<String> = Vec::new();
+    for r in 0..table.rows {
+        if let Some(m) = &metric[r]
+            && !metrics.contains(m)
+        {
+            metrics.push(m.clone());
+        }
+        if let Some(p) = &parameter[r]
+            && !params.contains(p)
+        {
+            params.push(p.clone());
+        }
+    }
+    let find = |g: u64, m: &str, p: &str| {
+        (0..table.rows).find(|&r| {
+            grid_point[r] == g as f64 && metric[r].as_deref() == Some(m) && parameter[r].as_deref() == Some(p)
+        })
+    };
+    let panels = metrics
+        .iter()
+        .map(|m| sensitivity::Panel {
+            metric: m.clone(),
+            parameters: params
+                .iter()
+                .map(|p| {
+                    let pick = |c: usize| -> Vec<f64> {
+                        points
+                            .iter()
+                            .map(|&(g, _)| find(g, m, p).map_or(f64::NAN, |r| columns[c][r]))
+                            .collect()
+                    };
+                    sensitivity::Parameter {
+                        path: p.clone(),
+                        s1: sensitivity::Index { mid: pick(0), lo: pick(1), hi: pick(2) },
+                        st: sensitivity::Index { mid: pick(3), lo: pick(4), hi: pick(5) },
+                    }
+                })
+                .collect(),
+        })
+        .collect();
+    let others = plan
+        .grid
+        .iter()
+        .filter(|(p, _)| Some(p.path.as_str()) != x)
+        .map(|(p, axis)| figure::label_with_value(&p.path, axis[0]));
+    let at: Vec<String> = others.collect();
+    let confidence = plan.random.as_ref().and_then(|r| r.saltelli.as_ref()).map_or(0.95, |s| s.confidence);
+    Sensitivity {
+        title: format!(
+            "{name}: Sobol' indices S1 (dots) and ST (triangles), {:.0}% bootstrap intervals{}",
+            confidence * 100.0,
+            if at.is_empty() { String::new() } else { format!(", at {}", at.join(", ")) }
+        ),
+        x: x.map(|p| (p.to_string(), points.iter().map(|&(_, v)| v).collect())),
+        panels,
+    }
 }
 
 /// Draws every figure of the study in `dir` into `dir/figures/`; returns the files.
@@ -215,6 +302,13 @@ pub fn plot_study(dir: &Path, options: &PlotOptions) -> Result<Vec<PathBuf>, Plo
             panels: vec![panel("stick_slip_period_s"), panel("peak_surface_torque_nm")],
         };
         written.extend(render(&hist, &figures.join("histograms"))?);
+    }
+
+    let sensitivity_path = dir.join("sensitivity.parquet");
+    if sensitivity_path.exists() {
+        let figure =
+            sensitivity_figure(&read_columns(&sensitivity_path)?, &plan, name, x.map(|(p, _)| p.as_str()));
+        written.extend(render(&figure, &figures.join("sensitivity"))?);
     }
 
     let series_dir = dir.join("timeseries");

@@ -314,7 +314,7 @@ mod tests {
         }
         // A constant has no variance and so no indices.
         let ones = vec![1.0; 8];
-        assert!(analyze(&ones, &ones, &[ones.clone()], 10, 0.95, &mut stream(3, 2)).is_none());
+        assert!(analyze(&ones, &ones, std::slice::from_ref(&ones), 10, 0.95, &mut stream(3, 2)).is_none());
     }
 
     /// The same seed gives the same intervals, bit for bit.

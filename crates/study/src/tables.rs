@@ -49,17 +49,19 @@ pub fn runs_strings(runs: &DataFrame, name: &str) -> PolarsResult<Vec<Option<Str
     Ok(runs.column(name)?.str()?.iter().map(|s| s.map(str::to_string)).collect())
 }
 
-/// runs.parquet: one row per sample, with the parameters, every metric, status, error
-/// and wall time.
-pub fn runs_frame(plan: &Plan, outcomes: &[Outcome]) -> PolarsResult<DataFrame> {
+/// The columns that say which sample a row is: `sample`, `grid_point`, `replicate`,
+/// for a sensitivity study `design_block`, `design_column` and `design_row`, then one
+/// column per varied parameter (`values[k]` are sample k's, in [`Plan::params`] order).
+fn sample_columns(plan: &Plan, samples: &[u64], values: &[&[f64]]) -> Vec<Column> {
+    let split: Vec<(u64, u64)> = samples.iter().map(|&i| plan.split(i)).collect();
     let mut columns = vec![
-        column("sample", outcomes.iter().map(|o| o.sample).collect::<Vec<u64>>()),
-        column("grid_point", outcomes.iter().map(|o| o.grid_point).collect::<Vec<u64>>()),
-        column("replicate", outcomes.iter().map(|o| o.replicate).collect::<Vec<u64>>()),
+        column("sample", samples.to_vec()),
+        column("grid_point", split.iter().map(|s| s.0).collect::<Vec<u64>>()),
+        column("replicate", split.iter().map(|s| s.1).collect::<Vec<u64>>()),
     ];
     // A sensitivity study says where each run sits in Saltelli's design.
     if let Some(saltelli) = plan.random.as_ref().and_then(|r| r.saltelli.as_ref()) {
-        let at: Vec<_> = outcomes.iter().map(|o| saltelli.position(o.replicate)).collect();
+        let at: Vec<_> = split.iter().map(|&(_, r)| saltelli.position(r)).collect();
         columns.push(column("design_block", at.iter().map(|(b, _)| b.as_str()).collect::<Vec<_>>()));
         columns.push(column(
             "design_column",
@@ -73,8 +75,38 @@ pub fn runs_frame(plan: &Plan, outcomes: &[Outcome]) -> PolarsResult<DataFrame> 
         columns.push(column("design_row", at.iter().map(|(_, r)| *r).collect::<Vec<u64>>()));
     }
     for (j, param) in plan.params().iter().enumerate() {
-        columns.push(param_column(param, outcomes.iter().map(|o| o.values[j]).collect()));
+        columns.push(param_column(param, values.iter().map(|v| v[j]).collect()));
     }
+    columns
+}
+
+/// The design of a study without running it (`stickslip design`): one row per sample
+/// of `samples`, with the columns of [`sample_columns`].
+pub fn design_frame(plan: &Plan, samples: &[u64]) -> PolarsResult<DataFrame> {
+    let values: Vec<Vec<f64>> = samples.iter().map(|&i| plan.values(i)).collect();
+    let refs: Vec<&[f64]> = values.iter().map(Vec::as_slice).collect();
+    DataFrame::new(samples.len(), sample_columns(plan, samples, &refs))
+}
+
+/// Writes the design of every sample of `plan` ([`design_frame`]) to `out` (.parquet
+/// or .csv), or as CSV to stdout.
+pub fn write_design(plan: &Plan, out: Option<&Path>) -> Result<(), StudyError> {
+    let samples: Vec<u64> = (0..plan.samples()).collect();
+    let mut df = design_frame(plan, &samples).map_err(StudyError::table(Path::new("the design")))?;
+    match out {
+        Some(path) => write_table(&mut df, path, "--out"),
+        None => CsvWriter::new(std::io::stdout().lock())
+            .finish(&mut df)
+            .map_err(StudyError::table(Path::new("stdout"))),
+    }
+}
+
+/// runs.parquet: one row per sample, with the parameters, every metric, status, error
+/// and wall time.
+pub fn runs_frame(plan: &Plan, outcomes: &[Outcome]) -> PolarsResult<DataFrame> {
+    let samples: Vec<u64> = outcomes.iter().map(|o| o.sample).collect();
+    let values: Vec<&[f64]> = outcomes.iter().map(|o| o.values.as_slice()).collect();
+    let mut columns = sample_columns(plan, &samples, &values);
     let regime: Vec<&str> =
         outcomes.iter().map(|o| o.result.as_ref().map_or("failed", |m| m.regime.as_str())).collect();
     columns.push(column("regime", regime));
@@ -145,42 +177,29 @@ pub fn write_parquet(df: &mut DataFrame, path: &Path) -> Result<(), StudyError> 
     })
 }
 
-/// Writes a time series as CSV with a header row, atomically.
-pub fn write_timeseries_csv(ts: &TimeSeries, path: &Path) -> Result<(), StudyError> {
-    write_atomically(path, |out| {
-        let mut line = |text: String| writeln!(out, "{text}").map_err(StudyError::io(path));
-        line("t_s,table_angle_rad,bit_angle_rad,bit_speed_rpm,bit_torque_nm,surface_torque_nm,wob_n,bit_axial_displacement_m,stuck".into())?;
-        for i in 0..ts.len() {
-            line(format!(
-                "{},{},{},{},{},{},{},{},{}",
-                ts.t_s[i],
-                ts.table_angle_rad[i],
-                ts.bit_angle_rad[i],
-                ts.bit_speed_rpm[i],
-                ts.bit_torque_nm[i],
-                ts.surface_torque_nm[i],
-                ts.wob_n[i],
-                ts.bit_axial_displacement_m[i],
-                ts.stuck[i]
-            ))?;
-        }
-        Ok(())
-    })
+/// Writes a table as CSV with a header row (polars' writer: strings quoted where they
+/// need it, nulls empty), atomically.
+pub fn write_csv(df: &mut DataFrame, path: &Path) -> Result<(), StudyError> {
+    write_atomically(path, |out| CsvWriter::new(out).finish(df).map_err(StudyError::table(path)))
+}
+
+/// Writes a table as Parquet or CSV, by the file's extension (`flag` names where the
+/// path was given, for the error).
+pub fn write_table(df: &mut DataFrame, path: &Path, flag: &str) -> Result<(), StudyError> {
+    match path.extension().and_then(|e| e.to_str()) {
+        Some("parquet") => write_parquet(df, path),
+        Some("csv") => write_csv(df, path),
+        _ => Err(StudyError::invalid(
+            flag,
+            format!("{}: the file must end in .parquet or .csv", path.display()),
+        )),
+    }
 }
 
 /// Writes a time series as Parquet or CSV, by the file's extension.
 pub fn write_timeseries(ts: &TimeSeries, path: &Path) -> Result<(), StudyError> {
-    match path.extension().and_then(|e| e.to_str()) {
-        Some("parquet") => {
-            let mut df = timeseries_frame(ts).map_err(StudyError::table(path))?;
-            write_parquet(&mut df, path)
-        }
-        Some("csv") => write_timeseries_csv(ts, path),
-        _ => Err(StudyError::invalid(
-            "--out",
-            format!("{}: the file must end in .parquet or .csv", path.display()),
-        )),
-    }
+    let mut df = timeseries_frame(ts).map_err(StudyError::table(path))?;
+    write_table(&mut df, path, "--out")
 }
 
 /// Reads a Parquet table.
