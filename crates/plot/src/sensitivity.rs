@@ -142,6 +142,15 @@ impl Figure for Sensitivity {
                         .filter(|&i| (y0..=y1).contains(&index.mid[i]))
                         .map(|i| (at(i), index.mid[i]))
                         .collect();
+                    if categorical {
+                        // Bars from zero, S1 solid and ST lighter, under their whiskers.
+                        let shade = if which == "S1" { colour.mix(0.55) } else { colour.mix(0.25) };
+                        chart
+                            .draw_series(points.iter().map(|&(x, y)| {
+                                Rectangle::new([(x - 0.12, 0.0), (x + 0.12, y)], shade.filled())
+                            }))
+                            .map_err(err)?;
+                    }
                     chart
                         .draw_series(
                             (0..index.mid.len())
