@@ -225,6 +225,11 @@ pub fn describe(dir: &Path) -> Result<String, StudyError> {
     for (name, df) in [("runs.parquet", &runs), ("summary.parquet", &summary)] {
         out += &format!("{name}: {} rows x {} columns\n", df.height(), df.width());
     }
+    let sensitivity = dir.join("sensitivity.parquet");
+    if sensitivity.exists() {
+        let df = read_parquet(&sensitivity)?;
+        out += &format!("sensitivity.parquet: {} rows x {} columns\n", df.height(), df.width());
+    }
     let series = dir.join("timeseries");
     if let Ok(entries) = std::fs::read_dir(&series) {
         let mut names: Vec<String> =
@@ -235,18 +240,20 @@ pub fn describe(dir: &Path) -> Result<String, StudyError> {
             out += &format!("timeseries/{name}: {} rows x {} columns\n", df.height(), df.width());
         }
     }
-    let skip = ["grid_point", "samples", "failed", "stick_slip_probability"];
+    // The grid columns stand between `grid_point` and `samples` (summary.rs).
     let grid: Vec<String> = summary
         .get_column_names()
         .iter()
         .map(|c| c.to_string())
-        .take_while(|c| !c.starts_with("stick_slip_period_s"))
-        .filter(|c| !skip.contains(&c.as_str()))
+        .skip(1)
+        .take_while(|c| c != "samples")
         .collect();
     let shown = [
         "samples",
         "failed",
         "stick_slip_probability",
+        "stick_slip_probability_lo",
+        "stick_slip_probability_hi",
         "stick_slip_period_s_p50",
         "peak_surface_torque_nm_p50",
         "severity_p50",
