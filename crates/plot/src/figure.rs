@@ -47,6 +47,38 @@ pub fn legend<'a, DB: DrawingBackend + 'a>(
         .map_err(err)
 }
 
+/// One panel of a stack against time: its chart over [t0, t1] x [y0, y1] with the mesh
+/// drawn, the y axis titled by column `name`, the time axis titled on the `last` panel.
+pub fn time_panel<'a, DB: DrawingBackend + 'a>(
+    area: &'a DrawingArea<DB, Shift>,
+    (t0, t1): (f64, f64),
+    (y0, y1): (f64, f64),
+    name: &str,
+    last: bool,
+) -> Result<ChartContext<'a, DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>, String> {
+    let mut chart = ChartBuilder::on(area)
+        .margin(12)
+        .margin_right(30)
+        .x_label_area_size(if last { 46 } else { 30 })
+        .y_label_area_size(90)
+        .build_cartesian_2d(t0..t1.max(t0 + 1e-9), y0..y1)
+        .map_err(err)?;
+    let formatter = move |v: &f64| tick(*v, y1 - y0);
+    let t_formatter = move |v: &f64| tick(*v, t1 - t0);
+    let mut mesh = chart.configure_mesh();
+    mesh.y_desc(label(name))
+        .y_label_formatter(&formatter)
+        .x_label_formatter(&t_formatter)
+        .axis_desc_style((FONT, 17))
+        .label_style((FONT, 14))
+        .light_line_style(RGBColor(235, 235, 235));
+    if last {
+        mesh.x_desc("time (s)");
+    }
+    mesh.draw().map_err(err)?;
+    Ok(chart)
+}
+
 /// Turns a plotters error into our message.
 pub fn err<E: std::fmt::Display>(e: E) -> String {
     e.to_string()

@@ -5,7 +5,7 @@
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
-use crate::figure::{FONT, Figure, PALETTE, err, label, legend, range, tick};
+use crate::figure::{FONT, Figure, PALETTE, err, legend, range, time_panel};
 
 /// One sample's trace.
 #[derive(Clone, Debug, PartialEq)]
@@ -53,27 +53,7 @@ impl Figure for Overlay {
                 range(self.traces.iter().flat_map(|tr| {
                     tr.t_s.iter().zip(&tr.values[k]).filter(|(t, _)| inside(t)).map(|(_, v)| *v)
                 }));
-            let mut chart = ChartBuilder::on(area)
-                .margin(10)
-                .margin_right(30)
-                .x_label_area_size(if last { 46 } else { 30 })
-                .y_label_area_size(90)
-                .build_cartesian_2d(t0..t1.max(t0 + 1e-9), y0..y1)
-                .map_err(err)?;
-            let mut mesh = chart.configure_mesh();
-            let span = y1 - y0;
-            let formatter = move |v: &f64| tick(*v, span);
-            let t_formatter = move |v: &f64| tick(*v, t1 - t0);
-            mesh.y_desc(label(name))
-                .y_label_formatter(&formatter)
-                .x_label_formatter(&t_formatter)
-                .axis_desc_style((FONT, 17))
-                .label_style((FONT, 14))
-                .light_line_style(RGBColor(235, 235, 235));
-            if last {
-                mesh.x_desc("time (s)");
-            }
-            mesh.draw().map_err(err)?;
+            let mut chart = time_panel(area, (t0, t1), (y0, y1), name, last)?;
             for (j, trace) in self.traces.iter().enumerate() {
                 let colour = PALETTE[j % PALETTE.len()];
                 let series = chart

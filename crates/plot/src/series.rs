@@ -4,7 +4,7 @@
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
-use crate::figure::{FONT, Figure, PALETTE, err, label, legend, range, tick};
+use crate::figure::{FONT, Figure, PALETTE, err, label, legend, range, time_panel};
 
 /// The columns of one sample's time series.
 #[derive(Clone, Debug, PartialEq)]
@@ -36,27 +36,7 @@ impl Figure for Series {
             let marked = name == "bit_speed_rpm";
             let extra = if marked { vec![self.table_speed_rpm, 0.0] } else { vec![] };
             let (y0, y1) = range(values.iter().copied().chain(extra));
-            let mut chart = ChartBuilder::on(area)
-                .margin(12)
-                .margin_right(30)
-                .x_label_area_size(if k + 1 == self.panels.len() { 46 } else { 30 })
-                .y_label_area_size(90)
-                .build_cartesian_2d(t0..t1.max(t0 + 1e-9), y0..y1)
-                .map_err(err)?;
-            let mut mesh = chart.configure_mesh();
-            let span = y1 - y0;
-            let formatter = move |v: &f64| tick(*v, span);
-            let t_formatter = move |v: &f64| tick(*v, t1 - t0);
-            mesh.y_desc(label(name))
-                .y_label_formatter(&formatter)
-                .x_label_formatter(&t_formatter)
-                .axis_desc_style((FONT, 17))
-                .label_style((FONT, 14))
-                .light_line_style(RGBColor(235, 235, 235));
-            if k + 1 == self.panels.len() {
-                mesh.x_desc("time (s)");
-            }
-            mesh.draw().map_err(err)?;
+            let mut chart = time_panel(area, (t0, t1), (y0, y1), name, k + 1 == self.panels.len())?;
             let colour = PALETTE[k % PALETTE.len()];
             chart
                 .draw_series(LineSeries::new(
