@@ -182,3 +182,58 @@ fn every_shipped_study_validates() {
     }
     assert!(count >= 5, "{count} studies");
 }
+
+/// docs/study.schema.json is what `stickslip schema` prints, so that an editor that
+/// follows a study's `"$schema"` key checks it against the real types; every shipped
+/// study names it, and the key is accepted (and changes no identity).
+#[test]
+fn the_committed_schema_is_the_one_the_binary_prints() {
+    let out = stickslip(&["schema"]);
+    assert_ok(&out);
+    let printed: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let committed: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(root().join("docs/study.schema.json")).unwrap())
+            .unwrap();
+    assert_eq!(
+        printed, committed,
+        "docs/study.schema.json is stale: run `stickslip schema > docs/study.schema.json`"
+    );
+    assert!(printed["properties"]["$schema"].is_object());
+    for entry in std::fs::read_dir(root().join("studies")).unwrap() {
+        let path = entry.unwrap().path();
+        let text = std::fs::read_to_string(&path).unwrap();
+        let study: serde_json::Value = serde_json::from_str(&text).unwrap();
+        assert_eq!(study["$schema"], "../docs/study.schema.json", "{}", path.display());
+    }
+    // The key is not part of what identifies a study's results.
+    let dir = scratch("schema-key");
+    let with = study_file(
+        &dir,
+        "with.json",
+        r#"{"$schema": "x.json", "name": "k", "simulation": {"duration_s": 2, "skip_s": 1, "elements": 2}}"#,
+    );
+    let without = study_file(
+        &dir,
+        "without.json",
+        r#"{"name": "k", "simulation": {"duration_s": 2, "skip_s": 1, "elements": 2}}"#,
+    );
+    let out_dir = dir.join("out");
+    assert_ok(&stickslip(&[
+        "run",
+        with.to_str().unwrap(),
+        "--out",
+        out_dir.to_str().unwrap(),
+        "--quiet",
+        "--no-plot",
+    ]));
+    let (code, _, stderr) = status(&stickslip(&[
+        "run",
+        without.to_str().unwrap(),
+        "--out",
+        out_dir.to_str().unwrap(),
+        "--resume",
+        "--quiet",
+        "--no-plot",
+    ]));
+    assert_eq!(code, 0, "{stderr}");
+}

@@ -84,6 +84,10 @@ impl<V: JsonSchema> JsonSchema for OrderedMap<V> {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Study {
+    /// The JSON Schema that an editor checks this file against, for example
+    /// `"../docs/study.schema.json"` (`stickslip schema` prints it). stickslip ignores it.
+    #[serde(rename = "$schema", default, skip_serializing)]
+    pub schema: Option<String>,
     /// Name of the study; the default output directory is `results/<name>/`.
     pub name: String,
     /// Free text.
