@@ -53,6 +53,9 @@ enum Command {
         /// Do not draw the figures at the end.
         #[arg(long)]
         no_plot: bool,
+        /// Seconds between journal writes, at the latest (a positive number up to 1e6).
+        #[arg(long, env = "STICKSLIP_JOURNAL_INTERVAL_S", default_value_t = 2.0, value_parser = journal_seconds)]
+        journal_interval_s: f64,
     },
     /// Draw the figures of a finished study into DIR/figures/ (PNG and SVG).
     Plot {
@@ -158,12 +161,17 @@ struct RunArgs<'a> {
     shard: Option<&'a str>,
     fail_fast: bool,
     no_plot: bool,
+    journal_interval_s: f64,
 }
 
-/// How often the journal is written, s: `STICKSLIP_JOURNAL_INTERVAL_S`, default 2.
-fn journal_interval() -> std::time::Duration {
-    let seconds = std::env::var("STICKSLIP_JOURNAL_INTERVAL_S").ok().and_then(|v| v.parse::<f64>().ok());
-    std::time::Duration::from_secs_f64(seconds.filter(|s| s.is_finite() && *s >= 0.0).unwrap_or(2.0))
+/// The journal interval, s: a positive finite number up to 1e6 (a bad value is an
+/// error, never ignored; 1e300 once overflowed a Duration and panicked).
+fn journal_seconds(text: &str) -> Result<f64, String> {
+    match text.trim().parse::<f64>() {
+        Ok(s) if s.is_finite() && s > 0.0 && s <= 1e6 => Ok(s),
+        Ok(s) => Err(format!("must be a positive number of seconds up to 1e6, got {s:e}")),
+        Err(_) => Err(format!("must be a positive number of seconds up to 1e6, got `{text}`")),
+    }
 }
 
 fn run(args: RunArgs) -> Result<(), Failure> {
@@ -176,7 +184,7 @@ fn run(args: RunArgs) -> Result<(), Failure> {
         force: args.force,
         shard,
         fail_fast: args.fail_fast,
-        journal_interval: journal_interval(),
+        journal_interval: std::time::Duration::from_secs_f64(args.journal_interval_s),
     };
     let dir = stickslip_study::results_dir(&stickslip_study::output_dir(&plan.study, args.out), shard);
     let start = stickslip_study::prepare(&plan, &dir, &config)?;
@@ -276,8 +284,10 @@ fn warn(warnings: &[String]) {
     }
 }
 
+/// The threads a study's pool gets by default, as rayon reports them (RAYON_NUM_THREADS
+/// if set, else one per core).
 fn rayon_threads() -> usize {
-    std::thread::available_parallelism().map_or(1, |n| n.get())
+    stickslip_study::runner::default_threads()
 }
 
 /// The most rows `design` writes: a larger design is for `validate` to count.
@@ -407,19 +417,29 @@ fn inspect(dir: &Path) -> Result<(), Failure> {
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match &cli.command {
-        Command::Run { study, out, threads, quiet, resume, force, shard, fail_fast, no_plot } => {
-            run(RunArgs {
-                study,
-                out: out.as_deref(),
-                threads: *threads,
-                quiet: *quiet,
-                resume: *resume,
-                force: *force,
-                shard: shard.as_deref(),
-                fail_fast: *fail_fast,
-                no_plot: *no_plot,
-            })
-        }
+        Command::Run {
+            study,
+            out,
+            threads,
+            quiet,
+            resume,
+            force,
+            shard,
+            fail_fast,
+            no_plot,
+            journal_interval_s,
+        } => run(RunArgs {
+            study,
+            out: out.as_deref(),
+            threads: *threads,
+            quiet: *quiet,
+            resume: *resume,
+            force: *force,
+            shard: shard.as_deref(),
+            fail_fast: *fail_fast,
+            no_plot: *no_plot,
+            journal_interval_s: *journal_interval_s,
+        }),
         Command::Plot { dir, metric } => plot(dir, metric.as_deref(), false),
         Command::Merge { dirs, out } => merge(dirs, out.as_deref()),
         Command::Design { study, out, threads } => design(study, out.as_deref(), *threads),

@@ -237,3 +237,24 @@ fn the_committed_schema_is_the_one_the_binary_prints() {
     ]));
     assert_eq!(code, 0, "{stderr}");
 }
+
+/// The journal interval comes through clap (`--journal-interval-s` or
+/// STICKSLIP_JOURNAL_INTERVAL_S, shown in --help); a value that is not a positive finite
+/// number of seconds is refused with exit status 2 and nothing written (1e300 used to
+/// panic, and a word was silently ignored).
+#[test]
+fn a_bad_journal_interval_is_refused() {
+    let dir = scratch("interval");
+    for bad in ["1e300", "0", "-1", "soon", "NaN"] {
+        let out = command(&["run", "studies/ci-smoke.json", "--out", dir.join("out").to_str().unwrap()])
+            .env("STICKSLIP_JOURNAL_INTERVAL_S", bad)
+            .output()
+            .unwrap();
+        let (code, _, stderr) = status(&out);
+        assert_eq!(code, 2, "{bad}: {stderr}");
+        assert!(stderr.contains("must be a positive number of seconds up to 1e6"), "{bad}: {stderr}");
+        assert!(!dir.join("out").exists());
+    }
+    let (_, help, _) = status(&stickslip(&["run", "--help"]));
+    assert!(help.contains("[env: STICKSLIP_JOURNAL_INTERVAL_S="), "{help}");
+}

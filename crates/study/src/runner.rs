@@ -73,6 +73,12 @@ pub fn run_sample(plan: &Plan, index: u64) -> Outcome {
     }
 }
 
+/// The threads of a pool built with 0 threads, as rayon counts them: RAYON_NUM_THREADS
+/// if it is set, else one per core.
+pub fn default_threads() -> usize {
+    rayon::current_num_threads()
+}
+
 /// A pool of `threads` threads (0: one per core) for a study's samples.
 pub fn pool(threads: usize) -> Result<rayon::ThreadPool, StudyError> {
     rayon::ThreadPoolBuilder::new()
