@@ -293,27 +293,11 @@ fn one() -> u64 {
     1
 }
 
-/// Levenshtein distance, for suggesting the nearest valid name.
-fn edit_distance(a: &str, b: &str) -> usize {
-    let b: Vec<char> = b.chars().collect();
-    let mut row: Vec<usize> = (0..=b.len()).collect();
-    for (i, ca) in a.chars().enumerate() {
-        let mut prev = row[0];
-        row[0] = i + 1;
-        for (j, &cb) in b.iter().enumerate() {
-            let here = row[j + 1];
-            row[j + 1] = (row[j + 1] + 1).min(row[j] + 1).min(prev + usize::from(ca != cb));
-            prev = here;
-        }
-    }
-    row[b.len()]
-}
-
 /// The candidate nearest to `name`, if any is reasonably near.
 pub fn nearest<'a>(name: &str, candidates: impl IntoIterator<Item = &'a str>) -> Option<&'a str> {
     candidates
         .into_iter()
-        .map(|c| (edit_distance(name, c), c))
+        .map(|c| (strsim::levenshtein(name, c), c))
         .min_by_key(|&(d, _)| d)
         .filter(|&(d, c)| d <= (c.len().max(name.len()) / 2).max(2))
         .map(|(_, c)| c)
@@ -353,7 +337,9 @@ fn explain(path: &str, message: &str) -> (String, String) {
         };
         return (field_path, why.to_string());
     }
-    if message.contains("untagged enum Axis") {
+    // Every value under `grid` is an axis: an error there is a malformed axis, whatever
+    // serde's words for it.
+    if path.starts_with("grid.") && !message.starts_with("unknown field") {
         return (
             path.to_string(),
             "must be a list of numbers, {\"from\", \"to\", \"steps\"} or {\"from\", \"to\", \"step\"}"
