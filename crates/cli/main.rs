@@ -23,6 +23,13 @@ struct Cli {
     command: Command,
 }
 
+/// Formats `export` writes.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+enum ExportFormat {
+    /// Comma-separated values with a header row.
+    Csv,
+}
+
 #[derive(Subcommand)]
 enum Command {
     /// Expand a study, run every sample on N threads, write the tables.
@@ -86,6 +93,18 @@ enum Command {
         /// Threads the estimate assumes (default: one per core).
         #[arg(long, value_parser = clap::value_parser!(u32).range(1..))]
         threads: Option<u32>,
+    },
+    /// Write the tables of a finished study as CSV: runs, summary, sensitivity and the
+    /// time series (into DIR/csv/ unless --out).
+    Export {
+        /// The study's output directory.
+        dir: PathBuf,
+        /// The format (CSV, through polars' writer).
+        #[arg(long, value_enum, default_value_t = ExportFormat::Csv)]
+        format: ExportFormat,
+        /// Where to write (default: DIR/csv/).
+        #[arg(long)]
+        out: Option<PathBuf>,
     },
     /// Check a study file; print the number of samples and the steps to simulate.
     Validate {
@@ -290,6 +309,13 @@ fn rayon_threads() -> usize {
     stickslip_study::runner::default_threads()
 }
 
+fn export(dir: &Path, out: Option<&Path>) -> Result<(), Failure> {
+    let target = out.map_or_else(|| dir.join("csv"), Path::to_path_buf);
+    let files = stickslip_study::tables::export_csv(dir, &target)?;
+    eprintln!("wrote {} CSV files into {}", files.len(), target.display());
+    Ok(())
+}
+
 /// The most rows `design` writes: a larger design is for `validate` to count.
 const MAX_DESIGN_ROWS: u64 = 50_000_000;
 
@@ -443,6 +469,7 @@ fn main() -> ExitCode {
         Command::Plot { dir, metric } => plot(dir, metric.as_deref(), false),
         Command::Merge { dirs, out } => merge(dirs, out.as_deref()),
         Command::Design { study, out, threads } => design(study, out.as_deref(), *threads),
+        Command::Export { dir, format: ExportFormat::Csv, out } => export(dir, out.as_deref()),
         Command::Validate { study } => validate(study),
         Command::Simulate { study, sample, out } => simulate(study, *sample, out.as_deref()),
         Command::Inspect { dir } => inspect(dir),

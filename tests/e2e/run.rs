@@ -251,6 +251,21 @@ fn samples_whose_draws_are_impossible_are_failed_rows() {
     let failed = friction.iter().filter(|f| **f < 0.0).count() as f64;
     assert!(failed > 0.0);
     assert_eq!(floats(&read(&dir.join("out/summary.parquet")), "failed"), vec![failed]);
+
+    // `export` writes the tables as CSV through polars' writer: the error messages, which
+    // hold commas, come back whole.
+    assert_ok(&stickslip(&["export", dir.join("out").to_str().unwrap()]));
+    use polars::prelude::SerReader;
+    let csv = polars::prelude::CsvReadOptions::default()
+        .with_has_header(true)
+        .try_into_reader_with_file_path(Some(dir.join("out/csv/runs.csv")))
+        .unwrap()
+        .finish()
+        .unwrap();
+    assert_eq!(csv.height(), 16);
+    assert_eq!(strings(&csv, "error"), errors);
+    assert!(errors.iter().flatten().any(|e| e.contains(',')), "{errors:?}");
+    assert!(dir.join("out/csv/summary.csv").exists());
 }
 
 /// Issue 11: every estimate in the summary carries its count and, where the sample

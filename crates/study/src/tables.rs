@@ -202,6 +202,47 @@ pub fn write_timeseries(ts: &TimeSeries, path: &Path) -> Result<(), StudyError> 
     write_table(&mut df, path, "--out")
 }
 
+/// Writes every table of the finished study in `dir` as CSV into `out`: runs.csv,
+/// summary.csv, sensitivity.csv where there is one, and timeseries/sample-<i>.csv.
+/// Only files of those names are written. Returns them.
+pub fn export_csv(dir: &Path, out: &Path) -> Result<Vec<std::path::PathBuf>, StudyError> {
+    let mut written = Vec::new();
+    let mut export = |from: &Path, to: std::path::PathBuf| -> Result<(), StudyError> {
+        let mut df = read_parquet(from)?;
+        if let Some(parent) = to.parent() {
+            std::fs::create_dir_all(parent).map_err(StudyError::io(parent))?;
+        }
+        write_csv(&mut df, &to)?;
+        written.push(to);
+        Ok(())
+    };
+    for name in ["runs", "summary", "sensitivity"] {
+        let from = dir.join(format!("{name}.parquet"));
+        if from.exists() || name != "sensitivity" {
+            export(&from, out.join(format!("{name}.csv")))?;
+        }
+    }
+    let series = dir.join("timeseries");
+    let mut files: Vec<std::path::PathBuf> = match std::fs::read_dir(&series) {
+        Ok(entries) => entries.flatten().map(|e| e.path()).collect(),
+        Err(_) => Vec::new(),
+    };
+    files.sort();
+    for file in files {
+        let Some(stem) = file.file_name().and_then(|n| n.to_str()).and_then(|n| n.strip_suffix(".parquet"))
+        else {
+            continue;
+        };
+        if stem
+            .strip_prefix("sample-")
+            .is_some_and(|i| !i.is_empty() && i.chars().all(|c| c.is_ascii_digit()))
+        {
+            export(&file, out.join("timeseries").join(format!("{stem}.csv")))?;
+        }
+    }
+    Ok(written)
+}
+
 /// Reads a Parquet table.
 pub fn read_parquet(path: &Path) -> Result<DataFrame, StudyError> {
     let file = File::open(path).map_err(StudyError::io(path))?;
