@@ -106,6 +106,12 @@ enum Command {
         #[arg(long)]
         out: Option<PathBuf>,
     },
+    /// Print shell completions (bash, zsh, fish, elvish or powershell): for example
+    /// `stickslip completions bash > ~/.local/share/bash-completion/completions/stickslip`.
+    Completions {
+        /// The shell.
+        shell: clap_complete::Shell,
+    },
     /// Check a study file; print the number of samples and the steps to simulate.
     Validate {
         /// The study file (JSON).
@@ -470,6 +476,11 @@ fn main() -> ExitCode {
         Command::Merge { dirs, out } => merge(dirs, out.as_deref()),
         Command::Design { study, out, threads } => design(study, out.as_deref(), *threads),
         Command::Export { dir, format: ExportFormat::Csv, out } => export(dir, out.as_deref()),
+        Command::Completions { shell } => {
+            use clap::CommandFactory;
+            clap_complete::generate(*shell, &mut Cli::command(), "stickslip", &mut std::io::stdout());
+            Ok(())
+        }
         Command::Validate { study } => validate(study),
         Command::Simulate { study, sample, out } => simulate(study, *sample, out.as_deref()),
         Command::Inspect { dir } => inspect(dir),

@@ -258,3 +258,27 @@ fn a_bad_journal_interval_is_refused() {
     let (_, help, _) = status(&stickslip(&["run", "--help"]));
     assert!(help.contains("[env: STICKSLIP_JOURNAL_INTERVAL_S="), "{help}");
 }
+
+/// `stickslip completions bash` prints a script that bash completes commands and flags
+/// with (clap_complete).
+#[test]
+fn bash_completes_commands_and_flags() {
+    let dir = scratch("completions");
+    let out = stickslip(&["completions", "bash"]);
+    assert_ok(&out);
+    let script = dir.join("stickslip.bash");
+    std::fs::write(&script, &out.stdout).unwrap();
+    let complete = |words: &str, cword: usize| {
+        let line = format!(
+            "source {}; COMP_WORDS=({words}); COMP_CWORD={cword}; COMP_LINE='{words}'; COMP_POINT=${{#COMP_LINE}}; \
+             _stickslip stickslip \"${{COMP_WORDS[$COMP_CWORD]}}\" \"${{COMP_WORDS[$COMP_CWORD-1]}}\"; echo \"${{COMPREPLY[@]}}\"",
+            script.display()
+        );
+        let out = std::process::Command::new("bash").args(["-c", &line]).output().unwrap();
+        String::from_utf8_lossy(&out.stdout).into_owned()
+    };
+    assert!(complete("stickslip r", 1).split_whitespace().any(|w| w == "run"));
+    assert!(complete("stickslip run --jo", 2).contains("--journal-interval-s"));
+    let (code, _, _) = status(&stickslip(&["completions", "nosuchshell"]));
+    assert_eq!(code, 2);
+}
