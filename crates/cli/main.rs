@@ -210,6 +210,7 @@ fn run(args: RunArgs) -> Result<(), Failure> {
         shard,
         fail_fast: args.fail_fast,
         journal_interval: std::time::Duration::from_secs_f64(args.journal_interval_s),
+        provenance: Some(provenance()),
     };
     let dir = stickslip_study::results_dir(&stickslip_study::output_dir(&plan.study, args.out), shard);
     let start = stickslip_study::prepare(&plan, &dir, &config)?;
@@ -291,7 +292,7 @@ fn plot(dir: &Path, metric: Option<&str>, quiet: bool) -> Result<(), Failure> {
 }
 
 fn merge(dirs: &[PathBuf], out: Option<&Path>) -> Result<(), Failure> {
-    let merged = stickslip_study::merge::merge(dirs, out)?;
+    let merged = stickslip_study::merge::merge(dirs, out, Some(&provenance()))?;
     eprintln!(
         "merged {} shards: {} samples; wrote {}/runs.parquet, summary.parquet, study.json",
         dirs.len(),
@@ -307,6 +308,12 @@ fn warn(warnings: &[String]) {
     for w in warnings {
         eprintln!("warning: {w}");
     }
+}
+
+/// The provenance record of this command, started now.
+fn provenance() -> stickslip_study::provenance::Provenance {
+    let build = Some(env!("STICKSLIP_BUILD")).filter(|b| !b.is_empty()).map(str::to_string);
+    stickslip_study::provenance::Provenance::start(std::env::args().collect(), build)
 }
 
 /// The threads a study's pool gets by default, as rayon reports them (RAYON_NUM_THREADS

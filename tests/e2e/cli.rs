@@ -282,3 +282,33 @@ fn bash_completes_commands_and_flags() {
     let (code, _, _) = status(&stickslip(&["completions", "nosuchshell"]));
     assert_eq!(code, 2);
 }
+
+/// Every results directory records how it was made (study.json's `provenance`), with the
+/// thread count as the pool reports it: RAYON_NUM_THREADS counts, not the core count;
+/// `inspect` prints it.
+#[test]
+fn the_results_record_their_provenance() {
+    let dir = scratch("provenance");
+    let out = command(&["run", "studies/ci-smoke.json", "--out", dir.to_str().unwrap(), "--no-plot"])
+        .env("RAYON_NUM_THREADS", "1")
+        .output()
+        .unwrap();
+    assert_ok(&out);
+    let (_, _, stderr) = status(&out);
+    assert!(stderr.contains("on 1 threads"), "{stderr}");
+    let study: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("study.json")).unwrap()).unwrap();
+    let p = &study["provenance"];
+    assert_eq!(p["threads"], 1);
+    assert_eq!(p["engine_version"], env!("CARGO_PKG_VERSION"));
+    assert_eq!(p["command"][1], "run");
+    assert_eq!(p["command"][2], "studies/ci-smoke.json");
+    for key in ["started", "finished"] {
+        let t = p[key].as_str().unwrap();
+        assert!(t.len() == 24 && t.ends_with('Z') && t.as_bytes()[10] == b'T', "{key}: {t}");
+    }
+    assert!(p["started"].as_str() <= p["finished"].as_str());
+    assert!(p["wall_time_s"].as_f64().unwrap() > 0.0 && p["cpu_time_s"].as_f64().unwrap() >= 0.0);
+    let (_, report, _) = status(&stickslip(&["inspect", dir.to_str().unwrap()]));
+    assert!(report.contains("made by: stickslip ") && report.contains(", 1 thread(s)"), "{report}");
+}

@@ -35,6 +35,8 @@ pub struct RunConfig {
     pub fail_fast: bool,
     /// How often the writer thread journals what it has, at the latest.
     pub journal_interval: Duration,
+    /// How the run was made, recorded in study.json (none: nothing recorded).
+    pub provenance: Option<crate::provenance::Provenance>,
 }
 
 impl Default for RunConfig {
@@ -46,6 +48,7 @@ impl Default for RunConfig {
             shard: None,
             fail_fast: false,
             journal_interval: Duration::from_secs(2),
+            provenance: None,
         }
     }
 }
@@ -274,6 +277,8 @@ pub struct Report {
     /// What a reader of the tables should know (grid points whose period statistics
     /// leave out many stick-slip samples).
     pub warnings: Vec<String>,
+    /// Threads of the pool, as it reports them.
+    pub threads: usize,
 }
 
 /// The journal's writer: buffers outcomes, writes their time series, and journals a
@@ -332,6 +337,8 @@ pub fn execute(
 ) -> Result<Report, StudyError> {
     let identity = Identity::of(plan, config.shard);
     let journal = dir.join(JOURNAL);
+    // The threads the pool has, as it reports them (RAYON_NUM_THREADS included).
+    let mut threads = if config.threads == 0 { crate::runner::default_threads() } else { config.threads };
     let done = match start {
         Start::Complete => None,
         Start::Fresh => Some(BTreeSet::new()),
@@ -365,6 +372,7 @@ pub fn execute(
         let started = Instant::now();
         let stop = AtomicBool::new(false);
         let pool = crate::runner::pool(config.threads)?;
+        threads = pool.current_num_threads();
         let (sender, receiver) = mpsc::channel::<Outcome>();
         let mut writer = Writer {
             plan,
@@ -447,7 +455,8 @@ pub fn execute(
     if (statuses.len() as u64) < all.len() as u64 {
         return Err(StudyError::Incomplete { done: statuses.len() as u64, total: all.len() as u64 });
     }
-    let warnings = finish(plan, runs, dir, &identity)?;
+    let provenance = config.provenance.as_ref().map(|p| p.finish(threads));
+    let warnings = finish(plan, runs, dir, &identity, provenance)?;
     let finish_time_s = finishing.elapsed().as_secs_f64();
     if !failures.is_empty() && failures.len() == statuses.len() {
         let (sample, reason) = first_failure.clone().expect("there are failures");
@@ -463,6 +472,7 @@ pub fn execute(
         journal_time_s,
         finish_time_s,
         warnings,
+        threads,
     })
 }
 
@@ -478,6 +488,7 @@ pub fn finish(
     mut runs: DataFrame,
     dir: &Path,
     identity: &Identity,
+    provenance: Option<serde_json::Value>,
 ) -> Result<Vec<String>, StudyError> {
     let mut warnings = Vec::new();
     let runs_path = dir.join("runs.parquet");
@@ -498,6 +509,9 @@ pub fn finish(
     let study_path = dir.join("study.json");
     let mut resolved = crate::resolved(plan, dir);
     resolved["identity"] = serde_json::to_value(identity).expect("the identity serialises");
+    if let Some(p) = provenance {
+        resolved["provenance"] = p;
+    }
     let text = serde_json::to_string_pretty(&resolved).expect("the study serialises");
     tables::write_atomically(&study_path, |out| {
         use std::io::Write;

@@ -25,6 +25,7 @@ pub mod execution;
 pub mod identity;
 pub mod merge;
 pub mod params;
+pub mod provenance;
 pub mod runner;
 pub mod sensitivity;
 pub mod sobol;
@@ -89,5 +90,5 @@ pub fn resolved(plan: &Plan, out_dir: &Path) -> serde_json::Value {
 pub fn write_tables(plan: &Plan, outcomes: &[Outcome], out_dir: &Path) -> Result<(), StudyError> {
     let path = out_dir.join("runs.parquet");
     let runs = tables::runs_frame(plan, outcomes).map_err(StudyError::table(&path))?;
-    execution::finish(plan, runs, out_dir, &identity::Identity::of(plan, None)).map(|_| ())
+    execution::finish(plan, runs, out_dir, &identity::Identity::of(plan, None), None).map(|_| ())
 }

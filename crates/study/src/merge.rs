@@ -54,7 +54,11 @@ pub struct Merged {
 /// Merges the shard directories `dirs` into `out` (default: the directory that holds
 /// the first shard). Refuses parts of different studies, missing shards and duplicates,
 /// naming them.
-pub fn merge(dirs: &[PathBuf], out: Option<&Path>) -> Result<Merged, StudyError> {
+pub fn merge(
+    dirs: &[PathBuf],
+    out: Option<&Path>,
+    provenance: Option<&crate::provenance::Provenance>,
+) -> Result<Merged, StudyError> {
     let first_dir = dirs.first().ok_or_else(|| invalid("give the shard directories to merge".into()))?;
     let first = identity_of(first_dir)?;
     let count = first.shard.expect("checked").count;
@@ -137,6 +141,6 @@ pub fn merge(dirs: &[PathBuf], out: Option<&Path>) -> Result<Merged, StudyError>
             }
         }
     }
-    let warnings = finish(&plan, runs, &out, &Identity::of(&plan, None))?;
+    let warnings = finish(&plan, runs, &out, &Identity::of(&plan, None), provenance.map(|p| p.finish(1)))?;
     Ok(Merged { dir: out, samples: plan.samples(), warnings })
 }

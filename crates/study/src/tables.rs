@@ -306,6 +306,11 @@ pub fn describe(dir: &Path) -> Result<String, StudyError> {
         let cells: Vec<String> = header.iter().map(|h| cell(&summary, h, row)).collect();
         out += &format!("{}\n", cells.join("\t"));
     }
+    let study: Option<serde_json::Value> =
+        std::fs::read_to_string(dir.join("study.json")).ok().and_then(|t| serde_json::from_str(&t).ok());
+    if let Some(text) = study.as_ref().and_then(crate::provenance::describe) {
+        out += &format!("\n{text}");
+    }
     Ok(out)
 }
 
