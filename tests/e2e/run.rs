@@ -547,3 +547,63 @@ fn a_sensitivity_study_writes_indices_that_the_runs_table_reproduces() {
         assert!(stderr.contains(expect), "expected `{expect}` in {stderr}");
     }
 }
+
+/// Issue 15: every table writes indices and counts as signed 64-bit integers (Spark reads
+/// UINT_64 as decimal(20, 0)); no table has an unsigned column.
+#[test]
+fn every_table_writes_signed_integers() {
+    let dir = scratch("signed");
+    assert_ok(&stickslip(&[
+        "run",
+        "studies/ci-smoke.json",
+        "--out",
+        dir.to_str().unwrap(),
+        "--quiet",
+        "--no-plot",
+    ]));
+    let sens = dir.join("sens");
+    let study = study_file(
+        &dir,
+        "s.json",
+        r#"{ "name": "s", "simulation": { "duration_s": 4, "skip_s": 2, "elements": 2 },
+             "sensitivity": { "samples": 2, "seed": 1, "bootstrap": 5, "metrics": ["severity"],
+               "parameters": { "bit.friction": { "dist": "uniform", "min": 0.3, "max": 0.7 } } } }"#,
+    );
+    assert_ok(&stickslip(&[
+        "run",
+        study.to_str().unwrap(),
+        "--out",
+        sens.to_str().unwrap(),
+        "--quiet",
+        "--no-plot",
+    ]));
+    let tables = [
+        dir.join("runs.parquet"),
+        dir.join("summary.parquet"),
+        dir.join("timeseries/sample-0.parquet"),
+        sens.join("runs.parquet"),
+        sens.join("sensitivity.parquet"),
+    ];
+    for path in tables {
+        let df = read(&path);
+        for c in df.columns() {
+            let dtype = c.dtype();
+            assert!(!dtype.is_unsigned_integer(), "{}: {} is {dtype}", path.display(), c.name());
+        }
+        let sample = df.column(if path.ends_with("sample-0.parquet") {
+            "t_s"
+        } else {
+            df.get_column_names()[0].as_str()
+        });
+        assert!(sample.is_ok());
+    }
+    for (table, column) in
+        [("runs.parquet", "sample"), ("summary.parquet", "samples"), ("runs.parquet", "stick_slip_cycles")]
+    {
+        assert_eq!(
+            read(&dir.join(table)).column(column).unwrap().dtype(),
+            &polars::prelude::DataType::Int64,
+            "{column}"
+        );
+    }
+}

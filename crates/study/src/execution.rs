@@ -226,10 +226,10 @@ pub fn prepare(plan: &Plan, dir: &Path, config: &RunConfig) -> Result<Start, Stu
             ));
         }
         let done = match journaled_runs(&journal)? {
-            Some(runs) => {
-                let col = runs.column("sample").map_err(StudyError::table(&journal))?;
-                col.u64().map_err(StudyError::table(&journal))?.iter().flatten().collect()
-            }
+            Some(runs) => tables::read_indices(&runs, "sample")
+                .map_err(StudyError::table(&journal))?
+                .into_iter()
+                .collect(),
             None => BTreeSet::new(),
         };
         Start::Resume(done)
@@ -420,12 +420,7 @@ pub fn execute(
         None => tables::read_parquet(&dir.join("runs.parquet"))?,
     };
     let statuses: Vec<(u64, bool, Option<String>)> = {
-        let sample = runs
-            .column("sample")
-            .map_err(StudyError::table(dir))?
-            .u64()
-            .map_err(StudyError::table(dir))?
-            .clone();
+        let sample = tables::read_indices(&runs, "sample").map_err(StudyError::table(dir))?;
         let status = runs
             .column("status")
             .map_err(StudyError::table(dir))?
@@ -442,7 +437,7 @@ pub fn execute(
             .iter()
             .zip(status.iter())
             .zip(error.iter())
-            .map(|((s, st), e)| (s.unwrap_or(0), st == Some("ok"), e.map(str::to_string)))
+            .map(|((s, st), e)| (*s, st == Some("ok"), e.map(str::to_string)))
             .collect()
     };
     let failures: Vec<&(u64, bool, Option<String>)> = statuses.iter().filter(|(_, ok, _)| !ok).collect();

@@ -113,8 +113,7 @@ pub fn merge(
     let table = |source| StudyError::Table { path: "merged runs".into(), source };
     let runs =
         runs.expect("at least one shard").sort(["sample"], SortMultipleOptions::default()).map_err(table)?;
-    let samples: Vec<u64> =
-        runs.column("sample").map_err(table)?.u64().map_err(table)?.iter().flatten().collect();
+    let samples: Vec<u64> = tables::read_indices(&runs, "sample").map_err(table)?;
     if samples != (0..plan.samples()).collect::<Vec<_>>() {
         return Err(invalid(format!(
             "the shards hold {} rows where the study has {} samples",

@@ -13,7 +13,7 @@ use rand::RngExt;
 
 use crate::design::{Block, Plan, stream};
 use crate::summary::quantile;
-use crate::tables::{param_column, runs_numbers, runs_strings};
+use crate::tables::{index_column, param_column, runs_numbers, runs_strings};
 
 /// The metrics a sensitivity study may analyse: `stick_slip`, the 0/1 indicator of the
 /// regime, and every numeric metric column of runs.parquet.
@@ -203,7 +203,7 @@ pub fn sensitivity_frame(plan: &Plan, runs: &DataFrame) -> PolarsResult<Option<D
         }
     }
     let height = grid_point.len();
-    let mut columns = vec![Column::new("grid_point".into(), grid_point)];
+    let mut columns = vec![index_column("grid_point", grid_point)];
     for ((param, _), v) in plan.grid.iter().zip(grid_values) {
         columns.push(param_column(param, v));
     }
@@ -212,8 +212,8 @@ pub fn sensitivity_frame(plan: &Plan, runs: &DataFrame) -> PolarsResult<Option<D
     for (name, v) in ["S1", "S1_lo", "S1_hi", "ST", "ST_lo", "ST_hi"].iter().zip(values) {
         columns.push(Column::new((*name).into(), v));
     }
-    columns.push(Column::new("n".into(), rows));
-    columns.push(Column::new("missing".into(), missing));
+    columns.push(index_column("n", rows));
+    columns.push(index_column("missing", missing));
     columns.push(Column::new("note".into(), note));
     Ok(Some(DataFrame::new(height, columns)?))
 }

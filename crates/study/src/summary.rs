@@ -11,7 +11,7 @@ use polars::prelude::*;
 
 use crate::design::Plan;
 use crate::dist::normal_quantile;
-use crate::tables::{param_column, runs_numbers, runs_strings};
+use crate::tables::{index_column, param_column, read_indices, runs_numbers, runs_strings};
 
 /// Metrics summarised per grid point.
 pub const SUMMARISED: [&str; 5] =
@@ -123,7 +123,7 @@ impl Stats {
 /// summary.parquet, and the warnings a reader of it should see: one row per grid point
 /// (runs must be sorted by sample, so that grid points are contiguous).
 pub fn summary_frame(plan: &Plan, runs: &DataFrame) -> PolarsResult<(DataFrame, Vec<String>)> {
-    let grid_point: Vec<u64> = runs.column("grid_point")?.u64()?.into_no_null_iter().collect();
+    let grid_point = read_indices(runs, "grid_point")?;
     let status = runs_strings(runs, "status")?;
     let regime = runs_strings(runs, "regime")?;
     let metrics: Vec<Vec<Option<f64>>> =
@@ -180,22 +180,20 @@ pub fn summary_frame(plan: &Plan, runs: &DataFrame) -> PolarsResult<(DataFrame, 
         }
     }
 
-    let mut columns: Vec<Column> =
-        vec![Column::new("grid_point".into(), (0..groups as u64).collect::<Vec<u64>>())];
+    let mut columns: Vec<Column> = vec![index_column("grid_point", 0..groups as u64)];
     for (a, (param, _)) in plan.grid.iter().enumerate() {
         let values: Vec<f64> = (0..groups as u64).map(|g| plan.grid_values(g)[a]).collect();
         columns.push(param_column(param, values));
     }
     let f = |name: &str, values: Vec<Option<f64>>| Column::new(name.into(), values);
-    columns.push(Column::new("samples".into(), samples));
-    columns.push(Column::new("failed".into(), failed));
+    columns.push(index_column("samples", samples));
+    columns.push(index_column("failed", failed));
     columns.push(f("stick_slip_probability", probability));
     columns.push(f("stick_slip_probability_lo", lo));
     columns.push(f("stick_slip_probability_hi", hi));
     for (name, stats) in SUMMARISED.iter().zip(&stats) {
         let pick = |get: &dyn Fn(&Stats) -> Option<f64>| stats.iter().map(get).collect::<Vec<_>>();
-        columns
-            .push(Column::new(format!("{name}_n").into(), stats.iter().map(|s| s.n).collect::<Vec<u64>>()));
+        columns.push(index_column(&format!("{name}_n"), stats.iter().map(|s| s.n)));
         columns.push(f(&format!("{name}_mean"), pick(&|s| s.mean)));
         columns.push(f(&format!("{name}_std"), pick(&|s| s.std)));
         columns.push(f(&format!("{name}_p05"), pick(&|s| s.quantiles[0])));

@@ -26,6 +26,18 @@ where
     Series::new(name.into(), values).into()
 }
 
+/// A column of counts or indices, written as signed 64-bit integers (Spark reads an
+/// unsigned one as decimal(20, 0)).
+pub fn index_column(name: &str, values: impl IntoIterator<Item = u64>) -> Column {
+    column(name, values.into_iter().map(|v| v as i64).collect::<Vec<i64>>())
+}
+
+/// Reads a column of indices or counts (signed or unsigned) as u64, nulls dropped.
+pub fn read_indices(df: &DataFrame, name: &str) -> PolarsResult<Vec<u64>> {
+    let c = df.column(name)?.cast(&DataType::Int64)?;
+    Ok(c.i64()?.iter().flatten().map(|v| v as u64).collect())
+}
+
 /// The column of a varied parameter: Boolean for a boolean field (given as 0 or 1),
 /// Int64 for an integer field, Float64 otherwise.
 pub fn param_column(param: &Param, values: Vec<f64>) -> Column {
@@ -55,9 +67,9 @@ pub fn runs_strings(runs: &DataFrame, name: &str) -> PolarsResult<Vec<Option<Str
 fn sample_columns(plan: &Plan, samples: &[u64], values: &[&[f64]]) -> Vec<Column> {
     let split: Vec<(u64, u64)> = samples.iter().map(|&i| plan.split(i)).collect();
     let mut columns = vec![
-        column("sample", samples.to_vec()),
-        column("grid_point", split.iter().map(|s| s.0).collect::<Vec<u64>>()),
-        column("replicate", split.iter().map(|s| s.1).collect::<Vec<u64>>()),
+        index_column("sample", samples.iter().copied()),
+        index_column("grid_point", split.iter().map(|s| s.0)),
+        index_column("replicate", split.iter().map(|s| s.1)),
     ];
     // A sensitivity study says where each run sits in Saltelli's design.
     if let Some(saltelli) = plan.random.as_ref().and_then(|r| r.saltelli.as_ref()) {
@@ -72,7 +84,7 @@ fn sample_columns(plan: &Plan, samples: &[u64], values: &[&[f64]]) -> Vec<Column
                 })
                 .collect::<Vec<Option<i64>>>(),
         ));
-        columns.push(column("design_row", at.iter().map(|(_, r)| *r).collect::<Vec<u64>>()));
+        columns.push(index_column("design_row", at.iter().map(|(_, r)| *r)));
     }
     for (j, param) in plan.params().iter().enumerate() {
         columns.push(param_column(param, values.iter().map(|v| v[j]).collect()));
@@ -111,7 +123,7 @@ pub fn runs_frame(plan: &Plan, outcomes: &[Outcome]) -> PolarsResult<DataFrame> 
         outcomes.iter().map(|o| o.result.as_ref().map_or("failed", |m| m.regime.as_str())).collect();
     columns.push(column("regime", regime));
     columns.push(column("stick_slip_period_s", metric(outcomes, |m| m.stick_slip_period_s)));
-    columns.push(column("stick_slip_cycles", metric(outcomes, |m| Some(m.stick_slip_cycles))));
+    columns.push(column("stick_slip_cycles", metric(outcomes, |m| Some(m.stick_slip_cycles as i64))));
     columns.push(column("stick_fraction", metric(outcomes, |m| Some(m.stick_fraction))));
     columns.push(column("peak_bit_torque_nm", metric(outcomes, |m| Some(m.peak_bit_torque_nm))));
     columns.push(column("peak_surface_torque_nm", metric(outcomes, |m| Some(m.peak_surface_torque_nm))));
