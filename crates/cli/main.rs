@@ -72,6 +72,12 @@ enum Command {
         #[arg(long)]
         metric: Option<String>,
     },
+    /// Write DIR/report.html: one self-contained page with the study, its figures, the
+    /// summary, the sensitivity and failures, and how it was made (`run` writes it too).
+    Report {
+        /// The study's output directory.
+        dir: PathBuf,
+    },
     /// Combine the shard directories of a study into its tables.
     Merge {
         /// The shard directories (DIR/shard-K-of-N), all N of them.
@@ -274,6 +280,7 @@ fn run(args: RunArgs) -> Result<(), Failure> {
     // A shard's figures come from the merged study.
     if !args.no_plot && shard.is_none() {
         plot(&report.out_dir, None, args.quiet)?;
+        self::report(&report.out_dir, args.quiet)?;
     }
     Ok(())
 }
@@ -287,6 +294,17 @@ fn plot(dir: &Path, metric: Option<&str>, quiet: bool) -> Result<(), Failure> {
     })?;
     if !quiet {
         eprintln!("drew {} figures into {}", files.len(), dir.join("figures").display());
+    }
+    Ok(())
+}
+
+fn report(dir: &Path, quiet: bool) -> Result<(), Failure> {
+    let path = stickslip_plot::write_report(dir).map_err(|e| match e {
+        stickslip_plot::PlotError::Study(e) => Failure::from(e),
+        e => Failure::Other(e.into()),
+    })?;
+    if !quiet {
+        eprintln!("wrote {}", path.display());
     }
     Ok(())
 }
@@ -480,6 +498,7 @@ fn main() -> ExitCode {
             journal_interval_s: *journal_interval_s,
         }),
         Command::Plot { dir, metric } => plot(dir, metric.as_deref(), false),
+        Command::Report { dir } => report(dir, false),
         Command::Merge { dirs, out } => merge(dirs, out.as_deref()),
         Command::Design { study, out, threads } => design(study, out.as_deref(), *threads),
         Command::Export { dir, format: ExportFormat::Csv, out } => export(dir, out.as_deref()),

@@ -87,3 +87,75 @@ fn no_plot_draws_nothing_and_a_pure_monte_carlo_study_gets_histograms() {
     assert_svg(&quiet.join("figures/histograms.svg"), (1000, 2 * 380 + 60));
     assert!(!quiet.join("figures/map.png").exists());
 }
+
+/// `run` writes report.html beside the figures: one self-contained page (no network, no
+/// other file) with the study, the figures inlined as SVG, the sortable summary, the
+/// failures and the provenance.
+#[test]
+fn run_writes_a_self_contained_report() {
+    let dir = scratch("report");
+    assert_ok(&stickslip(&["run", "studies/ci-smoke.json", "--out", dir.to_str().unwrap(), "--quiet"]));
+    let html = std::fs::read_to_string(dir.join("report.html")).unwrap();
+    assert!(html.starts_with("<!DOCTYPE html>") && html.trim_end().ends_with("</html>"));
+    for text in [
+        "<h1>ci-smoke</h1>",
+        "18 samples: 6 grid point(s)",
+        "<table class=\"sortable\" id=\"summary\">",
+        "stick_slip_probability_lo",
+        "0 of 18 samples failed.",
+        "How this was made",
+        "made by: stickslip ",
+    ] {
+        assert!(html.contains(text), "report.html lacks `{text}`");
+    }
+    // Every SVG figure is inlined: map, lines, overlay and the two time series.
+    assert_eq!(html.matches("<svg").count(), 5);
+    // Nothing to fetch: no external script, style, image or link.
+    for attr in ["src=", "href=", "<link", "@import", "url("] {
+        assert!(!html.contains(attr), "report.html refers to something outside itself: `{attr}`");
+    }
+    let without_svg_namespace =
+        html.replace("http://www.w3.org/2000/svg", "").replace("http://www.w3.org/1999/xlink", "");
+    assert!(!without_svg_namespace.contains("http://") && !without_svg_namespace.contains("https://"));
+    // `report` rewrites it; --no-plot writes none.
+    std::fs::remove_file(dir.join("report.html")).unwrap();
+    assert_ok(&stickslip(&["report", dir.to_str().unwrap()]));
+    assert!(dir.join("report.html").exists());
+}
+
+/// The report opens in a real browser (Debian's chromium, headless) with no console
+/// error, and its screenshot is saved to target/e2e/report.png. Needs chromium: `.ci/run`
+/// installs it and runs this test (`cargo test --release -- --ignored`).
+#[test]
+#[ignore = "needs chromium (apt-get install chromium); .ci/run runs it"]
+fn the_report_renders_in_a_headless_browser_without_console_errors() {
+    let chromium = ["chromium", "chromium-browser"]
+        .into_iter()
+        .find(|c| std::process::Command::new(c).arg("--version").output().is_ok_and(|o| o.status.success()))
+        .expect("chromium is installed (apt-get install chromium)");
+    let dir = scratch("browser");
+    assert_ok(&stickslip(&["run", "studies/ci-smoke.json", "--out", dir.to_str().unwrap(), "--quiet"]));
+    let url = format!("file://{}", dir.join("report.html").display());
+    let browser = |extra: &[&str]| {
+        let mut args =
+            vec!["--headless", "--no-sandbox", "--disable-gpu", "--enable-logging=stderr", "--v=1"];
+        args.extend(extra);
+        args.push(&url);
+        std::process::Command::new(chromium).args(&args).output().unwrap()
+    };
+    let dom = browser(&["--dump-dom"]);
+    let log = String::from_utf8_lossy(&dom.stderr);
+    let console: Vec<&str> = log.lines().filter(|l| l.contains(":CONSOLE")).collect();
+    assert!(console.is_empty(), "console messages: {console:?}");
+    let page = String::from_utf8_lossy(&dom.stdout);
+    assert!(page.contains("id=\"summary\"") && page.contains("<svg"), "the page did not render");
+    let shot = root().join("target/e2e/report.png");
+    let out = browser(&[
+        "--hide-scrollbars",
+        "--window-size=1280,2400",
+        &format!("--screenshot={}", shot.display()),
+    ]);
+    assert!(out.status.success());
+    let png = std::fs::read(&shot).unwrap();
+    assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n");
+}

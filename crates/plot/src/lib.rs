@@ -29,6 +29,7 @@ pub mod hist;
 pub mod lines;
 pub mod map;
 pub mod overlay;
+pub mod report;
 pub mod sensitivity;
 pub mod series;
 
@@ -45,6 +46,7 @@ use crate::hist::Histograms;
 use crate::lines::{Line, Lines, Panel};
 use crate::map::Map;
 use crate::overlay::{OVERLAY_COLUMNS, Overlay, Trace};
+pub use crate::report::write_report;
 use crate::sensitivity::Sensitivity;
 use crate::series::Series;
 

@@ -1,0 +1,261 @@
+//! `report.html`: one self-contained page to share a finished study (no network, no
+//! other file): the study in words, its figures inlined as SVG, the summary as a table
+//! that sorts on a click, the sensitivity indices where there are some, the failures
+//! with their reasons, and how the directory was made.
+
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+use stickslip_study::tables::{Columns, read_columns};
+use stickslip_study::{Plan, StudyError};
+
+use crate::PlotError;
+use crate::figure::label;
+
+/// Text made safe inside HTML.
+fn escape(text: &str) -> String {
+    let mut out = String::with_capacity(text.len());
+    for c in text.chars() {
+        match c {
+            '&' => out.push_str("&amp;"),
+            '<' => out.push_str("&lt;"),
+            '>' => out.push_str("&gt;"),
+            '"' => out.push_str("&quot;"),
+            '\'' => out.push_str("&#39;"),
+            c => out.push(c),
+        }
+    }
+    out
+}
+
+/// A number for a table cell: four significant digits, or "-" for a null.
+fn number(v: f64) -> String {
+    if !v.is_finite() {
+        return "-".to_string();
+    }
+    if v == v.trunc() && v.abs() < 1e9 {
+        return format!("{v:.0}");
+    }
+    let digits = (3 - v.abs().log10().floor() as i32).clamp(0, 8) as usize;
+    format!("{v:.digits$}")
+}
+
+/// One sortable table: `header` and rows of (text, sort key) cells.
+fn table(out: &mut String, id: &str, header: &[String], rows: &[Vec<(String, Option<f64>)>]) {
+    let _ = write!(out, "<table class=\"sortable\" id=\"{id}\"><thead><tr>");
+    for h in header {
+        let _ = write!(out, "<th title=\"sort\">{}</th>", escape(h));
+    }
+    out.push_str("</tr></thead><tbody>\n");
+    for row in rows {
+        out.push_str("<tr>");
+        for (text, key) in row {
+            match key {
+                Some(k) if k.is_finite() => {
+                    let _ = write!(out, "<td class=\"num\" data-v=\"{k}\">{}</td>", escape(text));
+                }
+                _ => {
+                    let _ = write!(out, "<td>{}</td>", escape(text));
+                }
+            }
+        }
+        out.push_str("</tr>\n");
+    }
+    out.push_str("</tbody></table>\n");
+}
+
+/// A numeric cell of column `name` at `row`.
+fn cell(c: &Columns, name: &str, row: usize) -> (String, Option<f64>) {
+    if let Some(v) = c.numbers(name) {
+        return (number(v[row]), Some(v[row]));
+    }
+    let text = c.strings(name).and_then(|s| s[row].clone()).unwrap_or_default();
+    (text, None)
+}
+
+/// The order figures appear in: maps and lines first, the time series last.
+fn figure_rank(name: &str) -> (usize, String) {
+    let rank = ["map", "lines", "sensitivity", "histograms", "overlay"]
+        .iter()
+        .position(|p| name.starts_with(p))
+        .unwrap_or(9);
+    (rank, name.to_string())
+}
+
+const STYLE: &str = "body{font-family:DejaVu Sans,Verdana,sans-serif;margin:2em auto;max-width:1150px;color:#222}\
+h1{font-size:1.6em}h2{margin-top:2em;border-bottom:1px solid #ccc}table{border-collapse:collapse;font-size:.85em;margin:1em 0}\
+th,td{border:1px solid #ddd;padding:.25em .5em}th{background:#f2f2f2;cursor:pointer;position:sticky;top:0}\
+td.num{text-align:right;font-variant-numeric:tabular-nums}figure{margin:1.5em 0}figure svg{max-width:100%;height:auto}\
+.scroll{max-height:32em;overflow:auto}code{background:#f4f4f4;padding:0 .2em}";
+
+const SCRIPT: &str = "document.querySelectorAll('table.sortable').forEach(function(t){\
+t.querySelectorAll('th').forEach(function(th,i){th.addEventListener('click',function(){\
+var body=t.tBodies[0],rows=Array.prototype.slice.call(body.rows),up=th.dataset.up!=='1';\
+t.querySelectorAll('th').forEach(function(h){delete h.dataset.up;});if(up){th.dataset.up='1';}\
+rows.sort(function(a,b){var x=a.cells[i],y=b.cells[i],p=parseFloat(x.dataset.v),q=parseFloat(y.dataset.v);\
+var c=(!isNaN(p)&&!isNaN(q))?p-q:x.textContent.localeCompare(y.textContent);return up?c:-c;});\
+rows.forEach(function(r){body.appendChild(r);});});});});";
+
+/// Writes `dir/report.html` for the finished study in `dir`; returns its path.
+pub fn write_report(dir: &Path) -> Result<PathBuf, PlotError> {
+    let study_json: serde_json::Value = std::fs::read_to_string(dir.join("study.json"))
+        .ok()
+        .and_then(|t| serde_json::from_str(&t).ok())
+        .unwrap_or_default();
+    let study = stickslip_study::load(&dir.join("study.json"))?;
+    let plan = Plan::new(study)?;
+    let summary = read_columns(&dir.join("summary.parquet"))?;
+    let runs = read_columns(&dir.join("runs.parquet"))?;
+    let s = &plan.study;
+    let mut out = String::new();
+    let _ = write!(
+        out,
+        "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"><title>{} - stickslip report</title><style>{STYLE}</style></head><body>\n",
+        escape(&s.name)
+    );
+    let _ = write!(out, "<h1>{}</h1>\n<p>{}</p>\n", escape(&s.name), escape(&s.description));
+
+    // The study in words.
+    let sim = &s.simulation;
+    let _ = write!(
+        out,
+        "<h2>The study</h2>\n<p>{} samples: {} grid point(s) &times; {} replicate(s). Each simulates {} s at dt = {} s \
+         on {} elements; the metrics cover {} s &lt; t &le; {} s. The model is the paper's Table 1 except for the \
+         overrides in <code>study.json</code>; <code>docs/model.md</code> in the repository states every equation.</p>\n<ul>\n",
+        plan.samples(),
+        plan.grid_points,
+        plan.replicates,
+        sim.duration_s,
+        sim.dt_s,
+        sim.elements,
+        sim.skip_s,
+        sim.duration_s
+    );
+    for (param, values) in &plan.grid {
+        let shown: Vec<String> = values.iter().take(8).map(|v| number(*v)).collect();
+        let more = if values.len() > 8 { format!(", ... ({} values)", values.len()) } else { String::new() };
+        let _ = writeln!(out, "<li>grid: {} = {}{more}</li>", escape(&label(&param.path)), shown.join(", "));
+    }
+    let drawn = s
+        .random
+        .as_ref()
+        .map(|r| (&r.parameters, "random"))
+        .or(s.sensitivity.as_ref().map(|r| (&r.parameters, "sensitivity")));
+    if let Some((parameters, kind)) = drawn {
+        for (path, dist) in parameters.iter() {
+            let text = serde_json::to_string(dist).unwrap_or_default();
+            let _ =
+                writeln!(out, "<li>{kind}: {} ~ <code>{}</code></li>", escape(&label(path)), escape(&text));
+        }
+    }
+    out.push_str("</ul>\n");
+
+    // Figures, inlined.
+    let figures = dir.join("figures");
+    let mut svgs: Vec<PathBuf> = std::fs::read_dir(&figures)
+        .map(|d| {
+            d.flatten().map(|e| e.path()).filter(|p| p.extension().is_some_and(|e| e == "svg")).collect()
+        })
+        .unwrap_or_default();
+    svgs.sort_by_key(|p| figure_rank(&p.file_name().unwrap_or_default().to_string_lossy()));
+    if !svgs.is_empty() {
+        out.push_str("<h2>Figures</h2>\n");
+    }
+    for svg in &svgs {
+        let text = std::fs::read_to_string(svg).map_err(StudyError::io(svg))?;
+        let body = text.find("<svg").map_or(text.as_str(), |i| &text[i..]);
+        let name = svg.file_stem().unwrap_or_default().to_string_lossy();
+        let _ = writeln!(out, "<figure>{body}<figcaption>{}</figcaption></figure>", escape(&name));
+    }
+
+    // The summary.
+    let grid: Vec<String> = plan.grid.iter().map(|(p, _)| p.path.clone()).collect();
+    let mut columns: Vec<String> = grid.clone();
+    columns.extend(
+        [
+            "samples",
+            "failed",
+            "stick_slip_probability",
+            "stick_slip_probability_lo",
+            "stick_slip_probability_hi",
+        ]
+        .map(String::from),
+    );
+    for m in stickslip_study::summary::SUMMARISED {
+        for suffix in ["n", "p50", "p50_lo", "p50_hi", "p95"] {
+            columns.push(format!("{m}_{suffix}"));
+        }
+    }
+    let rows: Vec<Vec<(String, Option<f64>)>> =
+        (0..summary.rows).map(|r| columns.iter().map(|c| cell(&summary, c, r)).collect()).collect();
+    let _ = write!(
+        out,
+        "<h2>Summary</h2>\n<p>One row per grid point (click a heading to sort). Intervals are 95%: Wilson's for the \
+         probability, order statistics for the median; <code>_n</code> counts the samples used. \
+         <code>summary.parquet</code> has every statistic.</p>\n<div class=\"scroll\">"
+    );
+    table(&mut out, "summary", &columns, &rows);
+    out.push_str("</div>\n");
+
+    // Sensitivity.
+    let sensitivity = dir.join("sensitivity.parquet");
+    if sensitivity.exists() {
+        let t = read_columns(&sensitivity)?;
+        let mut header = grid.clone();
+        header.extend(
+            ["metric", "parameter", "S1", "S1_lo", "S1_hi", "ST", "ST_lo", "ST_hi", "note"].map(String::from),
+        );
+        let rows: Vec<_> = (0..t.rows).map(|r| header.iter().map(|c| cell(&t, c, r)).collect()).collect();
+        out.push_str("<h2>Sensitivity</h2>\n<p>Sobol' indices (first order S1, total ST) with their bootstrap intervals.</p>\n<div class=\"scroll\">");
+        table(&mut out, "sensitivity", &header, &rows);
+        out.push_str("</div>\n");
+    }
+
+    // Failures.
+    let status = runs.strings("status").unwrap_or(&[]);
+    let failed: Vec<usize> = (0..runs.rows).filter(|&r| status[r].as_deref() == Some("failed")).collect();
+    let _ = write!(out, "<h2>Failures</h2>\n<p>{} of {} samples failed.</p>\n", failed.len(), runs.rows);
+    if !failed.is_empty() {
+        let header = ["sample".to_string(), "error".to_string()];
+        let rows: Vec<_> =
+            failed.iter().take(200).map(|&r| header.iter().map(|c| cell(&runs, c, r)).collect()).collect();
+        out.push_str("<div class=\"scroll\">");
+        table(&mut out, "failures", &header, &rows);
+        out.push_str("</div>\n");
+        if failed.len() > 200 {
+            let _ = writeln!(out, "<p>The first 200 are shown; runs.parquet has all {}.</p>", failed.len());
+        }
+    }
+
+    // Provenance.
+    out.push_str("<h2>How this was made</h2>\n");
+    match stickslip_study::provenance::describe(&study_json) {
+        Some(text) => {
+            let _ = writeln!(out, "<pre>{}</pre>", escape(&text));
+        }
+        None => out.push_str("<p>study.json records no provenance.</p>\n"),
+    }
+    let _ = write!(out, "<script>{SCRIPT}</script>\n</body></html>\n");
+
+    let path = dir.join("report.html");
+    stickslip_study::tables::write_atomically(&path, |w| {
+        use std::io::Write;
+        w.write_all(out.as_bytes()).map_err(StudyError::io(&path))
+    })?;
+    Ok(path)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn text_is_escaped_and_numbers_are_short() {
+        assert_eq!(escape("a < b & \"c\""), "a &lt; b &amp; &quot;c&quot;");
+        assert_eq!(number(f64::NAN), "-");
+        assert_eq!(number(40.0), "40");
+        assert_eq!(number(0.123456), "0.1235");
+        assert_eq!(number(5719.0631), "5719");
+        assert_eq!(number(3.872), "3.872");
+    }
+}
