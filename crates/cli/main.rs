@@ -293,7 +293,9 @@ fn plot(dir: &Path, metric: Option<&str>, quiet: bool) -> Result<(), Failure> {
         e => Failure::Other(e.into()),
     })?;
     if !quiet {
-        eprintln!("drew {} figures into {}", files.len(), dir.join("figures").display());
+        // Each figure is written twice, as PNG and as SVG.
+        let figures = files.iter().filter(|f| f.extension().is_some_and(|e| e == "png")).count();
+        eprintln!("drew {figures} figures (PNG and SVG) into {}", dir.join("figures").display());
     }
     Ok(())
 }

@@ -182,11 +182,38 @@ pub fn write_atomically(
     std::fs::rename(&tmp, path).map_err(StudyError::io(path))
 }
 
-/// Writes a table as Parquet (zstd), atomically.
+/// Writes a table as Parquet (zstd), atomically, in the form every reader opens.
 pub fn write_parquet(df: &mut DataFrame, path: &Path) -> Result<(), StudyError> {
-    write_atomically(path, |out| {
-        ParquetWriter::new(out).finish(df).map(|_| ()).map_err(StudyError::table(path))
-    })
+    write_atomically(path, |out| write_compatible(df, out).map_err(StudyError::table(path)))
+}
+
+/// Parquet at polars' oldest compatibility level: strings as large UTF-8, not the
+/// string views of polars' own writer (which hard-codes its newest level, and which
+/// older Arrow readers refuse); plain encoding, zstd pages, full statistics. The file
+/// holds the Arrow schema of that level, so polars reads it back as it was.
+fn write_compatible(df: &mut DataFrame, out: impl Write) -> PolarsResult<()> {
+    use polars_parquet::write::{
+        CompressionOptions, Encoding, FileWriter, RowGroupIterator, StatisticsOptions, Version, WriteOptions,
+    };
+    df.align_chunks();
+    let level = CompatLevel::oldest();
+    let schema = df.schema().to_arrow(level);
+    let options = WriteOptions {
+        statistics: StatisticsOptions::full(),
+        version: Version::V1,
+        compression: CompressionOptions::Zstd(None),
+        data_page_size: None,
+    };
+    let encodings: Vec<Vec<Encoding>> = schema.iter_values().map(|_| vec![Encoding::Plain]).collect();
+    let batches: Vec<_> = df.iter_chunks(level, false).filter(|b| b.len() > 0).collect();
+    let rows: Vec<u64> = batches.iter().map(|b| b.len() as u64).collect();
+    let groups = RowGroupIterator::try_new(batches.into_iter().map(Ok), &schema, options, encodings.into())?;
+    let mut writer = FileWriter::try_new(out, schema, options)?;
+    for (group, n) in groups.zip(rows) {
+        writer.write(n, group?)?;
+    }
+    writer.end(None)?;
+    Ok(())
 }
 
 /// Writes a table as CSV with a header row (polars' writer: strings quoted where they
@@ -390,4 +417,48 @@ pub fn read_columns(path: &Path) -> Result<Columns, StudyError> {
         out.columns.insert(name, values);
     }
     Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Issue 15: the tables are written at polars' oldest compatibility level, so the
+    /// Arrow schema in the file has large UTF-8 strings (no string views, which older
+    /// readers refuse) and signed 64-bit integers; polars reads the file back as written.
+    #[test]
+    fn parquet_files_hold_the_oldest_arrow_types() {
+        use polars_parquet::arrow::read::{infer_schema, read_metadata};
+        let dir = std::env::temp_dir().join(format!("stickslip-compat-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("t.parquet");
+        let mut df = DataFrame::new(
+            3,
+            vec![
+                index_column("sample", [0u64, 1, 2]),
+                column("status", vec!["ok", "failed", "ok"]),
+                column("error", vec![None, Some("bit.friction: must be >= 0, got -0.1"), None]),
+                column("severity", vec![Some(0.5), None, Some(1.5)]),
+                column("stuck", vec![true, false, true]),
+            ],
+        )
+        .unwrap();
+        write_parquet(&mut df, &path).unwrap();
+        // The Arrow schema we write is the oldest level's: large strings, signed integers.
+        let oldest = df.schema().to_arrow(CompatLevel::oldest());
+        let types: Vec<String> = oldest.iter_values().map(|f| format!("{:?}", f.dtype)).collect();
+        assert_eq!(types, ["Int64", "LargeUtf8", "LargeUtf8", "Float64", "Boolean"]);
+        // And it is the one in the file (polars' reader turns it into views when it reads,
+        // so the raw key is compared).
+        let metadata = read_metadata(&mut std::fs::File::open(&path).unwrap()).unwrap();
+        let stored = metadata.key_value_metadata().as_ref().unwrap();
+        let arrow = stored.iter().find(|kv| kv.key == "ARROW:schema").unwrap();
+        assert_eq!(arrow.value, polars_parquet::write::schema_to_metadata_key(&oldest).value);
+        let newest =
+            polars_parquet::write::schema_to_metadata_key(&df.schema().to_arrow(CompatLevel::newest()));
+        assert_ne!(arrow.value, newest.value, "the file holds the string-view schema");
+        assert_eq!(infer_schema(&metadata).unwrap().len(), 5);
+        assert!(read_parquet(&path).unwrap().equals_missing(&df));
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
 }
