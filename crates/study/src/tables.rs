@@ -205,7 +205,7 @@ fn write_compatible(df: &mut DataFrame, out: impl Write) -> PolarsResult<()> {
         data_page_size: None,
     };
     let encodings: Vec<Vec<Encoding>> = schema.iter_values().map(|_| vec![Encoding::Plain]).collect();
-    let batches: Vec<_> = df.iter_chunks(level, false).filter(|b| b.len() > 0).collect();
+    let batches: Vec<_> = df.iter_chunks(level, false).filter(|b| !b.is_empty()).collect();
     let rows: Vec<u64> = batches.iter().map(|b| b.len() as u64).collect();
     let groups = RowGroupIterator::try_new(batches.into_iter().map(Ok), &schema, options, encodings.into())?;
     let mut writer = FileWriter::try_new(out, schema, options)?;
