@@ -23,6 +23,7 @@ pub mod dist;
 pub mod error;
 pub mod execution;
 pub mod identity;
+mod keys;
 pub mod merge;
 pub mod params;
 pub mod provenance;

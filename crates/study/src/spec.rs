@@ -303,43 +303,11 @@ pub fn nearest<'a>(name: &str, candidates: impl IntoIterator<Item = &'a str>) ->
         .map(|(_, c)| c)
 }
 
-/// Names between backticks in a serde message ("expected one of `a`, `b`").
-fn backticked(text: &str) -> Vec<&str> {
-    text.split('`').skip(1).step_by(2).collect()
-}
-
-/// Rewrites serde's message into ours: unknown names get the nearest valid one,
-/// untagged axes say what is allowed.
+/// Rewrites serde's message into ours where the structure tells more: every value under
+/// `grid` is an axis, so an error there says what an axis may be. (Unknown and missing
+/// keys never reach serde: `keys::check` finds them first, from the schema.)
 fn explain(path: &str, message: &str) -> (String, String) {
-    if let Some(rest) = message.strip_prefix("unknown field ").or(message.strip_prefix("unknown variant ")) {
-        let names = backticked(rest);
-        if let Some((&given, expected)) = names.split_first() {
-            // serde_path_to_error's path already ends at the unknown name.
-            let field_path =
-                if path.is_empty() || path == "." { given.to_string() } else { path.to_string() };
-            let kind = if message.starts_with("unknown field") { "field" } else { "value" };
-            let allowed = expected.iter().map(|e| format!("`{e}`")).collect::<Vec<_>>().join(", ");
-            let hint = match nearest(given, expected.iter().copied()) {
-                Some(best) => format!("; did you mean `{best}`?"),
-                None => String::new(),
-            };
-            return (field_path, format!("unknown {kind} `{given}`{hint} (allowed: {allowed})"));
-        }
-    }
-    if let Some(rest) = message.strip_prefix("missing field ") {
-        let field = backticked(rest).first().copied().unwrap_or(rest);
-        let field_path =
-            if path.is_empty() || path == "." { field.to_string() } else { format!("{path}.{field}") };
-        let why = if field == "seed" {
-            "required when `random` is present (a study is reproducible or it is nothing)"
-        } else {
-            "required field is missing"
-        };
-        return (field_path, why.to_string());
-    }
-    // Every value under `grid` is an axis: an error there is a malformed axis, whatever
-    // serde's words for it.
-    if path.starts_with("grid.") && !message.starts_with("unknown field") {
+    if path.starts_with("grid.") {
         return (
             path.to_string(),
             "must be a list of numbers, {\"from\", \"to\", \"steps\"} or {\"from\", \"to\", \"step\"}"
@@ -358,6 +326,10 @@ impl Study {
     /// Parses a study from JSON text. Malformed JSON is reported with line and column;
     /// a field-level error names the field by its dotted path.
     pub fn from_json(text: &str) -> Result<Study, StudyError> {
+        // Keys first, against the schema: hints that do not depend on serde's wording.
+        if let Ok(value) = serde_json::from_str::<serde_json::Value>(text) {
+            crate::keys::check(&value)?;
+        }
         let de = &mut serde_json::Deserializer::from_str(text);
         match serde_path_to_error::deserialize::<_, Study>(de) {
             Ok(study) => Ok(study),
