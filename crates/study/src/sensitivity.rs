@@ -317,6 +317,33 @@ mod tests {
         assert!(analyze(&ones, &ones, std::slice::from_ref(&ones), 10, 0.95, &mut stream(3, 2)).is_none());
     }
 
+    /// Every metric a sensitivity study may name is a numeric column of runs.parquet
+    /// (or the regime's indicator), so the two lists cannot drift apart.
+    #[test]
+    fn the_metrics_are_the_numeric_columns_of_runs() {
+        let plan = Plan::new(
+            crate::spec::Study::from_json(
+                r#"{"name": "m", "simulation": {"duration_s": 2, "skip_s": 1, "elements": 2}}"#,
+            )
+            .unwrap(),
+        )
+        .unwrap();
+        let runs = crate::tables::runs_frame(&plan, &[crate::runner::run_sample(&plan, 0)]).unwrap();
+        let numeric: Vec<String> = runs
+            .columns()
+            .iter()
+            .filter(|c| c.dtype().is_primitive_numeric())
+            .map(|c| c.name().to_string())
+            .filter(|n| !["sample", "grid_point", "replicate", "wall_time_s"].contains(&n.as_str()))
+            .collect();
+        let mut listed: Vec<String> =
+            METRICS.iter().filter(|m| **m != "stick_slip").map(|m| m.to_string()).collect();
+        listed.sort();
+        let mut numeric = numeric;
+        numeric.sort();
+        assert_eq!(listed, numeric);
+    }
+
     /// The same seed gives the same intervals, bit for bit.
     #[test]
     fn the_bootstrap_is_reproducible() {
