@@ -138,6 +138,30 @@ fn the_catalogue_of_bad_input_is_refused_with_the_field_named() {
     }
 }
 
+/// Issue 13 (part): names that lead outside results/, an output directory that is the
+/// root, text after the study's object, and a top level that is no object are refused
+/// with exit status 2 and nothing written.
+#[test]
+fn names_directories_and_stray_text_are_refused() {
+    let name = "must be a plain directory name (no path separator, not `.` or `..`)";
+    let cases: Vec<(&str, Vec<&str>)> = vec![
+        (r#"{"name": ""}"#, vec!["name: ", name]),
+        (r#"{"name": "."}"#, vec!["name: ", name]),
+        (r#"{"name": ".."}"#, vec!["name: ", name]),
+        (r#"{"name": "../../x"}"#, vec!["name: ", name, "got `../../x`"]),
+        (r#"{"name": "/tmp/x"}"#, vec!["name: ", name]),
+        (r#"{"name": "a\\b"}"#, vec!["name: ", name]),
+        (r#"{"name": "x", "output": {"dir": "/"}}"#, vec!["output.dir: `/` is no directory of its own"]),
+        (r#"{"name": "x"} trailing"#, vec!["text after the study's JSON object at line 1"]),
+        (r#"{"name": "x"}{"name": "y"}"#, vec!["text after the study's JSON object"]),
+        (r#"[{"name": "x"}]"#, vec!["a study file holds one JSON object, got a list"]),
+        (r#""x""#, vec!["a study file holds one JSON object, got a string"]),
+    ];
+    for (json, expect) in &cases {
+        refused(json, expect);
+    }
+}
+
 #[test]
 fn a_missing_or_unreadable_study_file_and_an_unwritable_output_are_invalid_input() {
     let dir = scratch("unreadable");

@@ -367,6 +367,23 @@ fn prefixed(prefix: &str, e: stickslip_dynamics::InvalidInput) -> StudyError {
 impl Plan {
     /// Checks the whole study and expands it. Every error names the field by its path.
     pub fn new(study: Study) -> Result<Plan, StudyError> {
+        // The name is a directory under results/: one plain component, nothing that
+        // leads elsewhere (`../../x` once wrote outside results/).
+        let name = &study.name;
+        if name.is_empty() || name == "." || name == ".." || name.contains(['/', '\\', '\0']) {
+            return Err(StudyError::invalid(
+                "name",
+                format!("must be a plain directory name (no path separator, not `.` or `..`), got `{name}`"),
+            ));
+        }
+        if let Some(dir) = &study.output.dir
+            && (dir.trim().is_empty() || std::path::Path::new(dir).parent().is_none())
+        {
+            return Err(StudyError::invalid(
+                "output.dir",
+                format!("`{dir}` is no directory of its own: give one that stickslip may fill"),
+            ));
+        }
         study.model.validate().map_err(|e| prefixed("model", e))?;
         study.simulation.validate_for(&study.model).map_err(|e| prefixed("simulation", e))?;
         let base = Base::new(&study.model, &study.simulation);

@@ -328,11 +328,35 @@ impl Study {
     pub fn from_json(text: &str) -> Result<Study, StudyError> {
         // Keys first, against the schema: hints that do not depend on serde's wording.
         if let Ok(value) = serde_json::from_str::<serde_json::Value>(text) {
+            if !value.is_object() {
+                let kind = match value {
+                    serde_json::Value::Array(_) => "a list",
+                    serde_json::Value::String(_) => "a string",
+                    serde_json::Value::Number(_) => "a number",
+                    serde_json::Value::Bool(_) => "a boolean",
+                    _ => "null",
+                };
+                return Err(StudyError::invalid(
+                    "",
+                    format!("a study file holds one JSON object, got {kind}"),
+                ));
+            }
             crate::keys::check(&value)?;
         }
         let de = &mut serde_json::Deserializer::from_str(text);
-        match serde_path_to_error::deserialize::<_, Study>(de) {
-            Ok(study) => Ok(study),
+        match serde_path_to_error::deserialize::<_, Study>(&mut *de) {
+            // Nothing may follow the object: a second object or stray text is refused.
+            Ok(study) => match de.end() {
+                Ok(()) => Ok(study),
+                Err(e) => Err(StudyError::invalid(
+                    "",
+                    format!(
+                        "text after the study's JSON object at line {}, column {}: a study file holds one object",
+                        e.line(),
+                        e.column()
+                    ),
+                )),
+            },
             Err(err) => {
                 let path = dotted(&err.path().to_string());
                 let inner = err.into_inner();
