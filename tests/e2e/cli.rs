@@ -156,6 +156,18 @@ fn names_directories_and_stray_text_are_refused() {
         (r#"{"name": "x"}{"name": "y"}"#, vec!["text after the study's JSON object"]),
         (r#"[{"name": "x"}]"#, vec!["a study file holds one JSON object, got a list"]),
         (r#""x""#, vec!["a study file holds one JSON object, got a string"]),
+        (
+            r#"{"name": "x", "simulation": {"elements": 4294967295}}"#,
+            vec!["simulation.elements: must be at most 100000"],
+        ),
+        (
+            r#"{"name": "x", "random": {"samples": 1099511627776, "seed": 1, "method": "latin_hypercube", "parameters": {"bit.friction": {"dist": "uniform", "min": 0.4, "max": 0.6}}}}"#,
+            vec!["random.samples: a Latin hypercube of 1099511627776 samples"],
+        ),
+        (
+            r#"{"name": "x", "simulation": {"duration_s": 1e9, "dt_s": 0.001}, "output": {"timeseries": {"samples": [0]}}}"#,
+            vec!["output.timeseries.every: keeps 1000000000001 points", "at most 20000000"],
+        ),
     ];
     for (json, expect) in &cases {
         refused(json, expect);

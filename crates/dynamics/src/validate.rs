@@ -76,6 +76,10 @@ impl Model {
     }
 }
 
+/// Most elements a string may be cut into (each holds both fields' state; beyond this a
+/// run would not end in any useful time).
+pub const MAX_ELEMENTS: u32 = 100_000;
+
 impl Simulation {
     /// Checks positive dt and duration, a non-negative skip below the duration that
     /// leaves at least one step in the metrics window, and at least one element.
@@ -97,6 +101,9 @@ impl Simulation {
             format!("gives {} steps; at most 2^40 are allowed", self.steps())
         })?;
         check(self.elements >= 1, "elements", || "must be at least 1, got 0".into())?;
+        check(self.elements <= MAX_ELEMENTS, "elements", || {
+            format!("must be at most {MAX_ELEMENTS}, got {}", self.elements)
+        })?;
         Ok(())
     }
 

@@ -13,6 +13,12 @@ use crate::params::{Base, Param};
 use crate::sobol::{self, Sobol};
 use crate::spec::{Axis, Method, Study};
 
+/// Most values of a Latin hypercube (samples times parameters), which is drawn whole.
+pub const MAX_HYPERCUBE_VALUES: u64 = 1 << 25;
+
+/// Most points a kept time series may have.
+pub const MAX_SERIES_POINTS: u64 = 20_000_000;
+
 /// Most values one grid axis may have.
 pub const MAX_AXIS_VALUES: u64 = 1_000_000;
 
@@ -430,6 +436,20 @@ impl Plan {
                         ),
                     ));
                 }
+                // The Latin hypercube is drawn whole, before any sample runs.
+                if r.method == Method::LatinHypercube
+                    && r.samples.saturating_mul(r.parameters.len().max(1) as u64) > MAX_HYPERCUBE_VALUES
+                {
+                    return Err(StudyError::invalid(
+                        "random.samples",
+                        format!(
+                            "a Latin hypercube of {} samples in {} dimensions holds more than {MAX_HYPERCUBE_VALUES} \
+                             values (its memory is drawn at once); use monte_carlo or sobol",
+                            r.samples,
+                            r.parameters.len()
+                        ),
+                    ));
+                }
                 if r.method == Method::Sobol && r.samples > sobol::MAX_POINTS {
                     return Err(StudyError::invalid(
                         "random.samples",
@@ -490,6 +510,17 @@ impl Plan {
             Some(t) => {
                 if t.every == 0 {
                     return Err(StudyError::invalid("output.timeseries.every", "must be at least 1, got 0"));
+                }
+                let points = study.simulation.steps() / t.every + 1;
+                if !t.samples.is_empty() && points > MAX_SERIES_POINTS {
+                    return Err(StudyError::invalid(
+                        "output.timeseries.every",
+                        format!(
+                            "keeps {points} points of each time series; at most {MAX_SERIES_POINTS} are allowed \
+                             (a series is held in memory): keep every {}-th step or fewer",
+                            study.simulation.steps() / MAX_SERIES_POINTS + 1
+                        ),
+                    ));
                 }
                 if let Some(bad) = t.samples.iter().find(|&&i| i >= total) {
                     return Err(StudyError::invalid(
