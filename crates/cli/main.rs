@@ -220,6 +220,14 @@ fn run(args: RunArgs) -> Result<(), Failure> {
     };
     let dir = stickslip_study::results_dir(&stickslip_study::output_dir(&plan.study, args.out), shard);
     let start = stickslip_study::prepare(&plan, &dir, &config)?;
+    if start == stickslip_study::Start::Complete && !args.resume {
+        eprintln!(
+            "study `{}` is complete: {} holds its results; nothing to do (--force recomputes them)",
+            plan.study.name,
+            dir.display()
+        );
+        return Ok(());
+    }
     let expand_time_s = expanding.elapsed().as_secs_f64();
     let total = (0..plan.samples()).filter(|&i| shard.is_none_or(|s| s.holds(i))).count() as u64;
     let resumed = match &start {

@@ -353,3 +353,41 @@ fn files_stickslip_did_not_write_are_never_removed() {
     assert_eq!(std::fs::read_to_string(out.join("timeseries/notes.txt")).unwrap(), "mine");
     assert!(out.join("timeseries/sample-0.parquet").exists());
 }
+
+/// Issue 13 (part): a run of the same study into its finished directory, as
+/// `stickslip run results/x/study.json` does, is a no-op that says the study is complete;
+/// it used to clear the results first and recompute them. `--force` recomputes.
+#[test]
+fn a_rerun_of_a_finished_study_changes_nothing() {
+    let dir = scratch("rerun");
+    let out = dir.join("out");
+    assert_ok(&stickslip(&[
+        "run",
+        "studies/ci-smoke.json",
+        "--out",
+        out.to_str().unwrap(),
+        "--quiet",
+        "--no-plot",
+    ]));
+    let runs = out.join("runs.parquet");
+    let (before, modified) =
+        (std::fs::read(&runs).unwrap(), std::fs::metadata(&runs).unwrap().modified().unwrap());
+    std::thread::sleep(std::time::Duration::from_millis(20));
+    let again = stickslip(&["run", out.join("study.json").to_str().unwrap(), "--no-plot"]);
+    assert_ok(&again);
+    let (_, _, stderr) = status(&again);
+    assert!(stderr.contains("is complete") && stderr.contains("nothing to do"), "{stderr}");
+    assert_eq!(std::fs::read(&runs).unwrap(), before);
+    assert_eq!(std::fs::metadata(&runs).unwrap().modified().unwrap(), modified, "the tables were rewritten");
+    let forced = stickslip(&[
+        "run",
+        "studies/ci-smoke.json",
+        "--out",
+        out.to_str().unwrap(),
+        "--force",
+        "--quiet",
+        "--no-plot",
+    ]);
+    assert_ok(&forced);
+    assert_ne!(std::fs::metadata(&runs).unwrap().modified().unwrap(), modified, "--force recomputes");
+}

@@ -237,7 +237,8 @@ pub fn prepare(plan: &Plan, dir: &Path, config: &RunConfig) -> Result<Start, Stu
         if !found.same_as(&wanted) {
             return Err(refusal(dir, "the results", found, &wanted));
         }
-        if config.resume { Start::Complete } else { Start::Fresh }
+        // The same study, finished: nothing to do (the caller says so); --force recomputes.
+        Start::Complete
     } else {
         Start::Fresh
     };
