@@ -298,6 +298,18 @@ fn the_slurm_scripts_run_shards_and_merge() {
         env(&mut cmd);
         assert_ok(&cmd.output().unwrap());
     }
+    // A requeued task whose shard had finished does not recompute it (issue 13).
+    let shard_runs = out.join("shard-0-of-2/runs.parquet");
+    let modified = std::fs::metadata(&shard_runs).unwrap().modified().unwrap();
+    let mut again = Command::new("bash");
+    again.arg("scripts/slurm/shard.sbatch").env("SLURM_ARRAY_TASK_ID", "0");
+    env(&mut again);
+    assert_ok(&again.output().unwrap());
+    assert_eq!(
+        std::fs::metadata(&shard_runs).unwrap().modified().unwrap(),
+        modified,
+        "the shard was recomputed"
+    );
     let mut cmd = Command::new("bash");
     cmd.arg("scripts/slurm/merge.sbatch");
     env(&mut cmd);
@@ -390,4 +402,51 @@ fn a_rerun_of_a_finished_study_changes_nothing() {
     ]);
     assert_ok(&forced);
     assert_ne!(std::fs::metadata(&runs).unwrap().modified().unwrap(), modified, "--force recomputes");
+}
+
+/// Issue 13 (part): `submit.sh STUDY SHARDS [OUT] -- OPTIONS` passes the options to both
+/// sbatch calls (an sbatch stand-in on PATH records what it is given).
+#[test]
+fn submit_passes_sbatch_options_to_both_jobs() {
+    let dir = scratch("submit");
+    let bin = dir.join("bin");
+    std::fs::create_dir_all(&bin).unwrap();
+    let log = dir.join("sbatch.log");
+    let fake = bin.join("sbatch");
+    std::fs::write(&fake, format!("#!/usr/bin/env bash\necho \"$*\" >> {}\necho 42\n", log.display()))
+        .unwrap();
+    std::fs::set_permissions(&fake, std::os::unix::fs::PermissionsExt::from_mode(0o755)).unwrap();
+    let path = format!("{}:{}", bin.display(), std::env::var("PATH").unwrap_or_default());
+    let run = |args: &[&str]| {
+        Command::new("bash")
+            .arg("scripts/slurm/submit.sh")
+            .args(args)
+            .current_dir(root())
+            .env("PATH", &path)
+            .output()
+            .unwrap()
+    };
+    assert_ok(&run(&["studies/ci-smoke.json", "3", "out/x", "--", "--cpus-per-task=2", "--partition=short"]));
+    let calls = std::fs::read_to_string(&log).unwrap();
+    let lines: Vec<&str> = calls.lines().collect();
+    assert_eq!(lines.len(), 2, "{calls}");
+    assert!(
+        lines[0].contains("--array=0-2")
+            && lines[0].ends_with("--cpus-per-task=2 --partition=short scripts/slurm/shard.sbatch"),
+        "{calls}"
+    );
+    assert!(
+        lines[1].contains("--dependency=afterok:42")
+            && lines[1].ends_with("--cpus-per-task=2 --partition=short scripts/slurm/merge.sbatch"),
+        "{calls}"
+    );
+    // Without OUT, and without options.
+    std::fs::remove_file(&log).unwrap();
+    let out = run(&["studies/ci-smoke.json", "2", "--", "--time=01:00:00"]);
+    assert_ok(&out);
+    assert!(String::from_utf8_lossy(&out.stdout).contains("results in results/ci-smoke"));
+    assert!(std::fs::read_to_string(&log).unwrap().lines().all(|l| l.contains("--time=01:00:00")));
+    std::fs::remove_file(&log).unwrap();
+    assert_ok(&run(&["studies/ci-smoke.json", "2"]));
+    assert_eq!(std::fs::read_to_string(&log).unwrap().lines().count(), 2);
 }
