@@ -44,6 +44,8 @@ fn the_smoke_study_draws_every_figure_at_its_size() {
         .collect();
     names.sort();
     assert_eq!(names.len(), 10, "{names:?}");
+    // Drawn under temporary names and renamed: none is left behind.
+    assert!(names.iter().all(|n| !n.contains(".tmp.")), "{names:?}");
     // The overlay names each sample by its parameters and draws the bit angle (Fig. 3).
     let overlay = std::fs::read_to_string(figures.join("overlay.svg")).unwrap();
     for text in

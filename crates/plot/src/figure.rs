@@ -84,26 +84,36 @@ pub fn err<E: std::fmt::Display>(e: E) -> String {
     e.to_string()
 }
 
-/// Draws `figure` into `stem.png` and `stem.svg`; returns the two paths.
+/// Draws `figure` into `stem.png` and `stem.svg`; returns the two paths. Each is drawn
+/// under a temporary name (`stem.tmp.png`: the backend takes the format from the
+/// extension) and renamed into place, so a kill never leaves a half-written figure.
 pub fn render(figure: &impl Figure, stem: &Path) -> Result<Vec<PathBuf>, PlotError> {
     register_fonts();
     let png = stem.with_extension("png");
     let svg = stem.with_extension("svg");
+    let temporary = |ext: &str| {
+        let name = stem.file_name().map_or_else(String::new, |n| n.to_string_lossy().into_owned());
+        stem.with_file_name(format!("{name}.tmp.{ext}"))
+    };
+    let (png_tmp, svg_tmp) = (temporary("png"), temporary("svg"));
     let fail = |path: &Path| {
         let path = path.display().to_string();
         move |message: String| PlotError::Draw { path: path.clone(), message }
     };
     {
-        let root = BitMapBackend::new(&png, figure.size()).into_drawing_area();
+        let root = BitMapBackend::new(&png_tmp, figure.size()).into_drawing_area();
         root.fill(&WHITE).map_err(err).map_err(fail(&png))?;
         figure.draw(&root).map_err(fail(&png))?;
         root.present().map_err(err).map_err(fail(&png))?;
     }
     {
-        let root = SVGBackend::new(&svg, figure.size()).into_drawing_area();
+        let root = SVGBackend::new(&svg_tmp, figure.size()).into_drawing_area();
         root.fill(&WHITE).map_err(err).map_err(fail(&svg))?;
         figure.draw(&root).map_err(fail(&svg))?;
         root.present().map_err(err).map_err(fail(&svg))?;
+    }
+    for (from, to) in [(&png_tmp, &png), (&svg_tmp, &svg)] {
+        std::fs::rename(from, to).map_err(|e| fail(to)(e.to_string()))?;
     }
     Ok(vec![png, svg])
 }

@@ -142,7 +142,7 @@ fn refusal(dir: &Path, what: &str, found: &Identity, wanted: &Identity) -> Study
 
 /// Whether `name` is a time series file a run writes (`sample-<i>.parquet`, or its
 /// temporary `.tmp`).
-fn is_series_file(name: &str) -> bool {
+pub(crate) fn is_series_file(name: &str) -> bool {
     let stem = name.strip_suffix(".tmp").unwrap_or(name);
     stem.strip_prefix("sample-")
         .and_then(|s| s.strip_suffix(".parquet"))

@@ -312,8 +312,12 @@ pub fn describe(dir: &Path) -> Result<String, StudyError> {
     }
     let series = dir.join("timeseries");
     if let Ok(entries) = std::fs::read_dir(&series) {
-        let mut names: Vec<String> =
-            entries.filter_map(|e| e.ok()).map(|e| e.file_name().to_string_lossy().into_owned()).collect();
+        // Only the series a run writes; a file of the user's is not ours to read.
+        let mut names: Vec<String> = entries
+            .filter_map(|e| e.ok())
+            .map(|e| e.file_name().to_string_lossy().into_owned())
+            .filter(|n| crate::execution::is_series_file(n) && !n.ends_with(".tmp"))
+            .collect();
         names.sort();
         for name in names {
             let df = read_parquet(&series.join(&name))?;
