@@ -450,3 +450,44 @@ fn submit_passes_sbatch_options_to_both_jobs() {
     assert_ok(&run(&["studies/ci-smoke.json", "2"]));
     assert_eq!(std::fs::read_to_string(&log).unwrap().lines().count(), 2);
 }
+
+/// Issue 13 (part): with more shards than samples, a shard with no sample finishes with
+/// empty tables (it used to exit 1 and leave a journal no command finished), and merge
+/// takes it: 20 shards of 18 samples merge to the one-shot run.
+#[test]
+fn more_shards_than_samples_merge_to_the_whole_run() {
+    let dir = scratch("many-shards");
+    let out = dir.join("out");
+    let mut shards = Vec::new();
+    for k in 0..20 {
+        let shard = format!("{k}/20");
+        assert_ok(&stickslip(&[
+            "run",
+            "studies/ci-smoke.json",
+            "--out",
+            out.to_str().unwrap(),
+            "--shard",
+            &shard,
+            "--quiet",
+        ]));
+        shards.push(out.join(format!("shard-{k}-of-20")));
+    }
+    assert_eq!(read(&out.join("shard-19-of-20/runs.parquet")).height(), 0);
+    assert!(!out.join("shard-19-of-20/.journal").exists());
+    let mut args = vec!["merge".to_string()];
+    args.extend(shards.iter().map(|s| s.display().to_string()));
+    let args: Vec<&str> = args.iter().map(String::as_str).collect();
+    assert_ok(&stickslip(&args));
+    let whole = dir.join("whole");
+    assert_ok(&stickslip(&[
+        "run",
+        "studies/ci-smoke.json",
+        "--out",
+        whole.to_str().unwrap(),
+        "--quiet",
+        "--no-plot",
+    ]));
+    assert!(
+        without_wall_time(&out, "runs.parquet").equals_missing(&without_wall_time(&whole, "runs.parquet"))
+    );
+}

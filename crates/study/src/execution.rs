@@ -418,6 +418,8 @@ pub fn execute(
     let finishing = Instant::now();
     let runs = match journaled_runs(&journal)? {
         Some(runs) => runs,
+        // A shard with no sample (more shards than samples) has empty tables.
+        None if all.is_empty() => tables::runs_frame(plan, &[]).map_err(StudyError::table(dir))?,
         None => tables::read_parquet(&dir.join("runs.parquet"))?,
     };
     let statuses: Vec<(u64, bool, Option<String>)> = {
