@@ -166,6 +166,16 @@ fn names_directories_and_stray_text_are_refused() {
             vec!["simulation.elements: must be at most 100000"],
         ),
         (
+            r#"{"name": "x", "grid": {"sections.0.length_m": [1000, 2000], "sections.00.length_m": [3000]}}"#,
+            vec!["grid.sections.00.length_m: names the same field as `sections.0.length_m` in grid"],
+        ),
+        (
+            r#"{"name": "x", "grid": {"sections.0.length_m": [1000]}, "random": {"samples": 2, "seed": 1, "parameters": {"sections.00.length_m": {"dist": "uniform", "min": 1, "max": 2}}}}"#,
+            vec![
+                "random.parameters.sections.00.length_m: names the same field as `sections.0.length_m` in grid",
+            ],
+        ),
+        (
             r#"{"name": "x", "random": {"samples": 1099511627776, "seed": 1, "method": "latin_hypercube", "parameters": {"bit.friction": {"dist": "uniform", "min": 0.4, "max": 0.6}}}}"#,
             vec!["random.samples: a Latin hypercube of 1099511627776 samples"],
         ),

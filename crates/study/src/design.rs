@@ -500,6 +500,27 @@ impl Plan {
             }
             (Some(sens), None) => Some(saltelli_plan(&study, &base, sens)?),
         };
+        // One field varied in two places (or spelled two ways) would be set twice, and its
+        // column would report values that were not simulated.
+        let all: Vec<(&str, &Param)> = grid
+            .iter()
+            .map(|(p, _)| ("grid", p))
+            .chain(random.iter().flat_map(|r| {
+                let at = if r.saltelli.is_some() { "sensitivity.parameters" } else { "random.parameters" };
+                r.params.iter().map(move |(p, _)| (at, p))
+            }))
+            .collect();
+        for (i, (at, p)) in all.iter().enumerate() {
+            if let Some((first_at, first)) = all[..i].iter().find(|(_, q)| q.same_field(p)) {
+                return Err(StudyError::invalid(
+                    format!("{at}.{}", p.path),
+                    format!(
+                        "names the same field as `{}` in {first_at}; vary each field in one place, spelled once",
+                        first.path
+                    ),
+                ));
+            }
+        }
         let replicates = random.as_ref().map_or(1, |r| r.samples);
         let total = grid_points.checked_mul(replicates).ok_or_else(|| {
             StudyError::invalid("random.samples", "the study has more samples than can be counted")

@@ -40,6 +40,14 @@ pub struct Param {
     pub boolean: bool,
 }
 
+impl Param {
+    /// Whether `other` names the same field, however it is spelled (`sections.0.x` and
+    /// `sections.00.x` are one field).
+    pub fn same_field(&self, other: &Param) -> bool {
+        self.root == other.root && self.keys == other.keys
+    }
+}
+
 /// The base model and simulation as JSON trees, into which samples set their values.
 #[derive(Clone, Debug)]
 pub struct Base {
