@@ -219,7 +219,8 @@ fn run(args: RunArgs) -> Result<(), Failure> {
         provenance: Some(provenance()),
     };
     let dir = stickslip_study::results_dir(&stickslip_study::output_dir(&plan.study, args.out), shard);
-    let start = stickslip_study::prepare(&plan, &dir, &config)?;
+    // The lock is held until this function returns: for the whole run.
+    let (start, _lock) = stickslip_study::prepare(&plan, &dir, &config)?;
     if start == stickslip_study::Start::Complete && !args.resume {
         eprintln!(
             "study `{}` is complete: {} holds its results; nothing to do (--force recomputes them)",

@@ -491,3 +491,69 @@ fn more_shards_than_samples_merge_to_the_whole_run() {
         without_wall_time(&out, "runs.parquet").equals_missing(&without_wall_time(&whole, "runs.parquet"))
     );
 }
+
+/// Issue 13 (part): a run holds its output directory's lock for its whole life; a second
+/// run into the same directory is refused, naming the directory and the holder's pid,
+/// and the first finishes with every sample once. (Two runs used to both exit 0 with
+/// 2009-2010 rows for 2000 samples.)
+#[test]
+fn a_second_run_into_a_busy_directory_is_refused() {
+    let dir = scratch("busy");
+    let out = dir.join("out");
+    let study = study_file(
+        &dir,
+        "busy.json",
+        r#"{ "name": "busy", "simulation": { "duration_s": 60, "skip_s": 20, "elements": 20 },
+             "random": { "samples": 120, "seed": 3, "parameters": {
+               "table.speed_rpm": { "dist": "uniform", "min": 40, "max": 120 } } } }"#,
+    );
+    let mut first = command(&[
+        "run",
+        study.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--threads",
+        "1",
+        "--quiet",
+        "--no-plot",
+    ])
+    .spawn()
+    .unwrap();
+    let lock = out.join(".stickslip.lock");
+    let started = std::time::Instant::now();
+    while std::fs::read_to_string(&lock).map_or(true, |t| t.trim().is_empty()) {
+        assert!(started.elapsed().as_secs() < 30, "the first run never took the lock");
+        std::thread::sleep(std::time::Duration::from_millis(10));
+    }
+    let (code, _, stderr) = status(&stickslip(&[
+        "run",
+        study.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--resume",
+        "--quiet",
+    ]));
+    let still_running = first.try_wait().unwrap().is_none();
+    assert_eq!(code, 2, "{stderr}");
+    assert!(
+        stderr.contains(&format!(
+            "{} is in use by another run of stickslip (pid {})",
+            out.display(),
+            first.id()
+        )),
+        "{stderr}"
+    );
+    assert!(still_running, "the first run finished before the second tried: make the study longer");
+    assert!(first.wait().unwrap().success());
+    let runs = read(&out.join("runs.parquet"));
+    assert_eq!(floats(&runs, "sample"), (0..120).map(f64::from).collect::<Vec<_>>());
+    // The lock went with its process: a new run goes ahead.
+    assert_ok(&stickslip(&[
+        "run",
+        study.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--quiet",
+        "--no-plot",
+    ]));
+}

@@ -190,10 +190,63 @@ fn foreign_files(dir: &Path, ours: bool) -> Vec<String> {
     TABLES.iter().filter(|name| dir.join(name).exists()).map(|name| name.to_string()).collect()
 }
 
-/// Checks `dir` against the study before any work: refuses another study's results or
-/// journal (saying what differs), refuses to overwrite an interrupted run without
-/// `--resume` or `--force`, and makes sure the directory can be written.
-pub fn prepare(plan: &Plan, dir: &Path, config: &RunConfig) -> Result<Start, StudyError> {
+/// The lock a run holds on its output directory for as long as it lives: an advisory
+/// lock on `DIR/.stickslip.lock`, which the kernel drops when the process ends however
+/// it ends, so a kill never leaves a stale lock. The file holds the holder's pid.
+#[derive(Debug)]
+pub struct DirLock {
+    _file: std::fs::File,
+}
+
+/// The lock file's name.
+const LOCK: &str = ".stickslip.lock";
+
+impl DirLock {
+    /// Locks `dir` (creating it), or says which process holds it.
+    pub fn acquire(dir: &Path) -> Result<DirLock, StudyError> {
+        let refuse = |e: std::io::Error| {
+            StudyError::invalid("output.dir", format!("cannot write to {}: {e}", dir.display()))
+        };
+        std::fs::create_dir_all(dir).map_err(refuse)?;
+        let path = dir.join(LOCK);
+        let mut file = std::fs::OpenOptions::new()
+            .read(true)
+            .write(true)
+            .create(true)
+            .truncate(false)
+            .open(&path)
+            .map_err(refuse)?;
+        match file.try_lock() {
+            Ok(()) => {}
+            Err(std::fs::TryLockError::WouldBlock) => {
+                let holder = std::fs::read_to_string(&path).unwrap_or_default();
+                let holder = holder.trim();
+                return Err(StudyError::invalid(
+                    "output.dir",
+                    format!(
+                        "{} is in use by another run of stickslip (pid {}): wait for it to finish, or choose another --out",
+                        dir.display(),
+                        if holder.is_empty() { "unknown" } else { holder }
+                    ),
+                ));
+            }
+            Err(std::fs::TryLockError::Error(e)) => return Err(refuse(e)),
+        }
+        use std::io::{Seek, Write};
+        file.set_len(0).map_err(refuse)?;
+        file.seek(std::io::SeekFrom::Start(0)).map_err(refuse)?;
+        write!(file, "{}", std::process::id()).map_err(refuse)?;
+        file.flush().map_err(refuse)?;
+        Ok(DirLock { _file: file })
+    }
+}
+
+/// Checks `dir` against the study before any work, holding its lock (keep the lock for
+/// the whole run): refuses a directory another run holds (naming its pid), another
+/// study's results or journal (saying what differs), an interrupted run without
+/// `--resume` or `--force`, and a directory that cannot be written.
+pub fn prepare(plan: &Plan, dir: &Path, config: &RunConfig) -> Result<(Start, DirLock), StudyError> {
+    let lock = DirLock::acquire(dir)?;
     let wanted = Identity::of(plan, config.shard);
     let journal = dir.join(JOURNAL);
     let in_journal = read_identity(&journal.join(IDENTITY));
@@ -252,7 +305,7 @@ pub fn prepare(plan: &Plan, dir: &Path, config: &RunConfig) -> Result<Start, Stu
     if start == Start::Fresh {
         clear(dir)?;
     }
-    Ok(start)
+    Ok((start, lock))
 }
 
 /// What a finished run reports.

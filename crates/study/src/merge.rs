@@ -126,7 +126,7 @@ pub fn merge(
         Some(o) => o.to_path_buf(),
         None => first_dir.parent().map_or_else(|| PathBuf::from("."), Path::to_path_buf),
     };
-    prepare(&plan, &out, &RunConfig { force: false, ..RunConfig::default() })?;
+    let (_, _lock) = prepare(&plan, &out, &RunConfig { force: false, ..RunConfig::default() })?;
     for dir in seen.values() {
         let series = dir.join("timeseries");
         if let Ok(entries) = std::fs::read_dir(&series) {
