@@ -557,3 +557,55 @@ fn a_second_run_into_a_busy_directory_is_refused() {
         "--no-plot",
     ]));
 }
+
+/// Issue 13 (part): a run killed between its final renames (runs.parquet in place,
+/// study.json not yet, the journal still there) leaves a directory that `--resume`
+/// completes. It used to refuse it, `--force` too: "holds runs.parquet that stickslip
+/// did not write". (The state is made by a --fail-fast stop, which keeps the journal,
+/// and the runs.parquet of a finished run of the same study.)
+#[test]
+fn a_kill_between_the_final_renames_resumes() {
+    let dir = scratch("half-committed");
+    let study = study_file(
+        &dir,
+        "f.json",
+        r#"{ "name": "f", "simulation": { "duration_s": 4, "skip_s": 2, "elements": 4 },
+             "random": { "samples": 8, "seed": 5, "parameters": {
+               "bit.friction": { "dist": "normal", "mean": 0.0, "std": 0.3 } } } }"#,
+    );
+    let (cut, whole) = (dir.join("cut"), dir.join("whole"));
+    let (code, _, stderr) = status(&stickslip(&[
+        "run",
+        study.to_str().unwrap(),
+        "--out",
+        cut.to_str().unwrap(),
+        "--fail-fast",
+        "--quiet",
+        "--no-plot",
+    ]));
+    assert_eq!(code, 1, "{stderr}");
+    assert!(cut.join(".journal").exists() && !cut.join("study.json").exists());
+    assert_ok(&stickslip(&[
+        "run",
+        study.to_str().unwrap(),
+        "--out",
+        whole.to_str().unwrap(),
+        "--quiet",
+        "--no-plot",
+    ]));
+    std::fs::copy(whole.join("runs.parquet"), cut.join("runs.parquet")).unwrap();
+    let out = stickslip(&[
+        "run",
+        study.to_str().unwrap(),
+        "--out",
+        cut.to_str().unwrap(),
+        "--resume",
+        "--quiet",
+        "--no-plot",
+    ]);
+    assert_ok(&out);
+    assert!(cut.join("study.json").exists() && !cut.join(".journal").exists());
+    assert!(
+        without_wall_time(&cut, "runs.parquet").equals_missing(&without_wall_time(&whole, "runs.parquet"))
+    );
+}

@@ -252,7 +252,9 @@ pub fn prepare(plan: &Plan, dir: &Path, config: &RunConfig) -> Result<(Start, Di
     let in_journal = read_identity(&journal.join(IDENTITY));
     let finished = read_identity(&dir.join("study.json"));
     // Never overwrite or delete a file that stickslip did not write, --force or not.
-    let foreign = foreign_files(dir, finished.is_some());
+    // Beside a journal of ours, the final tables are ours too: a run killed while it
+    // renamed them into place (runs.parquet there, study.json not yet) left them.
+    let foreign = foreign_files(dir, finished.is_some() || in_journal.is_some());
     if !foreign.is_empty() {
         return Err(StudyError::invalid(
             "output.dir",
