@@ -155,6 +155,16 @@ impl From<StudyError> for Failure {
     }
 }
 
+impl From<stickslip_plot::PlotError> for Failure {
+    fn from(e: stickslip_plot::PlotError) -> Self {
+        match e {
+            stickslip_plot::PlotError::NoSuchMetric { .. } => Failure::Invalid(e.to_string()),
+            stickslip_plot::PlotError::Study(e) => Failure::from(e),
+            e => Failure::Other(e.into()),
+        }
+    }
+}
+
 impl From<anyhow::Error> for Failure {
     fn from(e: anyhow::Error) -> Self {
         Failure::Other(e)
@@ -296,11 +306,7 @@ fn run(args: RunArgs) -> Result<(), Failure> {
 
 fn plot(dir: &Path, metric: Option<&str>, quiet: bool) -> Result<(), Failure> {
     let options = stickslip_plot::PlotOptions { metric: metric.map(str::to_string) };
-    let files = stickslip_plot::plot_study(dir, &options).map_err(|e| match e {
-        stickslip_plot::PlotError::NoSuchMetric { .. } => Failure::Invalid(e.to_string()),
-        stickslip_plot::PlotError::Study(e) => Failure::from(e),
-        e => Failure::Other(e.into()),
-    })?;
+    let files = stickslip_plot::plot_study(dir, &options)?;
     if !quiet {
         // Each figure is written twice, as PNG and as SVG.
         let figures = files.iter().filter(|f| f.extension().is_some_and(|e| e == "png")).count();
@@ -310,10 +316,7 @@ fn plot(dir: &Path, metric: Option<&str>, quiet: bool) -> Result<(), Failure> {
 }
 
 fn report(dir: &Path, quiet: bool) -> Result<(), Failure> {
-    let path = stickslip_plot::write_report(dir).map_err(|e| match e {
-        stickslip_plot::PlotError::Study(e) => Failure::from(e),
-        e => Failure::Other(e.into()),
-    })?;
+    let path = stickslip_plot::write_report(dir)?;
     if !quiet {
         eprintln!("wrote {}", path.display());
     }
