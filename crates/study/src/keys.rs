@@ -128,10 +128,12 @@ fn choice(value: &Value, branches: &[Value], root: &Value, path: &str) -> Result
     }
 }
 
-/// Checks the keys of the study file `value` against the study's schema.
+/// Checks the keys of the study file `value` against the study's schema (generated once
+/// per process: it is the same for every file).
 pub fn check(value: &Value) -> Result<(), StudyError> {
-    let schema = crate::schema();
-    walk(value, &schema, &schema, "")
+    static SCHEMA: std::sync::OnceLock<Value> = std::sync::OnceLock::new();
+    let schema = SCHEMA.get_or_init(crate::schema);
+    walk(value, schema, schema, "")
 }
 
 #[cfg(test)]
