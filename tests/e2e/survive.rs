@@ -1,5 +1,6 @@
 //! Studies that survive: kill -9 and --resume, shards and merge, failures as rows.
 
+use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::time::{Duration, Instant};
 
@@ -129,27 +130,37 @@ fn a_changed_study_or_another_studys_directory_is_refused_with_what_differs() {
     assert!(status(&again).2.contains("done: 0 samples"), "{}", status(&again).2);
 }
 
+/// Runs the smoke study as every shard K/`count` into `out`; returns the shard directories.
+fn run_shards(out: &Path, count: u64) -> Vec<PathBuf> {
+    (0..count)
+        .map(|k| {
+            let shard = format!("{k}/{count}");
+            let args = [
+                "run",
+                "studies/ci-smoke.json",
+                "--out",
+                out.to_str().unwrap(),
+                "--shard",
+                &shard,
+                "--quiet",
+            ];
+            assert_ok(&stickslip(&args));
+            out.join(format!("shard-{k}-of-{count}"))
+        })
+        .collect()
+}
+
 #[test]
 fn three_shards_merge_to_the_tables_of_a_one_shot_run() {
     let dir = scratch("shards");
     let sharded = dir.join("sharded");
-    for k in 0..3 {
-        let shard = format!("{k}/3");
-        assert_ok(&stickslip(&[
-            "run",
-            "studies/ci-smoke.json",
-            "--out",
-            sharded.to_str().unwrap(),
-            "--shard",
-            &shard,
-            "--quiet",
-        ]));
-        let part = read(&sharded.join(format!("shard-{k}-of-3/runs.parquet")));
+    let parts = run_shards(&sharded, 3);
+    for (k, part) in parts.iter().enumerate() {
+        let part = read(&part.join("runs.parquet"));
         assert_eq!(part.height(), 6);
-        assert!(floats(&part, "sample").iter().all(|s| *s as u64 % 3 == k));
+        assert!(floats(&part, "sample").iter().all(|s| *s as usize % 3 == k));
     }
-    let shard_dirs: Vec<String> =
-        (0..3).map(|k| sharded.join(format!("shard-{k}-of-3")).display().to_string()).collect();
+    let shard_dirs: Vec<String> = parts.iter().map(|p| p.display().to_string()).collect();
     let args = |dirs: &[&String]| {
         let mut a = vec!["merge"];
         a.extend(dirs.iter().map(|d| d.as_str()));
@@ -458,20 +469,7 @@ fn submit_passes_sbatch_options_to_both_jobs() {
 fn more_shards_than_samples_merge_to_the_whole_run() {
     let dir = scratch("many-shards");
     let out = dir.join("out");
-    let mut shards = Vec::new();
-    for k in 0..20 {
-        let shard = format!("{k}/20");
-        assert_ok(&stickslip(&[
-            "run",
-            "studies/ci-smoke.json",
-            "--out",
-            out.to_str().unwrap(),
-            "--shard",
-            &shard,
-            "--quiet",
-        ]));
-        shards.push(out.join(format!("shard-{k}-of-20")));
-    }
+    let shards = run_shards(&out, 20);
     assert_eq!(read(&out.join("shard-19-of-20/runs.parquet")).height(), 0);
     assert!(!out.join("shard-19-of-20/.journal").exists());
     let mut args = vec!["merge".to_string()];
