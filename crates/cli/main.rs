@@ -10,7 +10,7 @@ use std::process::ExitCode;
 use anyhow::Context;
 use clap::{Parser, Subcommand};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
-use stickslip_study::{Plan, StudyError};
+use stickslip_study::{Mode, Plan, Ran, ResultsDir, StudyError};
 
 #[derive(Parser)]
 #[command(
@@ -149,9 +149,33 @@ enum Failure {
     Other(anyhow::Error),
 }
 
+/// The library's message with what to do on the command line: which flag to use.
+fn message(e: &StudyError) -> String {
+    let text = e.to_string();
+    match e {
+        StudyError::BadShard(_) => format!("--shard: {text}"),
+        StudyError::Threads { .. } => format!("--threads: {text}"),
+        StudyError::TableFormat(_) => format!("--out: {text}"),
+        StudyError::InUse { .. } => format!("{text}: wait for it to finish, or choose another --out"),
+        StudyError::Foreign { .. } => format!("{text}; choose another --out (or move them away)"),
+        StudyError::OtherStudy { .. } => format!("{text}; use --force to start over, or another --out"),
+        StudyError::Interrupted { .. } => format!("{text}: --resume to finish it, --force to start over"),
+        StudyError::Unfinished { .. } => format!("{text}: finish it with the same `run` and --resume"),
+        StudyError::FailFast { .. } => {
+            format!("{text} (stopped by --fail-fast; the journal keeps what ran, --resume continues)")
+        }
+        StudyError::Incomplete { .. } => format!("{text}; run again with --resume"),
+        _ => text,
+    }
+}
+
 impl From<StudyError> for Failure {
     fn from(e: StudyError) -> Self {
-        if e.is_invalid() { Failure::Invalid(e.to_string()) } else { Failure::Other(e.into()) }
+        if e.is_invalid() {
+            Failure::Invalid(message(&e))
+        } else {
+            Failure::Other(anyhow::anyhow!(message(&e)))
+        }
     }
 }
 
@@ -215,60 +239,81 @@ fn journal_seconds(text: &str) -> Result<f64, String> {
     }
 }
 
+/// What the command line shows of a run: the header and the progress bar.
+struct Watch<'a> {
+    plan: &'a Plan,
+    shard: Option<stickslip_study::Shard>,
+    quiet: bool,
+    bar: std::sync::OnceLock<ProgressBar>,
+}
+
+impl stickslip_study::Progress for Watch<'_> {
+    fn begin(&self, begin: &stickslip_study::Begin) {
+        let plan = self.plan;
+        if !self.quiet {
+            let part = self.shard.map_or(String::new(), |s| {
+                format!(" (shard {}/{}: {} of them)", s.index, s.count, begin.samples)
+            });
+            eprintln!(
+                "stickslip {}: study `{}`: {} samples{part} ({} grid point(s) x {} replicate(s)), {} steps each, on {} threads -> {}",
+                stickslip_dynamics::VERSION,
+                plan.study.name,
+                plan.samples(),
+                plan.grid_points,
+                plan.replicates,
+                plan.steps_per_sample(),
+                begin.threads,
+                begin.dir.display()
+            );
+            if begin.done > 0 {
+                eprintln!("resuming: {} of {} samples are already in the journal", begin.done, begin.samples);
+            }
+        }
+        let _ = self.bar.set(progress_bar(begin.samples - begin.done, self.quiet));
+    }
+
+    fn sample(&self) {
+        if let Some(bar) = self.bar.get() {
+            bar.inc(1);
+        }
+    }
+}
+
 fn run(args: RunArgs) -> Result<(), Failure> {
     let expanding = std::time::Instant::now();
     let plan = plan(args.study)?;
+    let expand_time_s = expanding.elapsed().as_secs_f64();
     let shard = args.shard.map(stickslip_study::Shard::parse).transpose()?;
+    let mode = match (args.resume, args.force) {
+        (true, _) => Mode::Resume,
+        (_, true) => Mode::Force,
+        _ => Mode::New,
+    };
     let config = stickslip_study::RunConfig {
+        out: args.out.map(Path::to_path_buf),
         threads: args.threads.map_or(0, |t| t as usize),
-        resume: args.resume,
-        force: args.force,
+        mode,
         shard,
         fail_fast: args.fail_fast,
         journal_interval: std::time::Duration::from_secs_f64(args.journal_interval_s),
         provenance: Some(provenance()),
     };
-    let dir = stickslip_study::results_dir(&stickslip_study::output_dir(&plan.study, args.out), shard);
-    // The lock is held until this function returns: for the whole run.
-    let (start, _lock) = stickslip_study::prepare(&plan, &dir, &config)?;
-    if start == stickslip_study::Start::Complete && !args.resume {
-        eprintln!(
-            "study `{}` is complete: {} holds its results; nothing to do (--force recomputes them)",
-            plan.study.name,
-            dir.display()
-        );
-        return Ok(());
+    let watch = Watch { plan: &plan, shard, quiet: args.quiet, bar: std::sync::OnceLock::new() };
+    let ran = stickslip_study::run(&plan, &config, &watch);
+    if let Some(bar) = watch.bar.get() {
+        bar.finish_and_clear();
     }
-    let expand_time_s = expanding.elapsed().as_secs_f64();
-    let total = (0..plan.samples()).filter(|&i| shard.is_none_or(|s| s.holds(i))).count() as u64;
-    let resumed = match &start {
-        stickslip_study::Start::Resume(done) => done.len() as u64,
-        stickslip_study::Start::Complete => total,
-        stickslip_study::Start::Fresh => 0,
-    };
-    if !args.quiet {
-        let threads = if config.threads == 0 { rayon_threads() } else { config.threads };
-        let part =
-            shard.map_or(String::new(), |s| format!(" (shard {}/{}: {total} of them)", s.index, s.count));
-        eprintln!(
-            "stickslip {}: study `{}`: {} samples{part} ({} grid point(s) x {} replicate(s)), {} steps each, on {threads} threads -> {}",
-            stickslip_dynamics::VERSION,
-            plan.study.name,
-            plan.samples(),
-            plan.grid_points,
-            plan.replicates,
-            plan.steps_per_sample(),
-            dir.display()
-        );
-        if resumed > 0 {
-            eprintln!("resuming: {resumed} of {total} samples are already in the journal");
+    let report = match ran? {
+        Ran::AlreadyComplete(dir) => {
+            eprintln!(
+                "study `{}` is complete: {} holds its results; nothing to do (--force recomputes them)",
+                plan.study.name,
+                dir.display()
+            );
+            return Ok(());
         }
-    }
-    let bar = progress_bar(total - resumed, args.quiet);
-    let tick = || bar.inc(1);
-    let result = stickslip_study::execute(&plan, &dir, &config, start, &tick);
-    bar.finish_and_clear();
-    let report = result?;
+        Ran::Finished(report) => report,
+    };
     if !args.quiet {
         eprintln!(
             "done: {} samples in {:.1} s ({:.1} samples/s); wrote {}/runs.parquet{}, study.json",
@@ -292,7 +337,7 @@ fn run(args: RunArgs) -> Result<(), Failure> {
             "{} of {} samples failed (first: sample {sample}: {reason}); see the `status` and `error` columns of {}",
             report.failed,
             report.samples,
-            report.out_dir.join("runs.parquet").display()
+            report.runs_path.display()
         );
     }
     warn(&report.warnings);
@@ -310,7 +355,8 @@ fn plot(dir: &Path, metric: Option<&str>, quiet: bool) -> Result<(), Failure> {
     if !quiet {
         // Each figure is written twice, as PNG and as SVG.
         let figures = files.iter().filter(|f| f.extension().is_some_and(|e| e == "png")).count();
-        eprintln!("drew {figures} figures (PNG and SVG) into {}", dir.join("figures").display());
+        let into = files.first().and_then(|f| f.parent()).unwrap_or(dir);
+        eprintln!("drew {figures} figures (PNG and SVG) into {}", into.display());
     }
     Ok(())
 }
@@ -324,7 +370,7 @@ fn report(dir: &Path, quiet: bool) -> Result<(), Failure> {
 }
 
 fn merge(dirs: &[PathBuf], out: Option<&Path>) -> Result<(), Failure> {
-    let merged = stickslip_study::merge::merge(dirs, out, Some(&provenance()))?;
+    let merged = stickslip_study::merge(dirs, out, Some(&provenance()))?;
     eprintln!(
         "merged {} shards: {} samples; wrote {}/runs.parquet, summary.parquet, study.json",
         dirs.len(),
@@ -343,20 +389,21 @@ fn warn(warnings: &[String]) {
 }
 
 /// The provenance record of this command, started now.
-fn provenance() -> stickslip_study::provenance::Provenance {
+fn provenance() -> stickslip_study::Provenance {
     let build = Some(env!("STICKSLIP_BUILD")).filter(|b| !b.is_empty()).map(str::to_string);
-    stickslip_study::provenance::Provenance::start(std::env::args().collect(), build)
+    stickslip_study::Provenance::start(std::env::args().collect(), build)
 }
 
 /// The threads a study's pool gets by default, as rayon reports them (RAYON_NUM_THREADS
 /// if set, else one per core).
 fn rayon_threads() -> usize {
-    stickslip_study::runner::default_threads()
+    stickslip_study::default_threads()
 }
 
 fn export(dir: &Path, out: Option<&Path>) -> Result<(), Failure> {
-    let target = out.map_or_else(|| dir.join("csv"), Path::to_path_buf);
-    let files = stickslip_study::tables::export_csv(dir, &target)?;
+    let (results, _) = ResultsDir::open(dir)?;
+    let target = out.map_or_else(|| results.csv_dir(), Path::to_path_buf);
+    let files = stickslip_study::export_csv(&results, &target)?;
     eprintln!("wrote {} CSV files into {}", files.len(), target.display());
     Ok(())
 }
@@ -378,12 +425,10 @@ fn design(study: &Path, out: Option<&Path>, threads: Option<u32>) -> Result<(), 
             "the study has {samples} samples; `design` writes at most {MAX_DESIGN_ROWS} rows (`validate` counts any number)"
         )));
     }
-    if let Some(path) = out
-        && !matches!(path.extension().and_then(|e| e.to_str()), Some("parquet" | "csv"))
-    {
-        return Err(Failure::Invalid(format!("--out: {} must end in .parquet or .csv", path.display())));
+    if let Some(path) = out {
+        stickslip_study::check_table_format(path)?;
     }
-    stickslip_study::tables::write_design(&plan, out)?;
+    stickslip_study::write_design(&plan, out)?;
     // Each grid point may simulate its own duration, step or elements.
     let mut element_steps = 0.0;
     let mut steps = 0.0;
@@ -442,9 +487,7 @@ fn simulate(study: &Path, sample: u64, out: Option<&Path>) -> Result<(), Failure
         )));
     }
     if let Some(path) = out {
-        if !matches!(path.extension().and_then(|e| e.to_str()), Some("parquet" | "csv")) {
-            return Err(Failure::Invalid(format!("--out: {} must end in .parquet or .csv", path.display())));
-        }
+        stickslip_study::check_table_format(path)?;
         plan.timeseries = vec![sample];
     } else {
         plan.timeseries.clear();
@@ -461,17 +504,17 @@ fn simulate(study: &Path, sample: u64, out: Option<&Path>) -> Result<(), Failure
         "grid_point": outcome.grid_point,
         "replicate": outcome.replicate,
         "parameters": parameters,
-        "status": if outcome.ok() { "ok" } else { "failed" },
+        "status": if outcome.ok() { stickslip_study::columns::OK } else { stickslip_study::columns::FAILED },
     });
     match &outcome.result {
         Ok(metrics) => {
             report["metrics"] = serde_json::to_value(metrics).context("serialising the metrics")?
         }
-        Err(reason) => report["error"] = serde_json::json!(reason),
+        Err(reason) => report["error"] = serde_json::json!(reason.to_string()),
     }
     println!("{}", serde_json::to_string_pretty(&report).context("serialising the report")?);
     if let (Some(path), Some(ts)) = (out, &outcome.timeseries) {
-        stickslip_study::tables::write_timeseries(ts, path)?;
+        stickslip_study::write_timeseries(ts, path)?;
     }
     match outcome.result {
         Ok(_) => Ok(()),
@@ -480,7 +523,7 @@ fn simulate(study: &Path, sample: u64, out: Option<&Path>) -> Result<(), Failure
 }
 
 fn inspect(dir: &Path) -> Result<(), Failure> {
-    let text = stickslip_study::tables::describe(dir)?;
+    let text = stickslip_study::describe(&ResultsDir::open(dir)?.0)?;
     print!("{text}");
     Ok(())
 }

@@ -35,8 +35,8 @@ pub mod series;
 
 use std::path::{Path, PathBuf};
 
-use stickslip_study::tables::{Columns, read_columns};
-use stickslip_study::{Plan, StudyError};
+use stickslip_study::columns::{self as col, axis_index, stat};
+use stickslip_study::{Columns, Plan, ResultsDir, StudyError, Table};
 
 use crate::figure::{PALETTE, render};
 
@@ -83,19 +83,47 @@ pub struct PlotOptions {
     pub metric: Option<String>,
 }
 
-/// Values of `column` at the summary rows where `x` and `y` match, averaged (over the
-/// other grid axes), as a matrix `[j][i]` over sorted `ys` and `xs`.
-fn matrix(summary: &Columns, x: &str, xs: &[f64], y: Option<(&str, &[f64])>, column: &str) -> Vec<Vec<f64>> {
+/// A grid axis of the figures: its parameter and its values in the study's order
+/// (summary rows carry the index of their value on it, `<path>_index`).
+struct Axis {
+    path: String,
+    values: Vec<f64>,
+}
+
+impl Axis {
+    /// The values sorted, and for each sorted position the index in study order.
+    fn sorted(&self) -> (Vec<f64>, Vec<usize>) {
+        let mut order: Vec<usize> = (0..self.values.len()).collect();
+        order.sort_by(|&a, &b| self.values[a].total_cmp(&self.values[b]));
+        (order.iter().map(|&i| self.values[i]).collect(), order)
+    }
+}
+
+/// Values of `column` as a matrix `[j][i]` over the sorted values of `y` (one row
+/// without a `y`) and `x`, each cell the mean over the summary rows at that index of
+/// each axis (averaging over the other grid axes). `at_y` keeps the rows at one index
+/// of `y` (study order) only.
+fn matrix(summary: &Columns, x: &Axis, y: Option<&Axis>, at_y: Option<usize>, column: &str) -> Vec<Vec<f64>> {
     let values = summary.numbers(column).unwrap_or_else(|| vec![f64::NAN; summary.rows]);
-    let xcol = summary.numbers(x).unwrap_or_default();
-    let ycol = y.and_then(|(name, _)| summary.numbers(name));
-    let ys: Vec<f64> = y.map_or(vec![0.0], |(_, v)| v.to_vec());
-    let mut sum = vec![vec![0.0; xs.len()]; ys.len()];
-    let mut count = vec![vec![0u32; xs.len()]; ys.len()];
+    let index = |axis: &Axis| {
+        summary.numbers(&axis_index(&axis.path)).unwrap_or_else(|| vec![f64::NAN; summary.rows])
+    };
+    let (xs, x_order) = x.sorted();
+    let xi = index(x);
+    let (rows, y_order, yi) = match (y, at_y) {
+        (Some(axis), None) => {
+            let (ys, order) = axis.sorted();
+            (ys.len(), order, Some(index(axis)))
+        }
+        (Some(axis), Some(j)) => (1, vec![j], Some(index(axis))),
+        (None, _) => (1, vec![0], None),
+    };
+    let mut sum = vec![vec![0.0; xs.len()]; rows];
+    let mut count = vec![vec![0u32; xs.len()]; rows];
     for r in 0..summary.rows {
-        let i = xs.iter().position(|&v| v == xcol[r]);
-        let j = match &ycol {
-            Some(col) => ys.iter().position(|&v| v == col[r]),
+        let i = x_order.iter().position(|&k| k as f64 == xi[r]);
+        let j = match &yi {
+            Some(col) => y_order.iter().position(|&k| k as f64 == col[r]),
             None => Some(0),
         };
         if let (Some(i), Some(j)) = (i, j)
@@ -111,22 +139,14 @@ fn matrix(summary: &Columns, x: &str, xs: &[f64], y: Option<(&str, &[f64])>, col
         .collect()
 }
 
-fn sorted(values: &[f64]) -> Vec<f64> {
-    let mut v = values.to_vec();
-    v.sort_by(f64::total_cmp);
-    v.dedup();
-    v
-}
-
 /// The sensitivity figure from sensitivity.parquet: against grid axis `x` at the first
 /// value of every other axis, or bars for a study without a grid.
 fn sensitivity_figure(table: &Columns, plan: &Plan, name: &str, x: Option<&str>) -> Sensitivity {
-    let metric = table.strings("metric").unwrap_or(&[]);
-    let parameter = table.strings("parameter").unwrap_or(&[]);
-    let grid_point = table.numbers("grid_point").unwrap_or_default();
+    let metric = table.strings(col::METRIC).unwrap_or(&[]);
+    let parameter = table.strings(col::PARAMETER).unwrap_or(&[]);
+    let grid_point = table.numbers(col::GRID_POINT).unwrap_or_default();
     let number = |c: &str| table.numbers(c).unwrap_or_else(|| vec![f64::NAN; table.rows]);
-    let columns: Vec<Vec<f64>> =
-        ["S1", "S1_lo", "S1_hi", "ST", "ST_lo", "ST_hi"].iter().map(|c| number(c)).collect();
+    let columns: Vec<Vec<f64>> = col::INDICES.iter().map(|c| number(c)).collect();
     // The grid points on the x axis: every value of `x`, the other axes at their first.
     let points: Vec<(u64, f64)> = (0..plan.grid_points)
         .filter_map(|g| {
@@ -203,28 +223,31 @@ fn sensitivity_figure(table: &Columns, plan: &Plan, name: &str, x: Option<&str>)
 
 /// Draws every figure of the study in `dir` into `dir/figures/`; returns the files.
 pub fn plot_study(dir: &Path, options: &PlotOptions) -> Result<Vec<PathBuf>, PlotError> {
-    let study = stickslip_study::load(&dir.join("study.json"))?;
-    let plan = Plan::new(study)?;
-    let summary = read_columns(&dir.join("summary.parquet"))?;
-    let runs = read_columns(&dir.join("runs.parquet"))?;
-    let figures = dir.join("figures");
+    let (results, _) = ResultsDir::open(dir)?;
+    let plan = results.plan()?;
+    let summary = results.columns(Table::Summary)?;
+    let runs = results.columns(Table::Runs)?;
+    let figures = results.figures_dir();
     std::fs::create_dir_all(&figures).map_err(StudyError::io(&figures))?;
     let mut written = Vec::new();
     let random = plan.random.is_some();
     let name = &plan.study.name;
 
-    let axes: Vec<(String, Vec<f64>)> = plan.grid.iter().map(|(p, v)| (p.path.clone(), sorted(v))).collect();
-    let xi = axes.iter().position(|(p, _)| p == "table.speed_rpm").unwrap_or(0);
+    let axes: Vec<Axis> =
+        plan.grid.iter().map(|(p, v)| Axis { path: p.path.clone(), values: v.clone() }).collect();
+    // Table speed is the x axis where it is a grid axis, else the first axis.
+    let xi = axes.iter().position(|a| a.path == col::TABLE_SPEED).unwrap_or(0);
     let x = axes.get(xi);
     let y = axes.iter().enumerate().find(|&(k, _)| k != xi).map(|(_, a)| a);
 
-    if let Some((x_path, xs)) = x {
-        if let Some((y_path, ys)) = y {
+    if let Some(x) = x {
+        let (xs, _) = x.sorted();
+        if let Some(y) = y {
             let metric = match &options.metric {
-                None if random => "stick_slip_probability".to_string(),
-                None => "severity_mean".to_string(),
+                None if random => col::PROBABILITY.to_string(),
+                None => stat(col::SEVERITY, "mean"),
                 Some(m) if summary.numbers(m).is_some() => m.clone(),
-                Some(m) if summary.numbers(&format!("{m}_mean")).is_some() => format!("{m}_mean"),
+                Some(m) if summary.numbers(&stat(m, "mean")).is_some() => stat(m, "mean"),
                 Some(m) => {
                     let allowed = summary
                         .names
@@ -237,39 +260,32 @@ pub fn plot_study(dir: &Path, options: &PlotOptions) -> Result<Vec<PathBuf>, Plo
             };
             let map = Map {
                 title: format!("{name}: {}", figure::label(&metric)),
-                x_path: x_path.clone(),
-                y_path: y_path.clone(),
+                x_path: x.path.clone(),
+                y_path: y.path.clone(),
                 xs: xs.clone(),
-                ys: ys.clone(),
-                values: matrix(&summary, x_path, xs, Some((y_path, ys)), &metric),
-                probability: matrix(&summary, x_path, xs, Some((y_path, ys)), "stick_slip_probability"),
+                ys: y.sorted().0,
+                values: matrix(&summary, x, Some(y), None, &metric),
+                probability: matrix(&summary, x, Some(y), None, col::PROBABILITY),
                 metric,
             };
             written.extend(render(&map, &figures.join("map"))?);
         }
-        let groups: Vec<(String, Option<(&str, f64)>)> = match y {
-            Some((y_path, ys)) => ys
-                .iter()
-                .map(|&v| (figure::label_with_value(y_path, v), Some((y_path.as_str(), v))))
-                .collect(),
+        // One line per value of the second axis (in sorted order), or one line.
+        let groups: Vec<(String, Option<usize>)> = match y {
+            Some(y) => {
+                let (ys, order) = y.sorted();
+                ys.iter().zip(order).map(|(&v, j)| (figure::label_with_value(&y.path, v), Some(j))).collect()
+            }
             None => vec![(name.clone(), None)],
         };
-        let panels = ["stick_slip_period_s", "peak_surface_torque_nm", "severity"]
+        let panels = [col::PERIOD, col::PEAK_SURFACE_TORQUE, col::SEVERITY]
             .iter()
             .map(|metric| {
                 let lines = groups
                     .iter()
                     .map(|(legend, at)| {
-                        let pick = |suffix: &str| {
-                            let column = format!("{metric}_{suffix}");
-                            match at {
-                                Some((y_path, v)) => {
-                                    let ys = [*v];
-                                    matrix(&summary, x_path, xs, Some((y_path, &ys)), &column).remove(0)
-                                }
-                                None => matrix(&summary, x_path, xs, None, &column).remove(0),
-                            }
-                        };
+                        let pick =
+                            |suffix: &str| matrix(&summary, x, y, *at, &stat(metric, suffix)).remove(0);
                         Line {
                             name: legend.clone(),
                             xs: xs.clone(),
@@ -283,58 +299,46 @@ pub fn plot_study(dir: &Path, options: &PlotOptions) -> Result<Vec<PathBuf>, Plo
             })
             .collect();
         let title = if random {
-            format!("{name}: median and p05-p95 band against {}", figure::label(x_path))
+            format!("{name}: median and p05-p95 band against {}", figure::label(&x.path))
         } else {
-            format!("{name}: against {}", figure::label(x_path))
+            format!("{name}: against {}", figure::label(&x.path))
         };
-        let lines = Lines { title, x_path: x_path.clone(), panels, bands: random };
+        let lines = Lines { title, x_path: x.path.clone(), panels, bands: random };
         // Lines against a switch (a boolean axis) say nothing the time series do not.
         if !plan.grid[xi].0.boolean {
             written.extend(render(&lines, &figures.join("lines"))?);
         }
     } else {
         let ok: Vec<bool> =
-            runs.strings("status").unwrap_or(&[]).iter().map(|s| s.as_deref() == Some("ok")).collect();
+            runs.strings(col::STATUS).unwrap_or(&[]).iter().map(|s| s.as_deref() == Some(col::OK)).collect();
         let panel = |column: &str| {
             let values = runs.numbers(column).unwrap_or_default();
             (column.to_string(), values.iter().zip(&ok).filter(|(_, ok)| **ok).map(|(v, _)| *v).collect())
         };
         let hist = Histograms {
             title: format!("{name}: {} samples", runs.rows),
-            panels: vec![panel("stick_slip_period_s"), panel("peak_surface_torque_nm")],
+            panels: vec![panel(col::PERIOD), panel(col::PEAK_SURFACE_TORQUE)],
         };
         written.extend(render(&hist, &figures.join("histograms"))?);
     }
 
-    let sensitivity_path = dir.join("sensitivity.parquet");
-    if sensitivity_path.exists() {
-        let figure =
-            sensitivity_figure(&read_columns(&sensitivity_path)?, &plan, name, x.map(|(p, _)| p.as_str()));
+    if results.has(Table::Sensitivity) {
+        let figure = sensitivity_figure(
+            &results.columns(Table::Sensitivity)?,
+            &plan,
+            name,
+            x.map(|a| a.path.as_str()),
+        );
         written.extend(render(&figure, &figures.join("sensitivity"))?);
     }
 
-    let series_dir = dir.join("timeseries");
-    let mut files: Vec<PathBuf> = std::fs::read_dir(&series_dir)
-        .map(|d| {
-            d.flatten().map(|e| e.path()).filter(|p| p.extension().is_some_and(|e| e == "parquet")).collect()
-        })
-        .unwrap_or_default();
-    files.sort();
-    let samples = runs.numbers("sample").unwrap_or_default();
+    let samples = runs.numbers(col::SAMPLE).unwrap_or_default();
     let mut traces = Vec::new();
-    for file in files {
-        let Some(index) = file
-            .file_stem()
-            .and_then(|s| s.to_str())
-            .and_then(|s| s.strip_prefix("sample-"))
-            .and_then(|s| s.parse::<u64>().ok())
-        else {
-            continue;
-        };
-        let ts = read_columns(&file)?;
+    for (index, file) in results.series() {
+        let ts = stickslip_study::read_columns(&file)?;
         let row = samples.iter().position(|&s| s == index as f64);
         let speed = row
-            .and_then(|r| runs.numbers("table.speed_rpm").map(|c| c[r]))
+            .and_then(|r| runs.numbers(col::TABLE_SPEED).map(|c| c[r]))
             .unwrap_or(plan.study.model.table.speed_rpm);
         let params: Vec<String> = plan
             .params()
@@ -347,19 +351,19 @@ pub fn plot_study(dir: &Path, options: &PlotOptions) -> Result<Vec<PathBuf>, Plo
             })
             .collect();
         let regime = row
-            .and_then(|r| runs.strings("regime").and_then(|c| c[r].clone()))
+            .and_then(|r| runs.strings(col::REGIME).and_then(|c| c[r].clone()))
             .map_or(String::new(), |r| format!(" ({})", r.replace('_', "-")));
         traces.push(Trace {
             name: if params.is_empty() { format!("sample {index}") } else { params.join(", ") },
-            t_s: ts.numbers("t_s").unwrap_or_default(),
+            t_s: ts.numbers(col::T).unwrap_or_default(),
             values: OVERLAY_COLUMNS.iter().map(|c| ts.numbers(c).unwrap_or_default()).collect(),
         });
         let series = Series {
             title: format!("{name}, sample {index}{regime}"),
             subtitle: if params.is_empty() { "the base model".to_string() } else { params.join(", ") },
             table_speed_rpm: speed,
-            t_s: ts.numbers("t_s").unwrap_or_default(),
-            panels: ["bit_speed_rpm", "bit_torque_nm", "surface_torque_nm", "wob_n"]
+            t_s: ts.numbers(col::T).unwrap_or_default(),
+            panels: [col::BIT_SPEED, col::BIT_TORQUE, col::SURFACE_TORQUE, col::WOB]
                 .iter()
                 .map(|c| (c.to_string(), ts.numbers(c).unwrap_or_default()))
                 .collect(),

@@ -5,6 +5,8 @@
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
+use stickslip_study::columns as col;
+
 use crate::figure::{FONT, Figure, PALETTE, err, legend, range, time_panel};
 
 /// One sample's trace.
@@ -34,7 +36,7 @@ pub struct Overlay {
 
 /// The time-series columns an overlay draws.
 pub const OVERLAY_COLUMNS: [&str; 5] =
-    ["bit_speed_rpm", "bit_angle_rad", "bit_torque_nm", "surface_torque_nm", "wob_n"];
+    [col::BIT_SPEED, col::BIT_ANGLE, col::BIT_TORQUE, col::SURFACE_TORQUE, col::WOB];
 
 impl Figure for Overlay {
     fn size(&self) -> (u32, u32) {

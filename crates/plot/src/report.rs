@@ -6,8 +6,8 @@
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
-use stickslip_study::tables::{Columns, read_columns};
-use stickslip_study::{Plan, StudyError};
+use stickslip_study::columns::{self as col, stat};
+use stickslip_study::{Columns, ResultsDir, StudyError, Table};
 
 use crate::PlotError;
 use crate::figure::label;
@@ -98,14 +98,11 @@ rows.forEach(function(r){body.appendChild(r);});});});});";
 
 /// Writes `dir/report.html` for the finished study in `dir`; returns its path.
 pub fn write_report(dir: &Path) -> Result<PathBuf, PlotError> {
-    let study_json: serde_json::Value = std::fs::read_to_string(dir.join("study.json"))
-        .ok()
-        .and_then(|t| serde_json::from_str(&t).ok())
-        .unwrap_or_default();
-    let study = stickslip_study::load(&dir.join("study.json"))?;
-    let plan = Plan::new(study)?;
-    let summary = read_columns(&dir.join("summary.parquet"))?;
-    let runs = read_columns(&dir.join("runs.parquet"))?;
+    let (results, _) = ResultsDir::open(dir)?;
+    let study_json = results.study_json()?;
+    let plan = results.plan()?;
+    let summary = results.columns(Table::Summary)?;
+    let runs = results.columns(Table::Runs)?;
     let s = &plan.study;
     let mut out = String::new();
     let _ = write!(
@@ -151,7 +148,7 @@ pub fn write_report(dir: &Path) -> Result<PathBuf, PlotError> {
     out.push_str("</ul>\n");
 
     // Figures, inlined.
-    let figures = dir.join("figures");
+    let figures = results.figures_dir();
     let mut svgs: Vec<PathBuf> = std::fs::read_dir(&figures)
         .map(|d| {
             d.flatten().map(|e| e.path()).filter(|p| p.extension().is_some_and(|e| e == "svg")).collect()
@@ -172,18 +169,12 @@ pub fn write_report(dir: &Path) -> Result<PathBuf, PlotError> {
     let grid: Vec<String> = plan.grid.iter().map(|(p, _)| p.path.clone()).collect();
     let mut columns: Vec<String> = grid.clone();
     columns.extend(
-        [
-            "samples",
-            "failed",
-            "stick_slip_probability",
-            "stick_slip_probability_lo",
-            "stick_slip_probability_hi",
-        ]
-        .map(String::from),
+        [col::SAMPLES, col::FAILED_SAMPLES, col::PROBABILITY, col::PROBABILITY_LO, col::PROBABILITY_HI]
+            .map(String::from),
     );
-    for m in stickslip_study::summary::SUMMARISED {
+    for m in col::SUMMARISED {
         for suffix in ["n", "p50", "p50_lo", "p50_hi", "p95"] {
-            columns.push(format!("{m}_{suffix}"));
+            columns.push(stat(m, suffix));
         }
     }
     let rows: Vec<Vec<(String, Option<f64>)>> =
@@ -198,13 +189,12 @@ pub fn write_report(dir: &Path) -> Result<PathBuf, PlotError> {
     out.push_str("</div>\n");
 
     // Sensitivity.
-    let sensitivity = dir.join("sensitivity.parquet");
-    if sensitivity.exists() {
-        let t = read_columns(&sensitivity)?;
+    if results.has(Table::Sensitivity) {
+        let t = results.columns(Table::Sensitivity)?;
         let mut header = grid.clone();
-        header.extend(
-            ["metric", "parameter", "S1", "S1_lo", "S1_hi", "ST", "ST_lo", "ST_hi", "note"].map(String::from),
-        );
+        header.extend([col::METRIC, col::PARAMETER].map(String::from));
+        header.extend(col::INDICES.map(String::from));
+        header.push(col::NOTE.to_string());
         let rows: Vec<_> = (0..t.rows).map(|r| header.iter().map(|c| cell(&t, c, r)).collect()).collect();
         out.push_str("<h2>Sensitivity</h2>\n<p>Sobol' indices (first order S1, total ST) with their bootstrap intervals.</p>\n<div class=\"scroll\">");
         table(&mut out, "sensitivity", &header, &rows);
@@ -212,11 +202,11 @@ pub fn write_report(dir: &Path) -> Result<PathBuf, PlotError> {
     }
 
     // Failures.
-    let status = runs.strings("status").unwrap_or(&[]);
-    let failed: Vec<usize> = (0..runs.rows).filter(|&r| status[r].as_deref() == Some("failed")).collect();
+    let status = runs.strings(col::STATUS).unwrap_or(&[]);
+    let failed: Vec<usize> = (0..runs.rows).filter(|&r| status[r].as_deref() == Some(col::FAILED)).collect();
     let _ = write!(out, "<h2>Failures</h2>\n<p>{} of {} samples failed.</p>\n", failed.len(), runs.rows);
     if !failed.is_empty() {
-        let header = ["sample".to_string(), "error".to_string()];
+        let header = [col::SAMPLE.to_string(), col::ERROR.to_string()];
         let rows: Vec<_> =
             failed.iter().take(200).map(|&r| header.iter().map(|c| cell(&runs, c, r)).collect()).collect();
         out.push_str("<div class=\"scroll\">");
@@ -229,7 +219,7 @@ pub fn write_report(dir: &Path) -> Result<PathBuf, PlotError> {
 
     // Provenance.
     out.push_str("<h2>How this was made</h2>\n");
-    match stickslip_study::provenance::describe(&study_json) {
+    match stickslip_study::describe_provenance(&study_json) {
         Some(text) => {
             let _ = writeln!(out, "<pre>{}</pre>", escape(&text));
         }
@@ -237,8 +227,8 @@ pub fn write_report(dir: &Path) -> Result<PathBuf, PlotError> {
     }
     let _ = write!(out, "<script>{SCRIPT}</script>\n</body></html>\n");
 
-    let path = dir.join("report.html");
-    stickslip_study::tables::write_atomically(&path, |w| {
+    let path = results.report_path();
+    stickslip_study::write_atomically(&path, |w| {
         use std::io::Write;
         w.write_all(out.as_bytes()).map_err(StudyError::io(&path))
     })?;

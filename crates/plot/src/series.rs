@@ -4,6 +4,8 @@
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
+use stickslip_study::columns as col;
+
 use crate::figure::{FONT, Figure, PALETTE, err, label, legend, range, time_panel};
 
 /// The columns of one sample's time series.
@@ -33,7 +35,7 @@ impl Figure for Series {
         let areas = body.split_evenly((self.panels.len(), 1));
         let (t0, t1) = (self.t_s.first().copied().unwrap_or(0.0), self.t_s.last().copied().unwrap_or(1.0));
         for (k, ((name, values), area)) in self.panels.iter().zip(&areas).enumerate() {
-            let marked = name == "bit_speed_rpm";
+            let marked = name == col::BIT_SPEED;
             let extra = if marked { vec![self.table_speed_rpm, 0.0] } else { vec![] };
             let (y0, y1) = range(values.iter().copied().chain(extra));
             let mut chart = time_panel(area, (t0, t1), (y0, y1), name, k + 1 == self.panels.len())?;

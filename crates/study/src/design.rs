@@ -305,12 +305,15 @@ fn saltelli_plan(study: &Study, base: &Base, s: &crate::spec::Sensitivity) -> Re
         return Err(StudyError::invalid("sensitivity.metrics", "give at least one metric to analyse"));
     }
     for (i, m) in s.metrics.iter().enumerate() {
-        if !crate::sensitivity::METRICS.contains(&m.as_str()) {
-            let hint = crate::spec::nearest(m, crate::sensitivity::METRICS.iter().copied())
+        if !crate::columns::sensitivity_metrics().any(|name| name == m) {
+            let hint = crate::spec::nearest(m, crate::columns::sensitivity_metrics())
                 .map_or(String::new(), |n| format!("did you mean `{n}`? "));
             return Err(StudyError::invalid(
                 format!("sensitivity.metrics.{i}"),
-                format!("`{m}` is not a metric; {hint}(allowed: {})", crate::sensitivity::METRICS.join(", ")),
+                format!(
+                    "`{m}` is not a metric; {hint}(allowed: {})",
+                    crate::columns::sensitivity_metrics().collect::<Vec<_>>().join(", ")
+                ),
             ));
         }
         if s.metrics[..i].contains(m) {
@@ -597,14 +600,20 @@ impl Plan {
 
     /// The grid values of grid point `g`, one per axis.
     pub fn grid_values(&self, g: u64) -> Vec<f64> {
+        self.grid_indices(g).iter().zip(&self.grid).map(|(&i, (_, axis))| axis[i as usize]).collect()
+    }
+
+    /// Where grid point `g` sits on each grid axis: the index of its value among the
+    /// axis's values (the last axis varies fastest).
+    pub fn grid_indices(&self, g: u64) -> Vec<u64> {
         let mut rest = g;
-        let mut values = vec![0.0; self.grid.len()];
+        let mut indices = vec![0; self.grid.len()];
         for (a, (_, axis)) in self.grid.iter().enumerate().rev() {
             let n = axis.len() as u64;
-            values[a] = axis[(rest % n) as usize];
+            indices[a] = rest % n;
             rest /= n;
         }
-        values
+        indices
     }
 
     /// (grid point, replicate) of sample `index`.

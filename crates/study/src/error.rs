@@ -1,4 +1,81 @@
-//! The study's errors: invalid input (exit status 2, nothing written) or anything else.
+//! The study's errors, typed and carrying their data: invalid input or a refused
+//! directory (exit status 2, nothing written), or a failure to run. Messages say what
+//! is wrong in the library's terms; the command line adds which flag to use
+//! ([`StudyError::is_invalid`] says which kind an error is).
+
+use std::path::PathBuf;
+
+/// What a directory held that belongs to another study.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Held {
+    /// An interrupted run's journal.
+    Interrupted,
+    /// Finished results.
+    Finished,
+}
+
+/// Why shard directories could not be merged.
+#[derive(Debug, thiserror::Error)]
+pub enum MergeError {
+    /// No directory was given.
+    #[error("give the shard directories to merge")]
+    NoShards,
+    /// A directory holds the results of a whole study.
+    #[error("{0} holds a whole study, not a shard")]
+    WholeStudy(PathBuf),
+    /// Two directories hold parts of different studies.
+    #[error("{} and {} are parts of different studies ({})", .first.display(), .other.display(), .differences.join("; "))]
+    DifferentStudies {
+        /// The first shard given.
+        first: PathBuf,
+        /// The one that differs.
+        other: PathBuf,
+        /// What differs.
+        differences: Vec<String>,
+    },
+    /// Two directories split the study into different numbers of shards.
+    #[error("{} is shard {index}/{count} but {} is one of {expected}", .dir.display(), .first.display())]
+    ShardCount {
+        /// The shard that differs.
+        dir: PathBuf,
+        /// Its index.
+        index: u64,
+        /// Its count.
+        count: u64,
+        /// The first shard given.
+        first: PathBuf,
+        /// The first shard's count.
+        expected: u64,
+    },
+    /// A shard is given twice.
+    #[error("shard {index}/{count} is given twice: {} and {}", .first.display(), .second.display())]
+    Duplicate {
+        /// The shard.
+        index: u64,
+        /// The shard count.
+        count: u64,
+        /// Its first directory.
+        first: PathBuf,
+        /// Its second directory.
+        second: PathBuf,
+    },
+    /// Shards are missing.
+    #[error("missing shard(s) {} of {count}", .missing.iter().map(u64::to_string).collect::<Vec<_>>().join(", "))]
+    Missing {
+        /// The missing shards.
+        missing: Vec<u64>,
+        /// The shard count.
+        count: u64,
+    },
+    /// The shards' rows are not the study's samples.
+    #[error("the shards hold {rows} rows where the study has {samples} samples")]
+    Rows {
+        /// Rows found.
+        rows: u64,
+        /// Samples of the study.
+        samples: u64,
+    },
+}
 
 /// Why a study could not be read, expanded, run or written.
 #[derive(Debug, thiserror::Error)]
@@ -11,6 +88,89 @@ pub enum StudyError {
         /// What is wrong and what is allowed.
         message: String,
     },
+    /// A shard is not `K/N` with 0 <= K < N.
+    #[error("must be K/N with 0 <= K < N, got `{0}`")]
+    BadShard(String),
+    /// The thread pool could not be built.
+    #[error("cannot start {threads} threads: {message}")]
+    Threads {
+        /// Threads asked for (0: one per core).
+        threads: usize,
+        /// rayon's reason.
+        message: String,
+    },
+    /// A table file's name does not end in a format stickslip writes.
+    #[error("{}: the file must end in .parquet or .csv", .0.display())]
+    TableFormat(PathBuf),
+    /// The output directory cannot be created or written.
+    #[error("output.dir: cannot write to {}: {source}", .dir.display())]
+    NotWritable {
+        /// The directory.
+        dir: PathBuf,
+        /// The operating system's reason.
+        source: std::io::Error,
+    },
+    /// Another run of stickslip holds the directory.
+    #[error("output.dir: {} is in use by another run of stickslip (pid {})", .dir.display(), .pid.as_deref().unwrap_or("unknown"))]
+    InUse {
+        /// The directory.
+        dir: PathBuf,
+        /// The holder's pid, as its lock file says.
+        pid: Option<String>,
+    },
+    /// The directory holds final tables that stickslip did not write.
+    #[error("output.dir: {} holds {} that stickslip did not write", .dir.display(), .files.join(", "))]
+    Foreign {
+        /// The directory.
+        dir: PathBuf,
+        /// The files.
+        files: Vec<String>,
+    },
+    /// The directory holds the results or journal of another study.
+    #[error(
+        "output.dir: {} holds {} of another study ({})",
+        .dir.display(),
+        match .held { Held::Interrupted => "an interrupted run", Held::Finished => "the results" },
+        if .differences.is_empty() { "its identity differs".to_string() } else { .differences.join("; ") }
+    )]
+    OtherStudy {
+        /// The directory.
+        dir: PathBuf,
+        /// What it holds.
+        held: Held,
+        /// What differs, one line each.
+        differences: Vec<String>,
+    },
+    /// The directory holds an interrupted run of this study, and the run neither
+    /// resumes nor replaces it.
+    #[error("output.dir: {} holds an interrupted run of this study", .dir.display())]
+    Interrupted {
+        /// The directory.
+        dir: PathBuf,
+    },
+    /// Finished results were asked for where a run is unfinished.
+    #[error("{} holds an unfinished run (its journal is there)", .dir.display())]
+    Unfinished {
+        /// The directory.
+        dir: PathBuf,
+    },
+    /// Finished results were asked for where there are none.
+    #[error("{}: no finished results here ({source})", .dir.display())]
+    NoResults {
+        /// The directory.
+        dir: PathBuf,
+        /// Why study.json could not be read.
+        source: std::io::Error,
+    },
+    /// A study.json that stickslip did not write.
+    #[error("{}: not written by a run of stickslip", .path.display())]
+    NotOurs {
+        /// The file.
+        path: PathBuf,
+    },
+    /// Shard directories could not be merged.
+    #[error("merge: {0}")]
+    Merge(#[from] MergeError),
     /// A file could not be read or written.
     #[error("{path}: {source}")]
     Io {
@@ -27,10 +187,8 @@ pub enum StudyError {
         /// polars' reason.
         source: polars::error::PolarsError,
     },
-    /// `--fail-fast` stopped the run at a failed sample.
-    #[error(
-        "sample {sample} failed: {reason} (stopped by --fail-fast; the journal keeps what ran, --resume continues)"
-    )]
+    /// The run stopped at a failed sample, as asked.
+    #[error("sample {sample} failed: {reason}")]
     FailFast {
         /// The failed sample.
         sample: u64,
@@ -38,7 +196,7 @@ pub enum StudyError {
         reason: String,
     },
     /// The run ended with samples missing from the journal.
-    #[error("only {done} of {total} samples are in the journal; run again with --resume")]
+    #[error("only {done} of {total} samples are in the journal")]
     Incomplete {
         /// Samples journaled.
         done: u64,
@@ -73,8 +231,16 @@ impl StudyError {
         move |source| StudyError::Table { path: path.display().to_string(), source }
     }
 
-    /// Whether this is invalid input (exit status 2) rather than a failure to run (1).
+    /// Whether this is invalid input or a refused directory (exit status 2, nothing
+    /// written) rather than a failure to run (1).
     pub fn is_invalid(&self) -> bool {
-        matches!(self, StudyError::Invalid { .. })
+        !matches!(
+            self,
+            StudyError::Io { .. }
+                | StudyError::Table { .. }
+                | StudyError::FailFast { .. }
+                | StudyError::Incomplete { .. }
+                | StudyError::AllFailed { .. }
+        )
     }
 }

@@ -20,7 +20,7 @@ pub struct Shard {
 impl Shard {
     /// Parses `K/N` (0 <= K < N).
     pub fn parse(text: &str) -> Result<Shard, StudyError> {
-        let bad = || StudyError::invalid("--shard", format!("must be K/N with 0 <= K < N, got `{text}`"));
+        let bad = || StudyError::BadShard(text.to_string());
         let (k, n) = text.split_once('/').ok_or_else(bad)?;
         let (index, count) =
             (k.trim().parse::<u64>().map_err(|_| bad())?, n.trim().parse::<u64>().map_err(|_| bad())?);
@@ -33,11 +33,6 @@ impl Shard {
     /// Whether sample `i` belongs to this shard.
     pub fn holds(&self, i: u64) -> bool {
         i % self.count == self.index
-    }
-
-    /// The directory name of this shard's results, `shard-K-of-N`.
-    pub fn dir_name(&self) -> String {
-        format!("shard-{}-of-{}", self.index, self.count)
     }
 }
 

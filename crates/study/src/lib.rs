@@ -2,9 +2,10 @@
 //!
 //! A study is one JSON file (docs/study.md): a base model, the simulation settings, which
 //! parameters to vary (a grid, a random design, or both crossed) and what to write.
-//! [`Plan::new`] checks the whole file and expands it; [`execute`] runs every sample on
-//! a pool of threads and writes runs.parquet, summary.parquet, study.json and the
-//! requested time series with polars.
+//! [`Plan::new`] checks the whole file and expands it; [`run`] claims the results
+//! directory ([`ResultsDir`]), runs every sample on a pool of threads, journals them and
+//! writes runs.parquet, summary.parquet, study.json and the requested time series with
+//! polars. docs/architecture.md draws the modules and who owns what.
 //!
 //! Reproducibility: a sample's values depend only on the study file and the sample's
 //! index. Monte Carlo replicate r draws from its own stream (Xoshiro256++ seeded from
@@ -18,30 +19,43 @@
 
 #![warn(missing_docs)]
 
-pub mod design;
-pub mod dist;
-pub mod error;
-pub mod execution;
-pub mod identity;
+pub mod columns;
+mod design;
+mod dist;
+mod error;
+mod identity;
+mod inspect;
+mod journal;
 mod keys;
-pub mod merge;
-pub mod params;
-pub mod provenance;
-pub mod runner;
-pub mod sensitivity;
-pub mod sobol;
-pub mod spec;
-pub mod summary;
-pub mod tables;
-
-use std::path::{Path, PathBuf};
+mod lock;
+mod merge;
+mod params;
+mod provenance;
+mod results;
+mod run;
+mod runner;
+mod sensitivity;
+mod sobol;
+mod spec;
+mod summary;
+mod tables;
 
 pub use design::Plan;
-pub use error::StudyError;
-pub use execution::{Report, RunConfig, Start, execute, prepare, results_dir};
+pub use error::{Held, MergeError, StudyError};
 pub use identity::Shard;
-pub use runner::{Outcome, run_sample, run_samples};
+pub use inspect::describe;
+pub use merge::{Merged, merge};
+pub use provenance::{Provenance, describe as describe_provenance};
+pub use results::{Mode, ResultsDir, Table, location};
+pub use run::{Begin, Progress, Ran, Report, RunConfig, Silent, run};
+pub use runner::{Outcome, SampleError, default_threads, run_sample};
 pub use spec::Study;
+pub use tables::{
+    Columns, Values, check_table_format, export_csv, read_columns, write_atomically, write_design,
+    write_timeseries,
+};
+
+use std::path::Path;
 
 /// Reads a study file. Also accepts a `study.json` written by a run (the study is
 /// taken from its `study` field), so that a result can be rerun exactly.
@@ -49,8 +63,8 @@ pub fn load(path: &Path) -> Result<Study, StudyError> {
     let text = std::fs::read_to_string(path).map_err(|e| {
         StudyError::invalid(path.display().to_string(), format!("cannot read the study file: {e}"))
     })?;
-    if let Ok(serde_json::Value::Object(map)) = serde_json::from_str::<serde_json::Value>(&text)
-        && let (Some(_), Some(inner)) = (map.get("engine_version"), map.get("study"))
+    if let Ok(value) = serde_json::from_str::<serde_json::Value>(&text)
+        && let Some(inner) = results::study_in_results(&value)
     {
         return Study::from_json(&inner.to_string());
     }
@@ -62,18 +76,9 @@ pub fn schema() -> serde_json::Value {
     serde_json::to_value(schemars::schema_for!(Study)).expect("the schema serialises")
 }
 
-/// Where a study writes: `out` if given, else `output.dir`, else `results/<name>/`.
-pub fn output_dir(study: &Study, out: Option<&Path>) -> PathBuf {
-    match (out, &study.output.dir) {
-        (Some(dir), _) => dir.to_path_buf(),
-        (None, Some(dir)) => PathBuf::from(dir),
-        (None, None) => Path::new("results").join(&study.name),
-    }
-}
-
 /// The resolved study as written to study.json: every default filled in, the engine
 /// version and the counts.
-pub fn resolved(plan: &Plan, out_dir: &Path) -> serde_json::Value {
+pub(crate) fn resolved(plan: &Plan, out_dir: &Path) -> serde_json::Value {
     let mut study = plan.study.clone();
     study.output.dir = Some(out_dir.display().to_string());
     serde_json::json!({
@@ -84,12 +89,4 @@ pub fn resolved(plan: &Plan, out_dir: &Path) -> serde_json::Value {
         "steps_per_sample": plan.steps_per_sample(),
         "study": study,
     })
-}
-
-/// Writes the final tables of `outcomes` (every sample of `plan`) into `out_dir`, as a
-/// finished run does.
-pub fn write_tables(plan: &Plan, outcomes: &[Outcome], out_dir: &Path) -> Result<(), StudyError> {
-    let path = out_dir.join("runs.parquet");
-    let runs = tables::runs_frame(plan, outcomes).map_err(StudyError::table(&path))?;
-    execution::finish(plan, runs, out_dir, &identity::Identity::of(plan, None), None).map(|_| ())
 }

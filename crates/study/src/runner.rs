@@ -1,14 +1,30 @@
-//! Running every sample of a plan on a pool of threads (rayon). Samples are independent:
-//! no lock and no shared allocation on the hot path; results are collected in index
-//! order at the end, so the tables do not depend on the thread count.
+//! Running samples: one sample of a plan ([`run_sample`]), and many on a pool of threads
+//! (rayon), each outcome sent on to the journal's writer as it is done. Samples are
+//! independent: no lock and no shared allocation on the hot path.
 
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::mpsc::Sender;
 use std::time::Instant;
 
 use rayon::prelude::*;
-use stickslip_dynamics::{Metrics, Options, TimeSeries, simulate};
+use stickslip_dynamics::{Metrics, Options, SimError, TimeSeries, simulate};
 
 use crate::design::Plan;
 use crate::error::StudyError;
+
+/// Why a sample has no metrics (its `error` column is this, displayed).
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum SampleError {
+    /// The sample's values do not make a valid model.
+    #[error("invalid parameters: {0}")]
+    Parameters(String),
+    /// The simulation failed, at a time and in a field.
+    #[error(transparent)]
+    Simulation(#[from] SimError),
+    /// The simulation panicked: a bug, which fails this sample and not the study.
+    #[error("internal error (please report it): the simulation panicked: {0}")]
+    Panic(String),
+}
 
 /// What one sample gave.
 #[derive(Clone, Debug)]
@@ -22,7 +38,7 @@ pub struct Outcome {
     /// Values of the varied parameters, in [`Plan::params`] order.
     pub values: Vec<f64>,
     /// The metrics, or why the sample failed.
-    pub result: Result<Metrics, String>,
+    pub result: Result<Metrics, SampleError>,
     /// Wall time of the sample, s.
     pub wall_time_s: f64,
     /// The time series, for the samples that asked for one.
@@ -45,19 +61,18 @@ pub fn run_sample(plan: &Plan, index: u64) -> Outcome {
     let keep = plan.timeseries.binary_search(&index).is_ok();
     let options = Options { timeseries_every: keep.then_some(plan.every) };
     let (result, timeseries) = match plan.model_for(&values) {
-        Err(reason) => (Err(format!("invalid parameters: {reason}")), None),
-        // A bug that panics fails this sample, not the study.
+        Err(reason) => (Err(SampleError::Parameters(reason)), None),
         Ok((model, simulation)) => {
             match std::panic::catch_unwind(|| simulate(&model, &simulation, options)) {
                 Ok(Ok(run)) => (Ok(run.metrics), run.timeseries),
-                Ok(Err(e)) => (Err(e.to_string()), None),
+                Ok(Err(e)) => (Err(SampleError::Simulation(e)), None),
                 Err(panic) => {
                     let what = panic
                         .downcast_ref::<&str>()
                         .map(|s| s.to_string())
                         .or_else(|| panic.downcast_ref::<String>().cloned())
                         .unwrap_or_default();
-                    (Err(format!("internal error (please report it): the simulation panicked: {what}")), None)
+                    (Err(SampleError::Panic(what)), None)
                 }
             }
         }
@@ -80,29 +95,36 @@ pub fn default_threads() -> usize {
 }
 
 /// A pool of `threads` threads (0: one per core) for a study's samples.
-pub fn pool(threads: usize) -> Result<rayon::ThreadPool, StudyError> {
+pub(crate) fn pool(threads: usize) -> Result<rayon::ThreadPool, StudyError> {
     rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .build()
-        .map_err(|e| StudyError::invalid("--threads", e.to_string()))
+        .map_err(|e| StudyError::Threads { threads, message: e.to_string() })
 }
 
-/// Runs `indices` of `plan` on `threads` threads (0: one per core), calling `progress`
-/// after each sample. Outcomes come back in the order of `indices`.
-pub fn run_samples(
+/// Runs `todo` of `plan` on `pool`, sending each outcome to `sink` and calling
+/// `progress` after each. With `fail_fast`, no sample starts after one has failed.
+pub(crate) fn run_on_pool(
+    pool: &rayon::ThreadPool,
     plan: &Plan,
-    indices: &[u64],
-    threads: usize,
+    todo: &[u64],
+    fail_fast: bool,
+    sink: Sender<Outcome>,
     progress: &(dyn Fn() + Sync),
-) -> Result<Vec<Outcome>, StudyError> {
-    Ok(pool(threads)?.install(|| {
-        indices
-            .par_iter()
-            .map(|&i| {
-                let outcome = run_sample(plan, i);
-                progress();
-                outcome
-            })
-            .collect()
-    }))
+) {
+    let stop = AtomicBool::new(false);
+    pool.install(|| {
+        todo.par_iter().for_each_with(sink, |sink, &i| {
+            if stop.load(Ordering::Relaxed) {
+                return;
+            }
+            let outcome = run_sample(plan, i);
+            if fail_fast && !outcome.ok() {
+                stop.store(true, Ordering::Relaxed);
+            }
+            progress();
+            // The writer only stops early on an I/O error, which its owner reports.
+            let _ = sink.send(outcome);
+        });
+    });
 }

@@ -11,28 +11,10 @@
 use polars::prelude::*;
 use rand::RngExt;
 
+use crate::columns::{self, STICK_SLIP};
 use crate::design::{Block, Plan, stream};
 use crate::summary::quantile;
 use crate::tables::{index_column, param_column, runs_numbers, runs_strings};
-
-/// The metrics a sensitivity study may analyse: `stick_slip`, the 0/1 indicator of the
-/// regime, and every numeric metric column of runs.parquet.
-pub const METRICS: [&str; 14] = [
-    "stick_slip",
-    "stick_slip_period_s",
-    "stick_slip_cycles",
-    "stick_fraction",
-    "peak_bit_torque_nm",
-    "peak_surface_torque_nm",
-    "severity",
-    "max_bit_speed_rpm",
-    "min_bit_speed_rpm",
-    "mean_bit_speed_rpm",
-    "peak_wob_n",
-    "min_wob_n",
-    "bounce_fraction",
-    "first_slip_s",
-];
 
 /// First-order and total indices of every parameter, with their intervals.
 #[derive(Clone, Debug, PartialEq)]
@@ -128,8 +110,8 @@ pub fn sensitivity_frame(plan: &Plan, runs: &DataFrame) -> PolarsResult<Option<D
     let Some(random) = &plan.random else { return Ok(None) };
     let Some(saltelli) = &random.saltelli else { return Ok(None) };
     let (d, n, per_point) = (saltelli.dimensions(), saltelli.rows as usize, plan.replicates as usize);
-    let regime = runs_strings(runs, "regime")?;
-    let status = runs_strings(runs, "status")?;
+    let regime = runs_strings(runs, columns::REGIME)?;
+    let status = runs_strings(runs, columns::STATUS)?;
     let positions: Vec<(Block, u64)> = (0..per_point as u64).map(|r| saltelli.position(r)).collect();
 
     let mut grid_point = Vec::new();
@@ -138,12 +120,12 @@ pub fn sensitivity_frame(plan: &Plan, runs: &DataFrame) -> PolarsResult<Option<D
     let mut values: [Vec<Option<f64>>; 6] = Default::default();
     let (mut rows, mut missing) = (Vec::new(), Vec::new());
     for name in &saltelli.metrics {
-        let column: Vec<Option<f64>> = if name == "stick_slip" {
+        let column: Vec<Option<f64>> = if name == STICK_SLIP {
             regime
                 .iter()
                 .zip(&status)
                 .map(|(r, s)| {
-                    (s.as_deref() == Some("ok")).then(|| f64::from(r.as_deref() == Some("stick_slip")))
+                    (s.as_deref() == Some(columns::OK)).then(|| f64::from(r.as_deref() == Some(STICK_SLIP)))
                 })
                 .collect()
         } else {
@@ -203,19 +185,19 @@ pub fn sensitivity_frame(plan: &Plan, runs: &DataFrame) -> PolarsResult<Option<D
         }
     }
     let height = grid_point.len();
-    let mut columns = vec![index_column("grid_point", grid_point)];
+    let mut out = vec![index_column(columns::GRID_POINT, grid_point)];
     for ((param, _), v) in plan.grid.iter().zip(grid_values) {
-        columns.push(param_column(param, v));
+        out.push(param_column(param, v));
     }
-    columns.push(Column::new("metric".into(), metric));
-    columns.push(Column::new("parameter".into(), parameter));
-    for (name, v) in ["S1", "S1_lo", "S1_hi", "ST", "ST_lo", "ST_hi"].iter().zip(values) {
-        columns.push(Column::new((*name).into(), v));
+    out.push(Column::new(columns::METRIC.into(), metric));
+    out.push(Column::new(columns::PARAMETER.into(), parameter));
+    for (name, v) in columns::INDICES.iter().zip(values) {
+        out.push(Column::new((*name).into(), v));
     }
-    columns.push(index_column("n", rows));
-    columns.push(index_column("missing", missing));
-    columns.push(Column::new("note".into(), note));
-    Ok(Some(DataFrame::new(height, columns)?))
+    out.push(index_column(columns::BASE_ROWS, rows));
+    out.push(index_column(columns::MISSING, missing));
+    out.push(Column::new(columns::NOTE.into(), note));
+    Ok(Some(DataFrame::new(height, out)?))
 }
 
 #[cfg(test)]
@@ -336,8 +318,7 @@ mod tests {
             .map(|c| c.name().to_string())
             .filter(|n| !["sample", "grid_point", "replicate", "wall_time_s"].contains(&n.as_str()))
             .collect();
-        let mut listed: Vec<String> =
-            METRICS.iter().filter(|m| **m != "stick_slip").map(|m| m.to_string()).collect();
+        let mut listed: Vec<String> = columns::METRICS.iter().map(|m| m.name.to_string()).collect();
         listed.sort();
         let mut numeric = numeric;
         numeric.sort();

@@ -9,13 +9,10 @@
 
 use polars::prelude::*;
 
+use crate::columns::{self, SUMMARISED, stat};
 use crate::design::Plan;
 use crate::dist::normal_quantile;
 use crate::tables::{index_column, param_column, read_indices, runs_numbers, runs_strings};
-
-/// Metrics summarised per grid point.
-pub const SUMMARISED: [&str; 5] =
-    ["stick_slip_period_s", "peak_bit_torque_nm", "peak_surface_torque_nm", "severity", "stick_fraction"];
 
 /// The confidence of every interval in the summary.
 pub const CONFIDENCE: f64 = 0.95;
@@ -123,9 +120,9 @@ impl Stats {
 /// summary.parquet, and the warnings a reader of it should see: one row per grid point
 /// (runs must be sorted by sample, so that grid points are contiguous).
 pub fn summary_frame(plan: &Plan, runs: &DataFrame) -> PolarsResult<(DataFrame, Vec<String>)> {
-    let grid_point = read_indices(runs, "grid_point")?;
-    let status = runs_strings(runs, "status")?;
-    let regime = runs_strings(runs, "regime")?;
+    let grid_point = read_indices(runs, columns::GRID_POINT)?;
+    let status = runs_strings(runs, columns::STATUS)?;
+    let regime = runs_strings(runs, columns::REGIME)?;
     let metrics: Vec<Vec<Option<f64>>> =
         SUMMARISED.iter().map(|m| runs_numbers(runs, m)).collect::<PolarsResult<_>>()?;
     let groups = plan.grid_points as usize;
@@ -144,9 +141,9 @@ pub fn summary_frame(plan: &Plan, runs: &DataFrame) -> PolarsResult<(DataFrame, 
     let mut stats: Vec<Vec<Stats>> = vec![Vec::with_capacity(groups); SUMMARISED.len()];
     let mut warnings = Vec::new();
     for (g, &(a, b)) in bounds.iter().enumerate() {
-        let ok: Vec<usize> = (a..b).filter(|&i| status[i].as_deref() == Some("ok")).collect();
+        let ok: Vec<usize> = (a..b).filter(|&i| status[i].as_deref() == Some(columns::OK)).collect();
         let stick_slip: Vec<usize> =
-            ok.iter().copied().filter(|&i| regime[i].as_deref() == Some("stick_slip")).collect();
+            ok.iter().copied().filter(|&i| regime[i].as_deref() == Some(columns::STICK_SLIP)).collect();
         samples.push((b - a) as u64);
         failed.push((b - a - ok.len()) as u64);
         let (k, n) = (stick_slip.len() as u64, ok.len() as u64);
@@ -156,9 +153,9 @@ pub fn summary_frame(plan: &Plan, runs: &DataFrame) -> PolarsResult<(DataFrame, 
         hi.push(interval.map(|i| i.1));
         for (m, name) in SUMMARISED.iter().enumerate() {
             // The period over the samples in stick-slip, the others over the ok samples.
-            let rows = if *name == "stick_slip_period_s" { &stick_slip } else { &ok };
+            let rows = if *name == columns::PERIOD { &stick_slip } else { &ok };
             let values: Vec<f64> = rows.iter().filter_map(|&i| metrics[m][i]).collect();
-            if *name == "stick_slip_period_s" {
+            if *name == columns::PERIOD {
                 let missing = stick_slip.len() - values.len();
                 if missing * 10 > stick_slip.len() {
                     let at: Vec<String> = plan
@@ -180,31 +177,42 @@ pub fn summary_frame(plan: &Plan, runs: &DataFrame) -> PolarsResult<(DataFrame, 
         }
     }
 
-    let mut columns: Vec<Column> = vec![index_column("grid_point", 0..groups as u64)];
+    let mut out: Vec<Column> = vec![index_column(columns::GRID_POINT, 0..groups as u64)];
     for (a, (param, _)) in plan.grid.iter().enumerate() {
         let values: Vec<f64> = (0..groups as u64).map(|g| plan.grid_values(g)[a]).collect();
-        columns.push(param_column(param, values));
+        out.push(param_column(param, values));
+    }
+    // Where each grid point sits on each axis, so that readers place cells by index.
+    for (a, (param, _)) in plan.grid.iter().enumerate() {
+        out.push(index_column(
+            &columns::axis_index(&param.path),
+            (0..groups as u64).map(|g| plan.grid_indices(g)[a]),
+        ));
     }
     let f = |name: &str, values: Vec<Option<f64>>| Column::new(name.into(), values);
-    columns.push(index_column("samples", samples));
-    columns.push(index_column("failed", failed));
-    columns.push(f("stick_slip_probability", probability));
-    columns.push(f("stick_slip_probability_lo", lo));
-    columns.push(f("stick_slip_probability_hi", hi));
+    out.push(index_column(columns::SAMPLES, samples));
+    out.push(index_column(columns::FAILED_SAMPLES, failed));
+    out.push(f(columns::PROBABILITY, probability));
+    out.push(f(columns::PROBABILITY_LO, lo));
+    out.push(f(columns::PROBABILITY_HI, hi));
     for (name, stats) in SUMMARISED.iter().zip(&stats) {
-        let pick = |get: &dyn Fn(&Stats) -> Option<f64>| stats.iter().map(get).collect::<Vec<_>>();
-        columns.push(index_column(&format!("{name}_n"), stats.iter().map(|s| s.n)));
-        columns.push(f(&format!("{name}_mean"), pick(&|s| s.mean)));
-        columns.push(f(&format!("{name}_std"), pick(&|s| s.std)));
-        columns.push(f(&format!("{name}_p05"), pick(&|s| s.quantiles[0])));
-        columns.push(f(&format!("{name}_p50"), pick(&|s| s.quantiles[1])));
-        columns.push(f(&format!("{name}_p50_lo"), pick(&|s| s.p50_ci.map(|c| c.0))));
-        columns.push(f(&format!("{name}_p50_hi"), pick(&|s| s.p50_ci.map(|c| c.1))));
-        columns.push(f(&format!("{name}_p95"), pick(&|s| s.quantiles[2])));
-        columns.push(f(&format!("{name}_p95_lo"), pick(&|s| s.p95_ci.map(|c| c.0))));
-        columns.push(f(&format!("{name}_p95_hi"), pick(&|s| s.p95_ci.map(|c| c.1))));
+        out.push(index_column(&stat(name, columns::STATISTICS[0]), stats.iter().map(|s| s.n)));
+        let getters: [fn(&Stats) -> Option<f64>; 9] = [
+            |s| s.mean,
+            |s| s.std,
+            |s| s.quantiles[0],
+            |s| s.quantiles[1],
+            |s| s.p50_ci.map(|c| c.0),
+            |s| s.p50_ci.map(|c| c.1),
+            |s| s.quantiles[2],
+            |s| s.p95_ci.map(|c| c.0),
+            |s| s.p95_ci.map(|c| c.1),
+        ];
+        for (suffix, get) in columns::STATISTICS[1..].iter().zip(getters) {
+            out.push(f(&stat(name, suffix), stats.iter().map(get).collect()));
+        }
     }
-    Ok((DataFrame::new(groups, columns)?, warnings))
+    Ok((DataFrame::new(groups, out)?, warnings))
 }
 
 #[cfg(test)]

@@ -10,14 +10,12 @@ use std::path::Path;
 use polars::prelude::*;
 use stickslip_dynamics::TimeSeries;
 
+use crate::columns::{self, Kind};
 use crate::design::Plan;
 use crate::error::StudyError;
 use crate::params::Param;
+use crate::results::{ResultsDir, Table};
 use crate::runner::Outcome;
-
-fn metric<T>(outcomes: &[Outcome], f: impl Fn(&stickslip_dynamics::Metrics) -> Option<T>) -> Vec<Option<T>> {
-    outcomes.iter().map(|o| o.result.as_ref().ok().and_then(&f)).collect()
-}
 
 fn column<T>(name: &str, values: Vec<T>) -> Column
 where
@@ -67,16 +65,16 @@ pub fn runs_strings(runs: &DataFrame, name: &str) -> PolarsResult<Vec<Option<Str
 fn sample_columns(plan: &Plan, samples: &[u64], values: &[&[f64]]) -> Vec<Column> {
     let split: Vec<(u64, u64)> = samples.iter().map(|&i| plan.split(i)).collect();
     let mut columns = vec![
-        index_column("sample", samples.iter().copied()),
-        index_column("grid_point", split.iter().map(|s| s.0)),
-        index_column("replicate", split.iter().map(|s| s.1)),
+        index_column(columns::SAMPLE, samples.iter().copied()),
+        index_column(columns::GRID_POINT, split.iter().map(|s| s.0)),
+        index_column(columns::REPLICATE, split.iter().map(|s| s.1)),
     ];
     // A sensitivity study says where each run sits in Saltelli's design.
     if let Some(saltelli) = plan.random.as_ref().and_then(|r| r.saltelli.as_ref()) {
         let at: Vec<_> = split.iter().map(|&(_, r)| saltelli.position(r)).collect();
-        columns.push(column("design_block", at.iter().map(|(b, _)| b.as_str()).collect::<Vec<_>>()));
+        columns.push(column(columns::DESIGN_BLOCK, at.iter().map(|(b, _)| b.as_str()).collect::<Vec<_>>()));
         columns.push(column(
-            "design_column",
+            columns::DESIGN_COLUMN,
             at.iter()
                 .map(|(b, _)| match b {
                     crate::design::Block::Ab(i) => Some(*i as i64),
@@ -84,7 +82,7 @@ fn sample_columns(plan: &Plan, samples: &[u64], values: &[&[f64]]) -> Vec<Column
                 })
                 .collect::<Vec<Option<i64>>>(),
         ));
-        columns.push(index_column("design_row", at.iter().map(|(_, r)| *r)));
+        columns.push(index_column(columns::DESIGN_ROW, at.iter().map(|(_, r)| *r)));
     }
     for (j, param) in plan.params().iter().enumerate() {
         columns.push(param_column(param, values.iter().map(|v| v[j]).collect()));
@@ -106,64 +104,75 @@ pub fn write_design(plan: &Plan, out: Option<&Path>) -> Result<(), StudyError> {
     let samples: Vec<u64> = (0..plan.samples()).collect();
     let mut df = design_frame(plan, &samples).map_err(StudyError::table(Path::new("the design")))?;
     match out {
-        Some(path) => write_table(&mut df, path, "--out"),
+        Some(path) => write_table(&mut df, path),
         None => CsvWriter::new(std::io::stdout().lock())
             .finish(&mut df)
             .map_err(StudyError::table(Path::new("stdout"))),
     }
 }
 
-/// runs.parquet: one row per sample, with the parameters, every metric, status, error
-/// and wall time.
+/// runs.parquet: one row per sample, with the parameters, every metric of
+/// [`columns::METRICS`], status, error and wall time.
 pub fn runs_frame(plan: &Plan, outcomes: &[Outcome]) -> PolarsResult<DataFrame> {
     let samples: Vec<u64> = outcomes.iter().map(|o| o.sample).collect();
     let values: Vec<&[f64]> = outcomes.iter().map(|o| o.values.as_slice()).collect();
     let mut columns = sample_columns(plan, &samples, &values);
     let regime: Vec<&str> =
-        outcomes.iter().map(|o| o.result.as_ref().map_or("failed", |m| m.regime.as_str())).collect();
-    columns.push(column("regime", regime));
-    columns.push(column("stick_slip_period_s", metric(outcomes, |m| m.stick_slip_period_s)));
-    columns.push(column("stick_slip_cycles", metric(outcomes, |m| Some(m.stick_slip_cycles as i64))));
-    columns.push(column("stick_fraction", metric(outcomes, |m| Some(m.stick_fraction))));
-    columns.push(column("peak_bit_torque_nm", metric(outcomes, |m| Some(m.peak_bit_torque_nm))));
-    columns.push(column("peak_surface_torque_nm", metric(outcomes, |m| Some(m.peak_surface_torque_nm))));
-    columns.push(column("severity", metric(outcomes, |m| Some(m.severity))));
-    columns.push(column("max_bit_speed_rpm", metric(outcomes, |m| Some(m.max_bit_speed_rpm))));
-    columns.push(column("min_bit_speed_rpm", metric(outcomes, |m| Some(m.min_bit_speed_rpm))));
-    columns.push(column("mean_bit_speed_rpm", metric(outcomes, |m| Some(m.mean_bit_speed_rpm))));
-    columns.push(column("peak_wob_n", metric(outcomes, |m| Some(m.peak_wob_n))));
-    columns.push(column("min_wob_n", metric(outcomes, |m| Some(m.min_wob_n))));
-    columns.push(column("bounce_fraction", metric(outcomes, |m| Some(m.bounce_fraction))));
-    columns.push(column("first_slip_s", metric(outcomes, |m| m.first_slip_s)));
-    columns.push(column(
-        "status",
-        outcomes.iter().map(|o| if o.ok() { "ok" } else { "failed" }).collect::<Vec<_>>(),
-    ));
-    columns.push(column(
-        "error",
-        outcomes.iter().map(|o| o.result.as_ref().err().map(String::as_str)).collect::<Vec<Option<&str>>>(),
-    ));
-    columns.push(column("wall_time_s", outcomes.iter().map(|o| o.wall_time_s).collect::<Vec<f64>>()));
+        outcomes.iter().map(|o| o.result.as_ref().map_or(columns::FAILED, |m| m.regime.as_str())).collect();
+    columns.push(column(columns::REGIME, regime));
+    for metric in &columns::METRICS {
+        let values = outcomes.iter().map(|o| o.result.as_ref().ok().and_then(metric.get));
+        columns.push(match metric.kind {
+            Kind::Real => column(metric.name, values.collect::<Vec<Option<f64>>>()),
+            Kind::Count => {
+                column(metric.name, values.map(|v| v.map(|v| v as i64)).collect::<Vec<Option<i64>>>())
+            }
+        });
+    }
+    let status = outcomes.iter().map(|o| if o.ok() { columns::OK } else { columns::FAILED });
+    columns.push(column(columns::STATUS, status.collect::<Vec<_>>()));
+    let errors: Vec<Option<String>> =
+        outcomes.iter().map(|o| o.result.as_ref().err().map(|e| e.to_string())).collect();
+    columns.push(column(columns::ERROR, errors));
+    columns.push(column(columns::WALL_TIME, outcomes.iter().map(|o| o.wall_time_s).collect::<Vec<f64>>()));
     DataFrame::new(outcomes.len(), columns)
 }
 
-/// A time series as a table: t_s, table_angle_rad, bit_angle_rad, bit_speed_rpm,
-/// bit_torque_nm, surface_torque_nm, wob_n, bit_axial_displacement_m, stuck.
+/// What the status column of runs says: the rows, the failed ones, and the first
+/// failure with its reason.
+#[derive(Clone, Debug, PartialEq)]
+pub(crate) struct Tally {
+    pub rows: u64,
+    pub failed: u64,
+    pub first_failure: Option<(u64, String)>,
+}
+
+impl Tally {
+    /// The tally of runs.parquet's rows (sorted by sample).
+    pub(crate) fn of(runs: &DataFrame) -> PolarsResult<Tally> {
+        let sample = read_indices(runs, columns::SAMPLE)?;
+        let status = runs_strings(runs, columns::STATUS)?;
+        let error = runs_strings(runs, columns::ERROR)?;
+        let failed: Vec<usize> =
+            (0..status.len()).filter(|&i| status[i].as_deref() != Some(columns::OK)).collect();
+        Ok(Tally {
+            rows: status.len() as u64,
+            failed: failed.len() as u64,
+            first_failure: failed.first().map(|&i| (sample[i], error[i].clone().unwrap_or_default())),
+        })
+    }
+}
+
+/// A time series as a table, with the columns of [`columns::SERIES`].
 pub fn timeseries_frame(ts: &TimeSeries) -> PolarsResult<DataFrame> {
-    DataFrame::new(
-        ts.len(),
-        vec![
-            column("t_s", ts.t_s.clone()),
-            column("table_angle_rad", ts.table_angle_rad.clone()),
-            column("bit_angle_rad", ts.bit_angle_rad.clone()),
-            column("bit_speed_rpm", ts.bit_speed_rpm.clone()),
-            column("bit_torque_nm", ts.bit_torque_nm.clone()),
-            column("surface_torque_nm", ts.surface_torque_nm.clone()),
-            column("wob_n", ts.wob_n.clone()),
-            column("bit_axial_displacement_m", ts.bit_axial_displacement_m.clone()),
-            column("stuck", ts.stuck.clone()),
-        ],
-    )
+    let columns = columns::SERIES
+        .iter()
+        .map(|c| match (c.get)(ts) {
+            Some(values) => column(c.name, values.to_vec()),
+            None => column(c.name, ts.stuck.clone()),
+        })
+        .collect();
+    DataFrame::new(ts.len(), columns)
 }
 
 /// Writes `bytes` to `path` through a temporary file renamed into place.
@@ -222,32 +231,35 @@ pub fn write_csv(df: &mut DataFrame, path: &Path) -> Result<(), StudyError> {
     write_atomically(path, |out| CsvWriter::new(out).finish(df).map_err(StudyError::table(path)))
 }
 
-/// Writes a table as Parquet or CSV, by the file's extension (`flag` names where the
-/// path was given, for the error).
-pub fn write_table(df: &mut DataFrame, path: &Path, flag: &str) -> Result<(), StudyError> {
+/// Refuses a table file whose name ends in neither .parquet nor .csv.
+pub fn check_table_format(path: &Path) -> Result<(), StudyError> {
     match path.extension().and_then(|e| e.to_str()) {
-        Some("parquet") => write_parquet(df, path),
+        Some("parquet" | "csv") => Ok(()),
+        _ => Err(StudyError::TableFormat(path.to_path_buf())),
+    }
+}
+
+/// Writes a table as Parquet or CSV, by the file's extension.
+pub fn write_table(df: &mut DataFrame, path: &Path) -> Result<(), StudyError> {
+    check_table_format(path)?;
+    match path.extension().and_then(|e| e.to_str()) {
         Some("csv") => write_csv(df, path),
-        _ => Err(StudyError::invalid(
-            flag,
-            format!("{}: the file must end in .parquet or .csv", path.display()),
-        )),
+        _ => write_parquet(df, path),
     }
 }
 
 /// Writes a time series as Parquet or CSV, by the file's extension.
 pub fn write_timeseries(ts: &TimeSeries, path: &Path) -> Result<(), StudyError> {
     let mut df = timeseries_frame(ts).map_err(StudyError::table(path))?;
-    write_table(&mut df, path, "--out")
+    write_table(&mut df, path)
 }
 
-/// Writes every table of the finished study in `dir` as CSV into `out`: runs.csv,
+/// Writes every table of the finished study in `results` as CSV into `out`: runs.csv,
 /// summary.csv, sensitivity.csv where there is one, and timeseries/sample-<i>.csv.
 /// Only files of those names are written. Returns them.
-pub fn export_csv(dir: &Path, out: &Path) -> Result<Vec<std::path::PathBuf>, StudyError> {
+pub fn export_csv(results: &ResultsDir, out: &Path) -> Result<Vec<std::path::PathBuf>, StudyError> {
     let mut written = Vec::new();
-    let mut export = |from: &Path, to: std::path::PathBuf| -> Result<(), StudyError> {
-        let mut df = read_parquet(from)?;
+    let mut export = |mut df: DataFrame, to: std::path::PathBuf| -> Result<(), StudyError> {
         if let Some(parent) = to.parent() {
             std::fs::create_dir_all(parent).map_err(StudyError::io(parent))?;
         }
@@ -255,106 +267,37 @@ pub fn export_csv(dir: &Path, out: &Path) -> Result<Vec<std::path::PathBuf>, Stu
         written.push(to);
         Ok(())
     };
-    for name in ["runs", "summary", "sensitivity"] {
-        let from = dir.join(format!("{name}.parquet"));
-        if from.exists() || name != "sensitivity" {
-            export(&from, out.join(format!("{name}.csv")))?;
+    for table in [Table::Runs, Table::Summary, Table::Sensitivity] {
+        if table != Table::Sensitivity || results.has(table) {
+            export(results.read(table)?, out.join(format!("{}.csv", table.stem())))?;
         }
     }
-    let series = dir.join("timeseries");
-    let mut files: Vec<std::path::PathBuf> = match std::fs::read_dir(&series) {
-        Ok(entries) => entries.flatten().map(|e| e.path()).collect(),
-        Err(_) => Vec::new(),
-    };
-    files.sort();
-    for file in files {
-        let Some(stem) = file.file_name().and_then(|n| n.to_str()).and_then(|n| n.strip_suffix(".parquet"))
-        else {
-            continue;
-        };
-        if stem
-            .strip_prefix("sample-")
-            .is_some_and(|i| !i.is_empty() && i.chars().all(|c| c.is_ascii_digit()))
-        {
-            export(&file, out.join("timeseries").join(format!("{stem}.csv")))?;
-        }
+    for (i, file) in results.series() {
+        export(read_parquet(&file)?, out.join("timeseries").join(format!("sample-{i}.csv")))?;
     }
     Ok(written)
+}
+
+/// Reads the Parquet tables `paths` (of one schema) stacked in order, sorted by sample.
+pub(crate) fn read_stacked(paths: &[std::path::PathBuf], what: &Path) -> Result<DataFrame, StudyError> {
+    let mut all: Option<DataFrame> = None;
+    for path in paths {
+        let df = read_parquet(path)?;
+        match all.as_mut() {
+            None => all = Some(df),
+            Some(acc) => {
+                acc.vstack_mut(&df).map_err(StudyError::table(path))?;
+            }
+        }
+    }
+    let all = all.unwrap_or_default();
+    all.sort([columns::SAMPLE], SortMultipleOptions::default()).map_err(StudyError::table(what))
 }
 
 /// Reads a Parquet table.
 pub fn read_parquet(path: &Path) -> Result<DataFrame, StudyError> {
     let file = File::open(path).map_err(StudyError::io(path))?;
     ParquetReader::new(file).finish().map_err(StudyError::table(path))
-}
-
-fn cell(df: &DataFrame, name: &str, row: usize) -> String {
-    match df.column(name).ok().and_then(|c| c.get(row).ok()) {
-        Some(AnyValue::Null) | None => "-".into(),
-        Some(AnyValue::Float64(x)) => format!("{x:.4}"),
-        Some(v) => v.to_string(),
-    }
-}
-
-/// A plain-text description of a finished study's tables: the shape of each, and the
-/// summary per grid point (stick-slip probability, median period and peak torque).
-pub fn describe(dir: &Path) -> Result<String, StudyError> {
-    let runs = read_parquet(&dir.join("runs.parquet"))?;
-    let summary = read_parquet(&dir.join("summary.parquet"))?;
-    let mut out = String::new();
-    for (name, df) in [("runs.parquet", &runs), ("summary.parquet", &summary)] {
-        out += &format!("{name}: {} rows x {} columns\n", df.height(), df.width());
-    }
-    let sensitivity = dir.join("sensitivity.parquet");
-    if sensitivity.exists() {
-        let df = read_parquet(&sensitivity)?;
-        out += &format!("sensitivity.parquet: {} rows x {} columns\n", df.height(), df.width());
-    }
-    let series = dir.join("timeseries");
-    if let Ok(entries) = std::fs::read_dir(&series) {
-        // Only the series a run writes; a file of the user's is not ours to read.
-        let mut names: Vec<String> = entries
-            .filter_map(|e| e.ok())
-            .map(|e| e.file_name().to_string_lossy().into_owned())
-            .filter(|n| crate::execution::is_series_file(n) && !n.ends_with(".tmp"))
-            .collect();
-        names.sort();
-        for name in names {
-            let df = read_parquet(&series.join(&name))?;
-            out += &format!("timeseries/{name}: {} rows x {} columns\n", df.height(), df.width());
-        }
-    }
-    // The grid columns stand between `grid_point` and `samples` (summary.rs).
-    let grid: Vec<String> = summary
-        .get_column_names()
-        .iter()
-        .map(|c| c.to_string())
-        .skip(1)
-        .take_while(|c| c != "samples")
-        .collect();
-    let shown = [
-        "samples",
-        "failed",
-        "stick_slip_probability",
-        "stick_slip_probability_lo",
-        "stick_slip_probability_hi",
-        "stick_slip_period_s_p50",
-        "peak_surface_torque_nm_p50",
-        "severity_p50",
-    ];
-    let header: Vec<&str> =
-        std::iter::once("grid_point").chain(grid.iter().map(String::as_str)).chain(shown).collect();
-    out += &format!("\n{}\n", header.join("\t"));
-    for row in 0..summary.height() {
-        let cells: Vec<String> = header.iter().map(|h| cell(&summary, h, row)).collect();
-        out += &format!("{}\n", cells.join("\t"));
-    }
-    let study: Option<serde_json::Value> =
-        std::fs::read_to_string(dir.join("study.json")).ok().and_then(|t| serde_json::from_str(&t).ok());
-    if let Some(text) = study.as_ref().and_then(crate::provenance::describe) {
-        out += &format!("\n{text}");
-    }
-    Ok(out)
 }
 
 /// One column of a table as plain Rust values.

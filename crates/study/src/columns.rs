@@ -1,0 +1,213 @@
+//! The one list of column names: of runs.parquet, summary.parquet, sensitivity.parquet
+//! and the time series (docs/study.md section 2). The tables, the summary, the
+//! sensitivity analysis, `inspect` and the figures all take their names from here, so
+//! adding a metric is one entry in [`METRICS`].
+
+use stickslip_dynamics::{Metrics, TimeSeries};
+
+/// The sample's index.
+pub const SAMPLE: &str = "sample";
+/// The sample's grid point.
+pub const GRID_POINT: &str = "grid_point";
+/// The sample's replicate of the random design.
+pub const REPLICATE: &str = "replicate";
+/// A sensitivity study's block of Saltelli's design (`A`, `B` or `AB`).
+pub const DESIGN_BLOCK: &str = "design_block";
+/// The parameter whose column an `AB` row takes from B.
+pub const DESIGN_COLUMN: &str = "design_column";
+/// The row of Saltelli's design.
+pub const DESIGN_ROW: &str = "design_row";
+/// The bit's regime: one of [`Regime`](stickslip_dynamics::Regime)'s names, or
+/// [`FAILED`].
+pub const REGIME: &str = "regime";
+/// `ok` or `failed` ([`OK`], [`FAILED`]).
+pub const STATUS: &str = "status";
+/// Why a sample failed (null when it ran).
+pub const ERROR: &str = "error";
+/// Wall time of the sample, s: the one column that differs between identical runs.
+pub const WALL_TIME: &str = "wall_time_s";
+/// The status of a sample that ran.
+pub const OK: &str = "ok";
+/// The status, and the regime, of a sample that failed.
+pub const FAILED: &str = "failed";
+/// The regime of a sample in stick-slip.
+pub const STICK_SLIP: &str = "stick_slip";
+
+/// The parameter column of the table speed, rpm: the x axis of the figures where it
+/// is a grid axis.
+pub const TABLE_SPEED: &str = "table.speed_rpm";
+
+/// How a metric is stored.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Kind {
+    /// Float64.
+    Real,
+    /// Int64 (a count).
+    Count,
+}
+
+/// One metric column of runs.parquet: its name (the field's name in
+/// [`Metrics`]), its type and how to read it.
+#[derive(Clone, Copy)]
+pub struct Metric {
+    /// The column's name.
+    pub name: &'static str,
+    /// Its type.
+    pub kind: Kind,
+    /// Its value for a sample that ran (`None`: undefined, such as the period of a run
+    /// without two stick onsets).
+    pub get: fn(&Metrics) -> Option<f64>,
+}
+
+/// Every metric column of runs.parquet, after `regime`, in table order.
+pub const METRICS: [Metric; 13] = [
+    Metric { name: "stick_slip_period_s", kind: Kind::Real, get: |m| m.stick_slip_period_s },
+    Metric { name: "stick_slip_cycles", kind: Kind::Count, get: |m| Some(m.stick_slip_cycles as f64) },
+    Metric { name: "stick_fraction", kind: Kind::Real, get: |m| Some(m.stick_fraction) },
+    Metric { name: "peak_bit_torque_nm", kind: Kind::Real, get: |m| Some(m.peak_bit_torque_nm) },
+    Metric { name: "peak_surface_torque_nm", kind: Kind::Real, get: |m| Some(m.peak_surface_torque_nm) },
+    Metric { name: "severity", kind: Kind::Real, get: |m| Some(m.severity) },
+    Metric { name: "max_bit_speed_rpm", kind: Kind::Real, get: |m| Some(m.max_bit_speed_rpm) },
+    Metric { name: "min_bit_speed_rpm", kind: Kind::Real, get: |m| Some(m.min_bit_speed_rpm) },
+    Metric { name: "mean_bit_speed_rpm", kind: Kind::Real, get: |m| Some(m.mean_bit_speed_rpm) },
+    Metric { name: "peak_wob_n", kind: Kind::Real, get: |m| Some(m.peak_wob_n) },
+    Metric { name: "min_wob_n", kind: Kind::Real, get: |m| Some(m.min_wob_n) },
+    Metric { name: "bounce_fraction", kind: Kind::Real, get: |m| Some(m.bounce_fraction) },
+    Metric { name: "first_slip_s", kind: Kind::Real, get: |m| m.first_slip_s },
+];
+
+/// The stick-slip period, s.
+pub const PERIOD: &str = "stick_slip_period_s";
+/// The peak torque the table delivers, N m.
+pub const PEAK_SURFACE_TORQUE: &str = "peak_surface_torque_nm";
+/// The peak bit torque, N m.
+pub const PEAK_BIT_TORQUE: &str = "peak_bit_torque_nm";
+/// The severity, (max - min bit speed) / (2 Omega).
+pub const SEVERITY: &str = "severity";
+/// The stuck fraction of the metrics window.
+pub const STICK_FRACTION: &str = "stick_fraction";
+
+/// The metrics summarised per grid point in summary.parquet, each with the statistics
+/// of [`STATISTICS`].
+pub const SUMMARISED: [&str; 5] = [PERIOD, PEAK_BIT_TORQUE, PEAK_SURFACE_TORQUE, SEVERITY, STICK_FRACTION];
+
+/// summary.parquet's statistics of each summarised metric, as column suffixes in table
+/// order: the count, mean, standard deviation, p05, the median with its interval, and
+/// p95 with its interval.
+pub const STATISTICS: [&str; 10] =
+    ["n", "mean", "std", "p05", "p50", "p50_lo", "p50_hi", "p95", "p95_lo", "p95_hi"];
+
+/// The summary column of `statistic` (one of [`STATISTICS`]) of `metric`.
+pub fn stat(metric: &str, statistic: &str) -> String {
+    format!("{metric}_{statistic}")
+}
+
+/// summary.parquet: the samples of a grid point.
+pub const SAMPLES: &str = "samples";
+/// summary.parquet: the failed samples of a grid point.
+pub const FAILED_SAMPLES: &str = "failed";
+/// summary.parquet: the fraction of a grid point's samples that ran in stick-slip,
+/// with its interval ([`PROBABILITY_LO`], [`PROBABILITY_HI`]).
+pub const PROBABILITY: &str = "stick_slip_probability";
+/// The lower bound of [`PROBABILITY`]'s interval.
+pub const PROBABILITY_LO: &str = "stick_slip_probability_lo";
+/// The upper bound of [`PROBABILITY`]'s interval.
+pub const PROBABILITY_HI: &str = "stick_slip_probability_hi";
+
+/// summary.parquet: the index of a grid point's value of grid axis `path` among that
+/// axis's values (0, 1, ... in the order the study gives them).
+pub fn axis_index(path: &str) -> String {
+    format!("{path}_index")
+}
+
+/// The metrics a sensitivity analysis covers: `stick_slip` (1 for a run in stick-slip,
+/// 0 otherwise) and every metric of [`METRICS`].
+pub fn sensitivity_metrics() -> impl Iterator<Item = &'static str> {
+    std::iter::once(STICK_SLIP).chain(METRICS.iter().map(|m| m.name))
+}
+
+/// sensitivity.parquet: the metric of a row.
+pub const METRIC: &str = "metric";
+/// sensitivity.parquet: the parameter of a row.
+pub const PARAMETER: &str = "parameter";
+/// sensitivity.parquet: the indices and their intervals, in table order.
+pub const INDICES: [&str; 6] = ["S1", "S1_lo", "S1_hi", "ST", "ST_lo", "ST_hi"];
+/// sensitivity.parquet: the base rows the indices used.
+pub const BASE_ROWS: &str = "n";
+/// sensitivity.parquet: the base rows left out (a run without a value).
+pub const MISSING: &str = "missing";
+/// sensitivity.parquet: why a row has no indices.
+pub const NOTE: &str = "note";
+
+/// One column of a time series file: its name and how to read it from a
+/// [`TimeSeries`].
+#[derive(Clone, Copy)]
+pub struct SeriesColumn {
+    /// The column's name.
+    pub name: &'static str,
+    /// Its values (`None` for the boolean [`STUCK`] column).
+    pub get: fn(&TimeSeries) -> Option<&[f64]>,
+}
+
+/// Time, s.
+pub const T: &str = "t_s";
+/// Bit speed, rpm.
+pub const BIT_SPEED: &str = "bit_speed_rpm";
+/// Bit angle, rad.
+pub const BIT_ANGLE: &str = "bit_angle_rad";
+/// Torque on the bit, N m.
+pub const BIT_TORQUE: &str = "bit_torque_nm";
+/// Torque the table delivers, N m.
+pub const SURFACE_TORQUE: &str = "surface_torque_nm";
+/// Contact force, N.
+pub const WOB: &str = "wob_n";
+/// Whether the bit is stuck (Boolean).
+pub const STUCK: &str = "stuck";
+
+/// Every column of a time series file, in file order.
+pub const SERIES: [SeriesColumn; 9] = [
+    SeriesColumn { name: T, get: |t| Some(&t.t_s) },
+    SeriesColumn { name: "table_angle_rad", get: |t| Some(&t.table_angle_rad) },
+    SeriesColumn { name: BIT_ANGLE, get: |t| Some(&t.bit_angle_rad) },
+    SeriesColumn { name: BIT_SPEED, get: |t| Some(&t.bit_speed_rpm) },
+    SeriesColumn { name: BIT_TORQUE, get: |t| Some(&t.bit_torque_nm) },
+    SeriesColumn { name: SURFACE_TORQUE, get: |t| Some(&t.surface_torque_nm) },
+    SeriesColumn { name: WOB, get: |t| Some(&t.wob_n) },
+    SeriesColumn { name: "bit_axial_displacement_m", get: |t| Some(&t.bit_axial_displacement_m) },
+    SeriesColumn { name: STUCK, get: |_| None },
+];
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The metric columns are the fields of `Metrics` (which `simulate` prints as JSON),
+    /// in the same order, so the two cannot drift apart.
+    #[test]
+    fn the_metric_columns_are_the_fields_of_metrics() {
+        let m = Metrics {
+            regime: stickslip_dynamics::Regime::Rotating,
+            stick_slip_period_s: None,
+            stick_slip_cycles: 0,
+            stick_fraction: 0.0,
+            peak_bit_torque_nm: 0.0,
+            peak_surface_torque_nm: 0.0,
+            severity: 0.0,
+            max_bit_speed_rpm: 0.0,
+            min_bit_speed_rpm: 0.0,
+            mean_bit_speed_rpm: 0.0,
+            peak_wob_n: 0.0,
+            min_wob_n: 0.0,
+            bounce_fraction: 0.0,
+            first_slip_s: None,
+        };
+        let value = serde_json::to_value(&m).unwrap();
+        let fields: Vec<&str> =
+            value.as_object().unwrap().keys().map(String::as_str).filter(|k| *k != REGIME).collect();
+        let mut names: Vec<&str> = METRICS.iter().map(|m| m.name).collect();
+        let mut sorted = fields.clone();
+        sorted.sort();
+        names.sort();
+        assert_eq!(names, sorted);
+    }
+}

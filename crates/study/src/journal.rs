@@ -1,0 +1,186 @@
+//! The journal of an unfinished run, `DIR/.journal/`: `identity.json` (whose results
+//! these are) and Parquet parts `part-<k>.parquet` with the rows of runs.parquet for
+//! the samples done so far. Parts are written whole under a temporary name and renamed,
+//! so a crash at any moment leaves only whole parts; the rows of all of them are the
+//! samples that `--resume` need not run again.
+
+use std::collections::BTreeSet;
+use std::path::{Path, PathBuf};
+use std::time::{Duration, Instant};
+
+use polars::prelude::DataFrame;
+
+use crate::columns;
+use crate::design::Plan;
+use crate::error::StudyError;
+use crate::identity::Identity;
+use crate::runner::Outcome;
+use crate::tables;
+
+const IDENTITY: &str = "identity.json";
+
+/// A run's journal, open to append parts to.
+pub(crate) struct Journal {
+    dir: PathBuf,
+    next_part: usize,
+}
+
+impl Journal {
+    /// Opens the journal in `dir` (creating it) for `identity`, removing the temporary
+    /// files of a write that a crash cut short.
+    pub(crate) fn open(dir: &Path, identity: &Identity) -> Result<Journal, StudyError> {
+        std::fs::create_dir_all(dir).map_err(StudyError::io(dir))?;
+        let path = dir.join(IDENTITY);
+        let text = serde_json::to_string_pretty(identity).expect("the identity serialises");
+        tables::write_atomically(&path, |out| {
+            use std::io::Write;
+            writeln!(out, "{text}").map_err(StudyError::io(&path))
+        })?;
+        if let Ok(entries) = std::fs::read_dir(dir) {
+            for e in entries.flatten() {
+                if e.file_name().to_string_lossy().ends_with(".tmp") {
+                    let _ = std::fs::remove_file(e.path());
+                }
+            }
+        }
+        let next_part = parts(dir)?.iter().filter_map(|p| part_number(p)).max().map_or(0, |n| n + 1);
+        Ok(Journal { dir: dir.to_path_buf(), next_part })
+    }
+
+    /// The identity of the journal in `dir`, if there is one.
+    pub(crate) fn identity(dir: &Path) -> Option<Identity> {
+        let text = std::fs::read_to_string(dir.join(IDENTITY)).ok()?;
+        serde_json::from_str(&text).ok()
+    }
+
+    /// Appends the rows of `outcomes` as one part.
+    pub(crate) fn append(&mut self, plan: &Plan, outcomes: &[Outcome]) -> Result<(), StudyError> {
+        let path = self.dir.join(format!("part-{:06}.parquet", self.next_part));
+        let mut df = tables::runs_frame(plan, outcomes).map_err(StudyError::table(&path))?;
+        tables::write_parquet(&mut df, &path)?;
+        self.next_part += 1;
+        Ok(())
+    }
+
+    /// Every journaled row in `dir`, sorted by sample (`None` without a part).
+    pub(crate) fn read(dir: &Path) -> Result<Option<DataFrame>, StudyError> {
+        let parts = parts(dir)?;
+        if parts.is_empty() {
+            return Ok(None);
+        }
+        tables::read_stacked(&parts, dir).map(Some)
+    }
+
+    /// The samples journaled in `dir`.
+    pub(crate) fn done(dir: &Path) -> Result<BTreeSet<u64>, StudyError> {
+        Ok(match Journal::read(dir)? {
+            Some(runs) => tables::read_indices(&runs, columns::SAMPLE)
+                .map_err(StudyError::table(dir))?
+                .into_iter()
+                .collect(),
+            None => BTreeSet::new(),
+        })
+    }
+
+    /// Removes the journal in `dir`: its identity and parts, then the directory if
+    /// nothing else is in it.
+    pub(crate) fn remove(dir: &Path) -> Result<(), StudyError> {
+        let Ok(entries) = std::fs::read_dir(dir) else {
+            return Ok(());
+        };
+        for e in entries.flatten() {
+            let name = e.file_name().to_string_lossy().into_owned();
+            if name.starts_with(IDENTITY) || (name.starts_with("part-") && name.contains(".parquet")) {
+                std::fs::remove_file(e.path()).map_err(StudyError::io(&e.path()))?;
+            }
+        }
+        let _ = std::fs::remove_dir(dir);
+        Ok(())
+    }
+}
+
+/// The journal parts in `dir`, in order.
+fn parts(dir: &Path) -> Result<Vec<PathBuf>, StudyError> {
+    let mut parts: Vec<PathBuf> = match std::fs::read_dir(dir) {
+        Ok(entries) => entries
+            .filter_map(|e| e.ok().map(|e| e.path()))
+            .filter(|p| p.extension().is_some_and(|e| e == "parquet") && part_number(p).is_some())
+            .collect(),
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => Vec::new(),
+        Err(e) => return Err(StudyError::io(dir)(e)),
+    };
+    parts.sort();
+    Ok(parts)
+}
+
+fn part_number(path: &Path) -> Option<usize> {
+    path.file_stem()?.to_str()?.strip_prefix("part-")?.parse().ok()
+}
+
+/// The journal's writer, on its own thread: writes each outcome's time series as it
+/// comes, buffers the rows, and appends a part whenever `interval` has passed.
+pub(crate) struct Writer<'a> {
+    plan: &'a Plan,
+    journal: Journal,
+    series: Box<dyn Fn(u64) -> PathBuf + Send + 'a>,
+    buffer: Vec<Outcome>,
+    last: Instant,
+    interval: Duration,
+    busy_s: f64,
+}
+
+impl<'a> Writer<'a> {
+    /// A writer to `journal`, writing sample i's time series to `series(i)`.
+    pub(crate) fn new(
+        plan: &'a Plan,
+        journal: Journal,
+        series: impl Fn(u64) -> PathBuf + Send + 'a,
+        interval: Duration,
+    ) -> Writer<'a> {
+        Writer {
+            plan,
+            journal,
+            series: Box::new(series),
+            buffer: Vec::new(),
+            last: Instant::now(),
+            interval,
+            busy_s: 0.0,
+        }
+    }
+
+    /// Takes one outcome.
+    pub(crate) fn take(&mut self, mut outcome: Outcome) -> Result<(), StudyError> {
+        let start = Instant::now();
+        if let Some(ts) = outcome.timeseries.take() {
+            let path = (self.series)(outcome.sample);
+            if let Some(dir) = path.parent() {
+                std::fs::create_dir_all(dir).map_err(StudyError::io(dir))?;
+            }
+            tables::write_timeseries(&ts, &path)?;
+        }
+        self.buffer.push(outcome);
+        self.busy_s += start.elapsed().as_secs_f64();
+        if self.last.elapsed() >= self.interval {
+            self.flush()?;
+        }
+        Ok(())
+    }
+
+    /// Appends what is buffered.
+    pub(crate) fn flush(&mut self) -> Result<(), StudyError> {
+        self.last = Instant::now();
+        if self.buffer.is_empty() {
+            return Ok(());
+        }
+        let start = Instant::now();
+        self.journal.append(self.plan, &self.buffer)?;
+        self.buffer.clear();
+        self.busy_s += start.elapsed().as_secs_f64();
+        Ok(())
+    }
+
+    /// Seconds spent writing so far.
+    pub(crate) fn busy_s(&self) -> f64 {
+        self.busy_s
+    }
+}

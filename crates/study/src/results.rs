@@ -1,0 +1,451 @@
+//! The results directory (docs/study.md section 2): the one owner of its layout. A run
+//! claims it for a plan and a mode (locking it, and checking what it holds); readers
+//! open a finished one. Nothing else in stickslip knows a file name of it.
+//!
+//! ```text
+//! DIR/runs.parquet, summary.parquet, sensitivity.parquet, study.json   the final tables
+//! DIR/timeseries/sample-<i>.parquet                                    the time series
+//! DIR/.journal/identity.json, part-<k>.parquet                         an unfinished run
+//! DIR/figures/, DIR/report.html, DIR/csv/                              drawn and exported
+//! DIR/.stickslip.lock                                                  held while a run lives
+//! DIR/shard-K-of-N/                                                    one shard's directory
+//! ```
+
+use std::collections::BTreeSet;
+use std::path::{Path, PathBuf};
+
+use polars::prelude::DataFrame;
+
+use crate::design::Plan;
+use crate::error::{Held, StudyError};
+use crate::identity::{Identity, Shard};
+use crate::journal::Journal;
+use crate::lock::DirLock;
+use crate::spec::Study;
+use crate::tables;
+
+const RUNS: &str = "runs.parquet";
+const SUMMARY: &str = "summary.parquet";
+const SENSITIVITY: &str = "sensitivity.parquet";
+const STUDY: &str = "study.json";
+/// The final files of a run, which it writes and may replace: the one list of them.
+const FINAL: [&str; 4] = [RUNS, SUMMARY, SENSITIVITY, STUDY];
+const SERIES: &str = "timeseries";
+const JOURNAL: &str = ".journal";
+const FIGURES: &str = "figures";
+const REPORT: &str = "report.html";
+const CSV: &str = "csv";
+
+/// A table of a finished study.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Table {
+    /// runs.parquet: one row per sample.
+    Runs,
+    /// summary.parquet: one row per grid point.
+    Summary,
+    /// sensitivity.parquet: the Sobol' indices (a sensitivity study only).
+    Sensitivity,
+}
+
+impl Table {
+    /// The table's name without its extension (`runs`, `summary`, `sensitivity`).
+    pub fn stem(self) -> &'static str {
+        match self {
+            Table::Runs => "runs",
+            Table::Summary => "summary",
+            Table::Sensitivity => "sensitivity",
+        }
+    }
+
+    fn file(self) -> &'static str {
+        match self {
+            Table::Runs => RUNS,
+            Table::Summary => SUMMARY,
+            Table::Sensitivity => SENSITIVITY,
+        }
+    }
+}
+
+/// How a run treats results already in its directory.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Mode {
+    /// Start on an empty directory (or this study's finished results: nothing to do).
+    New,
+    /// Continue this study's interrupted run.
+    Resume,
+    /// Replace whatever results of stickslip the directory holds.
+    Force,
+}
+
+/// What a claimed directory means for the run.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Start {
+    /// Nothing of this study is there: run every sample.
+    Fresh,
+    /// An interrupted run of this study: these samples are done.
+    Resume(BTreeSet<u64>),
+    /// This study's results are there, complete: nothing to run.
+    Complete,
+}
+
+/// Where a study writes: `out` if given, else the study's `output.dir`, else
+/// `results/<name>/`; for a shard, its `shard-K-of-N/` inside that.
+pub fn location(study: &Study, out: Option<&Path>, shard: Option<Shard>) -> PathBuf {
+    let dir = match (out, &study.output.dir) {
+        (Some(dir), _) => dir.to_path_buf(),
+        (None, Some(dir)) => PathBuf::from(dir),
+        (None, None) => Path::new("results").join(&study.name),
+    };
+    match shard {
+        Some(s) => dir.join(format!("shard-{}-of-{}", s.index, s.count)),
+        None => dir,
+    }
+}
+
+/// The study held by a file stickslip wrote as study.json (the study under its `study`
+/// key, next to `engine_version`), or `None` for any other JSON.
+pub(crate) fn study_in_results(value: &serde_json::Value) -> Option<&serde_json::Value> {
+    value.get("engine_version")?;
+    value.get("study")
+}
+
+/// The identity recorded in a file that stickslip wrote: a journal's identity.json, or
+/// a finished run's study.json. A study.json without an `identity` field (written by an
+/// earlier version) is identified from the study it holds. `None` for anything else.
+fn read_identity(path: &Path) -> Option<Identity> {
+    let text = std::fs::read_to_string(path).ok()?;
+    let value: serde_json::Value = serde_json::from_str(&text).ok()?;
+    if let Some(identity) = value.get("identity") {
+        return serde_json::from_value(identity.clone()).ok();
+    }
+    if let Some(study) = study_in_results(&value) {
+        let study = Study::from_json(&study.to_string()).ok()?;
+        return Some(Identity::of(&Plan::new(study).ok()?, None));
+    }
+    serde_json::from_value(value).ok()
+}
+
+/// Whether `name` is a time series file a run writes (`sample-<i>.parquet`, or its
+/// temporary `.tmp`).
+fn is_series_file(name: &str) -> bool {
+    let stem = name.strip_suffix(".tmp").unwrap_or(name);
+    series_sample(stem).is_some()
+}
+
+/// The sample of a time series file's name, `sample-<i>.parquet`.
+fn series_sample(name: &str) -> Option<u64> {
+    let n = name.strip_prefix("sample-")?.strip_suffix(".parquet")?;
+    if n.is_empty() || !n.chars().all(|c| c.is_ascii_digit()) {
+        return None;
+    }
+    n.parse().ok()
+}
+
+/// A study's results directory, claimed for a run (locked for as long as the value
+/// lives) or opened to read finished results.
+#[derive(Debug)]
+pub struct ResultsDir {
+    dir: PathBuf,
+    /// The lock of a claimed directory; `None` for one opened to read.
+    lock: Option<DirLock>,
+}
+
+impl ResultsDir {
+    /// Claims `dir` for `plan` (run whole, or as `shard`) in `mode`, before any work,
+    /// holding its lock: refuses a directory another run holds (naming its pid), another
+    /// study's results or journal (saying what differs), an interrupted run without
+    /// [`Mode::Resume`] or [`Mode::Force`], files stickslip did not write, and a
+    /// directory that cannot be written. With [`Mode::Force`], or for a fresh start,
+    /// what an earlier run of stickslip wrote there is removed.
+    pub fn claim(
+        plan: &Plan,
+        dir: &Path,
+        shard: Option<Shard>,
+        mode: Mode,
+    ) -> Result<(ResultsDir, Start), StudyError> {
+        let lock = DirLock::acquire(dir)?;
+        let results = ResultsDir { dir: dir.to_path_buf(), lock: Some(lock) };
+        let wanted = Identity::of(plan, shard);
+        let in_journal = Journal::identity(&results.journal_dir());
+        let finished = read_identity(&results.study_path());
+        // Never overwrite or delete a file that stickslip did not write, --force or not.
+        // Beside a journal of ours, the final tables are ours too: a run killed while it
+        // renamed them into place (runs.parquet there, study.json not yet) left them.
+        if finished.is_none() && in_journal.is_none() {
+            let foreign: Vec<String> =
+                FINAL.iter().filter(|name| dir.join(name).exists()).map(|name| name.to_string()).collect();
+            if !foreign.is_empty() {
+                return Err(StudyError::Foreign { dir: dir.to_path_buf(), files: foreign });
+            }
+        }
+        let other = |found: &Identity, held: Held| StudyError::OtherStudy {
+            dir: dir.to_path_buf(),
+            held,
+            differences: found.differences(&wanted, 6),
+        };
+        let start = if mode == Mode::Force {
+            Start::Fresh
+        } else if let Some(found) = &in_journal {
+            if !found.same_as(&wanted) {
+                return Err(other(found, Held::Interrupted));
+            }
+            if mode != Mode::Resume {
+                return Err(StudyError::Interrupted { dir: dir.to_path_buf() });
+            }
+            Start::Resume(Journal::done(&results.journal_dir())?)
+        } else if let Some(found) = &finished {
+            if !found.same_as(&wanted) {
+                return Err(other(found, Held::Finished));
+            }
+            Start::Complete
+        } else {
+            Start::Fresh
+        };
+        let refuse = |source| StudyError::NotWritable { dir: dir.to_path_buf(), source };
+        let probe = dir.join(".stickslip-write-probe");
+        std::fs::write(&probe, b"").map_err(refuse)?;
+        std::fs::remove_file(&probe).map_err(refuse)?;
+        if start == Start::Fresh {
+            results.clear()?;
+        }
+        Ok((results, start))
+    }
+
+    /// Opens the finished results in `dir` to read them (no lock): refuses a directory
+    /// without a study.json of stickslip's, or with an unfinished run's journal.
+    pub fn open(dir: &Path) -> Result<(ResultsDir, Identity), StudyError> {
+        let results = ResultsDir { dir: dir.to_path_buf(), lock: None };
+        if results.journal_dir().exists() {
+            return Err(StudyError::Unfinished { dir: dir.to_path_buf() });
+        }
+        let path = results.study_path();
+        if let Err(source) = std::fs::metadata(&path) {
+            return Err(StudyError::NoResults { dir: dir.to_path_buf(), source });
+        }
+        let identity = read_identity(&path).ok_or_else(|| StudyError::NotOurs { path: path.clone() })?;
+        Ok((results, identity))
+    }
+
+    /// The directory.
+    pub fn path(&self) -> &Path {
+        &self.dir
+    }
+
+    fn study_path(&self) -> PathBuf {
+        self.dir.join(STUDY)
+    }
+
+    fn journal_dir(&self) -> PathBuf {
+        self.dir.join(JOURNAL)
+    }
+
+    /// The path of a table.
+    pub fn table_path(&self, table: Table) -> PathBuf {
+        self.dir.join(table.file())
+    }
+
+    /// Whether the directory has `table` (sensitivity.parquet is only there for a
+    /// sensitivity study).
+    pub fn has(&self, table: Table) -> bool {
+        self.table_path(table).exists()
+    }
+
+    /// Reads a table.
+    pub fn read(&self, table: Table) -> Result<DataFrame, StudyError> {
+        tables::read_parquet(&self.table_path(table))
+    }
+
+    /// Reads a table into plain columns.
+    pub fn columns(&self, table: Table) -> Result<tables::Columns, StudyError> {
+        tables::read_columns(&self.table_path(table))
+    }
+
+    /// study.json as written, with the resolved study, the identity and the provenance.
+    pub fn study_json(&self) -> Result<serde_json::Value, StudyError> {
+        let path = self.study_path();
+        let text = std::fs::read_to_string(&path).map_err(StudyError::io(&path))?;
+        serde_json::from_str(&text).map_err(|_| StudyError::NotOurs { path })
+    }
+
+    /// The plan of the study the directory holds, as its run expanded it.
+    pub fn plan(&self) -> Result<Plan, StudyError> {
+        let value = self.study_json()?;
+        let study =
+            study_in_results(&value).ok_or_else(|| StudyError::NotOurs { path: self.study_path() })?;
+        Plan::new(Study::from_json(&study.to_string())?)
+    }
+
+    /// The time series files of the run, by sample: only the files it writes.
+    pub fn series(&self) -> Vec<(u64, PathBuf)> {
+        let dir = self.dir.join(SERIES);
+        let mut found: Vec<(u64, PathBuf)> = std::fs::read_dir(&dir)
+            .map(|entries| {
+                entries
+                    .flatten()
+                    .filter_map(|e| series_sample(&e.file_name().to_string_lossy()).map(|i| (i, e.path())))
+                    .collect()
+            })
+            .unwrap_or_default();
+        found.sort();
+        found
+    }
+
+    /// Where the time series of sample `i` goes.
+    pub(crate) fn series_path(&self, i: u64) -> PathBuf {
+        self.dir.join(SERIES).join(format!("sample-{i}.parquet"))
+    }
+
+    /// Where the figures go.
+    pub fn figures_dir(&self) -> PathBuf {
+        self.dir.join(FIGURES)
+    }
+
+    /// Where the report goes.
+    pub fn report_path(&self) -> PathBuf {
+        self.dir.join(REPORT)
+    }
+
+    /// Where `export` writes CSV by default.
+    pub fn csv_dir(&self) -> PathBuf {
+        self.dir.join(CSV)
+    }
+
+    /// Opens the journal of this run to append to, with `identity`, removing what a
+    /// crash cut short (temporary files of ours).
+    pub(crate) fn journal(&self, identity: &Identity) -> Result<Journal, StudyError> {
+        debug_assert!(self.lock.is_some(), "only a claimed directory is written");
+        let series = self.dir.join(SERIES);
+        if let Ok(entries) = std::fs::read_dir(&series) {
+            for e in entries.flatten() {
+                let name = e.file_name().to_string_lossy().into_owned();
+                if name.ends_with(".tmp") && is_series_file(&name) {
+                    let _ = std::fs::remove_file(e.path());
+                }
+            }
+        }
+        Journal::open(&self.journal_dir(), identity)
+    }
+
+    /// Every journaled row, sorted by sample (`None` without a journal part).
+    pub(crate) fn journaled(&self) -> Result<Option<DataFrame>, StudyError> {
+        Journal::read(&self.journal_dir())
+    }
+
+    /// Writes the final tables of a complete set of runs: runs.parquet, summary.parquet
+    /// and sensitivity.parquet (not for a shard: `merge` makes them), study.json with
+    /// the identity and provenance; then removes the journal. Returns the summary's
+    /// warnings for the reader.
+    pub(crate) fn write_final(
+        &self,
+        plan: &Plan,
+        mut runs: DataFrame,
+        identity: &Identity,
+        provenance: Option<serde_json::Value>,
+    ) -> Result<Vec<String>, StudyError> {
+        debug_assert!(self.lock.is_some(), "only a claimed directory is written");
+        let mut warnings = Vec::new();
+        tables::write_parquet(&mut runs, &self.table_path(Table::Runs))?;
+        if identity.shard.is_none() {
+            let path = self.table_path(Table::Summary);
+            let (mut summary, found) =
+                crate::summary::summary_frame(plan, &runs).map_err(StudyError::table(&path))?;
+            warnings = found;
+            tables::write_parquet(&mut summary, &path)?;
+            let path = self.table_path(Table::Sensitivity);
+            if let Some(mut sensitivity) =
+                crate::sensitivity::sensitivity_frame(plan, &runs).map_err(StudyError::table(&path))?
+            {
+                tables::write_parquet(&mut sensitivity, &path)?;
+            }
+        }
+        let path = self.study_path();
+        let mut resolved = crate::resolved(plan, &self.dir);
+        resolved["identity"] = serde_json::to_value(identity).expect("the identity serialises");
+        if let Some(p) = provenance {
+            resolved["provenance"] = p;
+        }
+        let text = serde_json::to_string_pretty(&resolved).expect("the study serialises");
+        tables::write_atomically(&path, |out| {
+            use std::io::Write;
+            writeln!(out, "{text}").map_err(StudyError::io(&path))
+        })?;
+        Journal::remove(&self.journal_dir())?;
+        Ok(warnings)
+    }
+
+    /// Copies the time series of `from` (a finished shard) into this directory.
+    pub(crate) fn copy_series_from(&self, from: &ResultsDir) -> Result<(), StudyError> {
+        for (i, file) in from.series() {
+            let to = self.series_path(i);
+            if let Some(parent) = to.parent() {
+                std::fs::create_dir_all(parent).map_err(StudyError::io(parent))?;
+            }
+            std::fs::copy(&file, &to).map_err(StudyError::io(&to))?;
+        }
+        Ok(())
+    }
+
+    /// Removes what a run of stickslip wrote here, and nothing else: the final tables
+    /// (only called once study.json is known to be ours, or absent), the journal, and
+    /// the time series files.
+    fn clear(&self) -> Result<(), StudyError> {
+        for name in FINAL {
+            let p = self.dir.join(name);
+            if p.exists() {
+                std::fs::remove_file(&p).map_err(StudyError::io(&p))?;
+            }
+        }
+        Journal::remove(&self.journal_dir())?;
+        let series = self.dir.join(SERIES);
+        if let Ok(entries) = std::fs::read_dir(&series) {
+            for e in entries.flatten() {
+                if is_series_file(&e.file_name().to_string_lossy()) {
+                    std::fs::remove_file(e.path()).map_err(StudyError::io(&e.path()))?;
+                }
+            }
+            let _ = std::fs::remove_dir(&series);
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_study_json_without_an_identity_is_identified_from_its_study() {
+        let plan =
+            Plan::new(Study::from_json(r#"{"name": "x", "grid": {"table.speed_rpm": [40, 80]}}"#).unwrap())
+                .unwrap();
+        let dir = std::env::temp_dir().join(format!("stickslip-identity-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join(STUDY);
+        std::fs::write(&path, crate::resolved(&plan, &dir).to_string()).unwrap();
+        let found = read_identity(&path).unwrap();
+        assert!(found.same_as(&Identity::of(&plan, None)));
+        std::fs::write(&path, r#"{"name": "x"}"#).unwrap();
+        assert!(read_identity(&path).is_none(), "a study file is not a result");
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn only_our_series_files_are_recognised() {
+        assert!(is_series_file("sample-12.parquet"));
+        assert!(is_series_file("sample-0.parquet.tmp"));
+        assert!(!is_series_file("sample-.parquet"));
+        assert!(!is_series_file("notes.txt"));
+        assert!(!is_series_file("sample-1-old.parquet"));
+        assert_eq!(series_sample("sample-12.parquet"), Some(12));
+    }
+
+    #[test]
+    fn a_shard_writes_inside_the_study_directory() {
+        let study = Study::from_json(r#"{"name": "x"}"#).unwrap();
+        assert_eq!(location(&study, None, None), Path::new("results/x"));
+        assert_eq!(
+            location(&study, Some(Path::new("o")), Some(Shard { index: 1, count: 3 })),
+            Path::new("o/shard-1-of-3")
+        );
+    }
+}

@@ -1,0 +1,210 @@
+//! Running a study so that it survives (docs/study.md section 3): claim the results
+//! directory, run what is left on the pool, journal every outcome, write the final
+//! tables. After a crash (`kill -9` at any moment), a run in [`Mode::Resume`] runs only
+//! the samples the journal lacks, and the final tables equal those of an uninterrupted
+//! run in every column but `wall_time_s`.
+
+use std::path::{Path, PathBuf};
+use std::sync::mpsc;
+use std::time::{Duration, Instant};
+
+use crate::design::Plan;
+use crate::error::StudyError;
+use crate::identity::{Identity, Shard};
+use crate::journal::Writer;
+use crate::results::{Mode, ResultsDir, Start, Table, location};
+use crate::runner::{self, Outcome};
+use crate::tables;
+
+/// How to run a study.
+#[derive(Clone, Debug)]
+pub struct RunConfig {
+    /// The output directory (default: the study's `output.dir`, else `results/<name>/`).
+    pub out: Option<PathBuf>,
+    /// Threads (0: one per core).
+    pub threads: usize,
+    /// What to make of results already in the directory.
+    pub mode: Mode,
+    /// Run only this shard of the samples (into `shard-K-of-N/` of the directory).
+    pub shard: Option<Shard>,
+    /// Stop at the first failed sample.
+    pub fail_fast: bool,
+    /// How often the writer thread journals what it has, at the latest.
+    pub journal_interval: Duration,
+    /// How the run was made, recorded in study.json (none: nothing recorded).
+    pub provenance: Option<crate::provenance::Provenance>,
+}
+
+impl Default for RunConfig {
+    fn default() -> Self {
+        RunConfig {
+            out: None,
+            threads: 0,
+            mode: Mode::New,
+            shard: None,
+            fail_fast: false,
+            journal_interval: Duration::from_secs(2),
+            provenance: None,
+        }
+    }
+}
+
+/// What a run says before its first sample.
+#[derive(Clone, Debug)]
+pub struct Begin<'a> {
+    /// The results directory.
+    pub dir: &'a Path,
+    /// Samples of this run (the shard's, for a shard).
+    pub samples: u64,
+    /// Of those, the samples already in the journal.
+    pub done: u64,
+    /// Threads of the pool, as it reports them.
+    pub threads: usize,
+}
+
+/// Who watches a run: told when it begins, and after every sample.
+pub trait Progress: Sync {
+    /// The directory is claimed and the pool built; no sample has run yet.
+    fn begin(&self, _begin: &Begin) {}
+    /// A sample is done.
+    fn sample(&self) {}
+}
+
+/// Nobody watches.
+pub struct Silent;
+
+impl Progress for Silent {}
+
+/// What a finished run reports.
+#[derive(Clone, Debug)]
+pub struct Report {
+    /// Samples of this run (the shard's, for a shard).
+    pub samples: u64,
+    /// Samples run now (the others came from the journal).
+    pub ran: u64,
+    /// Samples that failed, over all of them.
+    pub failed: u64,
+    /// The first failed sample and its reason.
+    pub first_failure: Option<(u64, String)>,
+    /// Where the tables are.
+    pub out_dir: PathBuf,
+    /// runs.parquet, with the `status` and `error` of every sample.
+    pub runs_path: PathBuf,
+    /// Wall time of the samples run now, s.
+    pub wall_time_s: f64,
+    /// Time the writer thread spent journaling, beside the samples (within
+    /// `wall_time_s`), s.
+    pub journal_time_s: f64,
+    /// Time spent building and writing the final tables after the samples, s.
+    pub finish_time_s: f64,
+    /// What a reader of the tables should know (grid points whose period statistics
+    /// leave out many stick-slip samples).
+    pub warnings: Vec<String>,
+    /// Threads of the pool, as it reports them.
+    pub threads: usize,
+}
+
+/// How a run ended.
+#[derive(Clone, Debug)]
+pub enum Ran {
+    /// The directory already held this study's finished results: nothing was done.
+    AlreadyComplete(PathBuf),
+    /// The samples ran and the final tables are written.
+    Finished(Report),
+}
+
+/// Runs `plan` as `config` says: claims its directory, runs the samples the directory
+/// lacks on a pool, journals them, and writes the final tables.
+pub fn run(plan: &Plan, config: &RunConfig, progress: &dyn Progress) -> Result<Ran, StudyError> {
+    let dir = location(&plan.study, config.out.as_deref(), config.shard);
+    let (results, start) = ResultsDir::claim(plan, &dir, config.shard, config.mode)?;
+    if start == Start::Complete && config.mode != Mode::Resume {
+        return Ok(Ran::AlreadyComplete(dir));
+    }
+    let identity = Identity::of(plan, config.shard);
+    let all: Vec<u64> = (0..plan.samples()).filter(|&i| config.shard.is_none_or(|s| s.holds(i))).collect();
+    let pool = runner::pool(config.threads)?;
+    let threads = pool.current_num_threads();
+    let todo: Vec<u64> = match &start {
+        Start::Fresh => all.clone(),
+        Start::Resume(done) => all.iter().copied().filter(|i| !done.contains(i)).collect(),
+        Start::Complete => Vec::new(),
+    };
+    let samples = all.len() as u64;
+    progress.begin(&Begin { dir: &dir, samples, done: samples - todo.len() as u64, threads });
+
+    let started = Instant::now();
+    let journal_time_s = if start == Start::Complete {
+        0.0
+    } else {
+        let writer = Writer::new(
+            plan,
+            results.journal(&identity)?,
+            |i| results.series_path(i),
+            config.journal_interval,
+        );
+        run_journaled(&pool, plan, &todo, config.fail_fast, writer, progress)?
+    };
+    // The writer works beside the samples, so its time is part of this wall time too.
+    let wall_time_s = started.elapsed().as_secs_f64();
+
+    let finishing = Instant::now();
+    let runs = match results.journaled()? {
+        Some(runs) => runs,
+        // A shard with no sample (more shards than samples) has empty tables.
+        None if all.is_empty() => tables::runs_frame(plan, &[]).map_err(StudyError::table(&dir))?,
+        None => results.read(Table::Runs)?,
+    };
+    let tally = tables::Tally::of(&runs).map_err(StudyError::table(&dir))?;
+    if config.fail_fast
+        && let Some((sample, reason)) = &tally.first_failure
+    {
+        return Err(StudyError::FailFast { sample: *sample, reason: reason.clone() });
+    }
+    if tally.rows < samples {
+        return Err(StudyError::Incomplete { done: tally.rows, total: samples });
+    }
+    let provenance = config.provenance.as_ref().map(|p| p.finish(threads));
+    let warnings = results.write_final(plan, runs, &identity, provenance)?;
+    if tally.rows > 0 && tally.failed == tally.rows {
+        let (sample, reason) = tally.first_failure.clone().expect("there are failures");
+        return Err(StudyError::AllFailed { count: tally.rows, sample, reason });
+    }
+    Ok(Ran::Finished(Report {
+        samples,
+        ran: todo.len() as u64,
+        failed: tally.failed,
+        first_failure: tally.first_failure,
+        runs_path: results.table_path(Table::Runs),
+        out_dir: dir,
+        wall_time_s,
+        journal_time_s,
+        finish_time_s: finishing.elapsed().as_secs_f64(),
+        warnings,
+        threads,
+    }))
+}
+
+/// Runs `todo` on `pool` with `writer` on a thread of its own, journaling every
+/// outcome; returns the writer's busy time, s.
+fn run_journaled(
+    pool: &rayon::ThreadPool,
+    plan: &Plan,
+    todo: &[u64],
+    fail_fast: bool,
+    mut writer: Writer,
+    progress: &dyn Progress,
+) -> Result<f64, StudyError> {
+    let (sender, receiver) = mpsc::channel::<Outcome>();
+    std::thread::scope(|scope| {
+        let handle = scope.spawn(move || -> Result<f64, StudyError> {
+            for outcome in receiver {
+                writer.take(outcome)?;
+            }
+            writer.flush()?;
+            Ok(writer.busy_s())
+        });
+        runner::run_on_pool(pool, plan, todo, fail_fast, sender, &|| progress.sample());
+        handle.join().expect("the writer thread does not panic")
+    })
+}
