@@ -11,8 +11,7 @@
 
 use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
 use std::hint::black_box;
-use stickslip_dynamics::solver::{LinearSolver, SparseCholesky};
-use stickslip_dynamics::{Model, Options, Simulation, simulate};
+use stickslip_dynamics::{LinearSolver, Model, Options, Simulation, SparseCholesky, simulate};
 
 fn step_cost(c: &mut Criterion) {
     let mut group = c.benchmark_group("element_step");

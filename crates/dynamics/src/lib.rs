@@ -45,21 +45,28 @@
 
 #![warn(missing_docs)]
 
-pub mod bit;
-pub mod chain;
-pub mod metrics;
-pub mod modal;
-pub mod model;
-pub mod newmark;
-pub mod simulate;
-pub mod solver;
-pub mod validate;
+mod bit;
+mod chain;
+mod metrics;
+mod modal;
+mod model;
+mod newmark;
+mod simulate;
+mod solver;
+mod validate;
 
+// The model checks (tests/model_checks.rs) test the building blocks themselves: the
+// chain, its modes, the contact, the static state and a second linear solver.
+pub use bit::Contact;
+pub use chain::{Chain, Discretisation, discretise};
 pub use metrics::{Metrics, Regime, TimeSeries};
+pub use modal::natural_frequencies_rad_s;
 pub use model::{
     Axial, Bit, BitLaw, Damping, Integrator, Model, Section, Simulation, Table, TorqueArm, Wall, Wob,
 };
+pub use simulate::{AxialStatic, FieldName, axial_static, wall_friction};
 pub use simulate::{Options, Run, SimError, simulate, simulate_with};
+pub use solver::{DenseCholesky, FactorError, LinearSolver, SparseCholesky};
 pub use validate::InvalidInput;
 
 /// The engine version written into every study's results.

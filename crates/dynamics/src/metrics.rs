@@ -14,18 +14,16 @@ pub enum Regime {
     /// No stick onset and not stuck throughout: the bit rotates (it may have broken
     /// free inside the window and never stuck again).
     Rotating,
-    /// The run failed (non-finite state, or a scalar solve that did not converge).
-    Failed,
 }
 
 impl Regime {
-    /// The name used in tables: "stick_slip", "stuck", "rotating" or "failed".
+    /// The name used in tables: "stick_slip", "stuck" or "rotating" (a failed run has
+    /// no regime; the tables say "failed").
     pub fn as_str(self) -> &'static str {
         match self {
             Regime::StickSlip => "stick_slip",
             Regime::Stuck => "stuck",
             Regime::Rotating => "rotating",
-            Regime::Failed => "failed",
         }
     }
 }

@@ -27,7 +27,8 @@ fn count_below(diag: &[f64], off: &[f64], mass: &[f64], lambda: f64) -> usize {
 
 /// The k-th smallest eigenvalue (k from 0) of K phi = lambda M phi for the chain's
 /// assembled stiffness and lumped mass, by bisection to round-off.
-pub fn eigenvalue(chain: &Chain, k: usize) -> f64 {
+#[cfg(test)]
+fn eigenvalue(chain: &Chain, k: usize) -> f64 {
     let (diag, off) = (chain.stiffness_diagonal(), chain.stiffness_off_diagonal());
     eigenvalue_of(&diag, &off, &chain.mass, k)
 }
@@ -93,7 +94,8 @@ impl Rayleigh {
     }
 
     /// Damping ratio this pair gives a mode of angular frequency `w`: alpha/(2w) + beta w/2.
-    pub fn ratio_at(&self, w: f64) -> f64 {
+    #[cfg(test)]
+    fn ratio_at(&self, w: f64) -> f64 {
         self.alpha / (2.0 * w) + self.beta * w / 2.0
     }
 }

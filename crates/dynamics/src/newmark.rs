@@ -76,12 +76,12 @@ pub struct Field<S> {
     pv: f64,
     /// A constant load per unit mass on every node (N/kg or N m/(kg m2)): m_i g.
     body: f64,
-    /// Displacement (m or rad), velocity and acceleration of the free nodes.
-    pub u: Vec<f64>,
+    /// Displacement of the free nodes, m or rad.
+    u: Vec<f64>,
     /// Velocity of the free nodes, m/s or rad/s.
-    pub v: Vec<f64>,
+    v: Vec<f64>,
     /// Acceleration of the free nodes, m/s2 or rad/s2.
-    pub a: Vec<f64>,
+    a: Vec<f64>,
     /// Right-hand side, then the linear solution y = K^-1 rhs: the displacement beyond
     /// the predictor without the bit force.
     x: Vec<f64>,
@@ -132,19 +132,9 @@ impl<S: LinearSolver> Field<S> {
         self.u.len()
     }
 
-    /// Whether the field has no node (never).
-    pub fn is_empty(&self) -> bool {
-        self.u.is_empty()
-    }
-
     /// Index of the bit node.
     pub fn bit(&self) -> usize {
         self.u.len() - 1
-    }
-
-    /// Stiffness of the top element (ties node 1 to the table), N/m or N m/rad.
-    pub fn k_top(&self) -> f64 {
-        self.k_top
     }
 
     /// The Rayleigh pair of this field.
@@ -159,22 +149,66 @@ impl<S: LinearSolver> Field<S> {
         self.body = g;
     }
 
+    /// Row i of the tridiagonal product K x. (The step's [`Field::assemble`] fuses the
+    /// same product with the predictor, so that it makes one pass over the nodes.)
+    #[inline]
+    fn k_times(&self, x: &[f64], i: usize) -> f64 {
+        let mut kx = self.k_diag[i] * x[i];
+        if i > 0 {
+            kx += self.k_off[i - 1] * x[i - 1];
+        }
+        if i + 1 < x.len() {
+            kx += self.k_off[i] * x[i + 1];
+        }
+        kx
+    }
+
+    /// Sets every node's displacement (the static state, say).
+    pub fn set_displacement(&mut self, u: &[f64]) {
+        self.u.copy_from_slice(u);
+    }
+
+    /// Sets every node's velocity to `v` (a rigid motion).
+    pub fn set_velocity(&mut self, v: f64) {
+        self.v.fill(v);
+    }
+
+    /// Holds the bit node at velocity `v`, without acceleration (a stuck bit moving
+    /// with the frame the field is integrated in).
+    pub fn hold_bit(&mut self, v: f64) {
+        let b = self.bit();
+        self.v[b] = v;
+        self.a[b] = 0.0;
+    }
+
+    /// Adds `da` to the bit node's acceleration (the equation of motion's own torque
+    /// in a step where the bit law's torque was an impulse equivalent).
+    pub fn add_bit_acceleration(&mut self, da: f64) {
+        let b = self.bit();
+        self.a[b] += da;
+    }
+
+    /// The bit node's displacement and velocity.
+    #[inline]
+    pub fn bit_state(&self) -> (f64, f64) {
+        let b = self.bit();
+        (self.u[b], self.v[b])
+    }
+
+    /// The force in the top element, which ties node 1 to the table: -k_1 u_1 (N or
+    /// N m; the table's own displacement is the frame's zero).
+    #[inline]
+    pub fn top_force(&self) -> f64 {
+        -self.k_top * self.u[0]
+    }
+
     /// Sets the accelerations from the equations of motion, a = M^-1 (f - C v - K u),
     /// with `f_top` on node 1, `f_bit` on the bit node and the body load on every node.
     pub fn set_consistent_acceleration(&mut self, f_top: f64, f_bit: f64) {
         let n = self.len();
         let (alpha, beta) = (self.rayleigh.alpha, self.rayleigh.beta);
         for i in 0..n {
-            let mut ku = self.k_diag[i] * self.u[i];
-            let mut kv = self.k_diag[i] * self.v[i];
-            if i > 0 {
-                ku += self.k_off[i - 1] * self.u[i - 1];
-                kv += self.k_off[i - 1] * self.v[i - 1];
-            }
-            if i + 1 < n {
-                ku += self.k_off[i] * self.u[i + 1];
-                kv += self.k_off[i] * self.v[i + 1];
-            }
+            let (ku, kv) = (self.k_times(&self.u, i), self.k_times(&self.v, i));
             let mut f = 0.0;
             if i == 0 {
                 f += f_top;
@@ -282,18 +316,12 @@ impl<S: LinearSolver> Field<S> {
     }
 
     /// Discrete energy 1/2 v^T M v + 1/2 u^T K u (the table held at zero).
-    pub fn energy(&self) -> f64 {
+    #[cfg(test)]
+    fn energy(&self) -> f64 {
         let n = self.len();
         let mut e = 0.0;
         for i in 0..n {
-            let mut ku = self.k_diag[i] * self.u[i];
-            if i > 0 {
-                ku += self.k_off[i - 1] * self.u[i - 1];
-            }
-            if i + 1 < n {
-                ku += self.k_off[i] * self.u[i + 1];
-            }
-            e += 0.5 * self.mass[i] * self.v[i] * self.v[i] + 0.5 * self.u[i] * ku;
+            e += 0.5 * self.mass[i] * self.v[i] * self.v[i] + 0.5 * self.u[i] * self.k_times(&self.u, i);
         }
         e
     }

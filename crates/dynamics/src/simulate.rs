@@ -172,7 +172,7 @@ pub fn simulate_with<S: LinearSolver>(
         let damping = Rayleigh::for_chain(&d.axial, model.damping.axial_ratio);
         let mut field = Field::<S>::new(&d.axial, damping, nm)
             .map_err(|source| SimError::Factor { field: FieldName::Axial, source })?;
-        field.u.copy_from_slice(&static_state.displacement_m);
+        field.set_displacement(&static_state.displacement_m);
         field.set_consistent_acceleration(0.0, load0 - static_state.contact_force_n);
         Some(field)
     } else {
@@ -187,13 +187,13 @@ pub fn simulate_with<S: LinearSolver>(
     torsion.set_body_load(-torsion.rayleigh().alpha * omega);
     // At rest with the bit stuck (theta' = 0, so phi' = -Omega); the table already
     // turns at Omega.
-    torsion.v.fill(-omega);
+    torsion.set_velocity(-omega);
     torsion.set_consistent_acceleration(0.0, 0.0);
+    torsion.hold_bit(-omega);
     let tb = torsion.bit();
-    torsion.a[tb] = 0.0;
     let s = torsion.bit_velocity_compliance();
     let bit_inertia = d.torsion.mass[tb];
-    let (w_axial, ab) = axial.as_ref().map_or((0.0, 0), |f| (f.bit_compliance(), f.bit()));
+    let w_axial = axial.as_ref().map_or(0.0, |f| f.bit_compliance());
 
     let steps = sim.steps();
     let window_start = first_window_step(sim);
@@ -234,7 +234,8 @@ pub fn simulate_with<S: LinearSolver>(
                 .ok_or(SimError::ScalarSolve { time_s: t, field: FieldName::Axial })?;
             fc = contact.force(x_bit);
             field.correct(-fc);
-            if !(field.u[ab].is_finite() && field.v[ab].is_finite()) {
+            let (u, v) = field.bit_state();
+            if !(u.is_finite() && v.is_finite()) {
                 return Err(SimError::NonFinite { time_s: t, field: FieldName::Axial });
             }
             y_torsion
@@ -251,26 +252,26 @@ pub fn simulate_with<S: LinearSolver>(
             .ok_or(SimError::ScalarSolve { time_s: t, field: FieldName::Torsional })?;
         torsion.correct(-bit.applied_torque_nm);
         if bit.stuck() {
-            torsion.v[tb] = -omega;
-            torsion.a[tb] = 0.0;
+            torsion.hold_bit(-omega);
         } else if let Some(f) = bit.breakaway_fraction {
             // The acceleration from the equation of motion with the physical torque.
-            torsion.a[tb] += (bit.applied_torque_nm - bit.torque_nm) / bit_inertia;
+            torsion.add_bit_acceleration((bit.applied_torque_nm - bit.torque_nm) / bit_inertia);
             if first_slip_s.is_none() {
                 first_slip_s = Some(t - sim.dt_s * (1.0 - f));
             }
         }
-        if !(torsion.u[tb].is_finite() && torsion.v[tb].is_finite()) {
+        let (twist, twist_rate) = torsion.bit_state();
+        if !(twist.is_finite() && twist_rate.is_finite()) {
             return Err(SimError::NonFinite { time_s: t, field: FieldName::Torsional });
         }
 
         sample = Sample {
             t_s: t,
             table_angle_rad: theta0,
-            bit_angle_rad: theta0 + torsion.u[tb],
-            bit_speed_rad_s: torsion.v[tb] + omega,
+            bit_angle_rad: theta0 + twist,
+            bit_speed_rad_s: twist_rate + omega,
             bit_torque_nm: bit.torque_nm,
-            surface_torque_nm: -torsion.k_top() * torsion.u[0],
+            surface_torque_nm: torsion.top_force(),
             wob_n: fc,
             bit_axial_displacement_m: x_bit,
             stuck: bit.stuck(),

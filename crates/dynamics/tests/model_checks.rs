@@ -1,11 +1,9 @@
 //! The checks of docs/model.md section 7, each with its tolerance in the assertion.
 
-use stickslip_dynamics::bit::Contact;
-use stickslip_dynamics::chain::discretise;
-use stickslip_dynamics::modal::natural_frequencies_rad_s;
-use stickslip_dynamics::simulate::{axial_static, wall_friction};
-use stickslip_dynamics::solver::DenseCholesky;
-use stickslip_dynamics::{Model, Options, Regime, Simulation, simulate, simulate_with};
+use stickslip_dynamics::{
+    Contact, DenseCholesky, Model, Options, Regime, Simulation, axial_static, discretise,
+    natural_frequencies_rad_s, simulate, simulate_with, wall_friction,
+};
 
 fn relative(got: f64, want: f64) -> f64 {
     (got - want).abs() / want.abs()

@@ -44,7 +44,8 @@ pub fn segments(xs: &[f64], ys: &[f64], values: &[Vec<f64>], level: f64) -> Vec<
 }
 
 /// Along one row, the places where `level` is crossed between samples.
-pub fn crossings_along(xs: &[f64], row: &[f64], level: f64) -> Vec<f64> {
+#[cfg(test)]
+fn crossings_along(xs: &[f64], row: &[f64], level: f64) -> Vec<f64> {
     xs.windows(2).zip(row.windows(2)).filter_map(|(x, v)| crossing(x[0], v[0], x[1], v[1], level)).collect()
 }
 

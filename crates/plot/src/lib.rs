@@ -22,16 +22,16 @@
 
 #![warn(missing_docs)]
 
-pub mod colormap;
-pub mod contour;
-pub mod figure;
-pub mod hist;
-pub mod lines;
-pub mod map;
-pub mod overlay;
-pub mod report;
-pub mod sensitivity;
-pub mod series;
+mod colormap;
+mod contour;
+mod figure;
+mod hist;
+mod lines;
+mod map;
+mod overlay;
+mod report;
+mod sensitivity;
+mod series;
 
 use std::path::{Path, PathBuf};
 
