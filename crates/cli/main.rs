@@ -277,6 +277,12 @@ impl stickslip_study::Progress for Watch<'_> {
             bar.inc(1);
         }
     }
+
+    fn more(&self, runs: u64) {
+        if let Some(bar) = self.bar.get() {
+            bar.inc_length(runs);
+        }
+    }
 }
 
 fn run(args: RunArgs) -> Result<(), Failure> {
@@ -330,6 +336,19 @@ fn run(args: RunArgs) -> Result<(), Failure> {
             report.finish_time_s,
             100.0 * (expand_time_s + report.journal_time_s + report.finish_time_s)
                 / (expand_time_s + report.wall_time_s + report.finish_time_s).max(1e-9)
+        );
+    }
+    if let (Some(b), Some(spec)) = (&report.boundary, &plan.study.boundary)
+        && !args.quiet
+    {
+        eprintln!(
+            "boundary: {} runs ({} scan, {} bisection); a grid at the tolerance ({} on {}) would have taken {} runs",
+            b.scan + b.bisect,
+            b.scan,
+            b.bisect,
+            spec.tolerance,
+            spec.axis,
+            b.grid_equivalent
         );
     }
     if let Some((sample, reason)) = &report.first_failure {

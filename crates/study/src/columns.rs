@@ -37,6 +37,41 @@ pub const STICK_SLIP: &str = "stick_slip";
 /// is a grid axis.
 pub const TABLE_SPEED: &str = "table.speed_rpm";
 
+/// runs.parquet of a boundary study: `scan` or `bisect`.
+pub const STAGE: &str = "stage";
+/// The stage of a scan run.
+pub const SCAN: &str = "scan";
+/// The stage of a bisection run.
+pub const BISECT: &str = "bisect";
+
+/// boundary.parquet: the transition's number on its line (0, 1, ... up the axis).
+pub const TRANSITION: &str = "transition";
+/// boundary.parquet: the regime below the transition.
+pub const FROM_REGIME: &str = "from_regime";
+/// boundary.parquet: the regime above it.
+pub const TO_REGIME: &str = "to_regime";
+/// boundary.parquet: the bracket's lower end (a run in `from_regime`).
+pub const LOWER: &str = "lower";
+/// boundary.parquet: the bracket's upper end (a run in `to_regime`).
+pub const UPPER: &str = "upper";
+/// boundary.parquet: the bracket's midpoint; boundary_summary.parquet: its statistics.
+pub const CRITICAL: &str = "critical";
+/// boundary.parquet: whether the bisection reached the tolerance.
+pub const CONVERGED: &str = "converged";
+/// boundary_summary.parquet: replicates per grid point.
+pub const REPLICATES: &str = "replicates";
+/// boundary_summary.parquet: replicates with more than one transition.
+pub const MULTIPLE_TRANSITIONS: &str = "multiple_transitions";
+/// boundary_summary.parquet: replicates in stick-slip at every scan point.
+pub const ALWAYS_STICK_SLIP: &str = "always_stick_slip";
+/// boundary_summary.parquet: replicates in stick-slip at no scan point.
+pub const NEVER_STICK_SLIP: &str = "never_stick_slip";
+/// boundary_summary.parquet: replicates with a transition but in stick-slip at the
+/// top of the range (their stick-slip does not stop inside it).
+pub const STICK_SLIP_ABOVE: &str = "stick_slip_above";
+/// boundary_summary.parquet: brackets whose bisection a failed run stopped.
+pub const UNCONVERGED: &str = "unconverged";
+
 /// How a metric is stored.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Kind {

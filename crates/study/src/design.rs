@@ -7,6 +7,7 @@ use rand::seq::SliceRandom;
 use rand::{RngExt, SeedableRng};
 use stickslip_dynamics::{Model, Simulation};
 
+use crate::boundary::{BoundaryPlan, Node};
 use crate::dist::Sampler;
 use crate::error::StudyError;
 use crate::params::{Base, Param};
@@ -367,6 +368,9 @@ pub struct Plan {
     pub timeseries: Vec<u64>,
     /// Keep every n-th step of those series.
     pub every: u64,
+    /// The boundary finder, if any: its axis is the grid's last (the scan), and its
+    /// bisection runs have indices from [`Plan::samples`] on.
+    pub boundary: Option<BoundaryPlan>,
 }
 
 fn prefixed(prefix: &str, e: stickslip_dynamics::InvalidInput) -> StudyError {
@@ -525,6 +529,40 @@ impl Plan {
             }
         }
         let replicates = random.as_ref().map_or(1, |r| r.samples);
+        let boundary = match &study.boundary {
+            None => None,
+            Some(spec) => {
+                if study.sensitivity.is_some() {
+                    return Err(StudyError::invalid(
+                        "boundary",
+                        "a study has either `sensitivity` or `boundary`, not both",
+                    ));
+                }
+                let at = format!("boundary.axis.{}", spec.axis);
+                let param = base.resolve(&spec.axis, "boundary.axis")?;
+                if param.boolean || param.integer {
+                    return Err(StudyError::invalid(
+                        at,
+                        format!("`{}` is not a continuous parameter: bisection needs one", spec.axis),
+                    ));
+                }
+                if let Some((first_at, first)) = all.iter().find(|(_, q)| q.same_field(&param)) {
+                    return Err(StudyError::invalid(
+                        at,
+                        format!(
+                            "names the same field as `{}` in {first_at}; the boundary axis is searched, not also varied",
+                            first.path
+                        ),
+                    ));
+                }
+                let b = BoundaryPlan::new(spec, grid_points, replicates)?;
+                grid_points = grid_points.checked_mul(b.scan.len() as u64).ok_or_else(|| {
+                    StudyError::invalid("boundary.scan", "the scan has more points than can be counted")
+                })?;
+                grid.push((param, b.scan.clone()));
+                Some(b)
+            }
+        };
         let total = grid_points.checked_mul(replicates).ok_or_else(|| {
             StudyError::invalid("random.samples", "the study has more samples than can be counted")
         })?;
@@ -559,7 +597,7 @@ impl Plan {
             }
         };
 
-        let plan = Plan { study, base, grid, random, grid_points, replicates, timeseries, every };
+        let plan = Plan { study, base, grid, random, grid_points, replicates, timeseries, every, boundary };
         // Every grid point must be a valid model (random draws that are not are failed rows).
         for g in 0..plan.grid_points {
             let values = plan.grid_values(g);
@@ -580,7 +618,8 @@ impl Plan {
         Ok(plan)
     }
 
-    /// Total number of samples.
+    /// Number of samples known before any runs: every sample, or a boundary study's
+    /// scan (its bisections come after, from this index on).
     pub fn samples(&self) -> u64 {
         self.grid_points * self.replicates
     }
@@ -617,14 +656,44 @@ impl Plan {
     }
 
     /// (grid point, replicate) of sample `index`.
+    /// A bisection run's grid point is the scan cell it refines (its lower scan point).
     pub fn split(&self, index: u64) -> (u64, u64) {
-        (index / self.replicates, index % self.replicates)
+        match self.bisection(index) {
+            Some((b, node)) => (node.grid_point * b.scan.len() as u64 + node.interval, node.replicate),
+            None => (index / self.replicates, index % self.replicates),
+        }
+    }
+
+    /// The boundary finder and the node of bisection run `index`, if it is one.
+    fn bisection(&self, index: u64) -> Option<(&BoundaryPlan, Node)> {
+        let b = self.boundary.as_ref()?;
+        (index >= self.samples()).then(|| (b, b.node(index)))
+    }
+
+    /// The stage of sample `index` in a boundary study (`scan` or `bisect`).
+    pub fn stage(&self, index: u64) -> Option<&'static str> {
+        self.boundary.as_ref()?;
+        Some(if index < self.samples() { crate::columns::SCAN } else { crate::columns::BISECT })
+    }
+
+    /// The unit a shard takes whole: the sample itself, or in a boundary study its line
+    /// (the scan and bisections of one grid point and replicate).
+    pub fn line(&self, index: u64) -> u64 {
+        self.boundary.as_ref().map_or(index, |b| b.line(index))
+    }
+
+    /// Whether sample `index` belongs to `shard` (every sample without one).
+    pub fn in_shard(&self, shard: Option<crate::identity::Shard>, index: u64) -> bool {
+        shard.is_none_or(|s| s.holds(self.line(index)))
     }
 
     /// The values of every varied parameter for sample `index`, in [`Plan::params`] order.
     pub fn values(&self, index: u64) -> Vec<f64> {
         let (g, r) = self.split(index);
         let mut values = self.grid_values(g);
+        if let Some((b, node)) = self.bisection(index) {
+            *values.last_mut().expect("the boundary axis is a grid axis") = b.value(&node);
+        }
         if let Some(random) = &self.random {
             let u = random.unit_point(r);
             values.extend(random.params.iter().zip(u).map(|((_, s), u)| s.quantile(u)));

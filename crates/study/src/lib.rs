@@ -19,6 +19,7 @@
 
 #![warn(missing_docs)]
 
+mod boundary;
 pub mod columns;
 mod design;
 mod dist;
@@ -47,7 +48,7 @@ pub use inspect::describe;
 pub use merge::{Merged, merge};
 pub use provenance::{Provenance, describe as describe_provenance};
 pub use results::{Mode, ResultsDir, Table, location};
-pub use run::{Begin, Progress, Ran, Report, RunConfig, Silent, run};
+pub use run::{Begin, BoundaryRuns, Progress, Ran, Report, RunConfig, Silent, run};
 pub use runner::{Outcome, SampleError, default_threads, run_sample};
 pub use spec::Study;
 pub use tables::{

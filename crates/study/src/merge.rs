@@ -79,8 +79,14 @@ pub fn merge(
     let runs = tables::read_stacked(&parts, Path::new("the merged runs"))?;
     let samples = tables::read_indices(&runs, crate::columns::SAMPLE)
         .map_err(StudyError::table(Path::new("the merged runs")))?;
-    if samples != (0..plan.samples()).collect::<Vec<_>>() {
-        return Err(MergeError::Rows { rows: samples.len() as u64, samples: plan.samples() }.into());
+    let all: Vec<u64> = (0..plan.samples()).collect();
+    let expected = crate::run::expected_runs(&plan, None, &runs, &all)?;
+    let unique: std::collections::BTreeSet<u64> = samples.iter().copied().collect();
+    if samples.len() as u64 != expected
+        || unique.len() != samples.len()
+        || samples[..all.len().min(samples.len())] != all[..]
+    {
+        return Err(MergeError::Rows { rows: samples.len() as u64, samples: expected }.into());
     }
 
     let out = match out {

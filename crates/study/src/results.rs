@@ -27,9 +27,11 @@ use crate::tables;
 const RUNS: &str = "runs.parquet";
 const SUMMARY: &str = "summary.parquet";
 const SENSITIVITY: &str = "sensitivity.parquet";
+const BOUNDARY: &str = "boundary.parquet";
+const BOUNDARY_SUMMARY: &str = "boundary_summary.parquet";
 const STUDY: &str = "study.json";
 /// The final files of a run, which it writes and may replace: the one list of them.
-const FINAL: [&str; 4] = [RUNS, SUMMARY, SENSITIVITY, STUDY];
+const FINAL: [&str; 6] = [RUNS, SUMMARY, SENSITIVITY, BOUNDARY, BOUNDARY_SUMMARY, STUDY];
 const SERIES: &str = "timeseries";
 const JOURNAL: &str = ".journal";
 const FIGURES: &str = "figures";
@@ -45,6 +47,21 @@ pub enum Table {
     Summary,
     /// sensitivity.parquet: the Sobol' indices (a sensitivity study only).
     Sensitivity,
+    /// boundary.parquet: every transition found (a boundary study only).
+    Boundary,
+    /// boundary_summary.parquet: the critical value per grid point (a boundary study only).
+    BoundarySummary,
+}
+
+impl Table {
+    /// Every table, in the order `export` writes them.
+    pub const ALL: [Table; 5] =
+        [Table::Runs, Table::Summary, Table::Sensitivity, Table::Boundary, Table::BoundarySummary];
+
+    /// Whether every finished study has this table.
+    pub fn always(self) -> bool {
+        matches!(self, Table::Runs | Table::Summary)
+    }
 }
 
 impl Table {
@@ -54,6 +71,8 @@ impl Table {
             Table::Runs => "runs",
             Table::Summary => "summary",
             Table::Sensitivity => "sensitivity",
+            Table::Boundary => "boundary",
+            Table::BoundarySummary => "boundary_summary",
         }
     }
 
@@ -62,6 +81,8 @@ impl Table {
             Table::Runs => RUNS,
             Table::Summary => SUMMARY,
             Table::Sensitivity => SENSITIVITY,
+            Table::Boundary => BOUNDARY,
+            Table::BoundarySummary => BOUNDARY_SUMMARY,
         }
     }
 }
@@ -347,8 +368,13 @@ impl ResultsDir {
         tables::write_parquet(&mut runs, &self.table_path(Table::Runs))?;
         if identity.shard.is_none() {
             let path = self.table_path(Table::Summary);
-            let (mut summary, found) =
-                crate::summary::summary_frame(plan, &runs).map_err(StudyError::table(&path))?;
+            // A boundary study's summary is its scan's: the grid with the boundary axis.
+            let scan = match &plan.boundary {
+                Some(_) => Some(tables::rows_below(&runs, plan.samples()).map_err(StudyError::table(&path))?),
+                None => None,
+            };
+            let (mut summary, found) = crate::summary::summary_frame(plan, scan.as_ref().unwrap_or(&runs))
+                .map_err(StudyError::table(&path))?;
             warnings = found;
             tables::write_parquet(&mut summary, &path)?;
             let path = self.table_path(Table::Sensitivity);
@@ -356,6 +382,13 @@ impl ResultsDir {
                 crate::sensitivity::sensitivity_frame(plan, &runs).map_err(StudyError::table(&path))?
             {
                 tables::write_parquet(&mut sensitivity, &path)?;
+            }
+            if let Some(b) = &plan.boundary {
+                let path = self.table_path(Table::Boundary);
+                let (mut found, mut summary) =
+                    crate::boundary::frames(plan, b, &runs).map_err(StudyError::table(&path))?;
+                tables::write_parquet(&mut found, &path)?;
+                tables::write_parquet(&mut summary, &self.table_path(Table::BoundarySummary))?;
             }
         }
         let path = self.study_path();

@@ -68,6 +68,8 @@ pub trait Progress: Sync {
     fn begin(&self, _begin: &Begin) {}
     /// A sample is done.
     fn sample(&self) {}
+    /// A new round adds `runs` to the run (a boundary study's bisections).
+    fn more(&self, _runs: u64) {}
 }
 
 /// Nobody watches.
@@ -78,10 +80,12 @@ impl Progress for Silent {}
 /// What a finished run reports.
 #[derive(Clone, Debug)]
 pub struct Report {
-    /// Samples of this run (the shard's, for a shard).
+    /// Samples of this run (the shard's, for a shard), bisections included.
     pub samples: u64,
     /// Samples run now (the others came from the journal).
     pub ran: u64,
+    /// What a boundary study's runs were.
+    pub boundary: Option<BoundaryRuns>,
     /// Samples that failed, over all of them.
     pub failed: u64,
     /// The first failed sample and its reason.
@@ -104,6 +108,17 @@ pub struct Report {
     pub threads: usize,
 }
 
+/// The runs of a boundary study.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct BoundaryRuns {
+    /// Runs of the scan.
+    pub scan: u64,
+    /// Runs of the bisections.
+    pub bisect: u64,
+    /// The runs a grid at the boundary's tolerance would have taken.
+    pub grid_equivalent: u64,
+}
+
 /// How a run ended.
 #[derive(Clone, Debug)]
 pub enum Ran {
@@ -122,29 +137,44 @@ pub fn run(plan: &Plan, config: &RunConfig, progress: &dyn Progress) -> Result<R
         return Ok(Ran::AlreadyComplete(dir));
     }
     let identity = Identity::of(plan, config.shard);
-    let all: Vec<u64> = (0..plan.samples()).filter(|&i| config.shard.is_none_or(|s| s.holds(i))).collect();
+    // The samples known up front: every sample, or a boundary study's scan.
+    let all: Vec<u64> = (0..plan.samples()).filter(|&i| plan.in_shard(config.shard, i)).collect();
     let pool = runner::pool(config.threads)?;
     let threads = pool.current_num_threads();
-    let todo: Vec<u64> = match &start {
+    let samples = all.len() as u64;
+    let mut todo = match &start {
         Start::Fresh => all.clone(),
-        Start::Resume(done) => all.iter().copied().filter(|i| !done.contains(i)).collect(),
+        Start::Resume(_) => still_wanted(plan, config.shard, results.journaled()?.as_ref(), &all)?,
         Start::Complete => Vec::new(),
     };
-    let samples = all.len() as u64;
-    progress.begin(&Begin { dir: &dir, samples, done: samples - todo.len() as u64, threads });
+    let done = match &start {
+        Start::Resume(done) => done.len() as u64,
+        _ => 0,
+    };
+    progress.begin(&Begin { dir: &dir, samples: samples.max(done + todo.len() as u64), done, threads });
 
+    // Rounds: every sample at once, or a boundary study's scan and then one bisection
+    // depth at a time, each asked for by the regimes that came before.
     let started = Instant::now();
-    let journal_time_s = if start == Start::Complete {
-        0.0
-    } else {
+    let (mut ran, mut journal_time_s) = (0u64, 0.0);
+    while !todo.is_empty() {
+        if ran > 0 {
+            progress.more(todo.len() as u64);
+        }
         let writer = Writer::new(
             plan,
             results.journal(&identity)?,
             |i| results.series_path(i),
             config.journal_interval,
         );
-        run_journaled(&pool, plan, &todo, config.fail_fast, writer, progress)?
-    };
+        let (busy_s, stopped) = run_journaled(&pool, plan, &todo, config.fail_fast, writer, progress)?;
+        journal_time_s += busy_s;
+        ran += todo.len() as u64;
+        if stopped || plan.boundary.is_none() {
+            break;
+        }
+        todo = still_wanted(plan, config.shard, results.journaled()?.as_ref(), &all)?;
+    }
     // The writer works beside the samples, so its time is part of this wall time too.
     let wall_time_s = started.elapsed().as_secs_f64();
 
@@ -161,9 +191,18 @@ pub fn run(plan: &Plan, config: &RunConfig, progress: &dyn Progress) -> Result<R
     {
         return Err(StudyError::FailFast { sample: *sample, reason: reason.clone() });
     }
-    if tally.rows < samples {
-        return Err(StudyError::Incomplete { done: tally.rows, total: samples });
+    let expected = expected_runs(plan, config.shard, &runs, &all)?;
+    if tally.rows < expected {
+        return Err(StudyError::Incomplete { done: tally.rows, total: expected });
     }
+    let boundary = plan.boundary.as_ref().map(|b| {
+        let lines = (0..b.lines).filter(|&l| config.shard.is_none_or(|s| s.holds(l))).count() as u64;
+        BoundaryRuns {
+            scan: samples,
+            bisect: tally.rows - samples,
+            grid_equivalent: b.grid_equivalent(lines),
+        }
+    });
     let provenance = config.provenance.as_ref().map(|p| p.finish(threads));
     let warnings = results.write_final(plan, runs, &identity, provenance)?;
     if tally.rows > 0 && tally.failed == tally.rows {
@@ -171,8 +210,9 @@ pub fn run(plan: &Plan, config: &RunConfig, progress: &dyn Progress) -> Result<R
         return Err(StudyError::AllFailed { count: tally.rows, sample, reason });
     }
     Ok(Ran::Finished(Report {
-        samples,
-        ran: todo.len() as u64,
+        samples: tally.rows,
+        ran,
+        boundary,
         failed: tally.failed,
         first_failure: tally.first_failure,
         runs_path: results.table_path(Table::Runs),
@@ -185,8 +225,47 @@ pub fn run(plan: &Plan, config: &RunConfig, progress: &dyn Progress) -> Result<R
     }))
 }
 
+/// The runs still to do, given the rows journaled so far: every sample of `all` not
+/// done, or what a boundary study's lines ask for next.
+fn still_wanted(
+    plan: &Plan,
+    shard: Option<Shard>,
+    runs: Option<&polars::prelude::DataFrame>,
+    all: &[u64],
+) -> Result<Vec<u64>, StudyError> {
+    let table = |e| StudyError::table(std::path::Path::new("the journal"))(e);
+    let Some(b) = &plan.boundary else {
+        let done: std::collections::BTreeSet<u64> = match runs {
+            Some(runs) => {
+                tables::read_indices(runs, crate::columns::SAMPLE).map_err(table)?.into_iter().collect()
+            }
+            None => Default::default(),
+        };
+        return Ok(all.iter().copied().filter(|i| !done.contains(i)).collect());
+    };
+    let known = match runs {
+        Some(runs) => crate::boundary::known(runs).map_err(table)?,
+        None => Default::default(),
+    };
+    let lines = (0..b.lines).filter(|&l| shard.is_none_or(|s| s.holds(l)));
+    Ok(crate::boundary::wanted(b, lines, &known))
+}
+
+/// The rows a complete run has: `all`, or every run a boundary study's lines asked for.
+pub(crate) fn expected_runs(
+    plan: &Plan,
+    shard: Option<Shard>,
+    runs: &polars::prelude::DataFrame,
+    all: &[u64],
+) -> Result<u64, StudyError> {
+    let Some(b) = &plan.boundary else { return Ok(all.len() as u64) };
+    let known = crate::boundary::known(runs).map_err(StudyError::table(std::path::Path::new("runs")))?;
+    let lines = (0..b.lines).filter(|&l| shard.is_none_or(|s| s.holds(l)));
+    Ok(crate::boundary::asked(b, lines, &known).len() as u64)
+}
+
 /// Runs `todo` on `pool` with `writer` on a thread of its own, journaling every
-/// outcome; returns the writer's busy time, s.
+/// outcome; returns the writer's busy time, s, and whether fail-fast stopped the run.
 fn run_journaled(
     pool: &rayon::ThreadPool,
     plan: &Plan,
@@ -194,7 +273,7 @@ fn run_journaled(
     fail_fast: bool,
     mut writer: Writer,
     progress: &dyn Progress,
-) -> Result<f64, StudyError> {
+) -> Result<(f64, bool), StudyError> {
     let (sender, receiver) = mpsc::channel::<Outcome>();
     std::thread::scope(|scope| {
         let handle = scope.spawn(move || -> Result<f64, StudyError> {
@@ -204,7 +283,7 @@ fn run_journaled(
             writer.flush()?;
             Ok(writer.busy_s())
         });
-        runner::run_on_pool(pool, plan, todo, fail_fast, sender, &|| progress.sample());
-        handle.join().expect("the writer thread does not panic")
+        let stopped = runner::run_on_pool(pool, plan, todo, fail_fast, sender, &|| progress.sample());
+        Ok((handle.join().expect("the writer thread does not panic")?, stopped))
     })
 }

@@ -103,7 +103,8 @@ pub(crate) fn pool(threads: usize) -> Result<rayon::ThreadPool, StudyError> {
 }
 
 /// Runs `todo` of `plan` on `pool`, sending each outcome to `sink` and calling
-/// `progress` after each. With `fail_fast`, no sample starts after one has failed.
+/// `progress` after each. With `fail_fast`, no sample starts after one has failed;
+/// returns whether that stopped the run.
 pub(crate) fn run_on_pool(
     pool: &rayon::ThreadPool,
     plan: &Plan,
@@ -111,7 +112,7 @@ pub(crate) fn run_on_pool(
     fail_fast: bool,
     sink: Sender<Outcome>,
     progress: &(dyn Fn() + Sync),
-) {
+) -> bool {
     let stop = AtomicBool::new(false);
     pool.install(|| {
         todo.par_iter().for_each_with(sink, |sink, &i| {
@@ -127,4 +128,5 @@ pub(crate) fn run_on_pool(
             let _ = sink.send(outcome);
         });
     });
+    stop.into_inner()
 }

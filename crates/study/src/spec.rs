@@ -109,6 +109,10 @@ pub struct Study {
     /// (instead of `random`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub sensitivity: Option<Sensitivity>,
+    /// Find where the regime changes along one axis, for every grid point and
+    /// replicate, by a scan and bisection (instead of a grid over that axis).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub boundary: Option<Boundary>,
     /// Where and what to write.
     #[serde(default)]
     pub output: Output,
@@ -187,6 +191,29 @@ pub struct Sensitivity {
     pub metrics: Vec<String>,
     /// Parameter path -> distribution (1 to 10 parameters).
     pub parameters: OrderedMap<Distribution>,
+}
+
+/// The boundary finder (docs/study.md section 1): along `axis`, run `scan` evenly spaced
+/// points from `from` to `to` (inclusive), then bisect every change of regime between
+/// neighbours until its bracket is at most `tolerance` wide.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct Boundary {
+    /// The parameter path to search along (not also a grid axis), e.g. `table.speed_rpm`.
+    pub axis: String,
+    /// The lower end of the search, in the parameter's unit.
+    pub from: f64,
+    /// The upper end of the search (above `from`).
+    pub to: f64,
+    /// Scan points, at least 2, `from` and `to` included. Default 13.
+    #[serde(default = "default_scan")]
+    pub scan: u64,
+    /// The widest bracket a transition is reported with, in the parameter's unit.
+    pub tolerance: f64,
+}
+
+fn default_scan() -> u64 {
+    13
 }
 
 fn default_bootstrap() -> u64 {

@@ -117,6 +117,19 @@ impl Stats {
     }
 }
 
+/// Readers of [`Stats`] for the statistics of `columns::STATISTICS` after `n`, in order.
+pub(crate) const GETTERS: [fn(&Stats) -> Option<f64>; 9] = [
+    |s| s.mean,
+    |s| s.std,
+    |s| s.quantiles[0],
+    |s| s.quantiles[1],
+    |s| s.p50_ci.map(|c| c.0),
+    |s| s.p50_ci.map(|c| c.1),
+    |s| s.quantiles[2],
+    |s| s.p95_ci.map(|c| c.0),
+    |s| s.p95_ci.map(|c| c.1),
+];
+
 /// summary.parquet, and the warnings a reader of it should see: one row per grid point
 /// (runs must be sorted by sample, so that grid points are contiguous).
 pub fn summary_frame(plan: &Plan, runs: &DataFrame) -> PolarsResult<(DataFrame, Vec<String>)> {
@@ -197,17 +210,7 @@ pub fn summary_frame(plan: &Plan, runs: &DataFrame) -> PolarsResult<(DataFrame, 
     out.push(f(columns::PROBABILITY_HI, hi));
     for (name, stats) in SUMMARISED.iter().zip(&stats) {
         out.push(index_column(&stat(name, columns::STATISTICS[0]), stats.iter().map(|s| s.n)));
-        let getters: [fn(&Stats) -> Option<f64>; 9] = [
-            |s| s.mean,
-            |s| s.std,
-            |s| s.quantiles[0],
-            |s| s.quantiles[1],
-            |s| s.p50_ci.map(|c| c.0),
-            |s| s.p50_ci.map(|c| c.1),
-            |s| s.quantiles[2],
-            |s| s.p95_ci.map(|c| c.0),
-            |s| s.p95_ci.map(|c| c.1),
-        ];
+        let getters = GETTERS;
         for (suffix, get) in columns::STATISTICS[1..].iter().zip(getters) {
             out.push(f(&stat(name, suffix), stats.iter().map(get).collect()));
         }

@@ -69,6 +69,11 @@ fn sample_columns(plan: &Plan, samples: &[u64], values: &[&[f64]]) -> Vec<Column
         index_column(columns::GRID_POINT, split.iter().map(|s| s.0)),
         index_column(columns::REPLICATE, split.iter().map(|s| s.1)),
     ];
+    // A boundary study says which stage each run belongs to.
+    if plan.boundary.is_some() {
+        let stage: Vec<&str> = samples.iter().map(|&i| plan.stage(i).unwrap_or_default()).collect();
+        columns.push(column(columns::STAGE, stage));
+    }
     // A sensitivity study says where each run sits in Saltelli's design.
     if let Some(saltelli) = plan.random.as_ref().and_then(|r| r.saltelli.as_ref()) {
         let at: Vec<_> = split.iter().map(|&(_, r)| saltelli.position(r)).collect();
@@ -267,8 +272,8 @@ pub fn export_csv(results: &ResultsDir, out: &Path) -> Result<Vec<std::path::Pat
         written.push(to);
         Ok(())
     };
-    for table in [Table::Runs, Table::Summary, Table::Sensitivity] {
-        if table != Table::Sensitivity || results.has(table) {
+    for table in Table::ALL {
+        if table.always() || results.has(table) {
             export(results.read(table)?, out.join(format!("{}.csv", table.stem())))?;
         }
     }
@@ -276,6 +281,13 @@ pub fn export_csv(results: &ResultsDir, out: &Path) -> Result<Vec<std::path::Pat
         export(read_parquet(&file)?, out.join("timeseries").join(format!("sample-{i}.csv")))?;
     }
     Ok(written)
+}
+
+/// The rows of `runs` whose sample is below `end` (a boundary study's scan).
+pub(crate) fn rows_below(runs: &DataFrame, end: u64) -> PolarsResult<DataFrame> {
+    let sample = read_indices(runs, columns::SAMPLE)?;
+    let mask: BooleanChunked = sample.iter().map(|&s| s < end).collect();
+    runs.filter(&mask)
 }
 
 /// Reads the Parquet tables `paths` (of one schema) stacked in order, sorted by sample.

@@ -1,0 +1,208 @@
+//! The boundary finder: against a dense grid, on one and two threads, across shards,
+//! and through a kill -9 and --resume.
+
+use std::time::{Duration, Instant};
+
+use polars::prelude::DataFrame;
+
+use super::util::*;
+
+/// Two lines (WOB amplitude 0 and 15 kN), table speed 30-90 rpm: a scan of 5 points
+/// (15 rpm apart) bisected to 1 rpm (4 depths).
+const FINDER: &str = r#"{
+  "name": "finder",
+  "simulation": { "duration_s": 16, "skip_s": 6, "elements": 5 },
+  "grid": { "wob.amplitude_n": [0, 15000] },
+  "boundary": { "axis": "table.speed_rpm", "from": 30, "to": 90, "scan": 5, "tolerance": 1 }
+}"#;
+
+/// The same lines on a grid 0.5 rpm apart.
+const DENSE: &str = r#"{
+  "name": "dense",
+  "simulation": { "duration_s": 16, "skip_s": 6, "elements": 5 },
+  "grid": { "wob.amplitude_n": [0, 15000], "table.speed_rpm": { "from": 30, "to": 90, "step": 0.5 } }
+}"#;
+
+/// Lines with replicates, for threads, shards and resume.
+const REPLICATED: &str = r#"{
+  "name": "replicated",
+  "simulation": { "duration_s": 20, "skip_s": 8, "elements": 10 },
+  "grid": { "wob.amplitude_n": [0, 15000] },
+  "boundary": { "axis": "table.speed_rpm", "from": 30, "to": 150, "scan": 7, "tolerance": 0.5 },
+  "random": { "samples": 12, "seed": 4, "method": "latin_hypercube",
+    "parameters": { "bit.friction": { "dist": "uniform", "min": 0.4, "max": 0.6 } } }
+}"#;
+
+fn without_wall_time(df: DataFrame) -> DataFrame {
+    if df.get_column_names().iter().any(|c| c.as_str() == "wall_time_s") {
+        df.drop("wall_time_s").unwrap()
+    } else {
+        df
+    }
+}
+
+fn tables(dir: &std::path::Path) -> Vec<DataFrame> {
+    ["runs.parquet", "summary.parquet", "boundary.parquet", "boundary_summary.parquet"]
+        .iter()
+        .map(|t| without_wall_time(read(&dir.join(t))))
+        .collect()
+}
+
+#[test]
+fn each_transition_is_bracketed_and_a_dense_grids_changes_are_found_within_the_tolerance() {
+    let dir = scratch("finder");
+    let finder = dir.join("finder");
+    let dense = dir.join("dense");
+    let study = study_file(&dir, "finder.json", FINDER);
+    let out = stickslip(&["run", study.to_str().unwrap(), "--out", finder.to_str().unwrap(), "--no-plot"]);
+    assert_ok(&out);
+    let stderr = status(&out).2;
+    assert!(stderr.contains("boundary: ") && stderr.contains("a grid at the tolerance"), "{stderr}");
+    let study = study_file(&dir, "dense.json", DENSE);
+    assert_ok(&stickslip(&[
+        "run",
+        study.to_str().unwrap(),
+        "--out",
+        dense.to_str().unwrap(),
+        "--no-plot",
+        "--quiet",
+    ]));
+
+    let runs = read(&finder.join("runs.parquet"));
+    let (wob, speed, regime, stage) = (
+        floats(&runs, "wob.amplitude_n"),
+        floats(&runs, "table.speed_rpm"),
+        strings(&runs, "regime"),
+        strings(&runs, "stage"),
+    );
+    assert_eq!(stage.iter().filter(|s| s.as_deref() == Some("scan")).count(), 10);
+    let regime_at = |w: f64, x: f64| -> String {
+        let i = (0..runs.height())
+            .find(|&i| wob[i] == w && speed[i] == x)
+            .unwrap_or_else(|| panic!("no run at {w} N, {x} rpm"));
+        regime[i].clone().unwrap()
+    };
+    let found = read(&finder.join("boundary.parquet"));
+    let (fw, lower, upper, critical) = (
+        floats(&found, "wob.amplitude_n"),
+        floats(&found, "lower"),
+        floats(&found, "upper"),
+        floats(&found, "critical"),
+    );
+    let (from, to) = (strings(&found, "from_regime"), strings(&found, "to_regime"));
+    assert!(found.height() > 0, "no transition found");
+    for t in 0..found.height() {
+        assert!(upper[t] - lower[t] <= 1.0 && lower[t] < critical[t] && critical[t] < upper[t], "row {t}");
+        let (a, b) = (regime_at(fw[t], lower[t]), regime_at(fw[t], upper[t]));
+        assert_ne!(a, b, "row {t}: the regimes at lower and upper are the same");
+        assert_eq!((Some(a), Some(b)), (from[t].clone(), to[t].clone()), "row {t}");
+    }
+
+    // Every change of regime between neighbours of the dense grid is found.
+    let grid = read(&dense.join("runs.parquet"));
+    let (gw, gx, gr) =
+        (floats(&grid, "wob.amplitude_n"), floats(&grid, "table.speed_rpm"), strings(&grid, "regime"));
+    let mut changes = 0;
+    for i in 1..grid.height() {
+        if gw[i] == gw[i - 1] && gr[i] != gr[i - 1] {
+            changes += 1;
+            let mid = 0.5 * (gx[i] + gx[i - 1]);
+            let near = (0..found.height()).any(|t| fw[t] == gw[i] && (critical[t] - mid).abs() <= 1.0);
+            assert!(
+                near,
+                "the dense grid changes from {:?} to {:?} at {mid} rpm ({} N): not found",
+                gr[i - 1],
+                gr[i],
+                gw[i]
+            );
+        }
+    }
+    assert_eq!(changes, found.height(), "as many transitions as the dense grid shows");
+
+    let summary = read(&finder.join("boundary_summary.parquet"));
+    assert_eq!(summary.height(), 2);
+    assert_eq!(floats(&summary, "replicates"), vec![1.0, 1.0]);
+}
+
+#[test]
+fn a_boundary_study_is_the_same_on_one_and_two_threads_and_across_shards() {
+    let dir = scratch("finder-threads");
+    let study = study_file(&dir, "replicated.json", REPLICATED);
+    let s = study.to_str().unwrap();
+    let one = dir.join("one");
+    let two = dir.join("two");
+    assert_ok(&stickslip(&[
+        "run",
+        s,
+        "--out",
+        one.to_str().unwrap(),
+        "--threads",
+        "1",
+        "--no-plot",
+        "--quiet",
+    ]));
+    assert_ok(&stickslip(&[
+        "run",
+        s,
+        "--out",
+        two.to_str().unwrap(),
+        "--threads",
+        "2",
+        "--no-plot",
+        "--quiet",
+    ]));
+    let sharded = dir.join("sharded");
+    for k in 0..3 {
+        let shard = format!("{k}/3");
+        assert_ok(&stickslip(&["run", s, "--out", sharded.to_str().unwrap(), "--shard", &shard, "--quiet"]));
+    }
+    let parts: Vec<String> =
+        (0..3).map(|k| sharded.join(format!("shard-{k}-of-3")).display().to_string()).collect();
+    let mut args = vec!["merge"];
+    args.extend(parts.iter().map(String::as_str));
+    assert_ok(&stickslip(&args));
+    let (a, b, c) = (tables(&one), tables(&two), tables(&sharded));
+    for (k, name) in ["runs", "summary", "boundary", "boundary_summary"].iter().enumerate() {
+        assert!(a[k].equals_missing(&b[k]), "{name} differs between 1 and 2 threads");
+        assert!(a[k].equals_missing(&c[k]), "{name} differs between one run and three merged shards");
+    }
+    assert!(a[2].height() > 0);
+}
+
+#[test]
+fn a_boundary_study_killed_part_way_resumes_to_the_tables_of_an_uninterrupted_run() {
+    let dir = scratch("finder-kill");
+    let study = study_file(&dir, "replicated.json", REPLICATED);
+    let s = study.to_str().unwrap();
+    let killed = dir.join("killed");
+    let mut child =
+        command(&["run", s, "--out", killed.to_str().unwrap(), "--threads", "2", "--quiet", "--no-plot"])
+            .env("STICKSLIP_JOURNAL_INTERVAL_S", "0.02")
+            .spawn()
+            .unwrap();
+    let started = Instant::now();
+    let journal = killed.join(".journal");
+    loop {
+        let parts = std::fs::read_dir(&journal)
+            .map(|d| {
+                d.filter(|e| e.as_ref().unwrap().path().extension().is_some_and(|x| x == "parquet")).count()
+            })
+            .unwrap_or(0);
+        if parts >= 2 {
+            break;
+        }
+        assert!(child.try_wait().unwrap().is_none(), "the run ended before its journal was seen");
+        assert!(started.elapsed() < Duration::from_secs(60));
+        std::thread::sleep(Duration::from_millis(2));
+    }
+    child.kill().unwrap();
+    child.wait().unwrap();
+    assert!(!killed.join("boundary.parquet").exists(), "the run finished before it was killed");
+    assert_ok(&stickslip(&["run", s, "--out", killed.to_str().unwrap(), "--resume", "--no-plot", "--quiet"]));
+    let whole = dir.join("whole");
+    assert_ok(&stickslip(&["run", s, "--out", whole.to_str().unwrap(), "--no-plot", "--quiet"]));
+    let (a, b) = (tables(&killed), tables(&whole));
+    for (k, name) in ["runs", "summary", "boundary", "boundary_summary"].iter().enumerate() {
+        assert!(a[k].equals_missing(&b[k]), "{name} differs after the resume");
+    }
+}
