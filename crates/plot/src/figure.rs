@@ -155,6 +155,21 @@ pub fn label(path: &str) -> String {
     if unit.is_empty() { words } else { format!("{words} ({unit})") }
 }
 
+/// A figure's heading for a study: its description when that is short enough for a
+/// title line, else its name in words ("table-speed-map" -> "Table speed map").
+pub fn heading(name: &str, description: &str) -> String {
+    let description = description.trim();
+    if !description.is_empty() && description.chars().count() <= 80 {
+        return description.to_string();
+    }
+    let words = name.replace(['-', '_'], " ");
+    let mut chars = words.chars();
+    match chars.next() {
+        Some(c) => c.to_uppercase().chain(chars).collect(),
+        None => words,
+    }
+}
+
 /// A nice range around `values` (finite ones), padded by 5%, never empty.
 pub fn range(values: impl IntoIterator<Item = f64>) -> (f64, f64) {
     let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
@@ -190,6 +205,12 @@ pub fn tick(value: f64, span: f64) -> String {
 /// `label(path) = value` with the unit after the value: "WOB amplitude = 7500 N".
 pub fn label_with_value(path: &str, value: f64) -> String {
     let text = label(path);
+    // A switch (a boolean field, given as 0 or 1) reads as on or off.
+    if let Some(name) = text.strip_suffix(" enabled")
+        && (value == 0.0 || value == 1.0)
+    {
+        return format!("{name} {}", if value == 1.0 { "on" } else { "off" });
+    }
     let value =
         if value.fract() == 0.0 && value.abs() < 1e15 { format!("{value:.0}") } else { format!("{value}") };
     match text.rsplit_once(" (") {
@@ -223,6 +244,9 @@ mod tests {
         assert_eq!(label("wob_n"), "WOB (N)");
         assert_eq!(label_with_value("wob.amplitude_n", 7500.0), "WOB amplitude = 7500 N");
         assert_eq!(label_with_value("bit.friction", 0.45), "bit friction = 0.45");
+        assert_eq!(label_with_value("axial.enabled", 0.0), "axial off");
+        assert_eq!(heading("table-speed-map", ""), "Table speed map");
+        assert_eq!(heading("x", "WOB against speed"), "WOB against speed");
         assert_eq!(tick(18000.0, 20000.0), "18000");
         assert_eq!(tick(0.25, 1.0), "0.2");
         assert_eq!(tick(0.25, 0.5), "0.25");

@@ -105,8 +105,16 @@ impl Axis {
 /// of `y` (study order) only.
 fn matrix(summary: &Columns, x: &Axis, y: Option<&Axis>, at_y: Option<usize>, column: &str) -> Vec<Vec<f64>> {
     let values = summary.numbers(column).unwrap_or_else(|| vec![f64::NAN; summary.rows]);
+    // A summary written before the index columns existed: the index of each row's
+    // value among the axis's values (they are the same numbers, so they match exactly).
     let index = |axis: &Axis| {
-        summary.numbers(&axis_index(&axis.path)).unwrap_or_else(|| vec![f64::NAN; summary.rows])
+        summary.numbers(&axis_index(&axis.path)).unwrap_or_else(|| {
+            let values = summary.numbers(&axis.path).unwrap_or_else(|| vec![f64::NAN; summary.rows]);
+            values
+                .iter()
+                .map(|v| axis.values.iter().position(|a| a == v).map_or(f64::NAN, |i| i as f64))
+                .collect()
+        })
     };
     let (xs, x_order) = x.sorted();
     let xi = index(x);
@@ -221,6 +229,43 @@ fn sensitivity_figure(table: &Columns, plan: &Plan, name: &str, x: Option<&str>)
     }
 }
 
+/// The first letter in upper case.
+fn capitalised(text: &str) -> String {
+    let mut chars = text.chars();
+    chars.next().map_or_else(String::new, |c| c.to_uppercase().chain(chars).collect())
+}
+
+/// The boundary finder's critical value against the map's y axis, from
+/// boundary_summary.parquet (at the first value of any other grid axis).
+fn found(results: &ResultsDir, y: &Axis) -> Result<Option<map::Found>, PlotError> {
+    if !results.has(Table::BoundarySummary) {
+        return Ok(None);
+    }
+    let table = results.columns(Table::BoundarySummary)?;
+    let Some(yi) = table.numbers(&axis_index(&y.path)) else { return Ok(None) };
+    // Other axes of the study's own grid: their first value only.
+    let others: Vec<Vec<f64>> = table
+        .names
+        .iter()
+        .filter(|n| n.ends_with("_index") && **n != axis_index(&y.path))
+        .filter_map(|n| table.numbers(n))
+        .collect();
+    let (ys, order) = y.sorted();
+    let pick = |statistic: &str| -> Vec<f64> {
+        let values =
+            table.numbers(&stat(col::CRITICAL, statistic)).unwrap_or_else(|| vec![f64::NAN; table.rows]);
+        order
+            .iter()
+            .map(|&j| {
+                (0..table.rows)
+                    .find(|&r| yi[r] == j as f64 && others.iter().all(|o| o[r] == 0.0))
+                    .map_or(f64::NAN, |r| values[r])
+            })
+            .collect()
+    };
+    Ok(Some(map::Found { ys, p50: pick("p50"), p05: pick("p05"), p95: pick("p95") }))
+}
+
 /// Draws every figure of the study in `dir` into `dir/figures/`; returns the files.
 pub fn plot_study(dir: &Path, options: &PlotOptions) -> Result<Vec<PathBuf>, PlotError> {
     let (results, _) = ResultsDir::open(dir)?;
@@ -231,12 +276,17 @@ pub fn plot_study(dir: &Path, options: &PlotOptions) -> Result<Vec<PathBuf>, Plo
     std::fs::create_dir_all(&figures).map_err(StudyError::io(&figures))?;
     let mut written = Vec::new();
     let random = plan.random.is_some();
-    let name = &plan.study.name;
+    let name = &figure::heading(&plan.study.name, &plan.study.description);
 
     let axes: Vec<Axis> =
         plan.grid.iter().map(|(p, v)| Axis { path: p.path.clone(), values: v.clone() }).collect();
-    // Table speed is the x axis where it is a grid axis, else the first axis.
-    let xi = axes.iter().position(|a| a.path == col::TABLE_SPEED).unwrap_or(0);
+    // The boundary finder's axis is the x axis of a boundary study (its scan is the
+    // grid's last axis); else table speed where it is a grid axis, else the first axis.
+    let xi = if plan.boundary.is_some() {
+        axes.len() - 1
+    } else {
+        axes.iter().position(|a| a.path == col::TABLE_SPEED).unwrap_or(0)
+    };
     let x = axes.get(xi);
     let y = axes.iter().enumerate().find(|&(k, _)| k != xi).map(|(_, a)| a);
 
@@ -259,13 +309,14 @@ pub fn plot_study(dir: &Path, options: &PlotOptions) -> Result<Vec<PathBuf>, Plo
                 }
             };
             let map = Map {
-                title: format!("{name}: {}", figure::label(&metric)),
+                title: format!("{}: {name}", capitalised(&figure::label(&metric))),
                 x_path: x.path.clone(),
                 y_path: y.path.clone(),
                 xs: xs.clone(),
                 ys: y.sorted().0,
                 values: matrix(&summary, x, Some(y), None, &metric),
                 probability: matrix(&summary, x, Some(y), None, col::PROBABILITY),
+                found: found(&results, y)?,
                 metric,
             };
             written.extend(render(&map, &figures.join("map"))?);
@@ -276,7 +327,7 @@ pub fn plot_study(dir: &Path, options: &PlotOptions) -> Result<Vec<PathBuf>, Plo
                 let (ys, order) = y.sorted();
                 ys.iter().zip(order).map(|(&v, j)| (figure::label_with_value(&y.path, v), Some(j))).collect()
             }
-            None => vec![(name.clone(), None)],
+            None => vec![(if random { "median".to_string() } else { "value".to_string() }, None)],
         };
         let panels = [col::PERIOD, col::PEAK_SURFACE_TORQUE, col::SEVERITY]
             .iter()
@@ -298,12 +349,12 @@ pub fn plot_study(dir: &Path, options: &PlotOptions) -> Result<Vec<PathBuf>, Plo
                 Panel { metric: metric.to_string(), lines }
             })
             .collect();
-        let title = if random {
-            format!("{name}: median and p05-p95 band against {}", figure::label(&x.path))
-        } else {
-            format!("{name}: against {}", figure::label(&x.path))
-        };
-        let lines = Lines { title, x_path: x.path.clone(), panels, bands: random };
+        let subtitle = format!(
+            "{} against {}; the period only where runs are in stick-slip (a gap: none is)",
+            if random { "the median of each grid point, its p05-p95 shaded," } else { "each grid point" },
+            figure::label(&x.path)
+        );
+        let lines = Lines { title: name.clone(), subtitle, x_path: x.path.clone(), panels, bands: random };
         // Lines against a switch (a boolean axis) say nothing the time series do not.
         if !plan.grid[xi].0.boolean {
             written.extend(render(&lines, &figures.join("lines"))?);

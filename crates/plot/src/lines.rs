@@ -36,6 +36,8 @@ pub struct Panel {
 pub struct Lines {
     /// Title.
     pub title: String,
+    /// A second line under the title: what the lines and bands are.
+    pub subtitle: String,
     /// Parameter path of the x axis.
     pub x_path: String,
     /// The panels, top to bottom.
@@ -64,13 +66,24 @@ fn finite_runs(values: &[&[f64]]) -> Vec<std::ops::Range<usize>> {
     runs
 }
 
+/// A panel's axis title: the metric in words, with its definition where the name
+/// alone does not say it.
+fn metric_label(metric: &str) -> String {
+    match metric {
+        "severity" => "severity, (max - min bit speed) / 2 Ω".to_string(),
+        _ => label(metric),
+    }
+}
+
 impl Figure for Lines {
     fn size(&self) -> (u32, u32) {
         (1100, 330 * self.panels.len() as u32 + 60)
     }
 
     fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), String> {
-        let root = root.titled(&self.title, (FONT, 26)).map_err(err)?;
+        let (head, root) = root.split_vertically(60);
+        head.draw_text(&self.title, &(FONT, 24).into_text_style(&head), (16, 4)).map_err(err)?;
+        head.draw_text(&self.subtitle, &(FONT, 15).into_text_style(&head), (16, 36)).map_err(err)?;
         let areas = root.split_evenly((self.panels.len(), 1));
         let all_x = self.panels.iter().flat_map(|p| p.lines.iter().flat_map(|l| l.xs.iter().copied()));
         let (x0, x1) = range(all_x);
@@ -91,7 +104,7 @@ impl Figure for Lines {
             chart
                 .configure_mesh()
                 .x_desc(label(&self.x_path))
-                .y_desc(label(&panel.metric))
+                .y_desc(metric_label(&panel.metric))
                 .x_label_formatter(&|v| tick(*v, x1 - x0))
                 .y_label_formatter(&|v| tick(*v, y1 - y0))
                 .axis_desc_style((FONT, 18))

@@ -1,5 +1,7 @@
 //! The stick-slip map: a heat map over table speed (x) and a second grid axis (y), with
-//! a labelled colour bar and the stick-slip boundary (probability 1/2) as a contour.
+//! a labelled colour bar, and the boundary: the boundary finder's critical value (its
+//! median and p05-p95 over the replicates) where the study has one, else the contour of
+//! probability 1/2, interpolated between cells and labelled so.
 
 use plotters::coord::Shift;
 use plotters::prelude::*;
@@ -27,6 +29,35 @@ pub struct Map {
     pub values: Vec<Vec<f64>>,
     /// Stick-slip probability at each point, for the boundary.
     pub probability: Vec<Vec<f64>>,
+    /// The boundary finder's result, where the study has one.
+    pub found: Option<Found>,
+}
+
+/// The boundary finder's critical x at each y: its median and p05-p95 over the
+/// replicates (NaN where a y has none).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Found {
+    /// The y values, sorted.
+    pub ys: Vec<f64>,
+    /// The median critical x.
+    pub p50: Vec<f64>,
+    /// Its p05.
+    pub p05: Vec<f64>,
+    /// Its p95.
+    pub p95: Vec<f64>,
+}
+
+/// The axis range of sorted cell centres: the data's own span (the outer cells are
+/// drawn half, so that the axis shows no value the study did not run), or a cell's
+/// width around a single value.
+pub fn span(centres: &[f64]) -> (f64, f64) {
+    match centres {
+        [first, .., last] if last > first => (*first, *last),
+        _ => {
+            let e = edges(centres);
+            (e[0], e[e.len() - 1])
+        }
+    }
 }
 
 /// Cell edges around sorted centres: midpoints, and half a spacing beyond the ends.
@@ -88,23 +119,20 @@ impl Figure for Map {
         let root = root.titled(&self.title, (FONT, 26)).map_err(err)?;
         let (main, bar) = root.split_horizontally(920);
         let (xe, ye) = (edges(&self.xs), edges(&self.ys));
+        let ((x0, x1), (y0, y1)) = (span(&self.xs), span(&self.ys));
         let mut chart = ChartBuilder::on(&main)
             .margin(16)
             .x_label_area_size(56)
             .y_label_area_size(84)
-            .build_cartesian_2d(xe[0]..xe[xe.len() - 1], ye[0]..ye[ye.len() - 1])
+            .build_cartesian_2d(x0..x1, y0..y1)
             .map_err(err)?;
         chart
             .configure_mesh()
             .disable_mesh()
             .x_desc(label(&self.x_path))
             .y_desc(label(&self.y_path))
-            .x_label_formatter(&|v| {
-                within(*v, &self.xs).map_or(String::new(), |v| tick(v, xe[xe.len() - 1] - xe[0]))
-            })
-            .y_label_formatter(&|v| {
-                within(*v, &self.ys).map_or(String::new(), |v| tick(v, ye[ye.len() - 1] - ye[0]))
-            })
+            .x_label_formatter(&|v| within(*v, &self.xs).map_or(String::new(), |v| tick(v, x1 - x0)))
+            .y_label_formatter(&|v| within(*v, &self.ys).map_or(String::new(), |v| tick(v, y1 - y0)))
             .axis_desc_style((FONT, 20))
             .label_style((FONT, 16))
             .draw()
@@ -113,34 +141,69 @@ impl Figure for Map {
         for j in 0..self.ys.len() {
             for i in 0..self.xs.len() {
                 let (r, g, b) = self.cell_colour(i, j);
-                cells.push(Rectangle::new(
-                    [(xe[i], ye[j]), (xe[i + 1], ye[j + 1])],
-                    RGBColor(r, g, b).filled(),
-                ));
+                let (xa, xb) = (xe[i].max(x0), xe[i + 1].min(x1));
+                let (ya, yb) = (ye[j].max(y0), ye[j + 1].min(y1));
+                cells.push(Rectangle::new([(xa, ya), (xb, yb)], RGBColor(r, g, b).filled()));
             }
         }
         chart.draw_series(cells).map_err(err)?;
-        // A white line edged in black reads on dark and light cells alike.
-        let boundary = segments(&self.xs, &self.ys, &self.probability, 0.5);
+        // White lines edged in black read on dark and light cells alike.
         let edge = ShapeStyle { color: BLACK.to_rgba(), filled: false, stroke_width: 6 };
         let line = ShapeStyle { color: WHITE.to_rgba(), filled: false, stroke_width: 3 };
-        for &(a, b) in &boundary {
-            chart.draw_series(LineSeries::new(vec![a, b], edge)).map_err(err)?;
-        }
-        let mut first = true;
-        for (a, b) in boundary {
-            let series = chart.draw_series(LineSeries::new(vec![a, b], line)).map_err(err)?;
-            if first {
-                series.label("stick-slip boundary (probability 1/2)").legend(move |(x, y)| {
-                    PathElement::new(
-                        vec![(x, y), (x + 24, y)],
-                        ShapeStyle { color: BLACK.to_rgba(), filled: false, stroke_width: 4 },
-                    )
-                });
-                first = false;
+        let key = |(x, y): (i32, i32)| {
+            PathElement::new(
+                vec![(x, y), (x + 24, y)],
+                ShapeStyle { color: BLACK.to_rgba(), filled: false, stroke_width: 4 },
+            )
+        };
+        let mut labelled = false;
+        if let Some(found) = &self.found {
+            let points = |xs: &[f64]| -> Vec<(f64, f64)> {
+                xs.iter().zip(&found.ys).filter(|(x, _)| x.is_finite()).map(|(x, y)| (*x, *y)).collect()
+            };
+            let (mid, lo, hi) = (points(&found.p50), points(&found.p05), points(&found.p95));
+            // The p05-p95 band as a translucent polygon, its edges dashed.
+            let band: Vec<(f64, f64)> = lo.iter().chain(hi.iter().rev()).copied().collect();
+            if band.len() >= 3 {
+                chart
+                    .draw_series(std::iter::once(Polygon::new(band, WHITE.mix(0.35).filled())))
+                    .map_err(err)?
+                    .label("p05-p95 over the replicates")
+                    .legend(|(x, y)| {
+                        Rectangle::new([(x, y - 6), (x + 24, y + 6)], RGBColor(190, 190, 190).filled())
+                    });
+            }
+            for side in [&lo, &hi] {
+                chart
+                    .draw_series(DashedLineSeries::new(side.clone(), 6, 4, BLACK.stroke_width(2)))
+                    .map_err(err)?;
+            }
+            chart.draw_series(LineSeries::new(mid.clone(), edge)).map_err(err)?;
+            chart
+                .draw_series(LineSeries::new(mid.clone(), line))
+                .map_err(err)?
+                .label("critical value, median (boundary finder)")
+                .legend(key);
+            chart
+                .draw_series(mid.iter().map(|&p| {
+                    Circle::new(p, 5, ShapeStyle { color: BLACK.to_rgba(), filled: true, stroke_width: 1 })
+                }))
+                .map_err(err)?;
+            labelled = true;
+        } else {
+            let boundary = segments(&self.xs, &self.ys, &self.probability, 0.5);
+            for &(a, b) in &boundary {
+                chart.draw_series(LineSeries::new(vec![a, b], edge)).map_err(err)?;
+            }
+            for (a, b) in boundary {
+                let series = chart.draw_series(LineSeries::new(vec![a, b], line)).map_err(err)?;
+                if !labelled {
+                    series.label("probability 1/2, interpolated between cells").legend(key);
+                    labelled = true;
+                }
             }
         }
-        if !first {
+        if labelled {
             legend(&mut chart, 16)?;
         }
 
@@ -150,7 +213,7 @@ impl Figure for Map {
             .margin_top(16)
             .margin_bottom(72)
             .margin_right(8)
-            .y_label_area_size(110)
+            .y_label_area_size(72)
             .build_cartesian_2d(0.0..1.0, lo..hi)
             .map_err(err)?;
         bar_chart
@@ -192,6 +255,7 @@ mod tests {
             metric: "stick_slip_probability".into(),
             values: vec![vec![1.0, 0.5, 0.0], vec![1.0, 1.0, 0.25]],
             probability: vec![vec![1.0, 0.5, 0.0], vec![1.0, 1.0, 0.25]],
+            found: None,
         }
     }
 
@@ -217,6 +281,12 @@ mod tests {
         assert_eq!(within(-2000.0, &[0.0, 15000.0]), None);
         assert_eq!(within(0.0, &[0.0, 15000.0]), Some(0.0));
         assert_eq!(within(16000.0, &[0.0, 15000.0]), None);
+    }
+
+    #[test]
+    fn the_axes_span_the_data() {
+        assert_eq!(span(&[0.0, 7500.0, 15000.0]), (0.0, 15000.0));
+        assert_eq!(span(&[40.0]), (20.0, 60.0));
     }
 
     #[test]
