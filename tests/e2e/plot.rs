@@ -31,8 +31,8 @@ fn the_smoke_study_draws_every_figure_at_its_size() {
     for (name, size) in [
         ("map", (1100, 720)),
         ("lines", (1100, 3 * 330 + 60)),
-        ("timeseries-0", (1100, 1100)),
-        ("timeseries-17", (1100, 1100)),
+        ("timeseries-0", (1400, 1100)),
+        ("timeseries-17", (1400, 1100)),
         ("overlay", (1100, 44 + 5 * 250)),
     ] {
         assert_eq!(png_size(&figures.join(format!("{name}.png"))), size, "{name}.png");
@@ -62,6 +62,70 @@ fn the_smoke_study_draws_every_figure_at_its_size() {
     let (code, _, stderr) = status(&stickslip(&["plot", dir.to_str().unwrap(), "--metric", "nope"]));
     assert_eq!(code, 2);
     assert!(stderr.contains("--metric: `nope` is not a column of summary.parquet (allowed: "), "{stderr}");
+}
+
+/// The text of every `<text>` element of an SVG.
+fn svg_texts(path: &Path) -> Vec<String> {
+    let svg = std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    svg.split("<text")
+        .skip(1)
+        .filter_map(|t| Some(t.split_once('>')?.1.split_once("</text>")?.0.trim().to_string()))
+        .collect()
+}
+
+/// Issue 12: what a reader of each figure sees, checked where a test can: titles in
+/// words (never the study's slug), axes that end at the data, legends that say what
+/// is drawn, the terms defined.
+#[test]
+fn every_figure_reads_as_a_figure_for_a_report() {
+    let dir = scratch("report-figures");
+    assert_ok(&stickslip(&["run", "studies/ci-smoke.json", "--out", dir.to_str().unwrap(), "--quiet"]));
+    let figures = dir.join("figures");
+    let number = |t: &str| t.replace('\u{2212}', "-").parse::<f64>().ok();
+    for name in ["map", "lines", "timeseries-0", "timeseries-17", "overlay"] {
+        let texts = svg_texts(&figures.join(format!("{name}.svg")));
+        assert!(texts.iter().all(|t| !t.contains("ci-smoke")), "{name}: a title shows the slug: {texts:?}");
+    }
+
+    // The map: every tick label inside the data (table speed 40-120 rpm, WOB 0-15000 N,
+    // probability 0-1), its title in words, its boundary labelled as interpolated.
+    let map = svg_texts(&figures.join("map.svg"));
+    let ticks: Vec<f64> = map.iter().filter_map(|t| number(t)).collect();
+    assert!(ticks.contains(&0.0) && ticks.contains(&14000.0), "{ticks:?}");
+    assert!(ticks.iter().all(|&v| (0.0..=15000.0).contains(&v)), "a tick outside the data: {ticks:?}");
+    assert!(map.iter().any(|t| t.starts_with("Stick-slip probability: Seconds on two cores")), "{map:?}");
+    assert!(map.iter().any(|t| t == "probability 1/2, interpolated between cells"), "{map:?}");
+
+    // The lines: one legend entry per WOB level (not the study's name), severity defined.
+    let lines = svg_texts(&figures.join("lines.svg"));
+    for entry in ["WOB amplitude = 0 N", "WOB amplitude = 15000 N", "severity, (max - min bit speed) / 2 Ω"]
+    {
+        assert!(lines.iter().any(|t| t == entry), "lines.svg lacks `{entry}`: {lines:?}");
+    }
+
+    // A time series: the zoom, the metrics window, the stuck marks and the table speed
+    // in the legend; the y axis of the bit speed inside the window's data.
+    let series = svg_texts(&figures.join("timeseries-0.svg"));
+    for entry in ["zoom: the last 2 s", "metrics window", "table speed 40 rpm", "bit speed (rpm)"] {
+        assert!(series.iter().any(|t| t == entry), "timeseries-0.svg lacks `{entry}`: {series:?}");
+    }
+
+    // A boundary study draws the finder's critical value over the scan's map.
+    let study = study_file(
+        &dir,
+        "finder.json",
+        r#"{"name": "finder-map", "simulation": {"duration_s": 12, "skip_s": 4, "elements": 5},
+            "grid": {"wob.amplitude_n": [0, 7500, 15000]},
+            "boundary": {"axis": "table.speed_rpm", "from": 30, "to": 90, "scan": 4, "tolerance": 2},
+            "random": {"samples": 3, "seed": 1, "parameters": {"bit.friction": {"dist": "uniform", "min": 0.45, "max": 0.55}}}}"#,
+    );
+    let finder = dir.join("finder");
+    assert_ok(&stickslip(&["run", study.to_str().unwrap(), "--out", finder.to_str().unwrap(), "--quiet"]));
+    let map = svg_texts(&finder.join("figures").join("map.svg"));
+    assert!(map.iter().any(|t| t == "critical value, median (boundary finder)"), "{map:?}");
+    assert!(map.iter().any(|t| t.ends_with(": Finder map")), "{map:?}");
+    let ticks: Vec<f64> = map.iter().filter_map(|t| number(t)).collect();
+    assert!(ticks.iter().all(|&v| (0.0..=15000.0).contains(&v)), "a tick outside the data: {ticks:?}");
 }
 
 #[test]

@@ -162,7 +162,19 @@ pub fn heading(name: &str, description: &str) -> String {
     if !description.is_empty() && description.chars().count() <= 80 {
         return description.to_string();
     }
-    let words = name.replace(['-', '_'], " ");
+    // Hyphens and underscores are spaces, but a hyphen between digits is a range.
+    let chars: Vec<char> = name.chars().collect();
+    let words: String = chars
+        .iter()
+        .enumerate()
+        .map(|(i, &c)| {
+            let digits = i > 0
+                && i + 1 < chars.len()
+                && chars[i - 1].is_ascii_digit()
+                && chars[i + 1].is_ascii_digit();
+            if (c == '-' && !digits) || c == '_' { ' ' } else { c }
+        })
+        .collect();
     let mut chars = words.chars();
     match chars.next() {
         Some(c) => c.to_uppercase().chain(chars).collect(),
@@ -180,12 +192,14 @@ pub fn range(values: impl IntoIterator<Item = f64>) -> (f64, f64) {
     if !lo.is_finite() {
         return (0.0, 1.0);
     }
-    // A (nearly) constant signal gets a span of 0.1% of its size, so that it shows as
-    // the flat line it is rather than as noise magnified to fill the panel.
-    let min_span = 1e-3 * lo.abs().max(hi.abs()).max(1e-9);
-    if hi - lo < min_span {
+    // A (nearly) constant signal gets 10% of its size either side, so that it shows as
+    // the flat line it is, not as round-off magnified to fill the panel (nor on an
+    // axis of +-30 N that says nothing).
+    let size = lo.abs().max(hi.abs());
+    if hi - lo < 1e-3 * size.max(1e-9) {
         let mid = 0.5 * (lo + hi);
-        return (mid - min_span, mid + min_span);
+        let half = if size > 0.0 { 0.1 * size } else { 1.0 };
+        return (mid - half, mid + half);
     }
     let pad = 0.05 * (hi - lo);
     (lo - pad, hi + pad)
@@ -246,6 +260,7 @@ mod tests {
         assert_eq!(label_with_value("bit.friction", 0.45), "bit friction = 0.45");
         assert_eq!(label_with_value("axial.enabled", 0.0), "axial off");
         assert_eq!(heading("table-speed-map", ""), "Table speed map");
+        assert_eq!(heading("paper-figs-2-4", ""), "Paper figs 2-4");
         assert_eq!(heading("x", "WOB against speed"), "WOB against speed");
         assert_eq!(tick(18000.0, 20000.0), "18000");
         assert_eq!(tick(0.25, 1.0), "0.2");

@@ -335,8 +335,21 @@ pub fn plot_study(dir: &Path, options: &PlotOptions) -> Result<Vec<PathBuf>, Plo
                 let lines = groups
                     .iter()
                     .map(|(legend, at)| {
-                        let pick =
-                            |suffix: &str| matrix(&summary, x, y, *at, &stat(metric, suffix)).remove(0);
+                        // The period is drawn where at least half the runs are in
+                        // stick-slip: elsewhere it is the period of a few, and a line
+                        // through it would join across the change of regime.
+                        let probability = matrix(&summary, x, y, *at, col::PROBABILITY).remove(0);
+                        let pick = |suffix: &str| {
+                            let mut v = matrix(&summary, x, y, *at, &stat(metric, suffix)).remove(0);
+                            if *metric == col::PERIOD {
+                                for (v, p) in v.iter_mut().zip(&probability) {
+                                    if p.is_nan() || *p < 0.5 {
+                                        *v = f64::NAN;
+                                    }
+                                }
+                            }
+                            v
+                        };
                         Line {
                             name: legend.clone(),
                             xs: xs.clone(),
@@ -350,7 +363,7 @@ pub fn plot_study(dir: &Path, options: &PlotOptions) -> Result<Vec<PathBuf>, Plo
             })
             .collect();
         let subtitle = format!(
-            "{} against {}; the period only where runs are in stick-slip (a gap: none is)",
+            "{} against {}; the period only where at least half the runs are in stick-slip (a gap: fewer are)",
             if random { "the median of each grid point, its p05-p95 shaded," } else { "each grid point" },
             figure::label(&x.path)
         );
@@ -414,6 +427,8 @@ pub fn plot_study(dir: &Path, options: &PlotOptions) -> Result<Vec<PathBuf>, Plo
             subtitle: if params.is_empty() { "the base model".to_string() } else { params.join(", ") },
             table_speed_rpm: speed,
             t_s: ts.numbers(col::T).unwrap_or_default(),
+            stuck: ts.numbers(col::STUCK).unwrap_or_default().iter().map(|&s| s == 1.0).collect(),
+            window: (plan.study.simulation.skip_s, plan.study.simulation.duration_s),
             panels: [col::BIT_SPEED, col::BIT_TORQUE, col::SURFACE_TORQUE, col::WOB]
                 .iter()
                 .map(|c| (c.to_string(), ts.numbers(c).unwrap_or_default()))

@@ -1,5 +1,9 @@
 //! A time series in the style of the paper's Figs 2-4: bit speed (with the table speed
-//! marked), bit torque, surface torque and weight on bit against time.
+//! marked), bit torque, surface torque and weight on bit against time, each beside a
+//! zoom over the last few seconds (60 s hold 90-225 WOB cycles, which the whole run
+//! draws as a solid band). The metrics window is shaded, the stuck intervals marked on
+//! the bit speed, and each panel's y scale is the metrics window's (start-up
+//! transients run off the panel rather than flatten it).
 
 use plotters::coord::Shift;
 use plotters::prelude::*;
@@ -19,50 +23,170 @@ pub struct Series {
     pub table_speed_rpm: f64,
     /// Time, s.
     pub t_s: Vec<f64>,
+    /// Whether the bit is stuck, at each time.
+    pub stuck: Vec<bool>,
+    /// The metrics window, s: (skip_s, duration_s).
+    pub window: (f64, f64),
     /// (column name, values) of the four panels, top to bottom.
     pub panels: Vec<(String, Vec<f64>)>,
 }
 
+/// The zoom: the last few seconds, a tenth of the run and at least 2 s, at most 6 s.
+pub fn zoom((t0, t1): (f64, f64)) -> (f64, f64) {
+    let width = (0.1 * (t1 - t0)).clamp(2.0, 6.0).min(t1 - t0);
+    (t1 - width, t1)
+}
+
+/// Runs of consecutive stuck samples, as time intervals.
+fn stuck_intervals(t: &[f64], stuck: &[bool]) -> Vec<(f64, f64)> {
+    let mut out = Vec::new();
+    let mut start = None;
+    for (i, &s) in stuck.iter().enumerate() {
+        match (s, start) {
+            (true, None) => start = Some(t[i]),
+            (false, Some(a)) => {
+                out.push((a, t[i - 1].max(a)));
+                start = None;
+            }
+            _ => {}
+        }
+    }
+    if let (Some(a), Some(&b)) = (start, t.last()) {
+        out.push((a, b));
+    }
+    out
+}
+
+impl Series {
+    fn panel<DB: DrawingBackend>(
+        &self,
+        area: &DrawingArea<DB, Shift>,
+        k: usize,
+        span: (f64, f64),
+        legend_here: bool,
+    ) -> Result<(), String> {
+        let (name, values) = &self.panels[k];
+        let marked = name == col::BIT_SPEED;
+        // The y scale of the metrics window (where it holds data), table speed and 0 on
+        // the bit speed panel.
+        let in_window = |i: usize| self.t_s[i] >= self.window.0 && self.t_s[i] <= self.window.1;
+        let any = (0..values.len()).any(in_window);
+        let shown = (0..values.len()).filter(|&i| !any || in_window(i)).map(|i| values[i]);
+        let extra = if marked { vec![self.table_speed_rpm, 0.0] } else { vec![] };
+        let (y0, y1) = range(shown.chain(extra));
+        let last = k + 1 == self.panels.len();
+        let mut chart = time_panel(area, span, (y0, y1), name, last)?;
+        // The metrics window, shaded.
+        let (w0, w1) = (self.window.0.max(span.0), self.window.1.min(span.1));
+        if w1 > w0 {
+            let shade = chart
+                .draw_series(std::iter::once(Rectangle::new(
+                    [(w0, y0), (w1, y1)],
+                    RGBColor(70, 110, 200).mix(0.09).filled(),
+                )))
+                .map_err(err)?;
+            if marked && legend_here {
+                shade.label("metrics window").legend(|(x, y)| {
+                    Rectangle::new([(x, y - 6), (x + 24, y + 6)], RGBColor(220, 228, 245).filled())
+                });
+            }
+        }
+        let colour = PALETTE[k % PALETTE.len()];
+        let points: Vec<(f64, f64)> = self
+            .t_s
+            .iter()
+            .zip(values)
+            .filter(|(t, _)| **t >= span.0 && **t <= span.1)
+            .map(|(t, v)| (*t, *v))
+            .collect();
+        let line = chart.draw_series(LineSeries::new(points, colour.stroke_width(1))).map_err(err)?;
+        if legend_here {
+            line.label(label(name))
+                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], colour.stroke_width(2)));
+        }
+        if marked {
+            let table = self.table_speed_rpm;
+            let dashed = chart.draw_series(DashedLineSeries::new(
+                vec![(span.0, table), (span.1, table)],
+                8,
+                6,
+                BLACK.stroke_width(2),
+            ));
+            let dashed = dashed.map_err(err)?;
+            if legend_here {
+                dashed.label(format!("table speed {table:.0} rpm")).legend(|(x, y)| {
+                    EmptyElement::at((x, y))
+                        + PathElement::new(vec![(0, 0), (8, 0)], BLACK.stroke_width(2))
+                        + PathElement::new(vec![(14, 0), (22, 0)], BLACK.stroke_width(2))
+                });
+            }
+            // The stuck intervals, as a bar along zero.
+            let red = RGBColor(200, 30, 30);
+            let bars: Vec<_> = stuck_intervals(&self.t_s, &self.stuck)
+                .into_iter()
+                .filter(|(a, b)| *b >= span.0 && *a <= span.1)
+                .map(|(a, b)| {
+                    let h = 0.02 * (y1 - y0);
+                    Rectangle::new([(a.max(span.0), -h), (b.min(span.1), h)], red.filled())
+                })
+                .collect();
+            if !bars.is_empty() {
+                let stuck = chart.draw_series(bars).map_err(err)?;
+                if legend_here {
+                    stuck
+                        .label("stuck")
+                        .legend(move |(x, y)| Rectangle::new([(x, y - 3), (x + 24, y + 3)], red.filled()));
+                }
+            }
+        }
+        if legend_here {
+            legend(&mut chart, 13)?;
+        }
+        Ok(())
+    }
+}
+
 impl Figure for Series {
     fn size(&self) -> (u32, u32) {
-        (1100, 1100)
+        (1400, 1100)
     }
 
     fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), String> {
         let (head, body) = root.split_vertically(64);
         head.draw_text(&self.title, &(FONT, 22).into_text_style(&head), (16, 6)).map_err(err)?;
         head.draw_text(&self.subtitle, &(FONT, 15).into_text_style(&head), (16, 38)).map_err(err)?;
-        let areas = body.split_evenly((self.panels.len(), 1));
-        let (t0, t1) = (self.t_s.first().copied().unwrap_or(0.0), self.t_s.last().copied().unwrap_or(1.0));
-        for (k, ((name, values), area)) in self.panels.iter().zip(&areas).enumerate() {
-            let marked = name == col::BIT_SPEED;
-            let extra = if marked { vec![self.table_speed_rpm, 0.0] } else { vec![] };
-            let (y0, y1) = range(values.iter().copied().chain(extra));
-            let mut chart = time_panel(area, (t0, t1), (y0, y1), name, k + 1 == self.panels.len())?;
-            let colour = PALETTE[k % PALETTE.len()];
-            chart
-                .draw_series(LineSeries::new(
-                    self.t_s.iter().copied().zip(values.iter().copied()),
-                    colour.stroke_width(1),
-                ))
-                .map_err(err)?
-                .label(label(name))
-                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], colour.stroke_width(2)));
-            if marked {
-                let table = self.table_speed_rpm;
-                chart
-                    .draw_series(DashedLineSeries::new(
-                        vec![(t0, table), (t1, table)],
-                        8,
-                        6,
-                        BLACK.stroke_width(2),
-                    ))
-                    .map_err(err)?
-                    .label(format!("table speed {table:.0} rpm"))
-                    .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], BLACK.stroke_width(2)));
-            }
-            legend(&mut chart, 14)?;
+        let full = (self.t_s.first().copied().unwrap_or(0.0), self.t_s.last().copied().unwrap_or(1.0));
+        let near = zoom(full);
+        let (left, right) = body.split_horizontally(930);
+        let right_head_height = 24;
+        let (right_head, right) = right.split_vertically(right_head_height);
+        right_head
+            .draw_text(
+                &format!("zoom: the last {:.0} s", near.1 - near.0),
+                &(FONT, 15).into_text_style(&right_head),
+                (40, 4),
+            )
+            .map_err(err)?;
+        let (_, left) = left.split_vertically(right_head_height);
+        let rows = self.panels.len();
+        for (k, (l, r)) in left.split_evenly((rows, 1)).iter().zip(right.split_evenly((rows, 1))).enumerate()
+        {
+            self.panel(l, k, full, true)?;
+            self.panel(&r, k, near, false)?;
         }
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_zoom_is_the_last_few_seconds_and_stuck_runs_are_intervals() {
+        assert_eq!(zoom((0.0, 60.0)), (54.0, 60.0));
+        assert_eq!(zoom((0.0, 16.0)), (14.0, 16.0));
+        let t = [0.0, 1.0, 2.0, 3.0, 4.0];
+        assert_eq!(stuck_intervals(&t, &[true, true, false, true, true]), vec![(0.0, 1.0), (3.0, 4.0)]);
     }
 }
