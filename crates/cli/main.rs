@@ -147,6 +147,36 @@ enum Command {
 enum Failure {
     Invalid(String),
     Other(anyhow::Error),
+    /// Stopped by a signal: the message, and the exit status (128 + the signal).
+    Signal(String, u8),
+}
+
+/// Flags that SIGINT and SIGTERM set: the first asks the run to stop (no sample starts
+/// after it; what ran is journaled); a second one of either ends the process at once.
+struct Signals {
+    any: std::sync::Arc<std::sync::atomic::AtomicBool>,
+    term: std::sync::Arc<std::sync::atomic::AtomicBool>,
+}
+
+impl Signals {
+    fn install() -> anyhow::Result<Signals> {
+        use signal_hook::consts::{SIGINT, SIGTERM};
+        use signal_hook::flag;
+        let any = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
+        let term = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
+        for signal in [SIGINT, SIGTERM] {
+            // The shutdown goes first: armed by the first signal, it ends the second.
+            flag::register_conditional_shutdown(signal, 128 + signal, std::sync::Arc::clone(&any))?;
+            flag::register(signal, std::sync::Arc::clone(&any))?;
+        }
+        flag::register(SIGTERM, std::sync::Arc::clone(&term))?;
+        Ok(Signals { any, term })
+    }
+
+    /// The signal's name and the exit status it calls for.
+    fn caught(&self) -> (&'static str, u8) {
+        if self.term.load(std::sync::atomic::Ordering::SeqCst) { ("SIGTERM", 143) } else { ("SIGINT", 130) }
+    }
 }
 
 /// The library's message with what to do on the command line: which flag to use.
@@ -290,6 +320,7 @@ fn run(args: RunArgs) -> Result<(), Failure> {
     let plan = plan(args.study)?;
     let expand_time_s = expanding.elapsed().as_secs_f64();
     let shard = args.shard.map(stickslip_study::Shard::parse).transpose()?;
+    let signals = Signals::install().context("installing the handlers of SIGINT and SIGTERM")?;
     let mode = match (args.resume, args.force) {
         (true, _) => Mode::Resume,
         (_, true) => Mode::Force,
@@ -303,12 +334,37 @@ fn run(args: RunArgs) -> Result<(), Failure> {
         fail_fast: args.fail_fast,
         journal_interval: std::time::Duration::from_secs_f64(args.journal_interval_s),
         provenance: Some(provenance()),
+        cancel: Some(std::sync::Arc::clone(&signals.any)),
     };
     let watch = Watch { plan: &plan, shard, quiet: args.quiet, bar: std::sync::OnceLock::new() };
     let ran = stickslip_study::run(&plan, &config, &watch);
     if let Some(bar) = watch.bar.get() {
         bar.finish_and_clear();
     }
+    let ran = match ran {
+        Err(StudyError::Cancelled { done, total, dir }) => {
+            let (name, status) = signals.caught();
+            // The exact command that continues: this one, with --resume and its own
+            // directory (a shard's is inside the study's).
+            let mut resume = format!("stickslip run {}", args.study.display());
+            let out = args
+                .out
+                .map_or_else(|| stickslip_study::location(&plan.study, None, None), Path::to_path_buf);
+            resume += &format!(" --out {}", out.display());
+            if let Some(s) = args.shard {
+                resume += &format!(" --shard {s}");
+            }
+            resume += " --resume";
+            return Err(Failure::Signal(
+                format!(
+                    "stopped by {name}: {done} of {total} samples are safe in the journal of {}; continue with\n  {resume}",
+                    dir.display()
+                ),
+                status,
+            ));
+        }
+        other => other,
+    };
     let report = match ran? {
         Ran::AlreadyComplete(dir) => {
             eprintln!(
@@ -603,6 +659,10 @@ fn main() -> ExitCode {
         Err(Failure::Other(e)) => {
             eprintln!("error: {e:#}");
             ExitCode::from(1)
+        }
+        Err(Failure::Signal(message, status)) => {
+            eprintln!("{message}");
+            ExitCode::from(status)
         }
     }
 }

@@ -607,3 +607,101 @@ fn a_kill_between_the_final_renames_resumes() {
         without_wall_time(&cut, "runs.parquet").equals_missing(&without_wall_time(&whole, "runs.parquet"))
     );
 }
+
+/// Sends `signal` (TERM, INT) to a process.
+fn signal(pid: u32, signal: &str) {
+    let status = Command::new("kill").args(["-s", signal, &pid.to_string()]).status().unwrap();
+    assert!(status.success(), "kill -s {signal} {pid}");
+}
+
+/// Waits until the journal in `dir` holds a part, while `child` runs.
+fn wait_for_a_part(child: &mut std::process::Child, dir: &Path) {
+    let started = Instant::now();
+    loop {
+        let has_part = std::fs::read_dir(dir.join(".journal"))
+            .map(|mut d| d.any(|e| e.unwrap().path().extension().is_some_and(|x| x == "parquet")))
+            .unwrap_or(false);
+        if has_part {
+            return;
+        }
+        assert!(child.try_wait().unwrap().is_none(), "the run ended before its journal was seen");
+        assert!(started.elapsed() < Duration::from_secs(60));
+        std::thread::sleep(Duration::from_millis(5));
+    }
+}
+
+/// Issue 13: Ctrl-C or a Slurm time limit flushes the journal, says how many samples
+/// are safe and the command that continues, and exits 130 or 143; that command ends
+/// with the tables of an uninterrupted run.
+#[test]
+fn sigterm_and_sigint_journal_what_ran_and_print_the_command_that_resumes() {
+    let dir = scratch("signals");
+    let study = study_file(&dir, "long.json", LONG);
+    let whole = dir.join("whole");
+    assert_ok(&stickslip(&["run", study.to_str().unwrap(), "--out", whole.to_str().unwrap(), "--quiet"]));
+    for (name, status) in [("TERM", 143), ("INT", 130)] {
+        let out = dir.join(name);
+        let mut child =
+            command(&["run", study.to_str().unwrap(), "--out", out.to_str().unwrap(), "--threads", "2"])
+                .env("STICKSLIP_JOURNAL_INTERVAL_S", "0.05")
+                .stderr(std::process::Stdio::piped())
+                .spawn()
+                .unwrap();
+        wait_for_a_part(&mut child, &out);
+        signal(child.id(), name);
+        let ended = child.wait_with_output().unwrap();
+        let stderr = String::from_utf8_lossy(&ended.stderr).into_owned();
+        assert_eq!(ended.status.code(), Some(status), "SIG{name}: {stderr}");
+        assert!(stderr.contains(&format!("stopped by SIG{name}: ")), "{stderr}");
+        assert!(!out.join("runs.parquet").exists(), "the run finished before the signal");
+        let resume =
+            stderr.lines().find(|l| l.trim_start().starts_with("stickslip run ")).expect("a resume command");
+        let args: Vec<&str> = resume.split_whitespace().skip(1).collect();
+        assert_eq!(args.last(), Some(&"--resume"), "{resume}");
+        assert_ok(&stickslip(&args));
+        for table in ["runs.parquet", "summary.parquet"] {
+            assert!(
+                without_wall_time(&out, table).equals_missing(&without_wall_time(&whole, table)),
+                "SIG{name}: {table} differs after the resume"
+            );
+        }
+    }
+}
+
+/// Issue 13: memory does not grow with the sample count. A Monte Carlo study of 2^40
+/// samples, stopped after a few seconds, has held a few tens of MB.
+#[test]
+fn a_study_of_2_to_the_40_samples_runs_in_flat_memory() {
+    let dir = scratch("huge");
+    let study = study_file(
+        &dir,
+        "huge.json",
+        r#"{"name": "huge", "simulation": {"duration_s": 1, "skip_s": 0.5, "elements": 2},
+            "random": {"samples": 1099511627776, "seed": 1,
+              "parameters": {"bit.friction": {"dist": "uniform", "min": 0.4, "max": 0.6}}}}"#,
+    );
+    let out = dir.join("out");
+    let mut child = command(&[
+        "run",
+        study.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--threads",
+        "2",
+        "--quiet",
+    ])
+    .env("STICKSLIP_JOURNAL_INTERVAL_S", "0.5")
+    .spawn()
+    .unwrap();
+    wait_for_a_part(&mut child, &out);
+    std::thread::sleep(Duration::from_secs(3));
+    let status = std::fs::read_to_string(format!("/proc/{}/status", child.id())).unwrap();
+    let peak_kb: u64 = status
+        .lines()
+        .find_map(|l| l.strip_prefix("VmHWM:"))
+        .and_then(|v| v.trim().trim_end_matches("kB").trim().parse().ok())
+        .expect("VmHWM in /proc/PID/status");
+    signal(child.id(), "TERM");
+    assert_eq!(child.wait().unwrap().code(), Some(143));
+    assert!(peak_kb < 150_000, "the run held {peak_kb} kB at its peak");
+}

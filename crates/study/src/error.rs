@@ -195,6 +195,16 @@ pub enum StudyError {
         /// Its reason.
         reason: String,
     },
+    /// The run was cancelled (a signal): what ran is in the journal.
+    #[error("stopped: {done} of {total} samples are in the journal of {}", .dir.display())]
+    Cancelled {
+        /// Samples journaled.
+        done: u64,
+        /// Samples of the run.
+        total: u64,
+        /// The results directory.
+        dir: PathBuf,
+    },
     /// The run ended with samples missing from the journal.
     #[error("only {done} of {total} samples are in the journal")]
     Incomplete {
@@ -240,6 +250,7 @@ impl StudyError {
                 | StudyError::Table { .. }
                 | StudyError::FailFast { .. }
                 | StudyError::Incomplete { .. }
+                | StudyError::Cancelled { .. }
                 | StudyError::AllFailed { .. }
         )
     }

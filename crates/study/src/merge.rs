@@ -80,7 +80,7 @@ pub fn merge(
     let samples = tables::read_indices(&runs, crate::columns::SAMPLE)
         .map_err(StudyError::table(Path::new("the merged runs")))?;
     let all: Vec<u64> = (0..plan.samples()).collect();
-    let expected = crate::run::expected_runs(&plan, None, &runs, &all)?;
+    let expected = crate::run::expected_runs(&plan, None, &runs, plan.samples())?;
     let unique: std::collections::BTreeSet<u64> = samples.iter().copied().collect();
     if samples.len() as u64 != expected
         || unique.len() != samples.len()

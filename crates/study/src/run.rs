@@ -4,7 +4,10 @@
 //! the samples the journal lacks, and the final tables equal those of an uninterrupted
 //! run in every column but `wall_time_s`.
 
+use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};
+
+use polars::prelude::DataFrame;
 use std::sync::mpsc;
 use std::time::{Duration, Instant};
 
@@ -33,6 +36,9 @@ pub struct RunConfig {
     pub journal_interval: Duration,
     /// How the run was made, recorded in study.json (none: nothing recorded).
     pub provenance: Option<crate::provenance::Provenance>,
+    /// Set (by a signal handler, say) to stop: no sample starts after it, what ran is
+    /// journaled, and the run ends with [`StudyError::Cancelled`].
+    pub cancel: Option<std::sync::Arc<std::sync::atomic::AtomicBool>>,
 }
 
 impl Default for RunConfig {
@@ -45,6 +51,7 @@ impl Default for RunConfig {
             fail_fast: false,
             journal_interval: Duration::from_secs(2),
             provenance: None,
+            cancel: None,
         }
     }
 }
@@ -137,21 +144,21 @@ pub fn run(plan: &Plan, config: &RunConfig, progress: &dyn Progress) -> Result<R
         return Ok(Ran::AlreadyComplete(dir));
     }
     let identity = Identity::of(plan, config.shard);
-    // The samples known up front: every sample, or a boundary study's scan.
-    let all: Vec<u64> = (0..plan.samples()).filter(|&i| plan.in_shard(config.shard, i)).collect();
+    // The samples known up front (every sample, or a boundary study's scan): counted,
+    // never listed, since a study may have 2^40 of them.
+    let samples = known_up_front(plan, config.shard);
     let pool = runner::pool(config.threads)?;
     let threads = pool.current_num_threads();
-    let samples = all.len() as u64;
     let mut todo = match &start {
-        Start::Fresh => all.clone(),
-        Start::Resume(_) => still_wanted(plan, config.shard, results.journaled()?.as_ref(), &all)?,
-        Start::Complete => Vec::new(),
+        Start::Fresh => still_wanted(plan, config.shard, None)?,
+        Start::Resume(_) => still_wanted(plan, config.shard, results.journaled()?.as_ref())?,
+        Start::Complete => Todo::List(Vec::new()),
     };
     let done = match &start {
         Start::Resume(done) => done.len() as u64,
         _ => 0,
     };
-    progress.begin(&Begin { dir: &dir, samples: samples.max(done + todo.len() as u64), done, threads });
+    progress.begin(&Begin { dir: &dir, samples: samples.max(done + todo.len()), done, threads });
 
     // Rounds: every sample at once, or a boundary study's scan and then one bisection
     // depth at a time, each asked for by the regimes that came before.
@@ -159,7 +166,7 @@ pub fn run(plan: &Plan, config: &RunConfig, progress: &dyn Progress) -> Result<R
     let (mut ran, mut journal_time_s) = (0u64, 0.0);
     while !todo.is_empty() {
         if ran > 0 {
-            progress.more(todo.len() as u64);
+            progress.more(todo.len());
         }
         let writer = Writer::new(
             plan,
@@ -167,22 +174,31 @@ pub fn run(plan: &Plan, config: &RunConfig, progress: &dyn Progress) -> Result<R
             |i| results.series_path(i),
             config.journal_interval,
         );
-        let (busy_s, stopped) = run_journaled(&pool, plan, &todo, config.fail_fast, writer, progress)?;
+        let cancel = config.cancel.as_deref();
+        let (busy_s, stopped) =
+            run_journaled(&pool, plan, &todo, config.fail_fast, cancel, writer, progress)?;
         journal_time_s += busy_s;
-        ran += todo.len() as u64;
+        ran += todo.len();
         if stopped || plan.boundary.is_none() {
             break;
         }
-        todo = still_wanted(plan, config.shard, results.journaled()?.as_ref(), &all)?;
+        todo = still_wanted(plan, config.shard, results.journaled()?.as_ref())?;
     }
     // The writer works beside the samples, so its time is part of this wall time too.
     let wall_time_s = started.elapsed().as_secs_f64();
+    if config.cancel.as_ref().is_some_and(|c| c.load(std::sync::atomic::Ordering::SeqCst)) {
+        let done = match results.journaled()? {
+            Some(runs) => runs.height() as u64,
+            None => 0,
+        };
+        return Err(StudyError::Cancelled { done, total: samples.max(done), dir });
+    }
 
     let finishing = Instant::now();
     let runs = match results.journaled()? {
         Some(runs) => runs,
         // A shard with no sample (more shards than samples) has empty tables.
-        None if all.is_empty() => tables::runs_frame(plan, &[]).map_err(StudyError::table(&dir))?,
+        None if samples == 0 => tables::runs_frame(plan, &[]).map_err(StudyError::table(&dir))?,
         None => results.read(Table::Runs)?,
     };
     let tally = tables::Tally::of(&runs).map_err(StudyError::table(&dir))?;
@@ -191,7 +207,7 @@ pub fn run(plan: &Plan, config: &RunConfig, progress: &dyn Progress) -> Result<R
     {
         return Err(StudyError::FailFast { sample: *sample, reason: reason.clone() });
     }
-    let expected = expected_runs(plan, config.shard, &runs, &all)?;
+    let expected = expected_runs(plan, config.shard, &runs, samples)?;
     if tally.rows < expected {
         return Err(StudyError::Incomplete { done: tally.rows, total: expected });
     }
@@ -225,41 +241,90 @@ pub fn run(plan: &Plan, config: &RunConfig, progress: &dyn Progress) -> Result<R
     }))
 }
 
-/// The runs still to do, given the rows journaled so far: every sample of `all` not
+/// The samples of a round: every sample of the run not done yet (a range, never held
+/// in memory), or a list (a boundary study's bisections).
+pub(crate) enum Todo {
+    /// Samples 0..end of the shard, but those done.
+    Range {
+        /// One past the last sample.
+        end: u64,
+        /// The shard, if any.
+        shard: Option<Shard>,
+        /// Samples already journaled.
+        done: BTreeSet<u64>,
+        /// How many that leaves.
+        count: u64,
+    },
+    /// These samples.
+    List(Vec<u64>),
+}
+
+impl Todo {
+    /// The samples to run.
+    pub(crate) fn len(&self) -> u64 {
+        match self {
+            Todo::Range { count, .. } => *count,
+            Todo::List(list) => list.len() as u64,
+        }
+    }
+
+    fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+}
+
+/// How many of samples 0..end lie in `shard`.
+fn in_shard(end: u64, shard: Option<Shard>) -> u64 {
+    match shard {
+        None => end,
+        Some(s) if s.index >= end => 0,
+        Some(s) => (end - 1 - s.index) / s.count + 1,
+    }
+}
+
+/// The samples of the run known before it starts: every sample of the shard, or a
+/// boundary study's scan of the shard's lines.
+fn known_up_front(plan: &Plan, shard: Option<Shard>) -> u64 {
+    match &plan.boundary {
+        None => in_shard(plan.samples(), shard),
+        Some(b) => in_shard(b.lines, shard) * b.scan.len() as u64,
+    }
+}
+
+/// The runs still to do, given the rows journaled so far: every sample of the run not
 /// done, or what a boundary study's lines ask for next.
-fn still_wanted(
-    plan: &Plan,
-    shard: Option<Shard>,
-    runs: Option<&polars::prelude::DataFrame>,
-    all: &[u64],
-) -> Result<Vec<u64>, StudyError> {
-    let table = |e| StudyError::table(std::path::Path::new("the journal"))(e);
+fn still_wanted(plan: &Plan, shard: Option<Shard>, runs: Option<&DataFrame>) -> Result<Todo, StudyError> {
+    let table = |e| StudyError::table(Path::new("the journal"))(e);
     let Some(b) = &plan.boundary else {
-        let done: std::collections::BTreeSet<u64> = match runs {
+        let end = plan.samples();
+        let done: BTreeSet<u64> = match runs {
             Some(runs) => {
                 tables::read_indices(runs, crate::columns::SAMPLE).map_err(table)?.into_iter().collect()
             }
-            None => Default::default(),
+            None => BTreeSet::new(),
         };
-        return Ok(all.iter().copied().filter(|i| !done.contains(i)).collect());
+        let done_here = done.iter().filter(|&&i| i < end && plan.in_shard(shard, i)).count() as u64;
+        let count = in_shard(end, shard) - done_here;
+        return Ok(Todo::Range { end, shard, done, count });
     };
     let known = match runs {
         Some(runs) => crate::boundary::known(runs).map_err(table)?,
         None => Default::default(),
     };
     let lines = (0..b.lines).filter(|&l| shard.is_none_or(|s| s.holds(l)));
-    Ok(crate::boundary::wanted(b, lines, &known))
+    Ok(Todo::List(crate::boundary::wanted(b, lines, &known)))
 }
 
-/// The rows a complete run has: `all`, or every run a boundary study's lines asked for.
+/// The rows a complete run has: the `samples` known up front, or every run a boundary
+/// study's lines asked for.
 pub(crate) fn expected_runs(
     plan: &Plan,
     shard: Option<Shard>,
-    runs: &polars::prelude::DataFrame,
-    all: &[u64],
+    runs: &DataFrame,
+    samples: u64,
 ) -> Result<u64, StudyError> {
-    let Some(b) = &plan.boundary else { return Ok(all.len() as u64) };
-    let known = crate::boundary::known(runs).map_err(StudyError::table(std::path::Path::new("runs")))?;
+    let Some(b) = &plan.boundary else { return Ok(samples) };
+    let known = crate::boundary::known(runs).map_err(StudyError::table(Path::new("runs")))?;
     let lines = (0..b.lines).filter(|&l| shard.is_none_or(|s| s.holds(l)));
     Ok(crate::boundary::asked(b, lines, &known).len() as u64)
 }
@@ -269,8 +334,9 @@ pub(crate) fn expected_runs(
 fn run_journaled(
     pool: &rayon::ThreadPool,
     plan: &Plan,
-    todo: &[u64],
+    todo: &Todo,
     fail_fast: bool,
+    cancel: Option<&std::sync::atomic::AtomicBool>,
     mut writer: Writer,
     progress: &dyn Progress,
 ) -> Result<(f64, bool), StudyError> {
@@ -283,7 +349,7 @@ fn run_journaled(
             writer.flush()?;
             Ok(writer.busy_s())
         });
-        let stopped = runner::run_on_pool(pool, plan, todo, fail_fast, sender, &|| progress.sample());
+        let stopped = runner::run_on_pool(pool, plan, todo, fail_fast, cancel, sender, &|| progress.sample());
         Ok((handle.join().expect("the writer thread does not panic")?, stopped))
     })
 }

@@ -103,30 +103,44 @@ pub(crate) fn pool(threads: usize) -> Result<rayon::ThreadPool, StudyError> {
 }
 
 /// Runs `todo` of `plan` on `pool`, sending each outcome to `sink` and calling
-/// `progress` after each. With `fail_fast`, no sample starts after one has failed;
-/// returns whether that stopped the run.
+/// `progress` after each. No sample starts once a failed sample has stopped the run
+/// (with `fail_fast`), the writer has hung up (the journal could not be written) or
+/// `cancel` is set: returns whether the run stopped early.
 pub(crate) fn run_on_pool(
     pool: &rayon::ThreadPool,
     plan: &Plan,
-    todo: &[u64],
+    todo: &crate::run::Todo,
     fail_fast: bool,
+    cancel: Option<&AtomicBool>,
     sink: Sender<Outcome>,
     progress: &(dyn Fn() + Sync),
 ) -> bool {
     let stop = AtomicBool::new(false);
-    pool.install(|| {
-        todo.par_iter().for_each_with(sink, |sink, &i| {
-            if stop.load(Ordering::Relaxed) {
-                return;
-            }
-            let outcome = run_sample(plan, i);
-            if fail_fast && !outcome.ok() {
-                stop.store(true, Ordering::Relaxed);
-            }
-            progress();
-            // The writer only stops early on an I/O error, which its owner reports.
-            let _ = sink.send(outcome);
-        });
+    // An Err ends the parallel loop as soon as it can (try_for_each short-circuits), so
+    // a stop does not walk the rest of a range of 2^40 samples.
+    let one = |sink: &mut Sender<Outcome>, i: u64| -> Result<(), ()> {
+        if stop.load(Ordering::Relaxed) || cancel.is_some_and(|c| c.load(Ordering::Relaxed)) {
+            stop.store(true, Ordering::Relaxed);
+            return Err(());
+        }
+        let outcome = run_sample(plan, i);
+        if fail_fast && !outcome.ok() {
+            stop.store(true, Ordering::Relaxed);
+        }
+        progress();
+        // The writer hangs up only when it cannot write: stop at once, not after every
+        // remaining sample has been computed and thrown away.
+        if sink.send(outcome).is_err() {
+            stop.store(true, Ordering::Relaxed);
+        }
+        Ok(())
+    };
+    let _ = pool.install(|| match todo {
+        crate::run::Todo::List(list) => list.par_iter().try_for_each_with(sink, |s, &i| one(s, i)),
+        crate::run::Todo::Range { end, shard, done, .. } => (0..*end)
+            .into_par_iter()
+            .filter(|&i| plan.in_shard(*shard, i) && !done.contains(&i))
+            .try_for_each_with(sink, |s, i| one(s, i)),
     });
     stop.into_inner()
 }
