@@ -195,6 +195,7 @@ fn message(e: &StudyError) -> String {
             format!("{text} (stopped by --fail-fast; the journal keeps what ran, --resume continues)")
         }
         StudyError::Incomplete { .. } => format!("{text}; run again with --resume"),
+        StudyError::JournalFailed { .. } => format!("{text} (--resume continues once it can be written)"),
         _ => text,
     }
 }

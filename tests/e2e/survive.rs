@@ -705,3 +705,48 @@ fn a_study_of_2_to_the_40_samples_runs_in_flat_memory() {
     assert_eq!(child.wait().unwrap().code(), Some(143));
     assert!(peak_kb < 150_000, "the run held {peak_kb} kB at its peak");
 }
+
+/// Issue 13: a full disk is noticed at the first failed write (here a file-size limit,
+/// which fails the same way): the pool stops there instead of computing every sample
+/// and throwing it away, the error is printed once, and --resume completes the run.
+#[test]
+fn a_failed_write_stops_the_run_at_once_and_the_journal_resumes() {
+    let dir = scratch("full");
+    let study = study_file(&dir, "long.json", LONG);
+    let out = dir.join("out");
+    let limited = Command::new("sh")
+        .arg("-c")
+        .arg(format!(
+            "trap '' XFSZ; ulimit -f 8; exec {} run {} --out {} --threads 2",
+            env!("CARGO_BIN_EXE_stickslip"),
+            study.display(),
+            out.display()
+        ))
+        .env("CI", "true")
+        .output()
+        .unwrap();
+    let (code, _, stderr) = status(&limited);
+    assert_eq!(code, 1, "{stderr}");
+    assert_eq!(stderr.lines().filter(|l| l.starts_with("error: ")).count(), 1, "{stderr}");
+    assert!(stderr.contains("File too large"), "{stderr}");
+    let ran: u64 = stderr
+        .split("stopped after ")
+        .nth(1)
+        .and_then(|r| r.split(' ').next())
+        .and_then(|n| n.parse().ok())
+        .unwrap_or_else(|| panic!("no count in {stderr}"));
+    assert!(ran <= 8, "{ran} of 800 samples were computed after the write failed");
+    assert_ok(&stickslip(&[
+        "run",
+        study.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--resume",
+        "--quiet",
+    ]));
+    let whole = dir.join("whole");
+    assert_ok(&stickslip(&["run", study.to_str().unwrap(), "--out", whole.to_str().unwrap(), "--quiet"]));
+    assert!(
+        without_wall_time(&out, "runs.parquet").equals_missing(&without_wall_time(&whole, "runs.parquet"))
+    );
+}

@@ -195,6 +195,16 @@ pub enum StudyError {
         /// Its reason.
         reason: String,
     },
+    /// The journal could not be written (the disk is full, say): the run stopped there.
+    #[error("{source}; stopped after {ran} of {total} samples: what was journaled is kept")]
+    JournalFailed {
+        /// Samples computed before the pool stopped.
+        ran: u64,
+        /// Samples of the round.
+        total: u64,
+        /// The write that failed.
+        source: Box<StudyError>,
+    },
     /// The run was cancelled (a signal): what ran is in the journal.
     #[error("stopped: {done} of {total} samples are in the journal of {}", .dir.display())]
     Cancelled {
@@ -251,6 +261,7 @@ impl StudyError {
                 | StudyError::FailFast { .. }
                 | StudyError::Incomplete { .. }
                 | StudyError::Cancelled { .. }
+                | StudyError::JournalFailed { .. }
                 | StudyError::AllFailed { .. }
         )
     }

@@ -349,7 +349,20 @@ fn run_journaled(
             writer.flush()?;
             Ok(writer.busy_s())
         });
-        let stopped = runner::run_on_pool(pool, plan, todo, fail_fast, cancel, sender, &|| progress.sample());
-        Ok((handle.join().expect("the writer thread does not panic")?, stopped))
+        let computed = std::sync::atomic::AtomicU64::new(0);
+        let tick = || {
+            computed.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+            progress.sample()
+        };
+        let stopped = runner::run_on_pool(pool, plan, todo, fail_fast, cancel, sender, &tick);
+        match handle.join().expect("the writer thread does not panic") {
+            Ok(busy_s) => Ok((busy_s, stopped)),
+            // The pool stopped at the writer's failure: say how soon.
+            Err(e) => Err(StudyError::JournalFailed {
+                ran: computed.into_inner(),
+                total: todo.len(),
+                source: Box::new(e),
+            }),
+        }
     })
 }
