@@ -750,3 +750,56 @@ fn a_failed_write_stops_the_run_at_once_and_the_journal_resumes() {
         without_wall_time(&out, "runs.parquet").equals_missing(&without_wall_time(&whole, "runs.parquet"))
     );
 }
+
+/// Issue 13: `--force` removes nothing until the new tables are ready to replace the
+/// old: killed part way, the old results are all there, byte for byte; finished, it
+/// leaves nothing of the old run that the new one did not write.
+#[test]
+fn force_keeps_the_old_results_until_the_new_tables_replace_them() {
+    let dir = scratch("force");
+    let study = study_file(&dir, "long.json", LONG);
+    let out = dir.join("out");
+    assert_ok(&stickslip(&[
+        "run",
+        study.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--quiet",
+        "--no-plot",
+    ]));
+    let files = ["runs.parquet", "summary.parquet", "study.json", "timeseries/sample-799.parquet"];
+    let before: Vec<Vec<u8>> = files.iter().map(|f| std::fs::read(out.join(f)).unwrap()).collect();
+
+    let mut child =
+        command(&["run", study.to_str().unwrap(), "--out", out.to_str().unwrap(), "--force", "--quiet"])
+            .env("STICKSLIP_JOURNAL_INTERVAL_S", "0.05")
+            .spawn()
+            .unwrap();
+    wait_for_a_part(&mut child, &out);
+    child.kill().unwrap();
+    child.wait().unwrap();
+    for (f, bytes) in files.iter().zip(&before) {
+        assert_eq!(
+            &std::fs::read(out.join(f)).unwrap(),
+            bytes,
+            "{f} changed before the new tables were ready"
+        );
+    }
+
+    // Another study into the same directory, keeping one series instead of two.
+    let other = study_file(&dir, "other.json", &LONG.replace("\"samples\": [0, 799]", "\"samples\": [0]"));
+    let (code, _, stderr) =
+        status(&stickslip(&["run", other.to_str().unwrap(), "--out", out.to_str().unwrap(), "--quiet"]));
+    assert_eq!(code, 2, "{stderr}");
+    assert_ok(&stickslip(&[
+        "run",
+        other.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--force",
+        "--quiet",
+    ]));
+    assert!(out.join("timeseries/sample-0.parquet").exists());
+    assert!(!out.join("timeseries/sample-799.parquet").exists(), "a series of the old run is left");
+    assert!(!out.join(".journal").exists());
+}

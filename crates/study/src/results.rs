@@ -226,8 +226,13 @@ impl ResultsDir {
         let probe = dir.join(".stickslip-write-probe");
         std::fs::write(&probe, b"").map_err(refuse)?;
         std::fs::remove_file(&probe).map_err(refuse)?;
-        if start == Start::Fresh {
-            results.clear()?;
+        match (start == Start::Fresh, mode) {
+            // --force replaces: what is there stays until the new tables are committed
+            // (write_final removes what they leave over); only a journal, which the
+            // new run must not read, goes now.
+            (true, Mode::Force) => Journal::remove(&results.journal_dir())?,
+            (true, _) => results.clear()?,
+            (false, _) => {}
         }
         Ok((results, start))
     }
@@ -402,8 +407,34 @@ impl ResultsDir {
             use std::io::Write;
             writeln!(out, "{text}").map_err(StudyError::io(&path))
         })?;
+        // Committed: what an earlier run left that these tables do not replace goes now.
+        self.remove_leftovers(plan, identity)?;
         Journal::remove(&self.journal_dir())?;
         Ok(warnings)
+    }
+
+    /// After a commit, removes the files of ours that the committed run did not write:
+    /// the tables of another kind of study, and time series of samples it did not keep.
+    fn remove_leftovers(&self, plan: &Plan, identity: &Identity) -> Result<(), StudyError> {
+        let written = |t: Table| match t {
+            Table::Runs => true,
+            _ if identity.shard.is_some() => false,
+            Table::Summary => true,
+            Table::Sensitivity => plan.random.as_ref().is_some_and(|r| r.saltelli.is_some()),
+            Table::Boundary | Table::BoundarySummary => plan.boundary.is_some(),
+        };
+        for table in Table::ALL {
+            let path = self.table_path(table);
+            if !written(table) && path.exists() {
+                std::fs::remove_file(&path).map_err(StudyError::io(&path))?;
+            }
+        }
+        for (i, path) in self.series() {
+            if plan.timeseries.binary_search(&i).is_err() || !plan.in_shard(identity.shard, i) {
+                std::fs::remove_file(&path).map_err(StudyError::io(&path))?;
+            }
+        }
+        Ok(())
     }
 
     /// Copies the time series of `from` (a finished shard) into this directory.
