@@ -191,6 +191,9 @@ fn message(e: &StudyError) -> String {
         StudyError::OtherStudy { .. } => format!("{text}; use --force to start over, or another --out"),
         StudyError::Interrupted { .. } => format!("{text}: --resume to finish it, --force to start over"),
         StudyError::Unfinished { .. } => format!("{text}: finish it with the same `run` and --resume"),
+        StudyError::JournalWithoutIdentity { .. } => {
+            format!("{text}; they are kept: --force discards them and starts over")
+        }
         StudyError::FailFast { .. } => {
             format!("{text} (stopped by --fail-fast; the journal keeps what ran, --resume continues)")
         }
@@ -281,6 +284,7 @@ struct Watch<'a> {
 impl stickslip_study::Progress for Watch<'_> {
     fn begin(&self, begin: &stickslip_study::Begin) {
         let plan = self.plan;
+        warn(begin.notes);
         if !self.quiet {
             let part = self.shard.map_or(String::new(), |s| {
                 format!(" (shard {}/{}: {} of them)", s.index, s.count, begin.samples)

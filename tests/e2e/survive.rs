@@ -803,3 +803,120 @@ fn force_keeps_the_old_results_until_the_new_tables_replace_them() {
     assert!(!out.join("timeseries/sample-799.parquet").exists(), "a series of the old run is left");
     assert!(!out.join(".journal").exists());
 }
+
+/// Kills a run of `study` into `out` once its journal holds at least two parts.
+fn killed_with_parts(study: &Path, out: &Path) {
+    let mut child = command(&["run", study.to_str().unwrap(), "--out", out.to_str().unwrap(), "--quiet"])
+        .env("STICKSLIP_JOURNAL_INTERVAL_S", "0.02")
+        .spawn()
+        .unwrap();
+    let started = Instant::now();
+    while parts(out).len() < 2 {
+        assert!(child.try_wait().unwrap().is_none(), "the run ended before two journal parts");
+        assert!(started.elapsed() < Duration::from_secs(60));
+        std::thread::sleep(Duration::from_millis(2));
+    }
+    child.kill().unwrap();
+    child.wait().unwrap();
+}
+
+fn parts(out: &Path) -> Vec<PathBuf> {
+    let mut parts: Vec<PathBuf> = std::fs::read_dir(out.join(".journal"))
+        .map(|d| {
+            d.flatten().map(|e| e.path()).filter(|p| p.extension().is_some_and(|x| x == "parquet")).collect()
+        })
+        .unwrap_or_default();
+    parts.sort();
+    parts
+}
+
+/// Issue 13: a damaged journal part is reported by name and set aside, its samples run
+/// again, and the good parts are kept; parts whose identity is gone are refused (kept)
+/// until --force, never silently discarded.
+#[test]
+fn damaged_journal_parts_are_named_and_recomputed_and_parts_without_identity_are_kept() {
+    let dir = scratch("damaged");
+    let study = study_file(&dir, "long.json", LONG);
+    let whole = dir.join("whole");
+    assert_ok(&stickslip(&[
+        "run",
+        study.to_str().unwrap(),
+        "--out",
+        whole.to_str().unwrap(),
+        "--quiet",
+        "--no-plot",
+    ]));
+
+    let out = dir.join("truncated");
+    killed_with_parts(&study, &out);
+    let first = parts(&out)[0].clone();
+    let bytes = std::fs::read(&first).unwrap();
+    std::fs::write(&first, &bytes[..bytes.len() / 2]).unwrap();
+    let name = first.file_name().unwrap().to_string_lossy().into_owned();
+    let resumed =
+        stickslip(&["run", study.to_str().unwrap(), "--out", out.to_str().unwrap(), "--resume", "--no-plot"]);
+    assert_ok(&resumed);
+    let stderr = status(&resumed).2;
+    assert!(stderr.contains(&format!("warning: journal part {name} cannot be read")), "{stderr}");
+    assert!(
+        without_wall_time(&out, "runs.parquet").equals_missing(&without_wall_time(&whole, "runs.parquet"))
+    );
+
+    let out = dir.join("anonymous");
+    killed_with_parts(&study, &out);
+    std::fs::remove_file(out.join(".journal/identity.json")).unwrap();
+    let kept = parts(&out);
+    for args in [vec!["--resume"], vec![]] {
+        let mut all = vec!["run", study.to_str().unwrap(), "--out", out.to_str().unwrap()];
+        all.extend(args);
+        let (code, _, stderr) = status(&stickslip(&all));
+        assert_eq!(code, 2, "{stderr}");
+        assert!(
+            stderr.contains("holds journal parts without their identity.json") && stderr.contains("--force"),
+            "{stderr}"
+        );
+        assert_eq!(parts(&out), kept, "journal parts were discarded");
+    }
+    assert_ok(&stickslip(&[
+        "run",
+        study.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--force",
+        "--quiet",
+        "--no-plot",
+    ]));
+}
+
+/// Issue 13: a kill while the journal is removed, after the final tables are committed,
+/// leaves a finished study (the journal goes in one rename), never one that --resume
+/// fails on forever.
+#[test]
+fn a_kill_while_the_journal_is_removed_leaves_a_finished_study() {
+    let dir = scratch("removing");
+    let study = study_file(&dir, "long.json", LONG);
+    let out = dir.join("out");
+    killed_with_parts(&study, &out);
+    // What a kill between the journal's rename and its emptying leaves: the tables
+    // committed, the journal renamed and partly emptied.
+    assert_ok(&stickslip(&[
+        "run",
+        study.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--resume",
+        "--quiet",
+        "--no-plot",
+    ]));
+    let removed = out.join(".journal.removed");
+    std::fs::create_dir_all(&removed).unwrap();
+    std::fs::write(removed.join("part-000007.parquet"), b"half").unwrap();
+    for args in [vec![], vec!["--resume"]] {
+        let mut all = vec!["run", study.to_str().unwrap(), "--out", out.to_str().unwrap(), "--no-plot"];
+        all.extend(args);
+        let out = stickslip(&all);
+        assert_ok(&out);
+    }
+    assert_ok(&stickslip(&["inspect", out.to_str().unwrap()]));
+    assert!(!removed.exists(), "the leftover of the journal's removal is left");
+}

@@ -148,6 +148,12 @@ pub enum StudyError {
         /// The directory.
         dir: PathBuf,
     },
+    /// The directory holds journal parts without the journal's identity.
+    #[error("output.dir: {} holds journal parts without their identity.json: whose they are cannot be told", .dir.display())]
+    JournalWithoutIdentity {
+        /// The directory.
+        dir: PathBuf,
+    },
     /// Finished results were asked for where a run is unfinished.
     #[error("{} holds an unfinished run (its journal is there)", .dir.display())]
     Unfinished {

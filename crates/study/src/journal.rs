@@ -71,6 +71,29 @@ impl Journal {
         tables::read_stacked(&parts, dir).map(Some)
     }
 
+    /// Whether `dir` holds journal parts.
+    pub(crate) fn has_parts(dir: &Path) -> bool {
+        parts(dir).is_ok_and(|p| !p.is_empty())
+    }
+
+    /// Sets aside the parts in `dir` that cannot be read (truncated or empty: a disk
+    /// that failed under them), renamed `<part>.damaged`, so that their samples run
+    /// again; returns what it did, one line per part, for the user.
+    pub(crate) fn set_aside_damaged(dir: &Path) -> Result<Vec<String>, StudyError> {
+        let mut notes = Vec::new();
+        for part in parts(dir)? {
+            if let Err(e) = tables::read_parquet(&part) {
+                let aside = part.with_extension("parquet.damaged");
+                std::fs::rename(&part, &aside).map_err(StudyError::io(&part))?;
+                let name = part.file_name().unwrap_or_default().to_string_lossy().into_owned();
+                notes.push(format!(
+                    "journal part {name} cannot be read ({e}); set aside as {name}.damaged, its samples run again"
+                ));
+            }
+        }
+        Ok(notes)
+    }
+
     /// The samples journaled in `dir`.
     pub(crate) fn done(dir: &Path) -> Result<BTreeSet<u64>, StudyError> {
         Ok(match Journal::read(dir)? {
@@ -82,21 +105,36 @@ impl Journal {
         })
     }
 
-    /// Removes the journal in `dir`: its identity and parts, then the directory if
-    /// nothing else is in it.
+    /// Removes the journal in `dir`. It is first renamed to `.journal.removed` (one
+    /// atomic step: a kill after it leaves no journal to resume from, a kill before it
+    /// the whole journal), then emptied; a leftover of a kill in between is removed
+    /// here too.
     pub(crate) fn remove(dir: &Path) -> Result<(), StudyError> {
-        let Ok(entries) = std::fs::read_dir(dir) else {
-            return Ok(());
-        };
-        for e in entries.flatten() {
-            let name = e.file_name().to_string_lossy().into_owned();
-            if name.starts_with(IDENTITY) || (name.starts_with("part-") && name.contains(".parquet")) {
-                std::fs::remove_file(e.path()).map_err(StudyError::io(&e.path()))?;
+        let removed = dir.with_extension("removed");
+        if dir.exists() {
+            if removed.exists() {
+                empty(&removed)?;
             }
+            std::fs::rename(dir, &removed).map_err(StudyError::io(dir))?;
         }
-        let _ = std::fs::remove_dir(dir);
-        Ok(())
+        empty(&removed)
     }
+}
+
+/// Removes the journal's own files from `dir` (a journal set aside for removal), then
+/// the directory if nothing else is in it.
+fn empty(dir: &Path) -> Result<(), StudyError> {
+    let Ok(entries) = std::fs::read_dir(dir) else {
+        return Ok(());
+    };
+    for e in entries.flatten() {
+        let name = e.file_name().to_string_lossy().into_owned();
+        if name.starts_with(IDENTITY) || (name.starts_with("part-") && name.contains(".parquet")) {
+            std::fs::remove_file(e.path()).map_err(StudyError::io(&e.path()))?;
+        }
+    }
+    let _ = std::fs::remove_dir(dir);
+    Ok(())
 }
 
 /// The journal parts in `dir`, in order.

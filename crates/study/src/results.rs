@@ -169,6 +169,8 @@ pub struct ResultsDir {
     dir: PathBuf,
     /// The lock of a claimed directory; `None` for one opened to read.
     lock: Option<DirLock>,
+    /// What the claim found and did that the user should know (damaged journal parts).
+    notes: Vec<String>,
 }
 
 impl ResultsDir {
@@ -185,9 +187,14 @@ impl ResultsDir {
         mode: Mode,
     ) -> Result<(ResultsDir, Start), StudyError> {
         let lock = DirLock::acquire(dir)?;
-        let results = ResultsDir { dir: dir.to_path_buf(), lock: Some(lock) };
+        let mut results = ResultsDir { dir: dir.to_path_buf(), lock: Some(lock), notes: Vec::new() };
         let wanted = Identity::of(plan, shard);
         let in_journal = Journal::identity(&results.journal_dir());
+        // Parts whose identity is gone cannot be told apart from another study's: they
+        // are kept until the user says otherwise.
+        if in_journal.is_none() && mode != Mode::Force && Journal::has_parts(&results.journal_dir()) {
+            return Err(StudyError::JournalWithoutIdentity { dir: dir.to_path_buf() });
+        }
         let finished = read_identity(&results.study_path());
         // Never overwrite or delete a file that stickslip did not write, --force or not.
         // Beside a journal of ours, the final tables are ours too: a run killed while it
@@ -213,6 +220,7 @@ impl ResultsDir {
             if mode != Mode::Resume {
                 return Err(StudyError::Interrupted { dir: dir.to_path_buf() });
             }
+            results.notes = Journal::set_aside_damaged(&results.journal_dir())?;
             Start::Resume(Journal::done(&results.journal_dir())?)
         } else if let Some(found) = &finished {
             if !found.same_as(&wanted) {
@@ -240,7 +248,7 @@ impl ResultsDir {
     /// Opens the finished results in `dir` to read them (no lock): refuses a directory
     /// without a study.json of stickslip's, or with an unfinished run's journal.
     pub fn open(dir: &Path) -> Result<(ResultsDir, Identity), StudyError> {
-        let results = ResultsDir { dir: dir.to_path_buf(), lock: None };
+        let results = ResultsDir { dir: dir.to_path_buf(), lock: None, notes: Vec::new() };
         if results.journal_dir().exists() {
             return Err(StudyError::Unfinished { dir: dir.to_path_buf() });
         }
@@ -255,6 +263,11 @@ impl ResultsDir {
     /// The directory.
     pub fn path(&self) -> &Path {
         &self.dir
+    }
+
+    /// What claiming the directory found that the user should know.
+    pub fn notes(&self) -> &[String] {
+        &self.notes
     }
 
     fn study_path(&self) -> PathBuf {

@@ -67,6 +67,8 @@ pub struct Begin<'a> {
     pub done: u64,
     /// Threads of the pool, as it reports them.
     pub threads: usize,
+    /// What the claim of the directory found that the user should know.
+    pub notes: &'a [String],
 }
 
 /// Who watches a run: told when it begins, and after every sample.
@@ -158,7 +160,13 @@ pub fn run(plan: &Plan, config: &RunConfig, progress: &dyn Progress) -> Result<R
         Start::Resume(done) => done.len() as u64,
         _ => 0,
     };
-    progress.begin(&Begin { dir: &dir, samples: samples.max(done + todo.len()), done, threads });
+    progress.begin(&Begin {
+        dir: &dir,
+        samples: samples.max(done + todo.len()),
+        done,
+        threads,
+        notes: results.notes(),
+    });
 
     // Rounds: every sample at once, or a boundary study's scan and then one bisection
     // depth at a time, each asked for by the regimes that came before.
