@@ -920,3 +920,29 @@ fn a_kill_while_the_journal_is_removed_leaves_a_finished_study() {
     assert_ok(&stickslip(&["inspect", out.to_str().unwrap()]));
     assert!(!removed.exists(), "the leftover of the journal's removal is left");
 }
+
+/// Issue 13: a merge killed between its final renames (the tables part written, no
+/// study.json yet) is completed by running the merge again.
+#[test]
+fn a_merge_killed_between_its_final_renames_is_completed_by_merging_again() {
+    let dir = scratch("merge-cut");
+    let shards = run_shards(&dir, 2);
+    let args: Vec<&str> =
+        std::iter::once("merge").chain(shards.iter().map(|p| p.to_str().unwrap())).collect();
+    assert_ok(&stickslip(&args));
+    let whole = without_wall_time(&dir, "runs.parquet");
+    // What the kill leaves: the journal's identity, runs.parquet, no study.json.
+    let study: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("study.json")).unwrap()).unwrap();
+    std::fs::create_dir_all(dir.join(".journal")).unwrap();
+    std::fs::write(dir.join(".journal/identity.json"), study["identity"].to_string()).unwrap();
+    std::fs::remove_file(dir.join("study.json")).unwrap();
+    std::fs::remove_file(dir.join("summary.parquet")).unwrap();
+    assert_ok(&stickslip(&args));
+    assert!(
+        dir.join("study.json").exists()
+            && dir.join("summary.parquet").exists()
+            && !dir.join(".journal").exists()
+    );
+    assert!(without_wall_time(&dir, "runs.parquet").equals_missing(&whole));
+}

@@ -93,11 +93,16 @@ pub fn merge(
         Some(o) => o.to_path_buf(),
         None => first_dir.parent().map_or_else(|| PathBuf::from("."), Path::to_path_buf),
     };
-    let (target, _) = ResultsDir::claim(&plan, &out, None, Mode::New)?;
+    // A merge resumes its own interruption: a kill while it committed left this
+    // study's journal identity beside some of the tables, and a rerun of the merge
+    // completes them. The journal (its identity alone) marks the tables as ours until
+    // study.json is in place.
+    let (target, _) = ResultsDir::claim(&plan, &out, None, Mode::Resume)?;
+    let identity = Identity::of(&plan, None);
+    target.journal(&identity)?;
     for (_, shard) in shards.values() {
         target.copy_series_from(shard)?;
     }
-    let warnings =
-        target.write_final(&plan, runs, &Identity::of(&plan, None), provenance.map(|p| p.finish(1)))?;
+    let warnings = target.write_final(&plan, runs, &identity, provenance.map(|p| p.finish(1)))?;
     Ok(Merged { dir: out, samples: plan.samples(), warnings })
 }
