@@ -363,3 +363,42 @@ fn the_results_record_their_provenance() {
     let (_, report, _) = status(&stickslip(&["inspect", dir.to_str().unwrap()]));
     assert!(report.contains("made by: stickslip ") && report.contains(", 1 thread(s)"), "{report}");
 }
+
+/// Issue 13: `validate` of a grid of 10^12 points answers at once (it once checked
+/// every point, for hours), and still refuses an invalid value of any axis.
+#[test]
+fn validate_of_a_grid_of_10_to_the_12_points_answers_at_once() {
+    let dir = scratch("huge-grid");
+    let grid = |friction_from: f64| {
+        format!(
+            r#"{{"name": "huge-grid", "grid": {{
+                "table.speed_rpm": {{"from": 30, "to": 150, "steps": 1000}},
+                "bit.friction": {{"from": {friction_from}, "to": 0.7, "steps": 1000}},
+                "wob.amplitude_n": {{"from": 0, "to": 15000, "steps": 1000}},
+                "bit.static_torque_nm": {{"from": 4000, "to": 6000, "steps": 1000}}}}}}"#
+        )
+    };
+    let run = |json: &str| {
+        let path = study_file(&dir, "grid.json", json);
+        let mut child = command(&["validate", path.to_str().unwrap()])
+            .stdout(std::process::Stdio::piped())
+            .stderr(std::process::Stdio::piped())
+            .spawn()
+            .unwrap();
+        let started = std::time::Instant::now();
+        while child.try_wait().unwrap().is_none() {
+            if started.elapsed() > std::time::Duration::from_secs(20) {
+                child.kill().unwrap();
+                panic!("validate of 10^12 grid points did not answer in 20 s");
+            }
+            std::thread::sleep(std::time::Duration::from_millis(10));
+        }
+        status(&child.wait_with_output().unwrap())
+    };
+    let (code, stdout, stderr) = run(&grid(0.3));
+    assert_eq!(code, 0, "{stderr}");
+    assert!(stdout.contains("1000000000000 samples"), "{stdout}");
+    let (code, _, stderr) = run(&grid(-0.3));
+    assert_eq!(code, 2, "{stderr}");
+    assert!(stderr.contains("bit.friction") || stderr.contains("friction"), "{stderr}");
+}

@@ -17,6 +17,10 @@ use crate::spec::{Axis, Method, Study};
 /// Most values of a Latin hypercube (samples times parameters), which is drawn whole.
 pub const MAX_HYPERCUBE_VALUES: u64 = 1 << 25;
 
+/// A grid of up to this many points is checked point by point before it runs; a
+/// larger one value by value (docs/study.md, limits).
+pub const MAX_CHECKED_POINTS: u64 = 100_000;
+
 /// Most points a kept time series may have.
 pub const MAX_SERIES_POINTS: u64 = 20_000_000;
 
@@ -598,8 +602,25 @@ impl Plan {
         };
 
         let plan = Plan { study, base, grid, random, grid_points, replicates, timeseries, every, boundary };
-        // Every grid point must be a valid model (random draws that are not are failed rows).
-        for g in 0..plan.grid_points {
+        // Every grid point must be a valid model (random draws that are not are failed
+        // rows). A grid of up to MAX_CHECKED_POINTS points is checked point by point;
+        // a larger one value by value: every value of each axis with the other axes at
+        // their first value (a point that only a combination makes invalid is then a
+        // failed row when it runs), so that `validate` of 10^12 points answers at once.
+        let checked: Vec<u64> = if plan.grid_points <= MAX_CHECKED_POINTS {
+            (0..plan.grid_points).collect()
+        } else {
+            let mut points = Vec::new();
+            let mut stride = 1u64;
+            for (_, axis) in plan.grid.iter().rev() {
+                points.extend((0..axis.len() as u64).map(|i| i * stride));
+                stride *= axis.len() as u64;
+            }
+            points.sort_unstable();
+            points.dedup();
+            points
+        };
+        for g in checked {
             let values = plan.grid_values(g);
             let (model, sim) = plan
                 .base
