@@ -1,7 +1,8 @@
 //! The `stickslip` command: run, validate and simulate studies, print the study schema.
 //!
 //! Exit status: 0 when the study ran (failed samples are rows, and their count is
-//! printed), 2 when the input is invalid (nothing is written), 1 for anything else.
+//! printed), 2 when the input is invalid (nothing is written), 130 or 143 when SIGINT
+//! or SIGTERM stopped a run (its journal kept), 1 for anything else.
 
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};

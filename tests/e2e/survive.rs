@@ -946,3 +946,35 @@ fn a_merge_killed_between_its_final_renames_is_completed_by_merging_again() {
     );
     assert!(without_wall_time(&dir, "runs.parquet").equals_missing(&whole));
 }
+
+/// Issue 13: the engine is part of the identity: a journal begun by another build is
+/// not resumed, and shards of different builds are not merged; both versions are named.
+#[test]
+fn a_journal_or_shards_of_another_build_are_refused_naming_both() {
+    let dir = scratch("builds");
+    let study = study_file(&dir, "long.json", LONG);
+    let out = dir.join("out");
+    killed_with_parts(&study, &out);
+    let path = out.join(".journal/identity.json");
+    let mut identity: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();
+    let ours = identity["engine"].as_str().expect("the journal names its engine").to_string();
+    identity["engine"] = serde_json::json!("0.0.1 (another build)");
+    std::fs::write(&path, identity.to_string()).unwrap();
+    let (code, _, stderr) =
+        status(&stickslip(&["run", study.to_str().unwrap(), "--out", out.to_str().unwrap(), "--resume"]));
+    assert_eq!(code, 2, "{stderr}");
+    assert!(stderr.contains("0.0.1 (another build)") && stderr.contains(&ours), "{stderr}");
+
+    let sharded = dir.join("sharded");
+    let shards = run_shards(&sharded, 2);
+    let path = shards[1].join("study.json");
+    let mut study_json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();
+    study_json["identity"]["engine"] = serde_json::json!("0.0.1 (another build)");
+    std::fs::write(&path, study_json.to_string()).unwrap();
+    let (code, _, stderr) =
+        status(&stickslip(&["merge", shards[0].to_str().unwrap(), shards[1].to_str().unwrap()]));
+    assert_eq!(code, 2, "{stderr}");
+    assert!(stderr.contains("0.0.1 (another build)") && stderr.contains(&ours), "{stderr}");
+}

@@ -33,6 +33,18 @@ pub enum MergeError {
         /// What differs.
         differences: Vec<String>,
     },
+    /// Two shards were computed by different builds.
+    #[error("{} was computed by stickslip {a} but {} by stickslip {b}: merge shards of one build", .first.display(), .other.display())]
+    DifferentBuilds {
+        /// The first shard given.
+        first: PathBuf,
+        /// The one that differs.
+        other: PathBuf,
+        /// The first one's engine.
+        a: String,
+        /// The other's.
+        b: String,
+    },
     /// Two directories split the study into different numbers of shards.
     #[error("{} is shard {index}/{count} but {} is one of {expected}", .dir.display(), .first.display())]
     ShardCount {
@@ -147,6 +159,16 @@ pub enum StudyError {
     Interrupted {
         /// The directory.
         dir: PathBuf,
+    },
+    /// The directory holds an interrupted run of another build of stickslip.
+    #[error("output.dir: {} holds an interrupted run of stickslip {found}; this is stickslip {wanted}", .dir.display())]
+    OtherBuild {
+        /// The directory.
+        dir: PathBuf,
+        /// The journal's engine.
+        found: String,
+        /// This engine.
+        wanted: String,
     },
     /// The directory holds journal parts without the journal's identity.
     #[error("output.dir: {} holds journal parts without their identity.json: whose they are cannot be told", .dir.display())]

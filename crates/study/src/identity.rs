@@ -57,6 +57,12 @@ pub struct Identity {
     /// The shard, if the run is one.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub shard: Option<Shard>,
+    /// The engine that computed them: its version and build (`0.1.0 (v0.1-12-gabc)`),
+    /// where known. Not part of the hash: finished results of another build are still
+    /// this study's, but a journal is resumed and shards are merged only by the build
+    /// that began them.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub engine: Option<String>,
 }
 
 impl Identity {
@@ -67,7 +73,17 @@ impl Identity {
         study.description = String::new();
         let study = serde_json::to_value(&study).expect("the study serialises");
         let hash = format!("{:016x}", fnv1a(study.to_string().as_bytes()));
-        Identity { hash, study, shard }
+        Identity { hash, study, shard, engine: None }
+    }
+
+    /// The identity with the engine that computes the results.
+    pub fn built_by(self, engine: Option<String>) -> Identity {
+        Identity { engine, ..self }
+    }
+
+    /// Whether `other` was computed by another build (both known and different).
+    pub fn other_build(&self, other: &Identity) -> bool {
+        matches!((&self.engine, &other.engine), (Some(a), Some(b)) if a != b)
     }
 
     /// Whether two identities name the same results.

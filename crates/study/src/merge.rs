@@ -47,6 +47,15 @@ pub fn merge(
             }
             .into());
         }
+        if id.other_build(first) {
+            return Err(MergeError::DifferentBuilds {
+                first: first_dir.clone(),
+                other: dir.clone(),
+                a: first.engine.clone().unwrap_or_default(),
+                b: id.engine.clone().unwrap_or_default(),
+            }
+            .into());
+        }
         if shard.count != expected {
             return Err(MergeError::ShardCount {
                 dir: dir.clone(),
@@ -97,8 +106,9 @@ pub fn merge(
     // study's journal identity beside some of the tables, and a rerun of the merge
     // completes them. The journal (its identity alone) marks the tables as ours until
     // study.json is in place.
-    let (target, _) = ResultsDir::claim(&plan, &out, None, Mode::Resume)?;
-    let identity = Identity::of(&plan, None);
+    let engine = first.engine.clone();
+    let (target, _) = ResultsDir::claim(&plan, &out, None, Mode::Resume, engine.clone())?;
+    let identity = Identity::of(&plan, None).built_by(engine);
     target.journal(&identity)?;
     for (_, shard) in shards.values() {
         target.copy_series_from(shard)?;

@@ -18,6 +18,14 @@ pub struct Provenance {
 }
 
 impl Provenance {
+    /// The engine of this command: the version, and the build where known.
+    pub fn engine(&self) -> String {
+        match &self.build {
+            Some(b) => format!("{} ({b})", stickslip_dynamics::VERSION),
+            None => stickslip_dynamics::VERSION.to_string(),
+        }
+    }
+
     /// Starts the record now.
     pub fn start(command: Vec<String>, build: Option<String>) -> Provenance {
         Provenance {

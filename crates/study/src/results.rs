@@ -185,10 +185,11 @@ impl ResultsDir {
         dir: &Path,
         shard: Option<Shard>,
         mode: Mode,
+        engine: Option<String>,
     ) -> Result<(ResultsDir, Start), StudyError> {
         let lock = DirLock::acquire(dir)?;
         let mut results = ResultsDir { dir: dir.to_path_buf(), lock: Some(lock), notes: Vec::new() };
-        let wanted = Identity::of(plan, shard);
+        let wanted = Identity::of(plan, shard).built_by(engine);
         let in_journal = Journal::identity(&results.journal_dir());
         // Parts whose identity is gone cannot be told apart from another study's: they
         // are kept until the user says otherwise.
@@ -219,6 +220,15 @@ impl ResultsDir {
             }
             if mode != Mode::Resume {
                 return Err(StudyError::Interrupted { dir: dir.to_path_buf() });
+            }
+            // A journal is finished by the build that began it: another's rows would
+            // mix two engines in one table.
+            if found.other_build(&wanted) {
+                return Err(StudyError::OtherBuild {
+                    dir: dir.to_path_buf(),
+                    found: found.engine.clone().unwrap_or_default(),
+                    wanted: wanted.engine.clone().unwrap_or_default(),
+                });
             }
             results.notes = Journal::set_aside_damaged(&results.journal_dir())?;
             Start::Resume(Journal::done(&results.journal_dir())?)

@@ -141,11 +141,12 @@ pub enum Ran {
 /// lacks on a pool, journals them, and writes the final tables.
 pub fn run(plan: &Plan, config: &RunConfig, progress: &dyn Progress) -> Result<Ran, StudyError> {
     let dir = location(&plan.study, config.out.as_deref(), config.shard);
-    let (results, start) = ResultsDir::claim(plan, &dir, config.shard, config.mode)?;
+    let engine = config.provenance.as_ref().map(|p| p.engine());
+    let (results, start) = ResultsDir::claim(plan, &dir, config.shard, config.mode, engine.clone())?;
     if start == Start::Complete && config.mode != Mode::Resume {
         return Ok(Ran::AlreadyComplete(dir));
     }
-    let identity = Identity::of(plan, config.shard);
+    let identity = Identity::of(plan, config.shard).built_by(engine);
     // The samples known up front (every sample, or a boundary study's scan): counted,
     // never listed, since a study may have 2^40 of them.
     let samples = known_up_front(plan, config.shard);
