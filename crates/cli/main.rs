@@ -432,7 +432,9 @@ fn run(args: RunArgs) -> Result<(), Failure> {
 
 fn plot(dir: &Path, metric: Option<&str>, quiet: bool) -> Result<(), Failure> {
     let options = stickslip_plot::PlotOptions { metric: metric.map(str::to_string) };
-    let files = stickslip_plot::plot_study(dir, &options)?;
+    let drawn = stickslip_plot::plot_study(dir, &options)?;
+    warn(&drawn.skipped);
+    let files = drawn.files;
     if !quiet {
         // Each figure is written twice, as PNG and as SVG.
         let figures = files.iter().filter(|f| f.extension().is_some_and(|e| e == "png")).count();

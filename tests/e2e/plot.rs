@@ -43,7 +43,9 @@ fn the_smoke_study_draws_every_figure_at_its_size() {
         .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
         .collect();
     names.sort();
-    assert_eq!(names.len(), 10, "{names:?}");
+    // Ten figures' files and the manifest of what stickslip drew.
+    assert_eq!(names.len(), 11, "{names:?}");
+    assert_eq!(names[0], ".stickslip-figures");
     // Drawn under temporary names and renamed: none is left behind.
     assert!(names.iter().all(|n| !n.contains(".tmp.")), "{names:?}");
     // The overlay names each sample by its parameters and draws the bit angle (Fig. 3).
@@ -224,4 +226,34 @@ fn the_report_renders_in_a_headless_browser_without_console_errors() {
     assert!(out.status.success());
     let png = std::fs::read(&shot).unwrap();
     assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n");
+}
+
+/// Issue 13: a file of the user's in figures/ is never overwritten, even with the name
+/// of a figure (one they put there, or one of ours they changed), and the report does
+/// not publish it; the other figures are drawn.
+#[test]
+fn a_users_own_figure_is_never_overwritten_nor_published() {
+    let dir = scratch("own-figures");
+    let figures = dir.join("figures");
+    std::fs::create_dir_all(&figures).unwrap();
+    std::fs::write(figures.join("map.png"), b"my own map").unwrap();
+    std::fs::write(figures.join("notes.svg"), b"<svg>my notes</svg>").unwrap();
+    let out = stickslip(&["run", "studies/ci-smoke.json", "--out", dir.to_str().unwrap()]);
+    assert_ok(&out);
+    let stderr = status(&out).2;
+    assert!(stderr.contains("map.png is not a figure stickslip drew"), "{stderr}");
+    assert_eq!(std::fs::read(figures.join("map.png")).unwrap(), b"my own map");
+    assert!(figures.join("lines.png").exists() && !figures.join("map.svg").exists());
+
+    // One of ours, changed by the user, is theirs now.
+    std::fs::write(figures.join("lines.svg"), b"<svg>my lines</svg>").unwrap();
+    assert_ok(&stickslip(&["plot", dir.to_str().unwrap()]));
+    assert_eq!(std::fs::read(figures.join("lines.svg")).unwrap(), b"<svg>my lines</svg>");
+    assert_ok(&stickslip(&["report", dir.to_str().unwrap()]));
+    let report = std::fs::read_to_string(dir.join("report.html")).unwrap();
+    assert!(
+        !report.contains("my notes") && !report.contains("my lines"),
+        "the report publishes the user's files"
+    );
+    assert!(report.contains("<figcaption>overlay</figcaption>"), "the report lacks our figures");
 }

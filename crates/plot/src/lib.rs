@@ -25,6 +25,7 @@
 mod colormap;
 mod contour;
 mod figure;
+mod figures;
 mod hist;
 mod lines;
 mod map;
@@ -38,7 +39,8 @@ use std::path::{Path, PathBuf};
 use stickslip_study::columns::{self as col, axis_index, stat};
 use stickslip_study::{Columns, Plan, ResultsDir, StudyError, Table};
 
-use crate::figure::{PALETTE, render};
+use crate::figure::PALETTE;
+use crate::figures::FigureDir;
 
 /// The most traces an overlay draws: one per colour of the palette.
 const PALETTE_LEN: usize = PALETTE.len();
@@ -266,15 +268,22 @@ fn found(results: &ResultsDir, y: &Axis) -> Result<Option<map::Found>, PlotError
     Ok(Some(map::Found { ys, p50: pick("p50"), p05: pick("p05"), p95: pick("p95") }))
 }
 
-/// Draws every figure of the study in `dir` into `dir/figures/`; returns the files.
-pub fn plot_study(dir: &Path, options: &PlotOptions) -> Result<Vec<PathBuf>, PlotError> {
+/// What `plot_study` drew.
+#[derive(Clone, Debug, Default)]
+pub struct Drawn {
+    /// The files written (PNG and SVG of each figure).
+    pub files: Vec<PathBuf>,
+    /// Figures not drawn, and why (a file of the user's has their name).
+    pub skipped: Vec<String>,
+}
+
+/// Draws every figure of the study in `dir` into `dir/figures/`.
+pub fn plot_study(dir: &Path, options: &PlotOptions) -> Result<Drawn, PlotError> {
     let (results, _) = ResultsDir::open(dir)?;
     let plan = results.plan()?;
     let summary = results.columns(Table::Summary)?;
     let runs = results.columns(Table::Runs)?;
-    let figures = results.figures_dir();
-    std::fs::create_dir_all(&figures).map_err(StudyError::io(&figures))?;
-    let mut written = Vec::new();
+    let mut figures = FigureDir::open(results.figures_dir())?;
     let random = plan.random.is_some();
     let name = &figure::heading(&plan.study.name, &plan.study.description);
 
@@ -319,7 +328,7 @@ pub fn plot_study(dir: &Path, options: &PlotOptions) -> Result<Vec<PathBuf>, Plo
                 found: found(&results, y)?,
                 metric,
             };
-            written.extend(render(&map, &figures.join("map"))?);
+            figures.draw(&map, "map")?;
         }
         // One line per value of the second axis (in sorted order), or one line.
         let groups: Vec<(String, Option<usize>)> = match y {
@@ -370,7 +379,7 @@ pub fn plot_study(dir: &Path, options: &PlotOptions) -> Result<Vec<PathBuf>, Plo
         let lines = Lines { title: name.clone(), subtitle, x_path: x.path.clone(), panels, bands: random };
         // Lines against a switch (a boolean axis) say nothing the time series do not.
         if !plan.grid[xi].0.boolean {
-            written.extend(render(&lines, &figures.join("lines"))?);
+            figures.draw(&lines, "lines")?;
         }
     } else {
         let ok: Vec<bool> =
@@ -383,7 +392,7 @@ pub fn plot_study(dir: &Path, options: &PlotOptions) -> Result<Vec<PathBuf>, Plo
             title: format!("{name}: {} samples", runs.rows),
             panels: vec![panel(col::PERIOD), panel(col::PEAK_SURFACE_TORQUE)],
         };
-        written.extend(render(&hist, &figures.join("histograms"))?);
+        figures.draw(&hist, "histograms")?;
     }
 
     if results.has(Table::Sensitivity) {
@@ -393,7 +402,7 @@ pub fn plot_study(dir: &Path, options: &PlotOptions) -> Result<Vec<PathBuf>, Plo
             name,
             x.map(|a| a.path.as_str()),
         );
-        written.extend(render(&figure, &figures.join("sensitivity"))?);
+        figures.draw(&figure, "sensitivity")?;
     }
 
     let samples = runs.numbers(col::SAMPLE).unwrap_or_default();
@@ -434,7 +443,7 @@ pub fn plot_study(dir: &Path, options: &PlotOptions) -> Result<Vec<PathBuf>, Plo
                 .map(|c| (c.to_string(), ts.numbers(c).unwrap_or_default()))
                 .collect(),
         };
-        written.extend(render(&series, &figures.join(format!("timeseries-{index}")))?);
+        figures.draw(&series, &format!("timeseries-{index}"))?;
     }
     if (2..=PALETTE_LEN).contains(&traces.len()) {
         // Ten seconds from the start of the metrics window (or the whole run if shorter).
@@ -451,7 +460,7 @@ pub fn plot_study(dir: &Path, options: &PlotOptions) -> Result<Vec<PathBuf>, Plo
             panels: OVERLAY_COLUMNS.iter().map(|c| c.to_string()).collect(),
             traces,
         };
-        written.extend(render(&overlay, &figures.join("overlay"))?);
+        figures.draw(&overlay, "overlay")?;
     }
-    Ok(written)
+    Ok(Drawn { files: figures.written, skipped: figures.skipped })
 }

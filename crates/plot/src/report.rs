@@ -148,12 +148,8 @@ pub fn write_report(dir: &Path) -> Result<PathBuf, PlotError> {
     out.push_str("</ul>\n");
 
     // Figures, inlined.
-    let figures = results.figures_dir();
-    let mut svgs: Vec<PathBuf> = std::fs::read_dir(&figures)
-        .map(|d| {
-            d.flatten().map(|e| e.path()).filter(|p| p.extension().is_some_and(|e| e == "svg")).collect()
-        })
-        .unwrap_or_default();
+    // Only the figures stickslip drew: a file of the user's is not ours to publish.
+    let mut svgs: Vec<PathBuf> = crate::figures::FigureDir::open(results.figures_dir())?.svgs();
     svgs.sort_by_key(|p| figure_rank(&p.file_name().unwrap_or_default().to_string_lossy()));
     if !svgs.is_empty() {
         out.push_str("<h2>Figures</h2>\n");

@@ -43,7 +43,7 @@ mod tables;
 
 pub use design::Plan;
 pub use error::{Held, MergeError, StudyError};
-pub use identity::Shard;
+pub use identity::{Shard, fnv1a};
 pub use inspect::describe;
 pub use merge::{Merged, merge};
 pub use provenance::{Provenance, describe as describe_provenance};
