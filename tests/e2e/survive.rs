@@ -978,3 +978,63 @@ fn a_journal_or_shards_of_another_build_are_refused_naming_both() {
     assert_eq!(code, 2, "{stderr}");
     assert!(stderr.contains("0.0.1 (another build)") && stderr.contains(&ours), "{stderr}");
 }
+
+/// Issue 13: `submit.sh` on a real (single-node) Slurm cluster: the job array runs
+/// the shards, the dependent job merges them, and the tables are a one-shot run's.
+#[test]
+#[ignore = "needs a Slurm cluster: scripts/slurm/local-cluster.sh starts one (.ci/run does, and runs this)"]
+fn submit_runs_the_shards_and_the_merge_on_a_real_slurm_cluster() {
+    let dir = scratch("real-slurm");
+    let out = dir.join("out");
+    let study = root().join("studies/ci-smoke.json");
+    let submitted = Command::new("bash")
+        .arg(root().join("scripts/slurm/submit.sh"))
+        .arg(&study)
+        .arg("3")
+        .arg(&out)
+        .args(["--", "--cpus-per-task=1", "--time=00:10:00"])
+        .current_dir(&dir)
+        .env("STICKSLIP", env!("CARGO_BIN_EXE_stickslip"))
+        .output()
+        .unwrap();
+    assert_ok(&submitted);
+    let said = String::from_utf8_lossy(&submitted.stdout).into_owned();
+    let jobs: Vec<String> = said
+        .split("job ")
+        .skip(1)
+        .filter_map(|rest| rest.split(|c: char| !c.is_ascii_digit()).next().map(str::to_string))
+        .collect();
+    assert_eq!(jobs.len(), 2, "{said}");
+    let started = Instant::now();
+    loop {
+        let queue = Command::new("squeue").args(["-h", "-j", &jobs.join(",")]).output().unwrap();
+        let waiting = !String::from_utf8_lossy(&queue.stdout).trim().is_empty();
+        if !waiting && out.join("study.json").exists() {
+            break;
+        }
+        if started.elapsed() > Duration::from_secs(300) || (!waiting && !out.join("study.json").exists()) {
+            let logs: Vec<String> = std::fs::read_dir(&dir)
+                .unwrap()
+                .flatten()
+                .filter(|e| e.file_name().to_string_lossy().ends_with(".out"))
+                .map(|e| {
+                    format!(
+                        "{}:\n{}",
+                        e.path().display(),
+                        std::fs::read_to_string(e.path()).unwrap_or_default()
+                    )
+                })
+                .collect();
+            panic!("the jobs {jobs:?} did not merge the study; their logs:\n{}", logs.join("\n"));
+        }
+        std::thread::sleep(Duration::from_millis(200));
+    }
+    let whole = dir.join("whole");
+    assert_ok(&stickslip(&["run", study.to_str().unwrap(), "--out", whole.to_str().unwrap(), "--quiet"]));
+    for table in ["runs.parquet", "summary.parquet"] {
+        assert!(
+            without_wall_time(&out, table).equals_missing(&without_wall_time(&whole, table)),
+            "{table} differs"
+        );
+    }
+}
