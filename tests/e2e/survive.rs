@@ -375,6 +375,22 @@ fn files_stickslip_did_not_write_are_never_removed() {
     ]));
     assert_eq!(std::fs::read_to_string(out.join("timeseries/notes.txt")).unwrap(), "mine");
     assert!(out.join("timeseries/sample-0.parquet").exists());
+
+    // Issue 13: a series by our name in a directory without results of ours is the
+    // user's: refused, never overwritten or removed.
+    let theirs = dir.join("theirs");
+    std::fs::create_dir_all(theirs.join("timeseries")).unwrap();
+    std::fs::write(theirs.join("timeseries/sample-0.parquet"), "mine").unwrap();
+    for force in [false, true] {
+        let mut args = vec!["run", study.to_str().unwrap(), "--out", theirs.to_str().unwrap(), "--quiet"];
+        if force {
+            args.push("--force");
+        }
+        let (code, _, stderr) = status(&stickslip(&args));
+        assert_eq!(code, 2, "{stderr}");
+        assert!(stderr.contains("holds timeseries/sample-0.parquet that stickslip did not write"), "{stderr}");
+        assert_eq!(std::fs::read_to_string(theirs.join("timeseries/sample-0.parquet")).unwrap(), "mine");
+    }
 }
 
 /// Issue 13 (part): a run of the same study into its finished directory, as

@@ -80,13 +80,20 @@ pub fn axis_values(axis: &Axis, path: &str) -> Result<Vec<f64>, StudyError> {
                     format!("must lead from `from` ({from}) towards `to` ({to}), got {step}"),
                 ));
             }
-            let count = ((to - from) / step + 1e-9).floor() as u64 + 1;
-            if count > MAX_AXIS_VALUES {
+            // Counted in f64 first: a tiny step's count saturates a u64 (and wrapped to 0).
+            let intervals = ((to - from) / step + 1e-9).floor();
+            if intervals >= MAX_AXIS_VALUES as f64 {
+                let count = if intervals < 1e15 {
+                    (intervals as u64 + 1).to_string()
+                } else {
+                    format!("{:.3e}", intervals + 1.0)
+                };
                 return Err(StudyError::invalid(
                     format!("{path}.step"),
                     format!("gives {count} values; at most {MAX_AXIS_VALUES} are allowed"),
                 ));
             }
+            let count = intervals as u64 + 1;
             (0..count).map(|i| from + step * i as f64).collect()
         }
     };
@@ -752,6 +759,12 @@ mod tests {
         let bad =
             |text: &str| axis_values(&serde_json::from_str(text).unwrap(), "grid.x").unwrap_err().to_string();
         assert!(bad(r#"{"from": 2, "to": 1, "step": 0.5}"#).starts_with("grid.x.step: must lead"));
+        // A step so small that its count overflows (it once saturated and wrapped to 0
+        // values, and the study had no sample).
+        for step in ["1e-300", "5e-324"] {
+            let e = bad(&format!(r#"{{"from": 30, "to": 150, "step": {step}}}"#));
+            assert!(e.contains("at most 1000000 are allowed"), "{step}: {e}");
+        }
         assert!(bad(r#"{"from": 1, "to": 2, "steps": 0}"#).starts_with("grid.x.steps"));
         assert!(bad("[]").starts_with("grid.x: an empty list"));
     }
