@@ -388,7 +388,10 @@ fn files_stickslip_did_not_write_are_never_removed() {
         }
         let (code, _, stderr) = status(&stickslip(&args));
         assert_eq!(code, 2, "{stderr}");
-        assert!(stderr.contains("holds timeseries/sample-0.parquet that stickslip did not write"), "{stderr}");
+        assert!(
+            stderr.contains("holds timeseries/sample-0.parquet that stickslip did not write"),
+            "{stderr}"
+        );
         assert_eq!(std::fs::read_to_string(theirs.join("timeseries/sample-0.parquet")).unwrap(), "mine");
     }
 }
