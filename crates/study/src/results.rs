@@ -201,8 +201,14 @@ impl ResultsDir {
         // Beside a journal of ours, the final tables are ours too: a run killed while it
         // renamed them into place (runs.parquet there, study.json not yet) left them.
         if finished.is_none() && in_journal.is_none() {
-            // Where no results of ours are, a time series by our name is the user's too.
-            let series = results.series().into_iter().map(|(i, _)| format!("{SERIES}/sample-{i}.parquet"));
+            // Where no trace of ours is (results, or a journal, even one without its
+            // identity), a time series by our name is the user's too.
+            let ours_before = results.journal_dir().exists();
+            let series = results
+                .series()
+                .into_iter()
+                .filter(|_| !ours_before)
+                .map(|(i, _)| format!("{SERIES}/sample-{i}.parquet"));
             let foreign: Vec<String> = FINAL
                 .iter()
                 .filter(|name| dir.join(name).exists())
