@@ -220,25 +220,62 @@ impl<S: LinearSolver> Field<S> {
         }
     }
 
-    /// Builds the right-hand side and solves K^ x = rhs ([`Field::assemble`] then the
-    /// factor). Returns y at the bit: its displacement beyond the predictor without the
-    /// bit force ([`Field::bit_displacement_at`] and [`Field::bit_velocity_at`] turn it
-    /// into the bit's displacement and velocity).
+    /// Builds the right-hand side and solves K^ x = rhs as far as the bit: returns y at
+    /// the bit, its displacement beyond the predictor without the bit force
+    /// ([`Field::bit_displacement_at`] and [`Field::bit_velocity_at`] turn it into the
+    /// bit's displacement and velocity). [`Field::correct`] finishes the step.
+    ///
+    /// With a bidiagonal factor (the production solver) this is one pass over the nodes,
+    /// the assembly of each row fused with the forward substitution, which leaves the
+    /// bit's solution at the end; the back substitution is fused with the correction.
+    /// The operations per node and their order are those of the unfused path
+    /// ([`Field::assemble`], the solver's substitutions, the correction), so the bits
+    /// are the same; a test checks it.
     #[inline]
     pub fn predict(&mut self, f_top: f64, f_bit: f64) -> f64 {
+        if self.solver.bidiagonal().is_some() {
+            return self.forward(f_top, f_bit);
+        }
         self.assemble(f_top, f_bit);
         self.solver.solve_in_place(&mut self.x);
         self.x[self.x.len() - 1]
     }
 
-    /// [`Field::predict`] for two fields of the same chain at once (their solves
-    /// interleaved). Returns x at the bit of each.
+    /// [`Field::predict`] for two fields of the same chain at once (their passes
+    /// interleaved, so that their dependency chains overlap). Returns y at the bit of
+    /// each.
     #[inline]
     pub fn predict_pair(a: &mut Field<S>, fa: (f64, f64), b: &mut Field<S>, fb: (f64, f64)) -> (f64, f64) {
+        if a.solver.bidiagonal().is_some() && b.solver.bidiagonal().is_some() && a.len() == b.len() {
+            return Field::forward_pair(a, fa, b, fb);
+        }
         a.assemble(fa.0, fa.1);
         b.assemble(fb.0, fb.1);
         a.solver.solve_pair_in_place(&mut a.x, &mut b.solver, &mut b.x);
         (a.x[a.x.len() - 1], b.x[b.x.len() - 1])
+    }
+
+    /// The fused forward pass: row i of the right-hand side (as [`Field::assemble`]
+    /// builds it), then at once y_i = (rhs_i - L_{i,i-1} y_{i-1}) / L_ii into x_i; at the
+    /// bit the back substitution's first step, x_bit = y_bit / L_bb. Returns x_bit.
+    #[inline]
+    fn forward(&mut self, f_top: f64, f_bit: f64) -> f64 {
+        let mut pass = Forward::new(self, f_top, f_bit);
+        for i in 0..pass.n {
+            pass.row(i);
+        }
+        pass.bit()
+    }
+
+    #[inline]
+    fn forward_pair(a: &mut Field<S>, fa: (f64, f64), b: &mut Field<S>, fb: (f64, f64)) -> (f64, f64) {
+        let mut pa = Forward::new(a, fa.0, fa.1);
+        let mut pb = Forward::new(b, fb.0, fb.1);
+        for i in 0..pa.n {
+            pa.row(i);
+            pb.row(i);
+        }
+        (pa.bit(), pb.bit())
     }
 
     /// Builds the right-hand side for the next step with `f_top` on node 1, `f_bit` on
@@ -299,9 +336,39 @@ impl<S: LinearSolver> Field<S> {
     }
 
     /// Completes the step with bit force `g`: y = x + g w beyond the predictors, then the
-    /// Newmark updates of displacement, velocity and acceleration at every node.
+    /// Newmark updates of displacement, velocity and acceleration at every node (with a
+    /// bidiagonal factor, in one backward pass fused with the back substitution).
     #[inline]
     pub fn correct(&mut self, g: f64) {
+        if self.solver.bidiagonal().is_some() {
+            let mut pass = Backward::new(self, g);
+            for j in (0..pass.n).rev() {
+                pass.node(j);
+            }
+            return;
+        }
+        self.correct_solved(g);
+    }
+
+    /// [`Field::correct`] for two fields at once, their backward passes interleaved.
+    #[inline]
+    pub fn correct_pair(a: &mut Field<S>, ga: f64, b: &mut Field<S>, gb: f64) {
+        if a.solver.bidiagonal().is_some() && b.solver.bidiagonal().is_some() && a.len() == b.len() {
+            let mut pa = Backward::new(a, ga);
+            let mut pb = Backward::new(b, gb);
+            for j in (0..pa.n).rev() {
+                pa.node(j);
+                pb.node(j);
+            }
+            return;
+        }
+        a.correct(ga);
+        b.correct(gb);
+    }
+
+    /// The correction once x holds the whole solution (the unfused path).
+    #[inline]
+    fn correct_solved(&mut self, g: f64) {
         let n = self.len();
         let nm = self.nm;
         let ([p1, p2], p3) = (self.pu, self.pv);
@@ -324,6 +391,165 @@ impl<S: LinearSolver> Field<S> {
             e += 0.5 * self.mass[i] * self.v[i] * self.v[i] + 0.5 * self.u[i] * self.k_times(&self.u, i);
         }
         e
+    }
+}
+
+/// One field's fused forward pass: the state it reads, the factor, and what it
+/// carries from row to row.
+struct Forward<'a> {
+    n: usize,
+    u: &'a [f64],
+    v: &'a [f64],
+    a: &'a [f64],
+    m: &'a [f64],
+    kd: &'a [f64],
+    ko: &'a [f64],
+    d: &'a [f64],
+    l: &'a [f64],
+    x: &'a mut [f64],
+    p: [f64; 3],
+    alpha: f64,
+    beta: f64,
+    g: f64,
+    f_top: f64,
+    f_bit: f64,
+    /// q and the velocity predictor of the rows before, at and after the current.
+    q_prev: f64,
+    q: f64,
+    vp: f64,
+    ko_prev: f64,
+    /// L_{i,i-1} y_{i-1}, which row i subtracts.
+    carry: f64,
+}
+
+impl<'a> Forward<'a> {
+    #[inline(always)]
+    fn new<S: LinearSolver>(f: &'a mut Field<S>, f_top: f64, f_bit: f64) -> Forward<'a> {
+        let n = f.u.len();
+        let (d, l) = f.solver.bidiagonal().expect("a bidiagonal factor");
+        let mut pass = Forward {
+            n,
+            u: &f.u[..n],
+            v: &f.v[..n],
+            a: &f.a[..n],
+            m: &f.mass[..n],
+            kd: &f.k_diag[..n],
+            ko: &f.k_off[..n],
+            d: &d[..n],
+            l: &l[..n],
+            x: &mut f.x[..n],
+            p: [f.pu[0], f.pu[1], f.pv],
+            alpha: f.rayleigh.alpha,
+            beta: f.rayleigh.beta,
+            g: f.body,
+            f_top,
+            f_bit,
+            q_prev: 0.0,
+            q: 0.0,
+            vp: 0.0,
+            ko_prev: 0.0,
+            carry: 0.0,
+        };
+        (pass.q, pass.vp) = pass.predict(0);
+        pass
+    }
+
+    /// q = u~ + beta v~ and v~ at node i (as [`Field::assemble`] computes them).
+    #[inline(always)]
+    fn predict(&self, i: usize) -> (f64, f64) {
+        let [p1, p2, p3] = self.p;
+        let vp = self.v[i] + p3 * self.a[i];
+        (self.u[i] + p1 * self.v[i] + p2 * self.a[i] + self.beta * vp, vp)
+    }
+
+    /// Row i: its right-hand side, then its forward substitution.
+    #[inline(always)]
+    fn row(&mut self, i: usize) {
+        let n = self.n;
+        let (q_next, vp_next) = if i + 1 < n { self.predict(i + 1) } else { (0.0, 0.0) };
+        let mut r = self.m[i] * (self.g - self.alpha * self.vp)
+            - self.kd[i] * self.q
+            - self.ko_prev * self.q_prev
+            - self.ko[i] * q_next;
+        if i == 0 {
+            r += self.f_top;
+        }
+        if i == n - 1 {
+            r += self.f_bit;
+        }
+        if i > 0 {
+            r -= self.carry;
+        }
+        let y = r * self.d[i];
+        self.x[i] = y;
+        self.carry = self.l[i] * y;
+        self.ko_prev = self.ko[i];
+        self.q_prev = self.q;
+        self.q = q_next;
+        self.vp = vp_next;
+    }
+
+    /// The back substitution's first step, at the bit: x_bit = y_bit / L_bb.
+    #[inline(always)]
+    fn bit(self) -> f64 {
+        let b = self.n - 1;
+        self.x[b] *= self.d[b];
+        self.x[b]
+    }
+}
+
+/// One field's fused backward pass: the back substitution, and the Newmark update of
+/// each node as soon as its solution is known.
+struct Backward<'a> {
+    n: usize,
+    u: &'a mut [f64],
+    v: &'a mut [f64],
+    a: &'a mut [f64],
+    x: &'a [f64],
+    w: &'a [f64],
+    d: &'a [f64],
+    l: &'a [f64],
+    p: [f64; 3],
+    a0: f64,
+    a1: f64,
+    g: f64,
+    /// x_{j+1}, the solution of the node after.
+    next: f64,
+}
+
+impl<'a> Backward<'a> {
+    #[inline(always)]
+    fn new<S: LinearSolver>(f: &'a mut Field<S>, g: f64) -> Backward<'a> {
+        let n = f.u.len();
+        let (d, l) = f.solver.bidiagonal().expect("a bidiagonal factor");
+        Backward {
+            n,
+            u: &mut f.u[..n],
+            v: &mut f.v[..n],
+            a: &mut f.a[..n],
+            x: &f.x[..n],
+            w: &f.w[..n],
+            d: &d[..n],
+            l: &l[..n],
+            p: [f.pu[0], f.pu[1], f.pv],
+            a0: f.nm.a0,
+            a1: f.nm.a1,
+            g,
+            next: 0.0,
+        }
+    }
+
+    /// Node j (from the bit up): x_j = (y_j - L_{j+1,j} x_{j+1}) / L_jj (the bit's was
+    /// found by the forward pass), then y = x_j + g w_j and the updates.
+    #[inline(always)]
+    fn node(&mut self, j: usize) {
+        let xj = if j + 1 == self.n { self.x[j] } else { (self.x[j] - self.l[j] * self.next) * self.d[j] };
+        self.next = xj;
+        let [p1, p2, p3] = self.p;
+        let y = xj + self.g * self.w[j];
+        self.u[j] += p1 * self.v[j] + p2 * self.a[j] + y;
+        self.v[j] += p3 * self.a[j] + self.a1 * y;
+        self.a[j] = self.a0 * y;
     }
 }
 
@@ -383,6 +609,62 @@ mod tests {
         let (e1, e2, e3) = (error(0.02), error(0.01), error(0.005));
         let (r1, r2) = (e1 / e2, e2 / e3);
         assert!((3.9..4.1).contains(&r1) && (3.9..4.1).contains(&r2), "ratios {r1} {r2}");
+    }
+
+    /// The production solver with its factor hidden: the step takes the unfused path
+    /// (assembly, the solver's two substitutions, then the correction: four passes).
+    struct Unfused(SparseCholesky);
+
+    impl LinearSolver for Unfused {
+        fn factor(diag: &[f64], off: &[f64]) -> Result<Self, FactorError> {
+            SparseCholesky::factor(diag, off).map(Unfused)
+        }
+        fn solve_in_place(&mut self, rhs: &mut [f64]) {
+            self.0.solve_in_place(rhs)
+        }
+    }
+
+    /// The fused passes (assembly with the forward substitution, the back substitution
+    /// with the correction, two fields interleaved) give the unfused step's bits.
+    #[test]
+    fn the_fused_step_gives_the_unfused_steps_bits() {
+        let nm = Newmark::new(1e-3, 0.25, 0.5);
+        let (ca, cb) =
+            (chain(9), Chain { mass: vec![3.0; 9], stiffness: (0..9).map(|i| 80.0 + i as f64).collect() });
+        let r = |c: &Chain| Rayleigh::for_chain(c, 0.05);
+        let mut fused = (
+            Field::<SparseCholesky>::new(&ca, r(&ca), nm).unwrap(),
+            Field::<SparseCholesky>::new(&cb, r(&cb), nm).unwrap(),
+        );
+        let mut plain = (
+            Field::<Unfused>::new(&ca, r(&ca), nm).unwrap(),
+            Field::<Unfused>::new(&cb, r(&cb), nm).unwrap(),
+        );
+        fused.0.set_body_load(-0.3);
+        plain.0.set_body_load(-0.3);
+        for k in 0..400 {
+            let t = k as f64 * 1e-3;
+            let (fa, fb) = ((0.1 * t.sin(), 2.0 * (3.0 * t).cos()), (0.0, (7.0 * t).sin()));
+            let (ya, yb) = Field::predict_pair(&mut fused.0, fa, &mut fused.1, fb);
+            let (za, zb) = Field::predict_pair(&mut plain.0, fa, &mut plain.1, fb);
+            assert_eq!((ya.to_bits(), yb.to_bits()), (za.to_bits(), zb.to_bits()), "step {k}");
+            let (ga, gb) = (-0.5 * ya, 0.25 * yb.cos());
+            Field::correct_pair(&mut fused.0, ga, &mut fused.1, gb);
+            Field::correct_pair(&mut plain.0, ga, &mut plain.1, gb);
+            // And one field alone.
+            let y = fused.1.predict(0.2, -0.1);
+            assert_eq!(y.to_bits(), plain.1.predict(0.2, -0.1).to_bits());
+            fused.1.correct(0.01 * y);
+            plain.1.correct(0.01 * y);
+        }
+        let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+        for (f, p) in [(&fused.0.u, &plain.0.u), (&fused.0.v, &plain.0.v), (&fused.0.a, &plain.0.a)] {
+            assert_eq!(bits(f), bits(p));
+        }
+        for (f, p) in [(&fused.1.u, &plain.1.u), (&fused.1.v, &plain.1.v), (&fused.1.a, &plain.1.a)] {
+            assert_eq!(bits(f), bits(p));
+        }
+        assert!(fused.0.u.iter().any(|u| *u != 0.0), "the test moved nothing");
     }
 
     #[test]

@@ -233,9 +233,10 @@ pub fn simulate_with<S: LinearSolver>(
                 .solve_step(field.bit_displacement_at(y_axial), w_axial, x_bit)
                 .ok_or(SimError::ScalarSolve { time_s: t, field: FieldName::Axial })?;
             fc = contact.force(x_bit);
-            field.correct(-fc);
-            let (u, v) = field.bit_state();
-            if !(u.is_finite() && v.is_finite()) {
+            // The axial bit's state once corrected, checked before torsion takes the
+            // contact force (both fields are corrected together below).
+            let y_bit = y_axial - fc * w_axial;
+            if !(field.bit_displacement_at(y_bit).is_finite() && field.bit_velocity_at(y_bit).is_finite()) {
                 return Err(SimError::NonFinite { time_s: t, field: FieldName::Axial });
             }
             y_torsion
@@ -250,7 +251,10 @@ pub fn simulate_with<S: LinearSolver>(
         let bit = rock
             .step(&state, v_free, s, fc)
             .ok_or(SimError::ScalarSolve { time_s: t, field: FieldName::Torsional })?;
-        torsion.correct(-bit.applied_torque_nm);
+        match axial.as_mut() {
+            Some(field) => Field::correct_pair(field, -fc, &mut torsion, -bit.applied_torque_nm),
+            None => torsion.correct(-bit.applied_torque_nm),
+        }
         if bit.stuck() {
             torsion.hold_bit(-omega);
         } else if let Some(f) = bit.breakaway_fraction {

@@ -43,6 +43,13 @@ pub trait LinearSolver: Sized {
         self.solve_in_place(x);
         other.solve_in_place(y);
     }
+
+    /// The bidiagonal factor, (1 / L_jj, L_{j+1,j}), where the solver has one: the step
+    /// then fuses its substitutions with the assembly and the correction
+    /// (`newmark::Field`). `None`: the step solves with [`LinearSolver::solve_in_place`].
+    fn bidiagonal(&self) -> Option<(&[f64], &[f64])> {
+        None
+    }
 }
 
 /// faer's simplicial sparse LL^T of a tridiagonal matrix, identity ordering.
@@ -131,6 +138,11 @@ impl LinearSolver for SparseCholesky {
             }
         }
         Ok(SparseCholesky { symbolic, values, inv_diag, sub })
+    }
+
+    #[inline]
+    fn bidiagonal(&self) -> Option<(&[f64], &[f64])> {
+        Some((&self.inv_diag, &self.sub))
     }
 
     #[inline]
