@@ -495,10 +495,10 @@ fn export(dir: &Path, out: Option<&Path>) -> Result<(), Failure> {
 const MAX_DESIGN_ROWS: u64 = 50_000_000;
 
 /// Cost of one step on this machine class: a straight line through BENCHMARKS.md's
-/// `element_step` figures (175 ns per step at 10 elements, 2.54 µs at 200; Table 1 with
-/// axial vibration on), 12.5 ns per element-step plus 50 ns per step.
-const NS_PER_ELEMENT_STEP: f64 = 12.5;
-const NS_PER_STEP: f64 = 50.0;
+/// `element_step` figures at 10-50 elements (Table 1 with axial vibration on, the
+/// fused step), 8.8 ns per element-step plus 70 ns per step.
+const NS_PER_ELEMENT_STEP: f64 = 8.8;
+const NS_PER_STEP: f64 = 70.0;
 
 fn design(study: &Path, out: Option<&Path>, threads: Option<u32>) -> Result<(), Failure> {
     let plan = plan(study)?;
