@@ -1,8 +1,6 @@
 //! The boundary finder: against a dense grid, on one and two threads, across shards,
 //! and through a kill -9 and --resume.
 
-use std::time::{Duration, Instant};
-
 use polars::prelude::DataFrame;
 
 use super::util::*;
@@ -180,21 +178,7 @@ fn a_boundary_study_killed_part_way_resumes_to_the_tables_of_an_uninterrupted_ru
             .env("STICKSLIP_JOURNAL_INTERVAL_S", "0.02")
             .spawn()
             .unwrap();
-    let started = Instant::now();
-    let journal = killed.join(".journal");
-    loop {
-        let parts = std::fs::read_dir(&journal)
-            .map(|d| {
-                d.filter(|e| e.as_ref().unwrap().path().extension().is_some_and(|x| x == "parquet")).count()
-            })
-            .unwrap_or(0);
-        if parts >= 2 {
-            break;
-        }
-        assert!(child.try_wait().unwrap().is_none(), "the run ended before its journal was seen");
-        assert!(started.elapsed() < Duration::from_secs(60));
-        std::thread::sleep(Duration::from_millis(2));
-    }
+    wait_for_parts(&mut child, &killed, 2);
     child.kill().unwrap();
     child.wait().unwrap();
     assert!(!killed.join("boundary.parquet").exists(), "the run finished before it was killed");

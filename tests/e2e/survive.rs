@@ -38,19 +38,8 @@ fn a_run_killed_part_way_resumes_to_the_tables_of_an_uninterrupted_run() {
     .spawn()
     .unwrap();
     // Kill -9 as soon as the journal holds a part.
-    let started = Instant::now();
     let journal = killed.join(".journal");
-    loop {
-        let has_part = std::fs::read_dir(&journal)
-            .map(|mut d| d.any(|e| e.unwrap().path().extension().is_some_and(|x| x == "parquet")))
-            .unwrap_or(false);
-        if has_part {
-            break;
-        }
-        assert!(child.try_wait().unwrap().is_none(), "the run ended before its journal was seen");
-        assert!(started.elapsed() < Duration::from_secs(60));
-        std::thread::sleep(Duration::from_millis(5));
-    }
+    wait_for_parts(&mut child, &killed, 1);
     child.kill().unwrap();
     child.wait().unwrap();
     assert!(!killed.join("runs.parquet").exists(), "the run finished before it was killed");
@@ -334,6 +323,20 @@ fn the_slurm_scripts_run_shards_and_merge() {
 
 /// A directory whose files stickslip did not write is never cleared: here the output
 /// directory holds the study file itself, named study.json, and other files of the user.
+/// A run of `study` into `out`, with and without --force, is refused with `message`
+/// (exit status 2).
+fn refused_with_and_without_force(study: &Path, out: &Path, message: &str) {
+    for force in [false, true] {
+        let mut args = vec!["run", study.to_str().unwrap(), "--out", out.to_str().unwrap(), "--quiet"];
+        if force {
+            args.push("--force");
+        }
+        let (code, _, stderr) = status(&stickslip(&args));
+        assert_eq!(code, 2, "{stderr}");
+        assert!(stderr.contains(message), "{stderr}");
+    }
+}
+
 #[test]
 fn files_stickslip_did_not_write_are_never_removed() {
     let dir = scratch("foreign");
@@ -341,38 +344,15 @@ fn files_stickslip_did_not_write_are_never_removed() {
     let study = study_file(&dir, "study.json", &text);
     std::fs::create_dir_all(dir.join("timeseries")).unwrap();
     std::fs::write(dir.join("timeseries/notes.txt"), "mine").unwrap();
-    for force in [false, true] {
-        let mut args = vec!["run", study.to_str().unwrap(), "--out", dir.to_str().unwrap(), "--quiet"];
-        if force {
-            args.push("--force");
-        }
-        let (code, _, stderr) = status(&stickslip(&args));
-        assert_eq!(code, 2, "{stderr}");
-        assert!(stderr.contains("holds study.json that stickslip did not write"), "{stderr}");
-        assert_eq!(std::fs::read_to_string(&study).unwrap(), text);
-    }
+    refused_with_and_without_force(&study, &dir, "holds study.json that stickslip did not write");
+    assert_eq!(std::fs::read_to_string(&study).unwrap(), text);
     // In a directory of its own the run succeeds, and a rerun with --force keeps the
     // user's other files.
     let out = dir.join("out");
     std::fs::create_dir_all(out.join("timeseries")).unwrap();
     std::fs::write(out.join("timeseries/notes.txt"), "mine").unwrap();
-    assert_ok(&stickslip(&[
-        "run",
-        study.to_str().unwrap(),
-        "--out",
-        out.to_str().unwrap(),
-        "--quiet",
-        "--no-plot",
-    ]));
-    assert_ok(&stickslip(&[
-        "run",
-        study.to_str().unwrap(),
-        "--out",
-        out.to_str().unwrap(),
-        "--quiet",
-        "--no-plot",
-        "--force",
-    ]));
+    run_ok(&study, &out, &[]);
+    run_ok(&study, &out, &["--force"]);
     assert_eq!(std::fs::read_to_string(out.join("timeseries/notes.txt")).unwrap(), "mine");
     assert!(out.join("timeseries/sample-0.parquet").exists());
 
@@ -381,19 +361,12 @@ fn files_stickslip_did_not_write_are_never_removed() {
     let theirs = dir.join("theirs");
     std::fs::create_dir_all(theirs.join("timeseries")).unwrap();
     std::fs::write(theirs.join("timeseries/sample-0.parquet"), "mine").unwrap();
-    for force in [false, true] {
-        let mut args = vec!["run", study.to_str().unwrap(), "--out", theirs.to_str().unwrap(), "--quiet"];
-        if force {
-            args.push("--force");
-        }
-        let (code, _, stderr) = status(&stickslip(&args));
-        assert_eq!(code, 2, "{stderr}");
-        assert!(
-            stderr.contains("holds timeseries/sample-0.parquet that stickslip did not write"),
-            "{stderr}"
-        );
-        assert_eq!(std::fs::read_to_string(theirs.join("timeseries/sample-0.parquet")).unwrap(), "mine");
-    }
+    refused_with_and_without_force(
+        &study,
+        &theirs,
+        "holds timeseries/sample-0.parquet that stickslip did not write",
+    );
+    assert_eq!(std::fs::read_to_string(theirs.join("timeseries/sample-0.parquet")).unwrap(), "mine");
 }
 
 /// Issue 13 (part): a run of the same study into its finished directory, as
@@ -565,14 +538,7 @@ fn a_second_run_into_a_busy_directory_is_refused() {
     let runs = read(&out.join("runs.parquet"));
     assert_eq!(floats(&runs, "sample"), (0..120).map(f64::from).collect::<Vec<_>>());
     // The lock went with its process: a new run goes ahead.
-    assert_ok(&stickslip(&[
-        "run",
-        study.to_str().unwrap(),
-        "--out",
-        out.to_str().unwrap(),
-        "--quiet",
-        "--no-plot",
-    ]));
+    run_ok(&study, &out, &[]);
 }
 
 /// Issue 13 (part): a run killed between its final renames (runs.parquet in place,
@@ -602,14 +568,7 @@ fn a_kill_between_the_final_renames_resumes() {
     ]));
     assert_eq!(code, 1, "{stderr}");
     assert!(cut.join(".journal").exists() && !cut.join("study.json").exists());
-    assert_ok(&stickslip(&[
-        "run",
-        study.to_str().unwrap(),
-        "--out",
-        whole.to_str().unwrap(),
-        "--quiet",
-        "--no-plot",
-    ]));
+    run_ok(&study, &whole, &[]);
     std::fs::copy(whole.join("runs.parquet"), cut.join("runs.parquet")).unwrap();
     let out = stickslip(&[
         "run",
@@ -633,22 +592,6 @@ fn signal(pid: u32, signal: &str) {
     assert!(status.success(), "kill -s {signal} {pid}");
 }
 
-/// Waits until the journal in `dir` holds a part, while `child` runs.
-fn wait_for_a_part(child: &mut std::process::Child, dir: &Path) {
-    let started = Instant::now();
-    loop {
-        let has_part = std::fs::read_dir(dir.join(".journal"))
-            .map(|mut d| d.any(|e| e.unwrap().path().extension().is_some_and(|x| x == "parquet")))
-            .unwrap_or(false);
-        if has_part {
-            return;
-        }
-        assert!(child.try_wait().unwrap().is_none(), "the run ended before its journal was seen");
-        assert!(started.elapsed() < Duration::from_secs(60));
-        std::thread::sleep(Duration::from_millis(5));
-    }
-}
-
 /// Issue 13: Ctrl-C or a Slurm time limit flushes the journal, says how many samples
 /// are safe and the command that continues, and exits 130 or 143; that command ends
 /// with the tables of an uninterrupted run.
@@ -666,7 +609,7 @@ fn sigterm_and_sigint_journal_what_ran_and_print_the_command_that_resumes() {
                 .stderr(std::process::Stdio::piped())
                 .spawn()
                 .unwrap();
-        wait_for_a_part(&mut child, &out);
+        wait_for_parts(&mut child, &out, 1);
         signal(child.id(), name);
         let ended = child.wait_with_output().unwrap();
         let stderr = String::from_utf8_lossy(&ended.stderr).into_owned();
@@ -712,7 +655,7 @@ fn a_study_of_2_to_the_40_samples_runs_in_flat_memory() {
     .env("STICKSLIP_JOURNAL_INTERVAL_S", "0.5")
     .spawn()
     .unwrap();
-    wait_for_a_part(&mut child, &out);
+    wait_for_parts(&mut child, &out, 1);
     std::thread::sleep(Duration::from_secs(3));
     let status = std::fs::read_to_string(format!("/proc/{}/status", child.id())).unwrap();
     let peak_kb: u64 = status
@@ -778,14 +721,7 @@ fn force_keeps_the_old_results_until_the_new_tables_replace_them() {
     let dir = scratch("force");
     let study = study_file(&dir, "long.json", LONG);
     let out = dir.join("out");
-    assert_ok(&stickslip(&[
-        "run",
-        study.to_str().unwrap(),
-        "--out",
-        out.to_str().unwrap(),
-        "--quiet",
-        "--no-plot",
-    ]));
+    run_ok(&study, &out, &[]);
     let files = ["runs.parquet", "summary.parquet", "study.json", "timeseries/sample-799.parquet"];
     let before: Vec<Vec<u8>> = files.iter().map(|f| std::fs::read(out.join(f)).unwrap()).collect();
 
@@ -794,7 +730,7 @@ fn force_keeps_the_old_results_until_the_new_tables_replace_them() {
             .env("STICKSLIP_JOURNAL_INTERVAL_S", "0.05")
             .spawn()
             .unwrap();
-    wait_for_a_part(&mut child, &out);
+    wait_for_parts(&mut child, &out, 1);
     child.kill().unwrap();
     child.wait().unwrap();
     for (f, bytes) in files.iter().zip(&before) {
@@ -823,32 +759,6 @@ fn force_keeps_the_old_results_until_the_new_tables_replace_them() {
     assert!(!out.join(".journal").exists());
 }
 
-/// Kills a run of `study` into `out` once its journal holds at least two parts.
-fn killed_with_parts(study: &Path, out: &Path) {
-    let mut child = command(&["run", study.to_str().unwrap(), "--out", out.to_str().unwrap(), "--quiet"])
-        .env("STICKSLIP_JOURNAL_INTERVAL_S", "0.02")
-        .spawn()
-        .unwrap();
-    let started = Instant::now();
-    while parts(out).len() < 2 {
-        assert!(child.try_wait().unwrap().is_none(), "the run ended before two journal parts");
-        assert!(started.elapsed() < Duration::from_secs(60));
-        std::thread::sleep(Duration::from_millis(2));
-    }
-    child.kill().unwrap();
-    child.wait().unwrap();
-}
-
-fn parts(out: &Path) -> Vec<PathBuf> {
-    let mut parts: Vec<PathBuf> = std::fs::read_dir(out.join(".journal"))
-        .map(|d| {
-            d.flatten().map(|e| e.path()).filter(|p| p.extension().is_some_and(|x| x == "parquet")).collect()
-        })
-        .unwrap_or_default();
-    parts.sort();
-    parts
-}
-
 /// Issue 13: a damaged journal part is reported by name and set aside, its samples run
 /// again, and the good parts are kept; parts whose identity is gone are refused (kept)
 /// until --force, never silently discarded.
@@ -857,14 +767,7 @@ fn damaged_journal_parts_are_named_and_recomputed_and_parts_without_identity_are
     let dir = scratch("damaged");
     let study = study_file(&dir, "long.json", LONG);
     let whole = dir.join("whole");
-    assert_ok(&stickslip(&[
-        "run",
-        study.to_str().unwrap(),
-        "--out",
-        whole.to_str().unwrap(),
-        "--quiet",
-        "--no-plot",
-    ]));
+    run_ok(&study, &whole, &[]);
 
     let out = dir.join("truncated");
     killed_with_parts(&study, &out);

@@ -73,3 +73,47 @@ pub fn assert_ok(out: &Output) {
     let (code, stdout, stderr) = status(out);
     assert_eq!(code, 0, "stdout:\n{stdout}\nstderr:\n{stderr}");
 }
+
+/// The journal parts in `out`, in order.
+pub fn parts(out: &Path) -> Vec<PathBuf> {
+    let mut parts: Vec<PathBuf> = std::fs::read_dir(out.join(".journal"))
+        .map(|d| {
+            d.flatten().map(|e| e.path()).filter(|p| p.extension().is_some_and(|x| x == "parquet")).collect()
+        })
+        .unwrap_or_default();
+    parts.sort();
+    parts
+}
+
+/// Waits until the journal in `out` holds `count` parts, while `child` runs.
+pub fn wait_for_parts(child: &mut std::process::Child, out: &Path, count: usize) {
+    let started = std::time::Instant::now();
+    while parts(out).len() < count {
+        assert!(
+            child.try_wait().unwrap().is_none(),
+            "the run ended before {count} journal part(s) were seen"
+        );
+        assert!(started.elapsed() < std::time::Duration::from_secs(60));
+        std::thread::sleep(std::time::Duration::from_millis(2));
+    }
+}
+
+/// Kills a run of `study` into `out` (journaling every 0.02 s) once its journal holds
+/// at least two parts.
+pub fn killed_with_parts(study: &Path, out: &Path) {
+    let mut child = command(&["run", study.to_str().unwrap(), "--out", out.to_str().unwrap(), "--quiet"])
+        .env("STICKSLIP_JOURNAL_INTERVAL_S", "0.02")
+        .spawn()
+        .unwrap();
+    wait_for_parts(&mut child, out, 2);
+    child.kill().unwrap();
+    child.wait().unwrap();
+}
+
+/// `stickslip run STUDY --out OUT --quiet --no-plot EXTRA...`, which must succeed.
+pub fn run_ok(study: &Path, out: &Path, extra: &[&str]) {
+    let mut args =
+        vec!["run", study.to_str().unwrap(), "--out", out.to_str().unwrap(), "--quiet", "--no-plot"];
+    args.extend_from_slice(extra);
+    assert_ok(&stickslip(&args));
+}

@@ -289,21 +289,24 @@ pub fn line(b: &BoundaryPlan, grid_point: u64, replicate: u64, known: &Known) ->
 
 /// The runs the lines of `lines` still need, given `known`.
 pub fn wanted(b: &BoundaryPlan, lines: impl Iterator<Item = u64>, known: &Known) -> Vec<u64> {
-    let mut out = Vec::new();
-    for l in lines {
-        out.extend(line(b, l / b.replicates, l % b.replicates, known).next);
-    }
-    out.sort_unstable();
-    out
+    gather(b, lines, known, |line| line.next)
 }
 
 /// Every run the lines of `lines` ask for, given `known` (once nothing is wanted, the
 /// runs a complete study has).
 pub fn asked(b: &BoundaryPlan, lines: impl Iterator<Item = u64>, known: &Known) -> Vec<u64> {
-    let mut out = Vec::new();
-    for l in lines {
-        out.extend(line(b, l / b.replicates, l % b.replicates, known).runs);
-    }
+    gather(b, lines, known, |line| line.runs)
+}
+
+/// The runs `pick` takes from each line, sorted.
+fn gather(
+    b: &BoundaryPlan,
+    lines: impl Iterator<Item = u64>,
+    known: &Known,
+    pick: fn(Line) -> Vec<u64>,
+) -> Vec<u64> {
+    let mut out: Vec<u64> =
+        lines.flat_map(|l| pick(line(b, l / b.replicates, l % b.replicates, known))).collect();
     out.sort_unstable();
     out
 }
