@@ -17,11 +17,12 @@ smoke:
 map:
     cargo run --release -- run studies/table-speed-map.json
 
-# Benchmarks (criterion): the step, set-up and solve; study throughput on 1 and 2 threads.
-# BENCHMARKS.md records the figures.
+# Benchmarks (criterion): the step, set-up and solve; study throughput on 1 and 2 threads,
+# through the library's run and through the whole command. BENCHMARKS.md records them.
 bench:
     cargo bench -p stickslip-dynamics --bench step
     cargo bench -p stickslip-study --bench throughput
+    cargo bench -p stickslip --bench command
 
 # Formatting and lints, as a submission needs them.
 check:

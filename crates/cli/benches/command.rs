@@ -1,0 +1,45 @@
+//! The whole command, as a user runs it: `stickslip run STUDY --threads N --no-plot
+//! --force --quiet` as a process, on 1 and 2 threads (the expansion, the pool, the
+//! journal and the final tables; figures aside). The study is the throughput bench's:
+//! 64 samples, Table 1 at 20 elements, 60 s at dt = 1e-3. Criterion reports samples
+//! per second; the ratio is the speed-up of the command on two cores.
+
+use std::process::Command;
+
+use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
+
+const STUDY: &str = r#"{
+  "name": "command-bench",
+  "simulation": { "duration_s": 60, "dt_s": 0.001, "skip_s": 20, "elements": 20 },
+  "grid": { "table.speed_rpm": [40, 60, 80, 100, 120, 140, 160, 180] },
+  "random": { "samples": 8, "seed": 1, "method": "latin_hypercube",
+    "parameters": { "bit.friction": { "dist": "uniform", "min": 0.4, "max": 0.6 } } }
+}"#;
+
+fn command(c: &mut Criterion) {
+    let dir = std::env::temp_dir().join(format!("stickslip-command-bench-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let study = dir.join("study.json");
+    std::fs::write(&study, STUDY).unwrap();
+    let out = dir.join("out");
+    let mut group = c.benchmark_group("command_64_samples");
+    group.throughput(Throughput::Elements(64));
+    group.sample_size(10);
+    for threads in [1u32, 2] {
+        group.bench_with_input(BenchmarkId::new("threads", threads), &threads, |b, &threads| {
+            b.iter(|| {
+                let status = Command::new(env!("CARGO_BIN_EXE_stickslip"))
+                    .args(["run", study.to_str().unwrap(), "--out", out.to_str().unwrap()])
+                    .args(["--threads", &threads.to_string(), "--no-plot", "--force", "--quiet"])
+                    .status()
+                    .unwrap();
+                assert!(status.success());
+            })
+        });
+    }
+    group.finish();
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+criterion_group!(benches, command);
+criterion_main!(benches);
