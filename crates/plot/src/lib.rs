@@ -438,10 +438,11 @@ pub fn plot_study(dir: &Path, options: &PlotOptions) -> Result<Drawn, PlotError>
             t_s: ts.numbers(col::T).unwrap_or_default(),
             stuck: ts.numbers(col::STUCK).unwrap_or_default().iter().map(|&s| s == 1.0).collect(),
             // The sample's own window (a grid over simulation.* changes it per point).
-            window: plan.sample(index).map_or(
-                (plan.study.simulation.skip_s, plan.study.simulation.duration_s),
-                |(_, sim)| (sim.skip_s, sim.duration_s),
-            ),
+            window: plan
+                .sample(index)
+                .map_or((plan.study.simulation.skip_s, plan.study.simulation.duration_s), |(_, sim)| {
+                    (sim.skip_s, sim.duration_s)
+                }),
             panels: [col::BIT_SPEED, col::BIT_TORQUE, col::SURFACE_TORQUE, col::WOB]
                 .iter()
                 .map(|c| (c.to_string(), ts.numbers(c).unwrap_or_default()))

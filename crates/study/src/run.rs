@@ -147,45 +147,59 @@ pub fn run(plan: &Plan, config: &RunConfig, progress: &dyn Progress) -> Result<R
         return Ok(Ran::AlreadyComplete(dir));
     }
     let identity = Identity::of(plan, config.shard).built_by(engine);
-    // The samples known up front (every sample, or a boundary study's scan): counted,
-    // never listed, since a study may have 2^40 of them.
-    let samples = known_up_front(plan, config.shard);
     let pool = runner::pool(config.threads)?;
+    let rounds = run_rounds(plan, config, &results, &start, &identity, &pool, progress)?;
+    commit(plan, config, &results, &identity, rounds).map(Ran::Finished)
+}
+
+/// What the rounds of a run did.
+struct Rounds {
+    /// The samples known up front (every sample, or a boundary study's scan).
+    samples: u64,
+    /// Samples run now.
+    ran: u64,
+    wall_time_s: f64,
+    journal_time_s: f64,
+    threads: usize,
+}
+
+/// Runs what `start` leaves to do on `pool`, journaling every outcome: every sample at
+/// once, or a boundary study's scan and then one bisection depth at a time, each asked
+/// for by the regimes that came before.
+fn run_rounds(
+    plan: &Plan,
+    config: &RunConfig,
+    results: &ResultsDir,
+    start: &Start,
+    identity: &Identity,
+    pool: &rayon::ThreadPool,
+    progress: &dyn Progress,
+) -> Result<Rounds, StudyError> {
+    // Counted, never listed, since a study may have 2^40 samples.
+    let samples = known_up_front(plan, config.shard);
     let threads = pool.current_num_threads();
-    let mut todo = match &start {
+    let mut todo = match start {
         Start::Fresh => still_wanted(plan, config.shard, None)?,
         Start::Resume(_) => still_wanted(plan, config.shard, results.journaled()?.as_ref())?,
         Start::Complete => Todo::List(Vec::new()),
     };
-    let done = match &start {
+    let done = match start {
         Start::Resume(done) => done.len() as u64,
         _ => 0,
     };
-    progress.begin(&Begin {
-        dir: &dir,
-        samples: samples.max(done + todo.len()),
-        done,
-        threads,
-        notes: results.notes(),
-    });
-
-    // Rounds: every sample at once, or a boundary study's scan and then one bisection
-    // depth at a time, each asked for by the regimes that came before.
+    let dir = results.path();
+    let begin = Begin { dir, samples: samples.max(done + todo.len()), done, threads, notes: results.notes() };
+    progress.begin(&begin);
     let started = Instant::now();
     let (mut ran, mut journal_time_s) = (0u64, 0.0);
     while !todo.is_empty() {
         if ran > 0 {
             progress.more(todo.len());
         }
-        let writer = Writer::new(
-            plan,
-            results.journal(&identity)?,
-            |i| results.series_path(i),
-            config.journal_interval,
-        );
+        let journal = results.journal(identity)?;
+        let writer = Writer::new(plan, journal, |i| results.series_path(i), config.journal_interval);
         let cancel = config.cancel.as_deref();
-        let (busy_s, stopped) =
-            run_journaled(&pool, plan, &todo, config.fail_fast, cancel, writer, progress)?;
+        let (busy_s, stopped) = run_journaled(pool, plan, &todo, config.fail_fast, cancel, writer, progress)?;
         journal_time_s += busy_s;
         ran += todo.len();
         if stopped || plan.boundary.is_none() {
@@ -193,24 +207,33 @@ pub fn run(plan: &Plan, config: &RunConfig, progress: &dyn Progress) -> Result<R
         }
         todo = still_wanted(plan, config.shard, results.journaled()?.as_ref())?;
     }
-    // The writer works beside the samples, so its time is part of this wall time too.
-    let wall_time_s = started.elapsed().as_secs_f64();
     if config.cancel.as_ref().is_some_and(|c| c.load(std::sync::atomic::Ordering::SeqCst)) {
-        let done = match results.journaled()? {
-            Some(runs) => runs.height() as u64,
-            None => 0,
-        };
-        return Err(StudyError::Cancelled { done, total: samples.max(done), dir });
+        let done = results.journaled()?.map_or(0, |runs| runs.height() as u64);
+        return Err(StudyError::Cancelled { done, total: samples.max(done), dir: dir.to_path_buf() });
     }
+    // The writer works beside the samples, so its time is part of this wall time too.
+    Ok(Rounds { samples, ran, wall_time_s: started.elapsed().as_secs_f64(), journal_time_s, threads })
+}
 
+/// Checks that the journal (or the finished tables) hold every run, and writes the
+/// final tables from them.
+fn commit(
+    plan: &Plan,
+    config: &RunConfig,
+    results: &ResultsDir,
+    identity: &Identity,
+    rounds: Rounds,
+) -> Result<Report, StudyError> {
     let finishing = Instant::now();
+    let dir = results.path();
+    let samples = rounds.samples;
     let runs = match results.journaled()? {
         Some(runs) => runs,
         // A shard with no sample (more shards than samples) has empty tables.
-        None if samples == 0 => tables::runs_frame(plan, &[]).map_err(StudyError::table(&dir))?,
+        None if samples == 0 => tables::runs_frame(plan, &[]).map_err(StudyError::table(dir))?,
         None => results.read(Table::Runs)?,
     };
-    let tally = tables::Tally::of(&runs).map_err(StudyError::table(&dir))?;
+    let tally = tables::Tally::of(&runs).map_err(StudyError::table(dir))?;
     if config.fail_fast
         && let Some((sample, reason)) = &tally.first_failure
     {
@@ -228,26 +251,26 @@ pub fn run(plan: &Plan, config: &RunConfig, progress: &dyn Progress) -> Result<R
             grid_equivalent: b.grid_equivalent(lines),
         }
     });
-    let provenance = config.provenance.as_ref().map(|p| p.finish(threads));
-    let warnings = results.write_final(plan, runs, &identity, provenance)?;
+    let provenance = config.provenance.as_ref().map(|p| p.finish(rounds.threads));
+    let warnings = results.write_final(plan, runs, identity, provenance)?;
     if tally.rows > 0 && tally.failed == tally.rows {
         let (sample, reason) = tally.first_failure.clone().expect("there are failures");
         return Err(StudyError::AllFailed { count: tally.rows, sample, reason });
     }
-    Ok(Ran::Finished(Report {
+    Ok(Report {
         samples: tally.rows,
-        ran,
+        ran: rounds.ran,
         boundary,
         failed: tally.failed,
         first_failure: tally.first_failure,
         runs_path: results.table_path(Table::Runs),
-        out_dir: dir,
-        wall_time_s,
-        journal_time_s,
+        out_dir: dir.to_path_buf(),
+        wall_time_s: rounds.wall_time_s,
+        journal_time_s: rounds.journal_time_s,
         finish_time_s: finishing.elapsed().as_secs_f64(),
         warnings,
-        threads,
-    }))
+        threads: rounds.threads,
+    })
 }
 
 /// The samples of a round: every sample of the run not done yet (a range, never held
