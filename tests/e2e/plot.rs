@@ -95,7 +95,12 @@ fn every_figure_reads_as_a_figure_for_a_report() {
     let ticks: Vec<f64> = map.iter().filter_map(|t| number(t)).collect();
     assert!(ticks.contains(&0.0) && ticks.contains(&14000.0), "{ticks:?}");
     assert!(ticks.iter().all(|&v| (0.0..=15000.0).contains(&v)), "a tick outside the data: {ticks:?}");
-    assert!(map.iter().any(|t| t.starts_with("Stick-slip probability: Seconds on two cores")), "{map:?}");
+    assert!(
+        map.iter()
+            .any(|t| t
+                .ends_with("Seconds on two cores: table speed against WOB amplitude, friction uncertain")),
+        "{map:?}"
+    );
     assert!(map.iter().any(|t| t == "probability 1/2, interpolated between cells"), "{map:?}");
 
     // The lines: one legend entry per WOB level (not the study's name), severity defined.

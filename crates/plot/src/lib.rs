@@ -318,7 +318,12 @@ pub fn plot_study(dir: &Path, options: &PlotOptions) -> Result<Drawn, PlotError>
                 }
             };
             let map = Map {
-                title: format!("{}: {name}", capitalised(&figure::label(&metric))),
+                // The metric and the study's heading, or the heading alone where both
+                // would not fit a title line (the colour bar names the metric too).
+                title: {
+                    let both = format!("{}: {name}", capitalised(&figure::label(&metric)));
+                    if both.chars().count() <= 80 { both } else { name.clone() }
+                },
                 x_path: x.path.clone(),
                 y_path: y.path.clone(),
                 xs: xs.clone(),

@@ -213,7 +213,7 @@ impl Figure for Map {
             .margin_top(16)
             .margin_bottom(72)
             .margin_right(8)
-            .y_label_area_size(72)
+            .y_label_area_size(60)
             .build_cartesian_2d(0.0..1.0, lo..hi)
             .map_err(err)?;
         bar_chart
