@@ -120,6 +120,20 @@ fn each_transition_is_bracketed_and_a_dense_grids_changes_are_found_within_the_t
     let summary = read(&finder.join("boundary_summary.parquet"));
     assert_eq!(summary.height(), 2);
     assert_eq!(floats(&summary, "replicates"), vec![1.0, 1.0]);
+
+    // inspect and the report show the boundary.
+    let (code, stdout, stderr) = status(&stickslip(&["inspect", finder.to_str().unwrap()]));
+    assert_eq!(code, 0, "{stderr}");
+    assert!(
+        stdout.contains("boundary.parquet: ") && stdout.contains("the boundary (critical table.speed_rpm)"),
+        "{stdout}"
+    );
+    assert_ok(&stickslip(&["report", finder.to_str().unwrap()]));
+    let report = std::fs::read_to_string(finder.join("report.html")).unwrap();
+    assert!(
+        report.contains("<h2>The boundary</h2>") && report.contains("critical_p50"),
+        "the report lacks the boundary"
+    );
 }
 
 #[test]

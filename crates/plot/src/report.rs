@@ -197,6 +197,31 @@ pub fn write_report(dir: &Path) -> Result<PathBuf, PlotError> {
         out.push_str("</div>\n");
     }
 
+    // The boundary: the critical value per grid point of the study's own grid.
+    if results.has(Table::BoundarySummary) {
+        let t = results.columns(Table::BoundarySummary)?;
+        let own = &grid[..grid.len().saturating_sub(1)];
+        let mut header: Vec<String> = own.to_vec();
+        header.push(col::REPLICATES.to_string());
+        header.extend(["n", "p05", "p50", "p50_lo", "p50_hi", "p95", "mean"].map(|s| stat(col::CRITICAL, s)));
+        header.extend(
+            [col::MULTIPLE_TRANSITIONS, col::ALWAYS_STICK_SLIP, col::NEVER_STICK_SLIP, col::STICK_SLIP_ABOVE]
+                .map(String::from),
+        );
+        let rows: Vec<_> = (0..t.rows).map(|r| header.iter().map(|c| cell(&t, c, r)).collect()).collect();
+        let axis = s.boundary.as_ref().map_or(String::new(), |b| label(&b.axis));
+        let _ = write!(
+            out,
+            "<h2>The boundary</h2>\n<p>The critical {} above which stick-slip stops, found by a scan and bisection: \
+             its statistics over the replicates that have one (<code>_n</code> of them), the median's 95% interval \
+             from order statistics, and the replicates without one. <code>boundary.parquet</code> has every \
+             transition.</p>\n<div class=\"scroll\">",
+            escape(&axis)
+        );
+        table(&mut out, "boundary", &header, &rows);
+        out.push_str("</div>\n");
+    }
+
     // Failures.
     let status = runs.strings(col::STATUS).unwrap_or(&[]);
     let failed: Vec<usize> = (0..runs.rows).filter(|&r| status[r].as_deref() == Some(col::FAILED)).collect();

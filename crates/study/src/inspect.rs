@@ -26,9 +26,11 @@ pub fn describe(results: &ResultsDir) -> Result<String, StudyError> {
     for (table, df) in [(Table::Runs, &runs), (Table::Summary, &summary)] {
         out += &format!("{}.parquet: {} rows x {} columns\n", table.stem(), df.height(), df.width());
     }
-    if results.has(Table::Sensitivity) {
-        let df = results.read(Table::Sensitivity)?;
-        out += &format!("sensitivity.parquet: {} rows x {} columns\n", df.height(), df.width());
+    for table in [Table::Sensitivity, Table::Boundary, Table::BoundarySummary] {
+        if results.has(table) {
+            let df = results.read(table)?;
+            out += &format!("{}.parquet: {} rows x {} columns\n", table.stem(), df.height(), df.width());
+        }
     }
     // Only the series a run writes; a file of the user's is not ours to read.
     for (i, file) in results.series() {
@@ -52,6 +54,25 @@ pub fn describe(results: &ResultsDir) -> Result<String, StudyError> {
     for row in 0..summary.height() {
         let cells: Vec<String> = header.iter().map(|h| cell(&summary, h, row)).collect();
         out += &format!("{}\n", cells.join("\t"));
+    }
+    // A boundary study: the critical value per grid point of the study's own grid.
+    if results.has(Table::BoundarySummary) {
+        let critical = results.read(Table::BoundarySummary)?;
+        let own = plan.grid.len().saturating_sub(1);
+        let mut header: Vec<String> = vec![columns::GRID_POINT.to_string()];
+        header.extend(plan.grid[..own].iter().map(|(p, _)| p.path.clone()));
+        header.push(columns::REPLICATES.to_string());
+        header.extend(["n", "p05", "p50", "p95"].map(|s| stat(columns::CRITICAL, s)));
+        header.extend([columns::MULTIPLE_TRANSITIONS, columns::NEVER_STICK_SLIP].map(String::from));
+        out += &format!(
+            "\nthe boundary (critical {}):\n{}\n",
+            plan.study.boundary.as_ref().map_or("", |b| &b.axis),
+            header.join("\t")
+        );
+        for row in 0..critical.height() {
+            let cells: Vec<String> = header.iter().map(|h| cell(&critical, h, row)).collect();
+            out += &format!("{}\n", cells.join("\t"));
+        }
     }
     if let Some(text) = results.study_json().ok().as_ref().and_then(crate::provenance::describe) {
         out += &format!("\n{text}");
