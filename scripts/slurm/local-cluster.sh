@@ -40,6 +40,8 @@ runuser -u munge -- munged --force
 host=$(hostname -s)
 cpus=$(nproc)
 memory=$(awk '/MemTotal/ {print int($2 / 1024 * 0.9)}' /proc/meminfo)
+# A fresh state each start: no job or node state of an earlier cluster comes back.
+rm -rf "$state"
 mkdir -p /etc/slurm "$state/ctld" "$state/d"
 cat > /etc/slurm/slurm.conf <<CONF
 ClusterName=stickslip-local
