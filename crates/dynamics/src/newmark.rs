@@ -260,55 +260,33 @@ impl<S: LinearSolver> Field<S> {
     /// bit the back substitution's first step, x_bit = y_bit / L_bb. Returns x_bit.
     #[inline]
     fn forward(&mut self, f_top: f64, f_bit: f64) -> f64 {
-        let mut pass = Forward::new(self, f_top, f_bit);
+        let mut pass = Forward::new(self, f_top, f_bit, true);
         for i in 0..pass.n {
-            pass.row(i);
+            pass.row::<true>(i);
         }
         pass.bit()
     }
 
     #[inline]
     fn forward_pair(a: &mut Field<S>, fa: (f64, f64), b: &mut Field<S>, fb: (f64, f64)) -> (f64, f64) {
-        let mut pa = Forward::new(a, fa.0, fa.1);
-        let mut pb = Forward::new(b, fb.0, fb.1);
+        let mut pa = Forward::new(a, fa.0, fa.1, true);
+        let mut pb = Forward::new(b, fb.0, fb.1, true);
         for i in 0..pa.n {
-            pa.row(i);
-            pb.row(i);
+            pa.row::<true>(i);
+            pb.row::<true>(i);
         }
         (pa.bit(), pb.bit())
     }
 
-    /// Builds the right-hand side for the next step with `f_top` on node 1, `f_bit` on
-    /// the bit and the body load on every node (loads at t + dt, the bit's nonlinear
-    /// force left out).
+    /// Builds the right-hand side for the next step in x, with `f_top` on node 1, `f_bit`
+    /// on the bit and the body load on every node (loads at t + dt, the bit's nonlinear
+    /// force left out): the forward pass's rows without their substitution.
     #[inline]
     pub fn assemble(&mut self, f_top: f64, f_bit: f64) {
-        let n = self.len();
-        let ([p1, p2], p3) = (self.pu, self.pv);
-        let (alpha, beta) = (self.rayleigh.alpha, self.rayleigh.beta);
-        let g = self.body;
-        let (u, v, a) = (&self.u[..n], &self.v[..n], &self.a[..n]);
-        let (m, kd, ko) = (&self.mass[..n], &self.k_diag[..n], &self.k_off[..n]);
-        let x = &mut self.x[..n];
-        // rhs = f - K (u~ + beta v~) - alpha M v~: q = u~ + beta v~ is what K multiplies
-        // (the elastic force and the stiffness-proportional damping).
-        let predict = |i: usize| {
-            let vp = v[i] + p3 * a[i];
-            (u[i] + p1 * v[i] + p2 * a[i] + beta * vp, vp)
-        };
-        let mut q_prev = 0.0;
-        let mut ko_prev = 0.0;
-        let (mut q, mut vp) = predict(0);
-        for i in 0..n {
-            let (q_next, vp_next) = if i + 1 < n { predict(i + 1) } else { (0.0, 0.0) };
-            x[i] = m[i] * (g - alpha * vp) - kd[i] * q - ko_prev * q_prev - ko[i] * q_next;
-            ko_prev = ko[i];
-            q_prev = q;
-            q = q_next;
-            vp = vp_next;
+        let mut pass = Forward::new(self, f_top, f_bit, false);
+        for i in 0..pass.n {
+            pass.row::<false>(i);
         }
-        x[0] += f_top;
-        x[n - 1] += f_bit;
     }
 
     /// Response of the bit's displacement to a unit bit force, w_bit = (K^-1)_{bit,bit}.
@@ -340,46 +318,33 @@ impl<S: LinearSolver> Field<S> {
     /// bidiagonal factor, in one backward pass fused with the back substitution).
     #[inline]
     pub fn correct(&mut self, g: f64) {
-        if self.solver.bidiagonal().is_some() {
-            let mut pass = Backward::new(self, g);
+        let solve = self.solver.bidiagonal().is_some();
+        let mut pass = Backward::new(self, g, solve);
+        if solve {
             for j in (0..pass.n).rev() {
-                pass.node(j);
+                pass.node::<true>(j);
             }
-            return;
+        } else {
+            for j in 0..pass.n {
+                pass.node::<false>(j);
+            }
         }
-        self.correct_solved(g);
     }
 
     /// [`Field::correct`] for two fields at once, their backward passes interleaved.
     #[inline]
     pub fn correct_pair(a: &mut Field<S>, ga: f64, b: &mut Field<S>, gb: f64) {
         if a.solver.bidiagonal().is_some() && b.solver.bidiagonal().is_some() && a.len() == b.len() {
-            let mut pa = Backward::new(a, ga);
-            let mut pb = Backward::new(b, gb);
+            let mut pa = Backward::new(a, ga, true);
+            let mut pb = Backward::new(b, gb, true);
             for j in (0..pa.n).rev() {
-                pa.node(j);
-                pb.node(j);
+                pa.node::<true>(j);
+                pb.node::<true>(j);
             }
             return;
         }
         a.correct(ga);
         b.correct(gb);
-    }
-
-    /// The correction once x holds the whole solution (the unfused path).
-    #[inline]
-    fn correct_solved(&mut self, g: f64) {
-        let n = self.len();
-        let nm = self.nm;
-        let ([p1, p2], p3) = (self.pu, self.pv);
-        let (x, w) = (&self.x[..n], &self.w[..n]);
-        let (u, v, a) = (&mut self.u[..n], &mut self.v[..n], &mut self.a[..n]);
-        for i in 0..n {
-            let y = x[i] + g * w[i];
-            u[i] += p1 * v[i] + p2 * a[i] + y;
-            v[i] += p3 * a[i] + nm.a1 * y;
-            a[i] = nm.a0 * y;
-        }
     }
 
     /// Discrete energy 1/2 v^T M v + 1/2 u^T K u (the table held at zero).
@@ -394,8 +359,21 @@ impl<S: LinearSolver> Field<S> {
     }
 }
 
-/// One field's fused forward pass: the state it reads, the factor, and what it
-/// carries from row to row.
+/// The bidiagonal factor's (1 / L_jj, L_{j+1,j}) for a pass that will `solve`, empty
+/// slices for one that will not.
+#[inline(always)]
+fn factor<S: LinearSolver>(solver: &S, solve: bool, n: usize) -> (&[f64], &[f64]) {
+    match solver.bidiagonal() {
+        Some((d, l)) if solve => (&d[..n], &l[..n]),
+        _ => {
+            assert!(!solve, "a pass that solves needs a bidiagonal factor");
+            (&[], &[])
+        }
+    }
+}
+
+/// One field's forward pass: the state it reads, the factor (when the pass substitutes),
+/// and what it carries from row to row.
 struct Forward<'a> {
     n: usize,
     u: &'a [f64],
@@ -423,10 +401,12 @@ struct Forward<'a> {
 }
 
 impl<'a> Forward<'a> {
+    /// The pass over `f`, taking the factor when it is to `solve` (then the solver must
+    /// have a bidiagonal one).
     #[inline(always)]
-    fn new<S: LinearSolver>(f: &'a mut Field<S>, f_top: f64, f_bit: f64) -> Forward<'a> {
+    fn new<S: LinearSolver>(f: &'a mut Field<S>, f_top: f64, f_bit: f64, solve: bool) -> Forward<'a> {
         let n = f.u.len();
-        let (d, l) = f.solver.bidiagonal().expect("a bidiagonal factor");
+        let (d, l) = factor(&f.solver, solve, n);
         let mut pass = Forward {
             n,
             u: &f.u[..n],
@@ -435,8 +415,8 @@ impl<'a> Forward<'a> {
             m: &f.mass[..n],
             kd: &f.k_diag[..n],
             ko: &f.k_off[..n],
-            d: &d[..n],
-            l: &l[..n],
+            d,
+            l,
             x: &mut f.x[..n],
             p: [f.pu[0], f.pu[1], f.pv],
             alpha: f.rayleigh.alpha,
@@ -454,7 +434,8 @@ impl<'a> Forward<'a> {
         pass
     }
 
-    /// q = u~ + beta v~ and v~ at node i (as [`Field::assemble`] computes them).
+    /// q = u~ + beta v~ and v~ at node i: what K multiplies (the elastic force and the
+    /// stiffness-proportional damping), and what M does.
     #[inline(always)]
     fn predict(&self, i: usize) -> (f64, f64) {
         let [p1, p2, p3] = self.p;
@@ -462,9 +443,10 @@ impl<'a> Forward<'a> {
         (self.u[i] + p1 * self.v[i] + p2 * self.a[i] + self.beta * vp, vp)
     }
 
-    /// Row i: its right-hand side, then its forward substitution.
+    /// Row i: its right-hand side, rhs = f - K (u~ + beta v~) - alpha M v~, then (with
+    /// `SOLVE`) its forward substitution; x_i is the one or the other.
     #[inline(always)]
-    fn row(&mut self, i: usize) {
+    fn row<const SOLVE: bool>(&mut self, i: usize) {
         let n = self.n;
         let (q_next, vp_next) = if i + 1 < n { self.predict(i + 1) } else { (0.0, 0.0) };
         let mut r = self.m[i] * (self.g - self.alpha * self.vp)
@@ -477,12 +459,16 @@ impl<'a> Forward<'a> {
         if i == n - 1 {
             r += self.f_bit;
         }
-        if i > 0 {
-            r -= self.carry;
+        if SOLVE {
+            if i > 0 {
+                r -= self.carry;
+            }
+            let y = r * self.d[i];
+            self.x[i] = y;
+            self.carry = self.l[i] * y;
+        } else {
+            self.x[i] = r;
         }
-        let y = r * self.d[i];
-        self.x[i] = y;
-        self.carry = self.l[i] * y;
         self.ko_prev = self.ko[i];
         self.q_prev = self.q;
         self.q = q_next;
@@ -498,8 +484,8 @@ impl<'a> Forward<'a> {
     }
 }
 
-/// One field's fused backward pass: the back substitution, and the Newmark update of
-/// each node as soon as its solution is known.
+/// One field's backward pass: the back substitution (when the pass substitutes), and the
+/// Newmark update of each node as soon as its solution is known.
 struct Backward<'a> {
     n: usize,
     u: &'a mut [f64],
@@ -518,10 +504,11 @@ struct Backward<'a> {
 }
 
 impl<'a> Backward<'a> {
+    /// The pass over `f` with bit force `g`, taking the factor when it is to `solve`.
     #[inline(always)]
-    fn new<S: LinearSolver>(f: &'a mut Field<S>, g: f64) -> Backward<'a> {
+    fn new<S: LinearSolver>(f: &'a mut Field<S>, g: f64, solve: bool) -> Backward<'a> {
         let n = f.u.len();
-        let (d, l) = f.solver.bidiagonal().expect("a bidiagonal factor");
+        let (d, l) = factor(&f.solver, solve, n);
         Backward {
             n,
             u: &mut f.u[..n],
@@ -529,8 +516,8 @@ impl<'a> Backward<'a> {
             a: &mut f.a[..n],
             x: &f.x[..n],
             w: &f.w[..n],
-            d: &d[..n],
-            l: &l[..n],
+            d,
+            l,
             p: [f.pu[0], f.pu[1], f.pv],
             a0: f.nm.a0,
             a1: f.nm.a1,
@@ -539,11 +526,16 @@ impl<'a> Backward<'a> {
         }
     }
 
-    /// Node j (from the bit up): x_j = (y_j - L_{j+1,j} x_{j+1}) / L_jj (the bit's was
-    /// found by the forward pass), then y = x_j + g w_j and the updates.
+    /// Node j (from the bit up): with `SOLVE`, x_j = (y_j - L_{j+1,j} x_{j+1}) / L_jj
+    /// (the bit's was found by the forward pass), else x_j as solved; then y = x_j + g w_j
+    /// and the updates.
     #[inline(always)]
-    fn node(&mut self, j: usize) {
-        let xj = if j + 1 == self.n { self.x[j] } else { (self.x[j] - self.l[j] * self.next) * self.d[j] };
+    fn node<const SOLVE: bool>(&mut self, j: usize) {
+        let xj = if !SOLVE || j + 1 == self.n {
+            self.x[j]
+        } else {
+            (self.x[j] - self.l[j] * self.next) * self.d[j]
+        };
         self.next = xj;
         let [p1, p2, p3] = self.p;
         let y = xj + self.g * self.w[j];
