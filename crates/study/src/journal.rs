@@ -76,33 +76,27 @@ impl Journal {
         parts(dir).is_ok_and(|p| !p.is_empty())
     }
 
-    /// Sets aside the parts in `dir` that cannot be read (truncated or empty: a disk
-    /// that failed under them), renamed `<part>.damaged`, so that their samples run
-    /// again; returns what it did, one line per part, for the user.
-    pub(crate) fn set_aside_damaged(dir: &Path) -> Result<Vec<String>, StudyError> {
-        let mut notes = Vec::new();
+    /// Reads the journal in `dir` to resume it, each part once: the samples the parts
+    /// hold, and a note for each part that cannot be read (truncated or empty: a disk
+    /// that failed under it), which is set aside as `<part>.damaged` so that its samples
+    /// run again.
+    pub(crate) fn recover(dir: &Path) -> Result<(BTreeSet<u64>, Vec<String>), StudyError> {
+        let (mut done, mut notes) = (BTreeSet::new(), Vec::new());
         for part in parts(dir)? {
-            if let Err(e) = tables::read_parquet(&part) {
-                let aside = part.with_extension("parquet.damaged");
-                std::fs::rename(&part, &aside).map_err(StudyError::io(&part))?;
-                let name = part.file_name().unwrap_or_default().to_string_lossy().into_owned();
-                notes.push(format!(
-                    "journal part {name} cannot be read ({e}); set aside as {name}.damaged, its samples run again"
-                ));
+            match tables::read_parquet(&part) {
+                Ok(rows) => done
+                    .extend(tables::read_indices(&rows, columns::SAMPLE).map_err(StudyError::table(&part))?),
+                Err(e) => {
+                    let aside = part.with_extension("parquet.damaged");
+                    std::fs::rename(&part, &aside).map_err(StudyError::io(&part))?;
+                    let name = part.file_name().unwrap_or_default().to_string_lossy().into_owned();
+                    notes.push(format!(
+                        "journal part {name} cannot be read ({e}); set aside as {name}.damaged, its samples run again"
+                    ));
+                }
             }
         }
-        Ok(notes)
-    }
-
-    /// The samples journaled in `dir`.
-    pub(crate) fn done(dir: &Path) -> Result<BTreeSet<u64>, StudyError> {
-        Ok(match Journal::read(dir)? {
-            Some(runs) => tables::read_indices(&runs, columns::SAMPLE)
-                .map_err(StudyError::table(dir))?
-                .into_iter()
-                .collect(),
-            None => BTreeSet::new(),
-        })
+        Ok((done, notes))
     }
 
     /// Removes the journal in `dir`. It is first renamed to `.journal.removed` (one

@@ -242,8 +242,9 @@ impl ResultsDir {
                     wanted: wanted.engine.clone().unwrap_or_default(),
                 });
             }
-            results.notes = Journal::set_aside_damaged(&results.journal_dir())?;
-            Start::Resume(Journal::done(&results.journal_dir())?)
+            let (done, notes) = Journal::recover(&results.journal_dir())?;
+            results.notes = notes;
+            Start::Resume(done)
         } else if let Some(found) = &finished {
             if !found.same_as(&wanted) {
                 return Err(other(found, Held::Finished));

@@ -180,6 +180,9 @@ fn run_rounds(
     let threads = pool.current_num_threads();
     let mut todo = match start {
         Start::Fresh => still_wanted(plan, config.shard, None)?,
+        // The claim read the journal's samples already; a boundary study needs their
+        // regimes too.
+        Start::Resume(done) if plan.boundary.is_none() => range(plan, config.shard, done.clone()),
         Start::Resume(_) => still_wanted(plan, config.shard, results.journaled()?.as_ref())?,
         Start::Complete => Todo::List(Vec::new()),
     };
@@ -323,21 +326,26 @@ fn known_up_front(plan: &Plan, shard: Option<Shard>) -> u64 {
     }
 }
 
+/// Every sample of the run but those `done`.
+fn range(plan: &Plan, shard: Option<Shard>, done: BTreeSet<u64>) -> Todo {
+    let end = plan.samples();
+    let done_here = done.iter().filter(|&&i| i < end && plan.in_shard(shard, i)).count() as u64;
+    let count = in_shard(end, shard) - done_here;
+    Todo::Range { end, shard, done, count }
+}
+
 /// The runs still to do, given the rows journaled so far: every sample of the run not
 /// done, or what a boundary study's lines ask for next.
 fn still_wanted(plan: &Plan, shard: Option<Shard>, runs: Option<&DataFrame>) -> Result<Todo, StudyError> {
     let table = |e| StudyError::table(Path::new("the journal"))(e);
     let Some(b) = &plan.boundary else {
-        let end = plan.samples();
         let done: BTreeSet<u64> = match runs {
             Some(runs) => {
                 tables::read_indices(runs, crate::columns::SAMPLE).map_err(table)?.into_iter().collect()
             }
             None => BTreeSet::new(),
         };
-        let done_here = done.iter().filter(|&&i| i < end && plan.in_shard(shard, i)).count() as u64;
-        let count = in_shard(end, shard) - done_here;
-        return Ok(Todo::Range { end, shard, done, count });
+        return Ok(range(plan, shard, done));
     };
     let known = match runs {
         Some(runs) => crate::boundary::known(runs).map_err(table)?,
