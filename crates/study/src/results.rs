@@ -406,7 +406,11 @@ impl ResultsDir {
     ) -> Result<Vec<String>, StudyError> {
         debug_assert!(self.lock.is_some(), "only a claimed directory is written");
         let mut warnings = Vec::new();
-        tables::write_parquet(&mut runs, &self.table_path(Table::Runs))?;
+        let write = |table: Table, df: &mut DataFrame| -> Result<Table, StudyError> {
+            tables::write_parquet(df, &self.table_path(table))?;
+            Ok(table)
+        };
+        let mut written = vec![write(Table::Runs, &mut runs)?];
         if identity.shard.is_none() {
             let path = self.table_path(Table::Summary);
             // A boundary study's summary is its scan's: the grid with the boundary axis.
@@ -417,19 +421,17 @@ impl ResultsDir {
             let (mut summary, found) = crate::summary::summary_frame(plan, scan.as_ref().unwrap_or(&runs))
                 .map_err(StudyError::table(&path))?;
             warnings = found;
-            tables::write_parquet(&mut summary, &path)?;
-            let path = self.table_path(Table::Sensitivity);
-            if let Some(mut sensitivity) =
-                crate::sensitivity::sensitivity_frame(plan, &runs).map_err(StudyError::table(&path))?
+            written.push(write(Table::Summary, &mut summary)?);
+            if let Some(mut sensitivity) = crate::sensitivity::sensitivity_frame(plan, &runs)
+                .map_err(StudyError::table(&self.table_path(Table::Sensitivity)))?
             {
-                tables::write_parquet(&mut sensitivity, &path)?;
+                written.push(write(Table::Sensitivity, &mut sensitivity)?);
             }
             if let Some(b) = &plan.boundary {
-                let path = self.table_path(Table::Boundary);
-                let (mut found, mut summary) =
-                    crate::boundary::frames(plan, b, &runs).map_err(StudyError::table(&path))?;
-                tables::write_parquet(&mut found, &path)?;
-                tables::write_parquet(&mut summary, &self.table_path(Table::BoundarySummary))?;
+                let (mut found, mut summary) = crate::boundary::frames(plan, b, &runs)
+                    .map_err(StudyError::table(&self.table_path(Table::Boundary)))?;
+                written.push(write(Table::Boundary, &mut found)?);
+                written.push(write(Table::BoundarySummary, &mut summary)?);
             }
         }
         let path = self.study_path();
@@ -444,24 +446,23 @@ impl ResultsDir {
             writeln!(out, "{text}").map_err(StudyError::io(&path))
         })?;
         // Committed: what an earlier run left that these tables do not replace goes now.
-        self.remove_leftovers(plan, identity)?;
+        self.remove_leftovers(plan, identity, &written)?;
         Journal::remove(&self.journal_dir())?;
         Ok(warnings)
     }
 
     /// After a commit, removes the files of ours that the committed run did not write:
-    /// the tables of another kind of study, and time series of samples it did not keep.
-    fn remove_leftovers(&self, plan: &Plan, identity: &Identity) -> Result<(), StudyError> {
-        let written = |t: Table| match t {
-            Table::Runs => true,
-            _ if identity.shard.is_some() => false,
-            Table::Summary => true,
-            Table::Sensitivity => plan.random.as_ref().is_some_and(|r| r.saltelli.is_some()),
-            Table::Boundary | Table::BoundarySummary => plan.boundary.is_some(),
-        };
+    /// the tables other than `written` (of another kind of study), and time series of
+    /// samples it did not keep.
+    fn remove_leftovers(
+        &self,
+        plan: &Plan,
+        identity: &Identity,
+        written: &[Table],
+    ) -> Result<(), StudyError> {
         for table in Table::ALL {
             let path = self.table_path(table);
-            if !written(table) && path.exists() {
+            if !written.contains(&table) && path.exists() {
                 std::fs::remove_file(&path).map_err(StudyError::io(&path))?;
             }
         }
