@@ -6,7 +6,7 @@
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
-use stickslip_study::{StudyError, fnv1a, write_atomically};
+use stickslip_study::{StudyError, fnv1a, write_text};
 
 use crate::PlotError;
 use crate::figure::{Figure, render};
@@ -80,10 +80,7 @@ impl FigureDir {
     fn save(&self) -> Result<(), PlotError> {
         let path = self.dir.join(MANIFEST);
         let text: String = self.ours.iter().map(|(name, h)| format!("{h:016x} {name}\n")).collect();
-        write_atomically(&path, |out| {
-            use std::io::Write;
-            out.write_all(text.as_bytes()).map_err(StudyError::io(&path))
-        })?;
+        write_text(&path, &text)?;
         Ok(())
     }
 }

@@ -249,10 +249,7 @@ pub fn write_report(dir: &Path) -> Result<PathBuf, PlotError> {
     let _ = write!(out, "<script>{SCRIPT}</script>\n</body></html>\n");
 
     let path = results.report_path();
-    stickslip_study::write_atomically(&path, |w| {
-        use std::io::Write;
-        w.write_all(out.as_bytes()).map_err(StudyError::io(&path))
-    })?;
+    stickslip_study::write_text(&path, &out)?;
     Ok(path)
 }
 

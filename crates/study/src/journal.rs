@@ -30,12 +30,7 @@ impl Journal {
     /// files of a write that a crash cut short.
     pub(crate) fn open(dir: &Path, identity: &Identity) -> Result<Journal, StudyError> {
         std::fs::create_dir_all(dir).map_err(StudyError::io(dir))?;
-        let path = dir.join(IDENTITY);
-        let text = serde_json::to_string_pretty(identity).expect("the identity serialises");
-        tables::write_atomically(&path, |out| {
-            use std::io::Write;
-            writeln!(out, "{text}").map_err(StudyError::io(&path))
-        })?;
+        tables::write_json(&dir.join(IDENTITY), identity)?;
         if let Ok(entries) = std::fs::read_dir(dir) {
             for e in entries.flatten() {
                 if e.file_name().to_string_lossy().ends_with(".tmp") {

@@ -52,8 +52,7 @@ pub use run::{Begin, BoundaryRuns, Progress, Ran, Report, RunConfig, Silent, run
 pub use runner::{Outcome, SampleError, default_threads, run_sample};
 pub use spec::Study;
 pub use tables::{
-    Columns, Values, check_table_format, export_csv, read_columns, write_atomically, write_design,
-    write_timeseries,
+    Columns, Values, check_table_format, export_csv, read_columns, write_design, write_text, write_timeseries,
 };
 
 use std::path::Path;

@@ -440,11 +440,7 @@ impl ResultsDir {
         if let Some(p) = provenance {
             resolved["provenance"] = p;
         }
-        let text = serde_json::to_string_pretty(&resolved).expect("the study serialises");
-        tables::write_atomically(&path, |out| {
-            use std::io::Write;
-            writeln!(out, "{text}").map_err(StudyError::io(&path))
-        })?;
+        tables::write_json(&path, &resolved)?;
         // Committed: what an earlier run left that these tables do not replace goes now.
         self.remove_leftovers(plan, identity, &written)?;
         Journal::remove(&self.journal_dir())?;

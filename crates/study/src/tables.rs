@@ -180,8 +180,8 @@ pub fn timeseries_frame(ts: &TimeSeries) -> PolarsResult<DataFrame> {
     DataFrame::new(ts.len(), columns)
 }
 
-/// Writes `bytes` to `path` through a temporary file renamed into place.
-pub fn write_atomically(
+/// Writes to `path` through a temporary file renamed into place: `write` fills it.
+pub(crate) fn write_atomically(
     path: &Path,
     write: impl FnOnce(&mut BufWriter<File>) -> Result<(), StudyError>,
 ) -> Result<(), StudyError> {
@@ -194,6 +194,17 @@ pub fn write_atomically(
     out.get_ref().sync_all().map_err(StudyError::io(&tmp))?;
     drop(out);
     std::fs::rename(&tmp, path).map_err(StudyError::io(path))
+}
+
+/// Writes `text` to `path` atomically (through a temporary file renamed into place).
+pub fn write_text(path: &Path, text: &str) -> Result<(), StudyError> {
+    write_atomically(path, |out| out.write_all(text.as_bytes()).map_err(StudyError::io(path)))
+}
+
+/// Writes `value` to `path` as pretty JSON with a final newline, atomically.
+pub(crate) fn write_json(path: &Path, value: &impl serde::Serialize) -> Result<(), StudyError> {
+    let text = serde_json::to_string_pretty(value).expect("our JSON serialises");
+    write_text(path, &format!("{text}\n"))
 }
 
 /// Writes a table as Parquet (zstd), atomically, in the form every reader opens.
