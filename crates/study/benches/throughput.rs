@@ -9,13 +9,8 @@ use std::hint::black_box;
 use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
 use stickslip_study::{Mode, Plan, Ran, RunConfig, Silent, Study, run};
 
-const STUDY: &str = r#"{
-  "name": "throughput",
-  "simulation": { "duration_s": 60, "dt_s": 0.001, "skip_s": 20, "elements": 20 },
-  "grid": { "table.speed_rpm": [40, 60, 80, 100, 120, 140, 160, 180] },
-  "random": { "samples": 8, "seed": 1, "method": "latin_hypercube",
-    "parameters": { "bit.friction": { "dist": "uniform", "min": 0.4, "max": 0.6 } } }
-}"#;
+/// The 64-sample study both throughput benches run (the library's path and the binary).
+const STUDY: &str = include_str!("study-64.json");
 
 fn throughput(c: &mut Criterion) {
     let plan = Plan::new(Study::from_json(STUDY).unwrap()).unwrap();
