@@ -203,12 +203,8 @@ impl ResultsDir {
         if finished.is_none() && in_journal.is_none() {
             // Where no trace of ours is (results, or a journal, even one without its
             // identity), a time series by our name is the user's too.
-            let ours_before = results.journal_dir().exists();
-            let series = results
-                .series()
-                .into_iter()
-                .filter(|_| !ours_before)
-                .map(|(i, _)| format!("{SERIES}/sample-{i}.parquet"));
+            let series = if results.journal_dir().exists() { Vec::new() } else { results.series() };
+            let series = series.into_iter().map(|(i, _)| format!("{SERIES}/sample-{i}.parquet"));
             let foreign: Vec<String> = FINAL
                 .iter()
                 .filter(|name| dir.join(name).exists())
