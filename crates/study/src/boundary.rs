@@ -327,20 +327,12 @@ fn own_grid(plan: &Plan) -> &[(crate::params::Param, Vec<f64>)] {
     &plan.grid[..plan.grid.len() - 1]
 }
 
-/// The values of the study's own grid at its grid point `g`.
-fn own_values(plan: &Plan, b: &BoundaryPlan, g: u64) -> Vec<f64> {
-    let mut v = plan.grid_values(g * b.scan.len() as u64);
-    v.pop();
-    v
-}
-
 /// boundary.parquet and boundary_summary.parquet of a complete boundary study.
 pub fn frames(plan: &Plan, b: &BoundaryPlan, runs: &DataFrame) -> PolarsResult<(DataFrame, DataFrame)> {
     let known = known(runs)?;
     let grid_points = b.lines / b.replicates;
     let lines: Vec<Line> =
         (0..b.lines).map(|l| line(b, l / b.replicates, l % b.replicates, &known)).collect();
-    let random = plan.random.as_ref();
 
     // boundary.parquet: one row per transition.
     let found: Vec<(u64, &Transition)> =
@@ -349,17 +341,13 @@ pub fn frames(plan: &Plan, b: &BoundaryPlan, runs: &DataFrame) -> PolarsResult<(
         index_column(columns::GRID_POINT, found.iter().map(|(_, t)| t.grid_point)),
         index_column(columns::REPLICATE, found.iter().map(|(_, t)| t.replicate)),
     ];
-    for (a, (param, _)) in own_grid(plan).iter().enumerate() {
-        out.push(param_column(
-            param,
-            found.iter().map(|(_, t)| own_values(plan, b, t.grid_point)[a]).collect(),
-        ));
-    }
-    if let Some(random) = random {
-        for (j, (param, s)) in random.params.iter().enumerate() {
-            let values = found.iter().map(|(_, t)| s.quantile(random.unit_point(t.replicate)[j])).collect();
-            out.push(param_column(param, values));
-        }
+    // The line's parameters: its scan runs' values (Plan::values), the boundary axis
+    // (the grid's last axis) left out.
+    let axis = own_grid(plan).len();
+    let values: Vec<Vec<f64>> =
+        found.iter().map(|(_, t)| plan.values(b.scan_index(t.grid_point, t.replicate, 0))).collect();
+    for (j, param) in plan.params().into_iter().enumerate().filter(|&(j, _)| j != axis) {
+        out.push(param_column(param, values.iter().map(|v| v[j]).collect()));
     }
     out.push(index_column(columns::TRANSITION, found.iter().map(|(k, _)| *k)));
     out.push(Column::new(
@@ -414,8 +402,9 @@ pub fn frames(plan: &Plan, b: &BoundaryPlan, runs: &DataFrame) -> PolarsResult<(
         counts.push(c);
     }
     let mut out = vec![index_column(columns::GRID_POINT, 0..grid_points)];
+    let values: Vec<Vec<f64>> = (0..grid_points).map(|g| plan.grid_values(g * b.scan.len() as u64)).collect();
     for (a, (param, _)) in own_grid(plan).iter().enumerate() {
-        out.push(param_column(param, (0..grid_points).map(|g| own_values(plan, b, g)[a]).collect()));
+        out.push(param_column(param, values.iter().map(|v| v[a]).collect()));
     }
     for (a, (param, _)) in own_grid(plan).iter().enumerate() {
         let index = (0..grid_points).map(|g| plan.grid_indices(g * b.scan.len() as u64)[a]);
