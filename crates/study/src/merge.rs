@@ -88,14 +88,15 @@ pub fn merge(
     let runs = tables::read_stacked(&parts, Path::new("the merged runs"))?;
     let samples = tables::read_indices(&runs, crate::columns::SAMPLE)
         .map_err(StudyError::table(Path::new("the merged runs")))?;
-    let all: Vec<u64> = (0..plan.samples()).collect();
-    let expected = crate::run::expected_runs(&plan, None, &runs, plan.samples())?;
-    let unique: std::collections::BTreeSet<u64> = samples.iter().copied().collect();
-    if samples.len() as u64 != expected
-        || unique.len() != samples.len()
-        || samples[..all.len().min(samples.len())] != all[..]
-    {
-        return Err(MergeError::Rows { rows: samples.len() as u64, samples: expected }.into());
+    // The shards' rows, sorted, are exactly the study's runs: every sample, or every run
+    // a boundary study's lines ask for given the regimes found.
+    let table = StudyError::table(Path::new("the merged runs"));
+    let expected: Vec<u64> = match &plan.boundary {
+        None => (0..plan.samples()).collect(),
+        Some(b) => crate::boundary::asked(b, 0..b.lines, &crate::boundary::known(&runs).map_err(&table)?),
+    };
+    if samples != expected {
+        return Err(MergeError::Rows { rows: samples.len() as u64, samples: expected.len() as u64 }.into());
     }
 
     let out = match out {

@@ -357,7 +357,7 @@ fn still_wanted(plan: &Plan, shard: Option<Shard>, runs: Option<&DataFrame>) -> 
 
 /// The rows a complete run has: the `samples` known up front, or every run a boundary
 /// study's lines asked for.
-pub(crate) fn expected_runs(
+fn expected_runs(
     plan: &Plan,
     shard: Option<Shard>,
     runs: &DataFrame,
