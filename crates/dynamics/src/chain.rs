@@ -55,6 +55,9 @@ pub struct Discretisation {
     pub elements_per_section: Vec<usize>,
     /// Mass of the string without the bit, kg (for the wall friction, eq 13).
     pub string_mass_kg: f64,
+    /// The half of the top element's inertia that node 0 carries, kg m2 (the table
+    /// turns it at a fixed speed; a PI top drive adds it to its own inertia).
+    pub top_inertia_kg_m2: f64,
 }
 
 /// Shares `elements` between sections in proportion to their length: largest-remainder
@@ -96,6 +99,7 @@ pub fn discretise(model: &Model, elements: usize) -> Discretisation {
     let mut axial = Chain { mass: vec![0.0; n], stiffness: Vec::with_capacity(n) };
     let mut torsion = Chain { mass: vec![0.0; n], stiffness: Vec::with_capacity(n) };
     let mut e = 0;
+    let mut top_inertia_kg_m2 = 0.0;
     for (section, &count) in model.sections.iter().zip(&per_section) {
         let le = section.length_m / count as f64;
         let (area, jp) = (section.area_m2(), section.polar_moment_m4());
@@ -108,6 +112,8 @@ pub fn discretise(model: &Model, elements: usize) -> Discretisation {
             if e > 0 {
                 axial.mass[e - 1] += half_mass;
                 torsion.mass[e - 1] += half_inertia;
+            } else {
+                top_inertia_kg_m2 = half_inertia;
             }
             axial.mass[e] += half_mass;
             torsion.mass[e] += half_inertia;
@@ -117,7 +123,7 @@ pub fn discretise(model: &Model, elements: usize) -> Discretisation {
     axial.mass[n - 1] += model.bit.mass_kg;
     torsion.mass[n - 1] += model.bit.inertia_kg_m2;
     let string_mass_kg = model.sections.iter().map(|s| s.density_kg_m3 * s.area_m2() * s.length_m).sum();
-    Discretisation { axial, torsion, elements_per_section: per_section, string_mass_kg }
+    Discretisation { axial, torsion, elements_per_section: per_section, string_mass_kg, top_inertia_kg_m2 }
 }
 
 #[cfg(test)]

@@ -47,6 +47,7 @@
 
 mod bit;
 mod chain;
+mod drive;
 mod metrics;
 mod modal;
 mod model;
@@ -59,10 +60,12 @@ mod validate;
 // chain, its modes, the contact, the static state and a second linear solver.
 pub use bit::Contact;
 pub use chain::{Chain, Discretisation, discretise};
+pub use drive::{Gains, gains, reflection, torsional_impedance};
 pub use metrics::{Metrics, Regime, TimeSeries};
 pub use modal::natural_frequencies_rad_s;
 pub use model::{
-    Axial, Bit, BitLaw, Damping, Integrator, Model, Section, Simulation, Table, TorqueArm, Wall, Wob,
+    Axial, Bit, BitLaw, Damping, DriveMode, Integrator, Model, Section, Simulation, Table, TopDrive,
+    TorqueArm, Tuning, Wall, Wob,
 };
 pub use simulate::{AxialStatic, FieldName, axial_static, wall_friction};
 pub use simulate::{Options, Run, SimError, simulate, simulate_with};

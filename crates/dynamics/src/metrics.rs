@@ -57,6 +57,22 @@ pub struct Metrics {
     pub min_wob_n: f64,
     /// Fraction of window steps with the bit off bottom (Fc = 0).
     pub bounce_fraction: f64,
+    /// Mean drive torque, N m: the PI motor's torque, or with an imposed speed the
+    /// torque the table must deliver (the top element's, elastic and damping, and the
+    /// drag of the half element it carries).
+    pub mean_drive_torque_nm: f64,
+    /// Max |drive torque|, N m.
+    pub peak_drive_torque_nm: f64,
+    /// Min drive torque, N m (signed: a drive that brakes has a negative one).
+    pub min_drive_torque_nm: f64,
+    /// Fraction of window steps with the PI motor at its torque limit (0 when imposed).
+    pub torque_saturation_fraction: f64,
+    /// Mean drive speed, rpm (the table speed when imposed).
+    pub mean_drive_speed_rpm: f64,
+    /// Max drive speed, rpm.
+    pub max_drive_speed_rpm: f64,
+    /// Min drive speed, rpm.
+    pub min_drive_speed_rpm: f64,
     /// Time of the first stick -> slip transition from t = 0, s (compare eq 23): the
     /// instant within the breakaway step at which the holding torque |T*|, interpolated
     /// linearly between the last stuck step and the breakaway step, reaches Ts.
@@ -77,8 +93,12 @@ pub struct TimeSeries {
     pub bit_speed_rpm: Vec<f64>,
     /// Torque on the bit (rock plus wall), N m.
     pub bit_torque_nm: Vec<f64>,
-    /// Torque the table delivers, kt_1 (theta_0 - theta_1), N m.
+    /// Torque in the top string element, kt_1 (theta_0 - theta_1), N m.
     pub surface_torque_nm: Vec<f64>,
+    /// Drive speed, rpm (the table speed when imposed).
+    pub drive_speed_rpm: Vec<f64>,
+    /// Drive torque, N m (section 6 of docs/model.md).
+    pub drive_torque_nm: Vec<f64>,
     /// Contact force (weight on bit felt by the rock), N.
     pub wob_n: Vec<f64>,
     /// Bit axial displacement, downward positive, m (the static one when axial is off).
@@ -96,6 +116,8 @@ pub(crate) struct Sample {
     pub bit_speed_rad_s: f64,
     pub bit_torque_nm: f64,
     pub surface_torque_nm: f64,
+    pub drive_speed_rad_s: f64,
+    pub drive_torque_nm: f64,
     pub wob_n: f64,
     pub bit_axial_displacement_m: f64,
     pub stuck: bool,
@@ -110,6 +132,8 @@ impl TimeSeries {
             bit_speed_rpm: Vec::with_capacity(n),
             bit_torque_nm: Vec::with_capacity(n),
             surface_torque_nm: Vec::with_capacity(n),
+            drive_speed_rpm: Vec::with_capacity(n),
+            drive_torque_nm: Vec::with_capacity(n),
             wob_n: Vec::with_capacity(n),
             bit_axial_displacement_m: Vec::with_capacity(n),
             stuck: Vec::with_capacity(n),
@@ -123,6 +147,8 @@ impl TimeSeries {
         self.bit_speed_rpm.push(s.bit_speed_rad_s * RPM_PER_RAD_S);
         self.bit_torque_nm.push(s.bit_torque_nm);
         self.surface_torque_nm.push(s.surface_torque_nm);
+        self.drive_speed_rpm.push(s.drive_speed_rad_s * RPM_PER_RAD_S);
+        self.drive_torque_nm.push(s.drive_torque_nm);
         self.wob_n.push(s.wob_n);
         self.bit_axial_displacement_m.push(s.bit_axial_displacement_m);
         self.stuck.push(s.stuck);
@@ -159,6 +185,13 @@ pub(crate) struct Accumulator {
     sum_speed: f64,
     max_wob: f64,
     min_wob: f64,
+    saturated_steps: u64,
+    sum_drive_torque: f64,
+    max_drive_torque: f64,
+    min_drive_torque: f64,
+    sum_drive_speed: f64,
+    max_drive_speed: f64,
+    min_drive_speed: f64,
 }
 
 impl Accumulator {
@@ -178,12 +211,20 @@ impl Accumulator {
             sum_speed: 0.0,
             max_wob: f64::NEG_INFINITY,
             min_wob: f64::INFINITY,
+            saturated_steps: 0,
+            sum_drive_torque: 0.0,
+            max_drive_torque: f64::NEG_INFINITY,
+            min_drive_torque: f64::INFINITY,
+            sum_drive_speed: 0.0,
+            max_drive_speed: f64::NEG_INFINITY,
+            min_drive_speed: f64::INFINITY,
         }
     }
 
-    /// Adds one window step; `was_stuck` is the state at the step before.
+    /// Adds one window step; `was_stuck` is the state at the step before, `saturated`
+    /// whether the drive was at its torque limit.
     #[inline]
-    pub fn add(&mut self, s: &Sample, was_stuck: bool) {
+    pub fn add(&mut self, s: &Sample, was_stuck: bool, saturated: bool) {
         self.steps += 1;
         if s.stuck {
             self.stuck_steps += 1;
@@ -205,6 +246,13 @@ impl Accumulator {
         self.sum_speed += s.bit_speed_rad_s;
         self.max_wob = self.max_wob.max(s.wob_n);
         self.min_wob = self.min_wob.min(s.wob_n);
+        self.saturated_steps += saturated as u64;
+        self.sum_drive_torque += s.drive_torque_nm;
+        self.max_drive_torque = self.max_drive_torque.max(s.drive_torque_nm);
+        self.min_drive_torque = self.min_drive_torque.min(s.drive_torque_nm);
+        self.sum_drive_speed += s.drive_speed_rad_s;
+        self.max_drive_speed = self.max_drive_speed.max(s.drive_speed_rad_s);
+        self.min_drive_speed = self.min_drive_speed.min(s.drive_speed_rad_s);
     }
 
     pub fn finish(&self, first_slip_s: Option<f64>) -> Metrics {
@@ -231,6 +279,13 @@ impl Accumulator {
             peak_wob_n: self.max_wob,
             min_wob_n: self.min_wob,
             bounce_fraction: self.bounce_steps as f64 / n,
+            mean_drive_torque_nm: self.sum_drive_torque / n,
+            peak_drive_torque_nm: self.max_drive_torque.abs().max(self.min_drive_torque.abs()),
+            min_drive_torque_nm: self.min_drive_torque,
+            torque_saturation_fraction: self.saturated_steps as f64 / n,
+            mean_drive_speed_rpm: self.sum_drive_speed / n * RPM_PER_RAD_S,
+            max_drive_speed_rpm: self.max_drive_speed * RPM_PER_RAD_S,
+            min_drive_speed_rpm: self.min_drive_speed * RPM_PER_RAD_S,
             first_slip_s,
         }
     }

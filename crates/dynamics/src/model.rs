@@ -14,8 +14,12 @@ pub struct Model {
     pub sections: Vec<Section>,
     /// The bit: radius, extra mass and inertia, and its rock torque law (eqs 15-29).
     pub bit: Bit,
-    /// The rotary table that drives the string (eq 7).
+    /// The rotary table that drives the string (eq 7): its speed, and the set-point of a
+    /// PI top drive.
     pub table: Table,
+    /// How the top is driven: at the imposed table speed (the paper's, default) or by a
+    /// PI-controlled top drive with inertia and a torque limit.
+    pub top_drive: TopDrive,
     /// The applied weight on bit (eq 6).
     pub wob: Wob,
     /// Wall friction, lumped at the bit (eqs 13-14).
@@ -34,6 +38,7 @@ impl Default for Model {
             sections: vec![Section::default()],
             bit: Bit::default(),
             table: Table::default(),
+            top_drive: TopDrive::default(),
             wob: Wob::default(),
             wall: Wall::default(),
             axial: Axial::default(),
@@ -186,6 +191,65 @@ impl Table {
     /// Table speed in rad/s.
     pub fn speed_rad_s(&self) -> f64 {
         self.speed_rpm * 2.0 * std::f64::consts::PI / 60.0
+    }
+}
+
+/// How the top of the string turns (docs/model.md section 2.1).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum DriveMode {
+    /// The table turns at exactly `table.speed_rpm` whatever the string does: a
+    /// perfectly reflecting top (the paper's; default).
+    Imposed,
+    /// A top drive of inertia `inertia_kg_m2` whose motor torque is a PI controller on
+    /// the speed error, limited to `torque_limit_nm`, with the set-point
+    /// `table.speed_rpm`.
+    Pi,
+}
+
+/// The named PI tunings (docs/model.md section 2.1), with Z = J_p sqrt(G rho) the top
+/// section's torsional impedance and J_td the drive's inertia.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum Tuning {
+    /// A stiff speed loop: P = 100 Z, I = 5 J_td (1/s^2 times kg m2). Default.
+    Stiff,
+    /// Kyllingstad and Nessjoen's soft torque: P = 4 Z, I = w_c^2 J_td with w_c the
+    /// string's lowest torsional mode with the top held (so that the integral spring
+    /// cancels the drive's inertia at the stick-slip frequency).
+    SoftTorque,
+}
+
+/// The top drive (docs/model.md section 2.1).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(default, deny_unknown_fields)]
+pub struct TopDrive {
+    /// "imposed" (default: the table turns at `table.speed_rpm` exactly) or "pi".
+    pub mode: DriveMode,
+    /// Inertia of the drive reflected to the quill (rotor, gearbox), kg m2. Default 2000.
+    pub inertia_kg_m2: f64,
+    /// The tuning that sets the gains not given explicitly: "stiff" (default) or
+    /// "soft_torque".
+    pub tuning: Tuning,
+    /// Proportional gain P, N m s/rad. Default null: the tuning's.
+    pub proportional_nm_s: Option<f64>,
+    /// Integral gain I, N m/rad. Default null: the tuning's.
+    pub integral_nm_per_rad: Option<f64>,
+    /// The motor's torque limit T_max, N m (the controller saturates at +-T_max, with
+    /// anti-windup). Default 60000.
+    pub torque_limit_nm: f64,
+}
+
+impl Default for TopDrive {
+    fn default() -> Self {
+        TopDrive {
+            mode: DriveMode::Imposed,
+            inertia_kg_m2: 2000.0,
+            tuning: Tuning::Stiff,
+            proportional_nm_s: None,
+            integral_nm_per_rad: None,
+            torque_limit_nm: 60000.0,
+        }
     }
 }
 

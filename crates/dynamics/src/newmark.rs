@@ -69,6 +69,9 @@ pub struct Field<S> {
     /// Stiffness of the top element, which ties node 1 to the table.
     k_top: f64,
     rayleigh: Rayleigh,
+    /// Damping of node 0 beyond the Rayleigh pair, N m s/rad (a PI drive's proportional
+    /// gain, less the Rayleigh terms of the drive's own inertia and integral spring).
+    top_damping: f64,
     nm: Newmark,
     /// dt and dt^2 (1/2 - beta): the displacement predictor's coefficients of v and a.
     pu: [f64; 2],
@@ -87,6 +90,9 @@ pub struct Field<S> {
     x: Vec<f64>,
     /// K^-1 e_bit: the response of every node to a unit force at the bit.
     w: Vec<f64>,
+    /// K^-1 e_0: the response of every node to a unit force at node 0 (solved only for a
+    /// drive that can saturate; empty otherwise).
+    w_top: Vec<f64>,
     solver: S,
 }
 
@@ -94,12 +100,28 @@ impl<S: LinearSolver> Field<S> {
     /// Assembles K^ = K + a0 M + a1 C for the chain, factors it once, and solves for w.
     /// The state starts at rest.
     pub fn new(chain: &Chain, rayleigh: Rayleigh, nm: Newmark) -> Result<Self, FactorError> {
+        Field::with_top_damping(chain, rayleigh, nm, 0.0)
+    }
+
+    /// [`Field::new`] with C = alpha M + beta K + `top_damping` e_0 e_0^T: a damper from
+    /// node 0 to the frame (a PI drive's proportional gain, with the Rayleigh terms that
+    /// must not act on the drive taken back out).
+    pub fn with_top_damping(
+        chain: &Chain,
+        rayleigh: Rayleigh,
+        nm: Newmark,
+        top_damping: f64,
+    ) -> Result<Self, FactorError> {
         let n = chain.len();
         let k_diag = chain.stiffness_diagonal();
         let mut k_off = chain.stiffness_off_diagonal();
         let stiff = 1.0 + nm.a1 * rayleigh.beta;
         let inertial = nm.a0 + nm.a1 * rayleigh.alpha;
-        let diag: Vec<f64> = k_diag.iter().zip(&chain.mass).map(|(k, m)| stiff * k + inertial * m).collect();
+        let mut diag: Vec<f64> =
+            k_diag.iter().zip(&chain.mass).map(|(k, m)| stiff * k + inertial * m).collect();
+        if top_damping != 0.0 {
+            diag[0] += nm.a1 * top_damping;
+        }
         let off: Vec<f64> = k_off.iter().map(|k| stiff * k).collect();
         let mut solver = S::factor(&diag, &off)?;
         let mut w = vec![0.0; n];
@@ -114,6 +136,7 @@ impl<S: LinearSolver> Field<S> {
             k_off,
             k_top: chain.stiffness[0],
             rayleigh,
+            top_damping,
             nm,
             pu,
             pv,
@@ -123,8 +146,34 @@ impl<S: LinearSolver> Field<S> {
             a: vec![0.0; n],
             x: vec![0.0; n],
             w,
+            w_top: Vec::new(),
             solver,
         })
+    }
+
+    /// Solves w_top = K^-1 e_0 (set-up of a drive that can saturate) and returns
+    /// (w_top_0, w_0): node 0's response to a unit force at node 0, and to one at the bit
+    /// (equal to the bit's response to a force at node 0, K^ being symmetric).
+    pub fn solve_top_response(&mut self) -> (f64, f64) {
+        let mut w_top = vec![0.0; self.len()];
+        w_top[0] = 1.0;
+        self.solver.solve_in_place(&mut w_top);
+        self.w_top = w_top;
+        (self.w_top[0], self.w[0])
+    }
+
+    /// Adds the response to a force `g_top` at node 0 and `g_bit` at the bit to the
+    /// step just completed: y += g_top w_top + g_bit w, and the Newmark updates of y
+    /// (u += y, v += a1 y, a += a0 y). A step completed with forces g is, by
+    /// linearity, the step with g plus these. Needs [`Field::solve_top_response`].
+    pub fn add_response(&mut self, g_top: f64, g_bit: f64) {
+        assert_eq!(self.w_top.len(), self.len(), "solve_top_response comes first");
+        for j in 0..self.len() {
+            let y = g_top * self.w_top[j] + g_bit * self.w[j];
+            self.u[j] += y;
+            self.v[j] += self.nm.a1 * y;
+            self.a[j] += self.nm.a0 * y;
+        }
     }
 
     /// Number of free nodes.
@@ -173,6 +222,38 @@ impl<S: LinearSolver> Field<S> {
         self.v.fill(v);
     }
 
+    /// Sets every node's velocity (a mode's, say).
+    #[cfg(test)]
+    pub fn set_mode_velocity(&mut self, v: &[f64]) {
+        self.v.copy_from_slice(v);
+    }
+
+    /// Sets node 0's velocity (a drive that turns with the frame while the string
+    /// is at rest).
+    pub fn set_top_velocity(&mut self, v: f64) {
+        self.v[0] = v;
+    }
+
+    /// Node 0's displacement and velocity.
+    #[inline]
+    pub fn top_state(&self) -> (f64, f64) {
+        (self.u[0], self.v[0])
+    }
+
+    /// The elastic force in element `e` (1 <= e < len), which joins node e - 1 to
+    /// node e: k_e (u_{e-1} - u_e).
+    #[inline]
+    pub fn element_force(&self, e: usize) -> f64 {
+        self.k_off[e - 1] * (self.u[e] - self.u[e - 1])
+    }
+
+    /// The force the frame puts into the top element, elastic and stiffness-proportional
+    /// damping: -k_1 (u_1 + beta v_1), with the frame at rest in the field's coordinates.
+    #[inline]
+    pub fn top_reaction(&self) -> f64 {
+        -self.k_top * (self.u[0] + self.rayleigh.beta * self.v[0])
+    }
+
     /// Holds the bit node at velocity `v`, without acceleration (a stuck bit moving
     /// with the frame the field is integrated in).
     pub fn hold_bit(&mut self, v: f64) {
@@ -215,6 +296,9 @@ impl<S: LinearSolver> Field<S> {
             }
             if i == n - 1 {
                 f += f_bit;
+            }
+            if i == 0 {
+                f -= self.top_damping * self.v[0];
             }
             self.a[i] = (f - alpha * self.mass[i] * self.v[i] - beta * kv - ku) / self.mass[i] + self.body;
         }
@@ -388,6 +472,7 @@ struct Forward<'a> {
     p: [f64; 3],
     alpha: f64,
     beta: f64,
+    top_damping: f64,
     g: f64,
     f_top: f64,
     f_bit: f64,
@@ -421,6 +506,7 @@ impl<'a> Forward<'a> {
             p: [f.pu[0], f.pu[1], f.pv],
             alpha: f.rayleigh.alpha,
             beta: f.rayleigh.beta,
+            top_damping: f.top_damping,
             g: f.body,
             f_top,
             f_bit,
@@ -455,6 +541,9 @@ impl<'a> Forward<'a> {
             - self.ko[i] * q_next;
         if i == 0 {
             r += self.f_top;
+            if self.top_damping != 0.0 {
+                r -= self.top_damping * self.vp;
+            }
         }
         if i == n - 1 {
             r += self.f_bit;

@@ -3,9 +3,10 @@
 
 use crate::bit::{Contact, RockTorque};
 use crate::chain::{Discretisation, discretise};
+use crate::drive::{self, PiDrive};
 use crate::metrics::{Accumulator, Metrics, Sample, TimeSeries};
 use crate::modal::Rayleigh;
-use crate::model::{Model, Simulation};
+use crate::model::{DriveMode, Model, Simulation};
 use crate::newmark::{Field, Newmark};
 use crate::solver::{FactorError, LinearSolver, SparseCholesky};
 use crate::validate::InvalidInput;
@@ -165,9 +166,31 @@ pub fn simulate_with<S: LinearSolver>(
         .ok_or(SimError::ScalarSolve { time_s: 0.0, field: FieldName::Axial })?;
     let x_bit_static = *static_state.displacement_m.last().expect("at least one element");
 
+    // Rayleigh damping is the string's: from its modes with the top held, in either mode.
     let torsion_damping = Rayleigh::for_chain(&d.torsion, model.damping.torsional_ratio);
-    let mut torsion = Field::<S>::new(&d.torsion, torsion_damping, nm)
-        .map_err(|source| SimError::Factor { field: FieldName::Torsional, source })?;
+    let torsion_factor = |source| SimError::Factor { field: FieldName::Torsional, source };
+    let (mut torsion, mut pi) = match model.top_drive.mode {
+        DriveMode::Imposed => {
+            (Field::<S>::new(&d.torsion, torsion_damping, nm).map_err(torsion_factor)?, None)
+        }
+        DriveMode::Pi => {
+            // Node 0 is the drive (docs/model.md section 2.1).
+            let j_td = model.top_drive.inertia_kg_m2;
+            let gains = drive::gains(model, &d.torsion);
+            let chain = drive::chain_with_drive(&d, j_td, gains);
+            let c_top = drive::top_damping(torsion_damping, j_td, gains);
+            let mut field =
+                Field::<S>::with_top_damping(&chain, torsion_damping, nm, c_top).map_err(torsion_factor)?;
+            let (w_top_0, coupling) = field.solve_top_response();
+            let drag_back = torsion_damping.alpha * j_td * omega;
+            let pi =
+                PiDrive::new(gains, model.top_drive.torque_limit_nm, drag_back, nm.a1, w_top_0, coupling);
+            (field, Some(pi))
+        }
+    };
+    // alpha j_0 Omega: the drag of the half element the table turns (its share of the
+    // drive torque when the speed is imposed).
+    let table_drag = torsion_damping.alpha * d.top_inertia_kg_m2 * omega;
     let mut axial = if model.axial.enabled {
         let damping = Rayleigh::for_chain(&d.axial, model.damping.axial_ratio);
         let mut field = Field::<S>::new(&d.axial, damping, nm)
@@ -188,11 +211,16 @@ pub fn simulate_with<S: LinearSolver>(
     // At rest with the bit stuck (theta' = 0, so phi' = -Omega); the table already
     // turns at Omega.
     torsion.set_velocity(-omega);
-    torsion.set_consistent_acceleration(0.0, 0.0);
+    if let Some(drive) = &pi {
+        // The drive turns at the set-point from t = 0, with no error (e = 0).
+        torsion.set_top_velocity(0.0);
+        torsion.set_consistent_acceleration(drive.load(), 0.0);
+    } else {
+        torsion.set_consistent_acceleration(0.0, 0.0);
+    }
     torsion.hold_bit(-omega);
-    let tb = torsion.bit();
     let s = torsion.bit_velocity_compliance();
-    let bit_inertia = d.torsion.mass[tb];
+    let bit_inertia = *d.torsion.mass.last().expect("at least one element");
     let w_axial = axial.as_ref().map_or(0.0, |f| f.bit_compliance());
 
     let steps = sim.steps();
@@ -213,6 +241,8 @@ pub fn simulate_with<S: LinearSolver>(
         bit_speed_rad_s: 0.0,
         bit_torque_nm: 0.0,
         surface_torque_nm: 0.0,
+        drive_speed_rad_s: omega,
+        drive_torque_nm: if pi.is_some() { 0.0 } else { torsion.top_reaction() + table_drag },
         wob_n: fc,
         bit_axial_displacement_m: x_bit,
         stuck: true,
@@ -225,10 +255,11 @@ pub fn simulate_with<S: LinearSolver>(
         let t = k as f64 * sim.dt_s;
         // Every load at t + dt. The two linear solves are independent and run together;
         // then the axial field's bit first, and torsion with the new contact force.
-        let theta0 = omega * t;
+        let frame = omega * t;
+        let f_drive = pi.as_ref().map_or(0.0, PiDrive::load);
         let y_torsion = if let Some(field) = axial.as_mut() {
             let f_app = load0 + fmax * (lobes * omega * t).sin();
-            let (y_axial, y_torsion) = Field::predict_pair(field, (0.0, f_app), &mut torsion, (0.0, 0.0));
+            let (y_axial, y_torsion) = Field::predict_pair(field, (0.0, f_app), &mut torsion, (f_drive, 0.0));
             x_bit = contact
                 .solve_step(field.bit_displacement_at(y_axial), w_axial, x_bit)
                 .ok_or(SimError::ScalarSolve { time_s: t, field: FieldName::Axial })?;
@@ -244,17 +275,38 @@ pub fn simulate_with<S: LinearSolver>(
             if quasi_static {
                 fc = (load0 + fmax * (lobes * omega * t).sin()).max(0.0);
             }
-            torsion.predict(0.0, 0.0)
+            torsion.predict(f_drive, 0.0)
         };
         // The bit law works on the bit's own speed, theta' = phi' + Omega.
         let v_free = torsion.bit_velocity_at(y_torsion) + omega;
-        let bit = rock
-            .step(&state, v_free, s, fc)
-            .ok_or(SimError::ScalarSolve { time_s: t, field: FieldName::Torsional })?;
+        let bit_failed = || SimError::ScalarSolve { time_s: t, field: FieldName::Torsional };
+        let mut bit = rock.step(&state, v_free, s, fc).ok_or_else(bit_failed)?;
         match axial.as_mut() {
             Some(field) => Field::correct_pair(field, -fc, &mut torsion, -bit.applied_torque_nm),
             None => torsion.correct(-bit.applied_torque_nm),
         }
+        // The drive's torque; beyond the limit, the step again with the motor at the
+        // limit (docs/model.md section 5.5): the bit's equation with the saturated
+        // drive's free speed and compliance, then the correction added to the step.
+        let (drive_torque, saturated) = match pi.as_mut() {
+            Some(drive) => {
+                let (u0, v0) = torsion.top_state();
+                let torque = drive.torque(u0, v0);
+                if torque.abs() > drive.torque_limit {
+                    let g_bit = -bit.applied_torque_nm;
+                    let sat = drive.saturated(torque, g_bit, v_free, s);
+                    bit = rock.step(&state, sat.v_free, sat.compliance, fc).ok_or_else(bit_failed)?;
+                    let g_new = -bit.applied_torque_nm;
+                    torsion.add_response(drive.correction(&sat, g_new), g_new - g_bit);
+                    let (u0, v0) = torsion.top_state();
+                    drive.hold_at(sat.torque_nm, u0, v0);
+                    (sat.torque_nm, true)
+                } else {
+                    (torque, false)
+                }
+            }
+            None => (torsion.top_reaction() + table_drag, false),
+        };
         if bit.stuck() {
             torsion.hold_bit(-omega);
         } else if let Some(f) = bit.breakaway_fraction {
@@ -269,19 +321,27 @@ pub fn simulate_with<S: LinearSolver>(
             return Err(SimError::NonFinite { time_s: t, field: FieldName::Torsional });
         }
 
+        // The drive's angle and speed (the table's, Omega t and Omega, when imposed), and
+        // the pipe torque in the top string element.
+        let ((top, top_rate), pipe_torque) = match pi {
+            Some(_) => (torsion.top_state(), torsion.element_force(1)),
+            None => ((0.0, 0.0), torsion.top_force()),
+        };
         sample = Sample {
             t_s: t,
-            table_angle_rad: theta0,
-            bit_angle_rad: theta0 + twist,
+            table_angle_rad: frame + top,
+            bit_angle_rad: frame + twist,
             bit_speed_rad_s: twist_rate + omega,
             bit_torque_nm: bit.torque_nm,
-            surface_torque_nm: torsion.top_force(),
+            surface_torque_nm: pipe_torque,
+            drive_speed_rad_s: top_rate + omega,
+            drive_torque_nm: drive_torque,
             wob_n: fc,
             bit_axial_displacement_m: x_bit,
             stuck: bit.stuck(),
         };
         if k >= window_start {
-            acc.add(&sample, state.stuck);
+            acc.add(&sample, state.stuck, saturated);
         }
         if every > 0
             && k % every == 0

@@ -55,6 +55,15 @@ impl Model {
             positive(km, "bit.contact_stiffness")?;
         }
         positive(self.table.speed_rpm, "table.speed_rpm")?;
+        let d = &self.top_drive;
+        non_negative(d.inertia_kg_m2, "top_drive.inertia_kg_m2")?;
+        if let Some(p) = d.proportional_nm_s {
+            non_negative(p, "top_drive.proportional_nm_s")?;
+        }
+        if let Some(i) = d.integral_nm_per_rad {
+            non_negative(i, "top_drive.integral_nm_per_rad")?;
+        }
+        positive(d.torque_limit_nm, "top_drive.torque_limit_nm")?;
         non_negative(self.wob.static_n, "wob.static_n")?;
         non_negative(self.wob.amplitude_n, "wob.amplitude_n")?;
         non_negative(self.wall.friction, "wall.friction")?;
@@ -152,6 +161,10 @@ mod tests {
             ("damping.axial_ratio", Box::new(|m| m.damping.axial_ratio = -0.01)),
             ("table.speed_rpm", Box::new(|m| m.table.speed_rpm = f64::NAN)),
             ("integrator.beta", Box::new(|m| m.integrator.beta = 0.1)),
+            ("top_drive.inertia_kg_m2", Box::new(|m| m.top_drive.inertia_kg_m2 = -1.0)),
+            ("top_drive.proportional_nm_s", Box::new(|m| m.top_drive.proportional_nm_s = Some(f64::NAN))),
+            ("top_drive.integral_nm_per_rad", Box::new(|m| m.top_drive.integral_nm_per_rad = Some(-2.0))),
+            ("top_drive.torque_limit_nm", Box::new(|m| m.top_drive.torque_limit_nm = 0.0)),
             ("sections", Box::new(|m| m.sections.clear())),
         ];
         for (path, change) in cases {

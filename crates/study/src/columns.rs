@@ -95,7 +95,7 @@ pub struct Metric {
 }
 
 /// Every metric column of runs.parquet, after `regime`, in table order.
-pub const METRICS: [Metric; 13] = [
+pub const METRICS: [Metric; 20] = [
     Metric { name: "stick_slip_period_s", kind: Kind::Real, get: |m| m.stick_slip_period_s },
     Metric { name: "stick_slip_cycles", kind: Kind::Count, get: |m| Some(m.stick_slip_cycles as f64) },
     Metric { name: "stick_fraction", kind: Kind::Real, get: |m| Some(m.stick_fraction) },
@@ -109,6 +109,13 @@ pub const METRICS: [Metric; 13] = [
     Metric { name: "min_wob_n", kind: Kind::Real, get: |m| Some(m.min_wob_n) },
     Metric { name: "bounce_fraction", kind: Kind::Real, get: |m| Some(m.bounce_fraction) },
     Metric { name: "first_slip_s", kind: Kind::Real, get: |m| m.first_slip_s },
+    Metric { name: "mean_drive_torque_nm", kind: Kind::Real, get: |m| Some(m.mean_drive_torque_nm) },
+    Metric { name: PEAK_DRIVE_TORQUE, kind: Kind::Real, get: |m| Some(m.peak_drive_torque_nm) },
+    Metric { name: "min_drive_torque_nm", kind: Kind::Real, get: |m| Some(m.min_drive_torque_nm) },
+    Metric { name: SATURATION, kind: Kind::Real, get: |m| Some(m.torque_saturation_fraction) },
+    Metric { name: "mean_drive_speed_rpm", kind: Kind::Real, get: |m| Some(m.mean_drive_speed_rpm) },
+    Metric { name: "max_drive_speed_rpm", kind: Kind::Real, get: |m| Some(m.max_drive_speed_rpm) },
+    Metric { name: "min_drive_speed_rpm", kind: Kind::Real, get: |m| Some(m.min_drive_speed_rpm) },
 ];
 
 /// The stick-slip period, s.
@@ -121,10 +128,15 @@ pub const PEAK_BIT_TORQUE: &str = "peak_bit_torque_nm";
 pub const SEVERITY: &str = "severity";
 /// The stuck fraction of the metrics window.
 pub const STICK_FRACTION: &str = "stick_fraction";
+/// The peak torque of the drive (the PI motor's, or the table's), N m.
+pub const PEAK_DRIVE_TORQUE: &str = "peak_drive_torque_nm";
+/// The fraction of the metrics window with the drive at its torque limit.
+pub const SATURATION: &str = "torque_saturation_fraction";
 
 /// The metrics summarised per grid point in summary.parquet, each with the statistics
 /// of [`STATISTICS`].
-pub const SUMMARISED: [&str; 5] = [PERIOD, PEAK_BIT_TORQUE, PEAK_SURFACE_TORQUE, SEVERITY, STICK_FRACTION];
+pub const SUMMARISED: [&str; 7] =
+    [PERIOD, PEAK_BIT_TORQUE, PEAK_SURFACE_TORQUE, SEVERITY, STICK_FRACTION, PEAK_DRIVE_TORQUE, SATURATION];
 
 /// summary.parquet's statistics of each summarised metric, as column suffixes in table
 /// order: the count, mean, standard deviation, p05, the median with its interval, and
@@ -192,21 +204,27 @@ pub const BIT_SPEED: &str = "bit_speed_rpm";
 pub const BIT_ANGLE: &str = "bit_angle_rad";
 /// Torque on the bit, N m.
 pub const BIT_TORQUE: &str = "bit_torque_nm";
-/// Torque the table delivers, N m.
+/// Torque in the top string element, N m.
 pub const SURFACE_TORQUE: &str = "surface_torque_nm";
+/// Drive speed, rpm.
+pub const DRIVE_SPEED: &str = "drive_speed_rpm";
+/// Drive torque, N m.
+pub const DRIVE_TORQUE: &str = "drive_torque_nm";
 /// Contact force, N.
 pub const WOB: &str = "wob_n";
 /// Whether the bit is stuck (Boolean).
 pub const STUCK: &str = "stuck";
 
 /// Every column of a time series file, in file order.
-pub const SERIES: [SeriesColumn; 9] = [
+pub const SERIES: [SeriesColumn; 11] = [
     SeriesColumn { name: T, get: |t| Some(&t.t_s) },
     SeriesColumn { name: "table_angle_rad", get: |t| Some(&t.table_angle_rad) },
     SeriesColumn { name: BIT_ANGLE, get: |t| Some(&t.bit_angle_rad) },
     SeriesColumn { name: BIT_SPEED, get: |t| Some(&t.bit_speed_rpm) },
     SeriesColumn { name: BIT_TORQUE, get: |t| Some(&t.bit_torque_nm) },
     SeriesColumn { name: SURFACE_TORQUE, get: |t| Some(&t.surface_torque_nm) },
+    SeriesColumn { name: DRIVE_SPEED, get: |t| Some(&t.drive_speed_rpm) },
+    SeriesColumn { name: DRIVE_TORQUE, get: |t| Some(&t.drive_torque_nm) },
     SeriesColumn { name: WOB, get: |t| Some(&t.wob_n) },
     SeriesColumn { name: "bit_axial_displacement_m", get: |t| Some(&t.bit_axial_displacement_m) },
     SeriesColumn { name: STUCK, get: |_| None },
@@ -234,6 +252,13 @@ mod tests {
             peak_wob_n: 0.0,
             min_wob_n: 0.0,
             bounce_fraction: 0.0,
+            mean_drive_torque_nm: 0.0,
+            peak_drive_torque_nm: 0.0,
+            min_drive_torque_nm: 0.0,
+            torque_saturation_fraction: 0.0,
+            mean_drive_speed_rpm: 0.0,
+            max_drive_speed_rpm: 0.0,
+            min_drive_speed_rpm: 0.0,
             first_slip_s: None,
         };
         let value = serde_json::to_value(&m).unwrap();
