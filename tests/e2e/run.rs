@@ -2,7 +2,7 @@
 
 use super::util::*;
 
-const METRICS: [&str; 14] = [
+const METRICS: [&str; 21] = [
     "regime",
     "stick_slip_period_s",
     "stick_slip_cycles",
@@ -17,6 +17,13 @@ const METRICS: [&str; 14] = [
     "min_wob_n",
     "bounce_fraction",
     "first_slip_s",
+    "mean_drive_torque_nm",
+    "peak_drive_torque_nm",
+    "min_drive_torque_nm",
+    "torque_saturation_fraction",
+    "mean_drive_speed_rpm",
+    "max_drive_speed_rpm",
+    "min_drive_speed_rpm",
 ];
 
 #[test]
@@ -59,6 +66,14 @@ fn the_smoke_study_writes_every_table_with_its_rows_and_columns() {
     assert!(regime[12..18].iter().all(|r| r.as_deref() == Some("rotating")), "{regime:?}");
     let periods = floats(&runs, "stick_slip_period_s");
     assert!(periods[3..6].iter().all(|p| (3.0..6.0).contains(p)), "{periods:?}");
+    // The table turns at its speed: the drive's speed is the table's, never saturated,
+    // and its torque is the string's (above the kinetic bit torque on average).
+    let speeds = floats(&runs, "table.speed_rpm");
+    for (mean, speed) in floats(&runs, "mean_drive_speed_rpm").iter().zip(&speeds) {
+        assert!((mean - speed).abs() < 1e-12 * speed, "{mean} vs {speed}");
+    }
+    assert!(floats(&runs, "torque_saturation_fraction").iter().all(|f| *f == 0.0));
+    assert!(floats(&runs, "mean_drive_torque_nm").iter().all(|t| *t > 1000.0));
 
     let summary = read(&dir.join("summary.parquet"));
     assert_eq!(summary.height(), 6);
@@ -68,9 +83,15 @@ fn the_smoke_study_writes_every_table_with_its_rows_and_columns() {
     let probability = floats(&summary, "stick_slip_probability");
     assert_eq!(probability[1], 1.0);
     assert_eq!(probability[5], 0.0);
-    for m in
-        ["stick_slip_period_s", "peak_bit_torque_nm", "peak_surface_torque_nm", "severity", "stick_fraction"]
-    {
+    for m in [
+        "stick_slip_period_s",
+        "peak_bit_torque_nm",
+        "peak_surface_torque_nm",
+        "severity",
+        "stick_fraction",
+        "peak_drive_torque_nm",
+        "torque_saturation_fraction",
+    ] {
         for s in ["n", "mean", "std", "p05", "p50", "p50_lo", "p50_hi", "p95", "p95_lo", "p95_hi"] {
             assert!(summary.column(&format!("{m}_{s}")).is_ok(), "{m}_{s}");
         }
@@ -103,6 +124,8 @@ fn the_smoke_study_writes_every_table_with_its_rows_and_columns() {
                 "bit_speed_rpm",
                 "bit_torque_nm",
                 "surface_torque_nm",
+                "drive_speed_rpm",
+                "drive_torque_nm",
                 "wob_n",
                 "bit_axial_displacement_m",
                 "stuck"

@@ -330,7 +330,7 @@ impl<S: LinearSolver> Field<S> {
     /// each.
     #[inline]
     pub fn predict_pair(a: &mut Field<S>, fa: (f64, f64), b: &mut Field<S>, fb: (f64, f64)) -> (f64, f64) {
-        if a.solver.bidiagonal().is_some() && b.solver.bidiagonal().is_some() && a.len() == b.len() {
+        if a.solver.bidiagonal().is_some() && b.solver.bidiagonal().is_some() {
             return Field::forward_pair(a, fa, b, fb);
         }
         a.assemble(fa.0, fa.1);
@@ -355,8 +355,16 @@ impl<S: LinearSolver> Field<S> {
     fn forward_pair(a: &mut Field<S>, fa: (f64, f64), b: &mut Field<S>, fb: (f64, f64)) -> (f64, f64) {
         let mut pa = Forward::new(a, fa.0, fa.1, true);
         let mut pb = Forward::new(b, fb.0, fb.1, true);
-        for i in 0..pa.n {
+        let shared = pa.n.min(pb.n);
+        for i in 0..shared {
             pa.row::<true>(i);
+            pb.row::<true>(i);
+        }
+        // A field with a node more (a PI drive's torsion) finishes alone.
+        for i in shared..pa.n {
+            pa.row::<true>(i);
+        }
+        for i in shared..pb.n {
             pb.row::<true>(i);
         }
         (pa.bit(), pb.bit())
@@ -418,10 +426,18 @@ impl<S: LinearSolver> Field<S> {
     /// [`Field::correct`] for two fields at once, their backward passes interleaved.
     #[inline]
     pub fn correct_pair(a: &mut Field<S>, ga: f64, b: &mut Field<S>, gb: f64) {
-        if a.solver.bidiagonal().is_some() && b.solver.bidiagonal().is_some() && a.len() == b.len() {
+        if a.solver.bidiagonal().is_some() && b.solver.bidiagonal().is_some() {
             let mut pa = Backward::new(a, ga, true);
             let mut pb = Backward::new(b, gb, true);
-            for j in (0..pa.n).rev() {
+            // From the bit up; a field with a node more starts alone.
+            let shared = pa.n.min(pb.n);
+            for j in (shared..pa.n).rev() {
+                pa.node::<true>(j);
+            }
+            for j in (shared..pb.n).rev() {
+                pb.node::<true>(j);
+            }
+            for j in (0..shared).rev() {
                 pa.node::<true>(j);
                 pb.node::<true>(j);
             }
@@ -746,6 +762,39 @@ mod tests {
             assert_eq!(bits(f), bits(p));
         }
         assert!(fused.0.u.iter().any(|u| *u != 0.0), "the test moved nothing");
+    }
+
+    /// Two fields of different lengths (the axial field and a PI drive's torsion, which
+    /// has node 0 as well) step together with the bits of each stepping alone, with
+    /// top damping on the longer one. (The pair once fell back to a full solve that the
+    /// fused correction then substituted a second time.)
+    #[test]
+    fn fields_of_different_lengths_step_together_as_alone() {
+        let nm = Newmark::new(1e-3, 0.25, 0.5);
+        let (ca, cb) = (chain(7), chain(8));
+        let r = |c: &Chain| Rayleigh::for_chain(c, 0.05);
+        let make = || {
+            (
+                Field::<SparseCholesky>::new(&ca, r(&ca), nm).unwrap(),
+                Field::<SparseCholesky>::with_top_damping(&cb, r(&cb), nm, 3.0).unwrap(),
+            )
+        };
+        let (mut together, mut alone) = (make(), make());
+        for k in 0..300 {
+            let t = k as f64 * 1e-3;
+            let (fa, fb) = ((0.0, (5.0 * t).sin()), (0.3 * t.cos(), -0.2));
+            let (ya, yb) = Field::predict_pair(&mut together.0, fa, &mut together.1, fb);
+            let (za, zb) = (alone.0.predict(fa.0, fa.1), alone.1.predict(fb.0, fb.1));
+            assert_eq!((ya.to_bits(), yb.to_bits()), (za.to_bits(), zb.to_bits()), "step {k}");
+            let (ga, gb) = (-0.5 * ya, 0.25 * yb.cos());
+            Field::correct_pair(&mut together.0, ga, &mut together.1, gb);
+            alone.0.correct(ga);
+            alone.1.correct(gb);
+        }
+        assert_eq!(together.0.u, alone.0.u);
+        assert_eq!(together.1.u, alone.1.u);
+        assert_eq!(together.1.v, alone.1.v);
+        assert!(together.1.u.iter().any(|u| *u != 0.0), "the test moved nothing");
     }
 
     #[test]

@@ -1,8 +1,9 @@
 //! The checks of docs/model.md section 7, each with its tolerance in the assertion.
 
 use stickslip_dynamics::{
-    Contact, DenseCholesky, Model, Options, Regime, Simulation, axial_static, discretise,
-    natural_frequencies_rad_s, simulate, simulate_with, wall_friction,
+    BitLaw, Contact, DenseCholesky, DriveMode, Model, Options, Regime, Simulation, TopDrive, Tuning,
+    axial_static, discretise, natural_frequencies_rad_s, simulate, simulate_with, torsional_impedance,
+    wall_friction,
 };
 
 fn relative(got: f64, want: f64) -> f64 {
@@ -420,4 +421,143 @@ fn quasi_static_wob_follows_the_applied_force() {
     model.axial.quasi_static_wob = false;
     let held = simulate(&model, &sim, Options::default()).unwrap().metrics;
     assert_eq!(quasi, held);
+}
+
+/// A model with a PI top drive of `tuning`.
+fn pi_drive(mut model: Model, tuning: Tuning) -> Model {
+    model.top_drive = TopDrive { mode: DriveMode::Pi, tuning, ..TopDrive::default() };
+    model
+}
+
+/// Check T3a: with a very stiff PI drive (P = 1e4 Z) the one-element pendulum keeps its
+/// closed form (check 1a) to 1e-3: the drive holds the speed the closed form imposes.
+#[test]
+fn a_very_stiff_pi_drive_keeps_the_one_element_closed_form() {
+    for rpm in [30.0, 75.0, 120.0] {
+        let mut model = pi_drive(pendulum_model(rpm), Tuning::Stiff);
+        model.top_drive.proportional_nm_s = Some(1e4 * torsional_impedance(&model));
+        let (ep, et, ef) = closed_form_errors(&model);
+        assert!(ep < 1e-3 && et < 1e-3 && ef < 1e-3, "{rpm} rpm: errors {ep:e} {et:e} {ef:e} > 1e-3");
+    }
+}
+
+/// Check T3b: Table 1 under the paper's law at 20 and 30 rpm, axial off: the stiff tuning
+/// gives the imposed speed's period, peak surface torque and stick fraction within 1%.
+#[test]
+fn the_stiff_drive_reproduces_the_imposed_speed() {
+    let sim = Simulation { duration_s: 80.0, skip_s: 20.0, ..Simulation::default() };
+    for rpm in [20.0, 30.0] {
+        let mut imposed = Model::default();
+        imposed.table.speed_rpm = rpm;
+        imposed.axial.enabled = false;
+        let a = simulate(&imposed, &sim, Options::default()).unwrap().metrics;
+        let b = simulate(&pi_drive(imposed, Tuning::Stiff), &sim, Options::default()).unwrap().metrics;
+        let (pa, pb) = (a.stick_slip_period_s.unwrap(), b.stick_slip_period_s.unwrap());
+        let errors = [
+            relative(pb, pa),
+            relative(b.peak_surface_torque_nm, a.peak_surface_torque_nm),
+            relative(b.stick_fraction, a.stick_fraction),
+        ];
+        eprintln!(
+            "{rpm} rpm: period {pa:.4} vs {pb:.4} s, peak torque {:.1} vs {:.1} N m, stick fraction {:.4} vs {:.4}",
+            a.peak_surface_torque_nm, b.peak_surface_torque_nm, a.stick_fraction, b.stick_fraction
+        );
+        assert!(
+            errors.iter().all(|e| *e < 0.01),
+            "{rpm} rpm: relative differences {errors:?} (tolerance 1%)"
+        );
+    }
+}
+
+/// Check T4: the PI identities in steady rotation (axial off, 120 rpm, both tunings):
+/// the mean drive speed is the set-point, the mean drive torque is the bit torque plus
+/// the string's Rayleigh drag alpha sum_i j_i Omega, and the motor never exceeds its
+/// limit. A limit below the static torque stalls the drive with the bit stuck, and the
+/// pipe torque tends to the limit.
+#[test]
+fn the_pi_drive_holds_its_identities_in_steady_rotation() {
+    let sim = Simulation { duration_s: 400.0, skip_s: 300.0, ..Simulation::default() };
+    for tuning in [Tuning::Stiff, Tuning::SoftTorque] {
+        let mut model = pi_drive(Model::default(), tuning);
+        model.axial.enabled = false;
+        model.table.speed_rpm = 120.0;
+        model.damping.torsional_ratio = 0.2;
+        let m = simulate(&model, &sim, Options::default()).unwrap().metrics;
+        assert_eq!(m.regime, Regime::Rotating, "{tuning:?}: {m:?}");
+        let d = discretise(&model, 20);
+        let omega = model.table.speed_rad_s();
+        let w = natural_frequencies_rad_s(&d.torsion, 2);
+        let alpha = 2.0 * 0.2 * w[0] * w[1] / (w[0] + w[1]);
+        let inertia = d.top_inertia_kg_m2 + d.torsion.mass.iter().sum::<f64>();
+        let drag = alpha * inertia * omega;
+        let bit_torque = model.bit.friction * model.bit.radius_m * model.wob.static_n;
+        let speed = relative(m.mean_drive_speed_rpm, model.table.speed_rpm);
+        let torque = relative(m.mean_drive_torque_nm, bit_torque + drag);
+        eprintln!(
+            "{tuning:?}: mean drive speed {:.12} rpm ({speed:.1e}), mean drive torque {:.6} vs {:.6} N m ({torque:.1e})",
+            m.mean_drive_speed_rpm,
+            m.mean_drive_torque_nm,
+            bit_torque + drag
+        );
+        assert!(speed < 1e-9, "{tuning:?}: mean drive speed off by {speed:e} (tolerance 1e-9)");
+        assert!(torque < 1e-6, "{tuning:?}: mean drive torque off by {torque:e} (tolerance 1e-6)");
+        assert!(
+            m.peak_drive_torque_nm <= model.top_drive.torque_limit_nm && m.torque_saturation_fraction == 0.0
+        );
+    }
+
+    // A limit of 2 kN m against a static torque of 5.4 kN m: the drive stalls. (At a
+    // set-point of 10 rpm: the drive's kinetic energy, J_td Omega^2 / 2, winds the string
+    // too, and at 75 rpm it alone would break the bit free.)
+    let mut model = pi_drive(Model::default(), Tuning::Stiff);
+    model.axial.enabled = false;
+    model.table.speed_rpm = 10.0;
+    model.top_drive.torque_limit_nm = 2000.0;
+    let sim = Simulation { duration_s: 120.0, skip_s: 60.0, ..Simulation::default() };
+    let run = simulate(&model, &sim, Options { timeseries_every: Some(1) }).unwrap();
+    let ts = run.timeseries.unwrap();
+    assert!(ts.drive_torque_nm.iter().all(|t| t.abs() <= 2000.0), "the motor exceeded its limit");
+    assert!(ts.stuck.iter().all(|s| *s), "the bit broke free");
+    // Saturated, nothing but the string's Rayleigh damping calms the drive swinging on the
+    // string (a time constant of about 100 s).
+    let sim = Simulation { duration_s: 1500.0, skip_s: 1400.0, ..Simulation::default() };
+    let run = simulate(&model, &sim, Options { timeseries_every: Some(1000) }).unwrap();
+    let (m, ts) = (run.metrics, run.timeseries.unwrap());
+    assert_eq!(m.regime, Regime::Stuck, "{m:?}");
+    let pipe = *ts.surface_torque_nm.last().unwrap();
+    eprintln!(
+        "stalled: pipe torque {pipe:.6} N m, saturated {:.3} of the window",
+        m.torque_saturation_fraction
+    );
+    assert!(relative(pipe, 2000.0) < 1e-3 && m.torque_saturation_fraction > 0.99, "{pipe} {m:?}");
+}
+
+/// Check T5 (issue 16's expected outcome, reported, not tuned): the Stribeck law (mu_s
+/// 0.9, mu_c 0.5, v_s 3 rad/s), axial off, 5% damping, J_td 2000 kg m2. At 90 rpm the
+/// stiff drive sticks and slips and soft torque rotates (severity below 0.1); from 100
+/// to 200 rpm soft torque's severity is below the stiff drive's.
+#[test]
+fn soft_torque_ends_the_stribeck_stick_slip_that_a_stiff_drive_keeps() {
+    let sim = Simulation { duration_s: 120.0, skip_s: 60.0, ..Simulation::default() };
+    let run = |rpm: f64, tuning: Tuning| {
+        let mut model = pi_drive(Model::default(), tuning);
+        model.axial.enabled = false;
+        model.bit.law = BitLaw::Stribeck;
+        model.bit.stribeck_speed_rad_s = 3.0;
+        model.table.speed_rpm = rpm;
+        simulate(&model, &sim, Options::default()).unwrap().metrics
+    };
+    for rpm in [90.0, 100.0, 125.0, 150.0, 200.0] {
+        let (stiff, soft) = (run(rpm, Tuning::Stiff), run(rpm, Tuning::SoftTorque));
+        eprintln!(
+            "{rpm} rpm: stiff {:?} severity {:.3}, soft torque {:?} severity {:.3}",
+            stiff.regime, stiff.severity, soft.regime, soft.severity
+        );
+        if rpm == 90.0 {
+            assert_eq!(stiff.regime, Regime::StickSlip, "{stiff:?}");
+            assert!(soft.regime == Regime::Rotating && soft.severity < 0.1, "{soft:?}");
+        } else {
+            assert!(soft.severity < stiff.severity, "{rpm} rpm: soft {soft:?} vs stiff {stiff:?}");
+        }
+    }
 }
