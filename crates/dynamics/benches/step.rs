@@ -3,6 +3,8 @@
 //! - `element_step/N`: Table 1 at 75 rpm, axial vibration on, both fields, N elements,
 //!   5 s at dt = 1e-3. Criterion reports element-steps per second; ns per element-step
 //!   = 1000 / (Melem/s).
+//! - `element_step_pi/N`: the same with a PI top drive (stiff tuning), which adds node 0
+//!   to the torsion and checks the torque limit every step.
 //! - `duration/T`: the same at 20 elements for T = 5, 10, 20 s (cost linear in T).
 //! - `setup/N`: a run of one step: assembly, eigenvalues for the damping, both
 //!   factorisations and the static state (the per-run set-up).
@@ -11,11 +13,22 @@
 
 use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
 use std::hint::black_box;
-use stickslip_dynamics::{LinearSolver, Model, Options, Simulation, SparseCholesky, simulate};
+use stickslip_dynamics::{
+    DriveMode, LinearSolver, Model, Options, Simulation, SparseCholesky, TopDrive, simulate,
+};
 
 fn step_cost(c: &mut Criterion) {
-    let mut group = c.benchmark_group("element_step");
-    let model = Model::default();
+    step_group(c, "element_step", Model::default());
+}
+
+fn pi_step_cost(c: &mut Criterion) {
+    let model =
+        Model { top_drive: TopDrive { mode: DriveMode::Pi, ..TopDrive::default() }, ..Model::default() };
+    step_group(c, "element_step_pi", model);
+}
+
+fn step_group(c: &mut Criterion, name: &str, model: Model) {
+    let mut group = c.benchmark_group(name);
     for elements in [10u32, 20, 50, 200, 1000] {
         let sim = Simulation { duration_s: 5.0, dt_s: 1e-3, skip_s: 1.0, elements };
         group.throughput(Throughput::Elements(elements as u64 * sim.steps()));
@@ -80,5 +93,5 @@ fn solve_cost(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, step_cost, duration_cost, setup_cost, solve_cost);
+criterion_group!(benches, step_cost, pi_step_cost, duration_cost, setup_cost, solve_cost);
 criterion_main!(benches);

@@ -488,7 +488,6 @@ struct Forward<'a> {
     p: [f64; 3],
     alpha: f64,
     beta: f64,
-    top_damping: f64,
     g: f64,
     f_top: f64,
     f_bit: f64,
@@ -522,9 +521,13 @@ impl<'a> Forward<'a> {
             p: [f.pu[0], f.pu[1], f.pv],
             alpha: f.rayleigh.alpha,
             beta: f.rayleigh.beta,
-            top_damping: f.top_damping,
             g: f.body,
-            f_top,
+            // Node 0's own damper acts on its velocity predictor, a load of the row.
+            f_top: if f.top_damping != 0.0 {
+                f_top - f.top_damping * (f.v[0] + f.pv * f.a[0])
+            } else {
+                f_top
+            },
             f_bit,
             q_prev: 0.0,
             q: 0.0,
@@ -557,9 +560,6 @@ impl<'a> Forward<'a> {
             - self.ko[i] * q_next;
         if i == 0 {
             r += self.f_top;
-            if self.top_damping != 0.0 {
-                r -= self.top_damping * self.vp;
-            }
         }
         if i == n - 1 {
             r += self.f_bit;

@@ -1,7 +1,7 @@
 //! One run: set-up (discretise, damping, factor once, static state), the step loop, and
 //! its metrics (docs/model.md sections 2-6).
 
-use crate::bit::{Contact, RockTorque};
+use crate::bit::{BitState, BitStep, Contact, RockTorque};
 use crate::chain::{Discretisation, discretise};
 use crate::drive::{self, PiDrive};
 use crate::metrics::{Accumulator, Metrics, Sample, TimeSeries};
@@ -134,6 +134,36 @@ fn first_window_step(sim: &Simulation) -> u64 {
         k += 1;
     }
     k
+}
+
+/// Completes a step whose drive torque came out beyond the limit (docs/model.md section
+/// 5.5): the bit's equation again with the saturated drive's free speed and compliance,
+/// the correction at node 0 added to the step, and the anti-windup. `unsaturated` is the
+/// controller's torque and the bit step of the step as it was. Returns the torque held
+/// and the new bit step (`None`: the bit's equation failed). Cold: most steps of most
+/// runs never reach the limit, and keeping it out of line keeps the step loop tight.
+#[cold]
+#[inline(never)]
+#[allow(clippy::too_many_arguments)]
+fn saturate<S: LinearSolver>(
+    drive: &mut PiDrive,
+    torsion: &mut Field<S>,
+    rock: &RockTorque,
+    state: &BitState,
+    unsaturated: (f64, &BitStep),
+    v_free: f64,
+    s: f64,
+    fc: f64,
+) -> (f64, Option<BitStep>) {
+    let (torque, bit) = unsaturated;
+    let g_bit = -bit.applied_torque_nm;
+    let sat = drive.saturated(torque, g_bit, v_free, s);
+    let Some(step) = rock.step(state, sat.v_free, sat.compliance, fc) else { return (sat.torque_nm, None) };
+    let g_new = -step.applied_torque_nm;
+    torsion.add_response(drive.correction(&sat, g_new), g_new - g_bit);
+    let (u0, v0) = torsion.top_state();
+    drive.hold_at(sat.torque_nm, u0, v0);
+    (sat.torque_nm, Some(step))
 }
 
 /// Runs the model with linear solver `S` (the dense one serves as a reference in tests).
@@ -293,14 +323,10 @@ pub fn simulate_with<S: LinearSolver>(
                 let (u0, v0) = torsion.top_state();
                 let torque = drive.torque(u0, v0);
                 if torque.abs() > drive.torque_limit {
-                    let g_bit = -bit.applied_torque_nm;
-                    let sat = drive.saturated(torque, g_bit, v_free, s);
-                    bit = rock.step(&state, sat.v_free, sat.compliance, fc).ok_or_else(bit_failed)?;
-                    let g_new = -bit.applied_torque_nm;
-                    torsion.add_response(drive.correction(&sat, g_new), g_new - g_bit);
-                    let (u0, v0) = torsion.top_state();
-                    drive.hold_at(sat.torque_nm, u0, v0);
-                    (sat.torque_nm, true)
+                    let (held, step) =
+                        saturate(drive, &mut torsion, &rock, &state, (torque, &bit), v_free, s, fc);
+                    bit = step.ok_or_else(bit_failed)?;
+                    (held, true)
                 } else {
                     (torque, false)
                 }

@@ -5,7 +5,7 @@
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::sync::atomic::{AtomicUsize, Ordering};
 
-use stickslip_dynamics::{BitLaw, Model, Options, Simulation, simulate};
+use stickslip_dynamics::{BitLaw, DriveMode, Model, Options, Simulation, TopDrive, simulate};
 
 struct Counting;
 
@@ -43,7 +43,11 @@ fn the_step_loop_allocates_nothing() {
     stribeck.bit.law = BitLaw::Stribeck;
     let mut no_axial = Model::default();
     no_axial.axial.enabled = false;
-    for model in [Model::default(), stribeck, no_axial] {
+    let pi = TopDrive { mode: DriveMode::Pi, ..TopDrive::default() };
+    let drive = Model { top_drive: pi.clone(), ..Model::default() };
+    // A limit the drive reaches: the saturated step allocates nothing either.
+    let saturating = Model { top_drive: TopDrive { torque_limit_nm: 4000.0, ..pi }, ..Model::default() };
+    for model in [Model::default(), stribeck, no_axial, drive, saturating] {
         for options in [Options::default(), Options { timeseries_every: Some(3) }] {
             let short = allocations(&model, 2.0, options);
             let long = allocations(&model, 8.0, options);
