@@ -76,8 +76,8 @@ fn inspect_describes_a_finished_study() {
     let out = stickslip(&["inspect", dir.to_str().unwrap()]);
     assert_ok(&out);
     let (_, stdout, _) = status(&out);
-    assert!(stdout.contains("runs.parquet: 18 rows x 30 columns"), "{stdout}");
-    assert!(stdout.contains("summary.parquet: 6 rows x 80 columns"), "{stdout}");
+    assert!(stdout.contains("runs.parquet: 18 rows x 39 columns"), "{stdout}");
+    assert!(stdout.contains("summary.parquet: 6 rows x 100 columns"), "{stdout}");
     // A file of the user's among the time series is neither read nor listed (issue 13).
     std::fs::write(dir.join("timeseries/notes.txt"), "mine").unwrap();
     let out = stickslip(&["inspect", dir.to_str().unwrap()]);

@@ -2,7 +2,7 @@
 
 use super::util::*;
 
-const METRICS: [&str; 21] = [
+const METRICS: [&str; 30] = [
     "regime",
     "stick_slip_period_s",
     "stick_slip_cycles",
@@ -24,6 +24,15 @@ const METRICS: [&str; 21] = [
     "mean_drive_speed_rpm",
     "max_drive_speed_rpm",
     "min_drive_speed_rpm",
+    "mean_wob_n",
+    "mean_bit_torque_nm",
+    "backward_rotation_fraction",
+    "rop_m_per_h",
+    "depth_drilled_m",
+    "mean_depth_of_cut_m",
+    "mse_bit_pa",
+    "mse_surface_pa",
+    "axial_stick_fraction",
 ];
 
 #[test]
@@ -91,6 +100,8 @@ fn the_smoke_study_writes_every_table_with_its_rows_and_columns() {
         "stick_fraction",
         "peak_drive_torque_nm",
         "torque_saturation_fraction",
+        "rop_m_per_h",
+        "mse_bit_pa",
     ] {
         for s in ["n", "mean", "std", "p05", "p50", "p50_lo", "p50_hi", "p95", "p95_lo", "p95_hi"] {
             assert!(summary.column(&format!("{m}_{s}")).is_ok(), "{m}_{s}");
@@ -128,6 +139,10 @@ fn the_smoke_study_writes_every_table_with_its_rows_and_columns() {
                 "drive_torque_nm",
                 "wob_n",
                 "bit_axial_displacement_m",
+                "depth_of_cut_m",
+                "cutting_force_n",
+                "wear_flat_force_n",
+                "hole_depth_m",
                 "stuck"
             ]
         );

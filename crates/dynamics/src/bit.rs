@@ -186,6 +186,7 @@ impl RockTorque {
             + match self.law {
                 BitLaw::Threshold => self.static_torque_nm,
                 BitLaw::Stribeck => self.static_arm * fc,
+                BitLaw::Rgd => unreachable!("the RGD law steps with RockTorque::step_interval"),
             }
     }
 
@@ -198,6 +199,7 @@ impl RockTorque {
         }
         match self.law {
             BitLaw::Threshold => (self.wall_torque_nm + self.kinetic_arm * fc, 0.0),
+            BitLaw::Rgd => unreachable!("the RGD law steps with RockTorque::step_interval"),
             BitLaw::Stribeck => {
                 let drop = (self.static_arm - self.kinetic_arm) * fc;
                 let e = (-v / self.stribeck_speed).exp();
@@ -315,9 +317,92 @@ impl RockTorque {
     }
 }
 
+/// The rate-independent stick/slip law of an interval: a stuck bit holds any torque in
+/// [-T_back, T_fwd], a bit slipping forwards meets T_fwd and one slipping backwards
+/// -T_back (the RGD law, docs/model.md section 3.1). The same steps as
+/// [`RockTorque::step`] with a threshold per direction and no static/kinetic drop, so
+/// that the breakaway step's exact impulse gives v = s (1 - f) (|T*| - T_e). `prev`'s
+/// `threshold_nm` and `kinetic_rest_nm` carry the forward and backward bounds at t.
+#[inline]
+pub fn step_interval(prev: &BitState, v_free: f64, s: f64, forward: f64, backward: f64) -> BitStep {
+    let t_star = v_free / s;
+    let bound = |d: f64| if d > 0.0 { forward } else { backward };
+    let state =
+        |stuck, torque_nm| BitState { stuck, torque_nm, threshold_nm: forward, kinetic_rest_nm: backward };
+    let stick = || BitStep {
+        state: state(true, t_star.clamp(-backward, forward)),
+        torque_nm: t_star,
+        applied_torque_nm: t_star,
+        speed_rad_s: 0.0,
+        breakaway_fraction: None,
+    };
+    if !prev.stuck {
+        // Slipping in direction d: sticks when its speed would reach zero in the step.
+        let d = prev.torque_nm.signum();
+        let te = bound(d);
+        if t_star * d <= te {
+            return stick();
+        }
+        let v = v_free.abs() - s * te;
+        return BitStep {
+            state: state(false, d * te),
+            torque_nm: d * te,
+            applied_torque_nm: d * te,
+            speed_rad_s: d * v,
+            breakaway_fraction: None,
+        };
+    }
+    if (-backward..=forward).contains(&t_star) {
+        return stick();
+    }
+    // Breakaway in the direction of T*: the excess over that direction's bound crosses
+    // zero at f.
+    let d = t_star.signum();
+    let (te_prev, te) = if d > 0.0 { (prev.threshold_nm, forward) } else { (prev.kinetic_rest_nm, backward) };
+    let hold = t_star.abs();
+    let (excess_prev, excess) = (d * prev.torque_nm - te_prev, hold - te);
+    let f = (excess_prev / (excess_prev - excess)).clamp(0.0, 1.0);
+    let v = s * (1.0 - f) * (hold - te);
+    BitStep {
+        state: state(false, d * te),
+        torque_nm: d * te,
+        applied_torque_nm: d * (hold - v / s),
+        speed_rad_s: d * v,
+        breakaway_fraction: Some(f),
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The interval law: holds within [-T_back, T_fwd], breaks away forwards at T_fwd and
+    /// backwards at -T_back with no torque drop, slips at the bound, resticks.
+    #[test]
+    fn the_interval_law_holds_breaks_away_and_slips_at_its_bounds() {
+        let rest = BitState { stuck: true, torque_nm: 0.0, threshold_nm: 3000.0, kinetic_rest_nm: 800.0 };
+        let s = 1e-3;
+        let hold = step_interval(&rest, 2.5, s, 3000.0, 800.0);
+        assert!(hold.stuck() && hold.torque_nm == 2500.0 && hold.speed_rad_s == 0.0);
+        let back = step_interval(&rest, -0.7, s, 3000.0, 800.0);
+        assert!(back.stuck() && (back.torque_nm + 700.0).abs() < 1e-9);
+        // From 2500 to 3500 N m against 3000: f = 0.5, v = s (1 - f) (3500 - 3000).
+        let held = BitState { torque_nm: 2500.0, ..rest };
+        let go = step_interval(&held, 3.5, s, 3000.0, 800.0);
+        assert_eq!(go.breakaway_fraction, Some(0.5));
+        assert!((go.speed_rad_s - 0.25).abs() < 1e-12 && go.torque_nm == 3000.0, "{go:?}");
+        assert!((go.applied_torque_nm - 3250.0).abs() < 1e-9);
+        // Backwards: at -800 N m, cutters not cutting.
+        let held_back = BitState { torque_nm: -700.0, ..rest };
+        let rev = step_interval(&held_back, -0.9, s, 3000.0, 800.0);
+        assert!(!rev.stuck() && rev.torque_nm == -800.0 && rev.speed_rad_s < 0.0, "{rev:?}");
+        // Slipping forwards: T = T_fwd, v = v_free - s T_fwd; it sticks when v would
+        // reach zero.
+        let slipping = go.state;
+        let slip = step_interval(&slipping, 8.0, s, 3000.0, 800.0);
+        assert!(!slip.stuck() && (slip.speed_rad_s - 5.0).abs() < 1e-12);
+        assert!(step_interval(&slipping, 2.9, s, 3000.0, 800.0).stuck());
+    }
 
     #[test]
     fn contact_step_solves_its_equation() {

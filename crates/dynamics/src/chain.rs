@@ -38,6 +38,19 @@ impl Chain {
         self.stiffness[1..].iter().map(|k| -k).collect()
     }
 
+    /// The chain with node 0 made a degree of freedom of mass `mass`, tied to the frame by
+    /// an element of stiffness `stiffness` (0: free): a PI drive's torsion, a free top's
+    /// axial field.
+    pub fn with_top(&self, mass: f64, stiffness: f64) -> Chain {
+        let mut c =
+            Chain { mass: Vec::with_capacity(self.len() + 1), stiffness: Vec::with_capacity(self.len() + 1) };
+        c.mass.push(mass);
+        c.mass.extend_from_slice(&self.mass);
+        c.stiffness.push(stiffness);
+        c.stiffness.extend_from_slice(&self.stiffness);
+        c
+    }
+
     /// Series stiffness of the whole chain, 1 / sum_e 1/k_e.
     pub fn series_stiffness(&self) -> f64 {
         1.0 / self.stiffness.iter().map(|k| 1.0 / k).sum::<f64>()
@@ -58,6 +71,8 @@ pub struct Discretisation {
     /// The half of the top element's inertia that node 0 carries, kg m2 (the table
     /// turns it at a fixed speed; a PI top drive adds it to its own inertia).
     pub top_inertia_kg_m2: f64,
+    /// The half of the top element's mass that node 0 carries, kg (a free top moves it).
+    pub top_mass_kg: f64,
 }
 
 /// Shares `elements` between sections in proportion to their length: largest-remainder
@@ -99,7 +114,7 @@ pub fn discretise(model: &Model, elements: usize) -> Discretisation {
     let mut axial = Chain { mass: vec![0.0; n], stiffness: Vec::with_capacity(n) };
     let mut torsion = Chain { mass: vec![0.0; n], stiffness: Vec::with_capacity(n) };
     let mut e = 0;
-    let mut top_inertia_kg_m2 = 0.0;
+    let (mut top_mass_kg, mut top_inertia_kg_m2) = (0.0, 0.0);
     for (section, &count) in model.sections.iter().zip(&per_section) {
         let le = section.length_m / count as f64;
         let (area, jp) = (section.area_m2(), section.polar_moment_m4());
@@ -113,7 +128,7 @@ pub fn discretise(model: &Model, elements: usize) -> Discretisation {
                 axial.mass[e - 1] += half_mass;
                 torsion.mass[e - 1] += half_inertia;
             } else {
-                top_inertia_kg_m2 = half_inertia;
+                (top_mass_kg, top_inertia_kg_m2) = (half_mass, half_inertia);
             }
             axial.mass[e] += half_mass;
             torsion.mass[e] += half_inertia;
@@ -123,7 +138,14 @@ pub fn discretise(model: &Model, elements: usize) -> Discretisation {
     axial.mass[n - 1] += model.bit.mass_kg;
     torsion.mass[n - 1] += model.bit.inertia_kg_m2;
     let string_mass_kg = model.sections.iter().map(|s| s.density_kg_m3 * s.area_m2() * s.length_m).sum();
-    Discretisation { axial, torsion, elements_per_section: per_section, string_mass_kg, top_inertia_kg_m2 }
+    Discretisation {
+        axial,
+        torsion,
+        elements_per_section: per_section,
+        string_mass_kg,
+        top_inertia_kg_m2,
+        top_mass_kg,
+    }
 }
 
 #[cfg(test)]

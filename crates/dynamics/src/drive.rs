@@ -53,13 +53,7 @@ pub fn gains(model: &Model, torsion: &Chain) -> Gains {
 /// The torsional chain with the drive as node 0: mass J_td + j_0, tied to the frame by
 /// the integral spring I, then the string.
 pub fn chain_with_drive(d: &Discretisation, inertia_kg_m2: f64, gains: Gains) -> Chain {
-    let mut mass = Vec::with_capacity(d.torsion.len() + 1);
-    mass.push(inertia_kg_m2 + d.top_inertia_kg_m2);
-    mass.extend_from_slice(&d.torsion.mass);
-    let mut stiffness = Vec::with_capacity(d.torsion.len() + 1);
-    stiffness.push(gains.integral_nm_per_rad);
-    stiffness.extend_from_slice(&d.torsion.stiffness);
-    Chain { mass, stiffness }
+    d.torsion.with_top(inertia_kg_m2 + d.top_inertia_kg_m2, gains.integral_nm_per_rad)
 }
 
 /// The damping node 0 needs beyond the Rayleigh pair of the string: the dashpot P, less

@@ -47,13 +47,16 @@
 
 mod bit;
 mod chain;
+mod drill;
 mod drive;
 mod metrics;
 mod modal;
 mod model;
 mod newmark;
+mod rgd;
 mod simulate;
 mod solver;
+mod torsion;
 mod validate;
 
 // The model checks (tests/model_checks.rs) test the building blocks themselves: the
@@ -64,8 +67,8 @@ pub use drive::{Gains, gains, reflection, torsional_impedance};
 pub use metrics::{Metrics, Regime, TimeSeries};
 pub use modal::natural_frequencies_rad_s;
 pub use model::{
-    Axial, Bit, BitLaw, Damping, DriveMode, Integrator, Model, Section, Simulation, Table, TopDrive,
-    TorqueArm, Tuning, Wall, Wob,
+    Axial, AxialTop, Bit, BitLaw, Damping, DriveMode, Integrator, Model, Rgd, RgdStart, Section, Simulation,
+    Table, TopDrive, TorqueArm, Tuning, Wall, Wob,
 };
 pub use simulate::{AxialStatic, FieldName, axial_static, wall_friction};
 pub use simulate::{Options, Run, SimError, simulate, simulate_with};

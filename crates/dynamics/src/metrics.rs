@@ -73,6 +73,28 @@ pub struct Metrics {
     pub max_drive_speed_rpm: f64,
     /// Min drive speed, rpm.
     pub min_drive_speed_rpm: f64,
+    /// Mean weight on bit W (the contact force), N.
+    pub mean_wob_n: f64,
+    /// Mean torque on the bit, N m.
+    pub mean_bit_torque_nm: f64,
+    /// Fraction of window steps with the bit turning backwards.
+    pub backward_rotation_fraction: f64,
+    /// Rate of penetration over the window, m/h (0 when the rock face is fixed: only the
+    /// RGD law drills).
+    pub rop_m_per_h: f64,
+    /// Depth drilled over the whole run, m (0 when the rock face is fixed).
+    pub depth_drilled_m: f64,
+    /// Depth drilled per revolution of the bit over the window, m; `None` without the
+    /// RGD law or without forward rotation.
+    pub mean_depth_of_cut_m: Option<f64>,
+    /// Mechanical specific energy at the bit, (int W dX + int T dPhi) / (pi a^2 Delta X),
+    /// Pa; `None` without the RGD law or without progress.
+    pub mse_bit_pa: Option<f64>,
+    /// Teale's mechanical specific energy from surface quantities: (int W_s dX + int
+    /// T_drive d theta_0) / (pi a^2 Delta X), with W_s the WOB the driller sets, Pa.
+    pub mse_surface_pa: Option<f64>,
+    /// Fraction of window steps with the bit axially at rest on the rock (RGD only).
+    pub axial_stick_fraction: Option<f64>,
     /// Time of the first stick -> slip transition from t = 0, s (compare eq 23): the
     /// instant within the breakaway step at which the holding torque |T*|, interpolated
     /// linearly between the last stuck step and the breakaway step, reaches Ts.
@@ -99,6 +121,14 @@ pub struct TimeSeries {
     pub drive_speed_rpm: Vec<f64>,
     /// Drive torque, N m (section 6 of docs/model.md).
     pub drive_torque_nm: Vec<f64>,
+    /// Depth of cut per blade d_n, m (0 without the RGD law; negative off bottom).
+    pub depth_of_cut_m: Vec<f64>,
+    /// Cutting force W_c, N (RGD; 0 otherwise).
+    pub cutting_force_n: Vec<f64>,
+    /// Wear-flat contact force W_f, N (RGD; 0 otherwise).
+    pub wear_flat_force_n: Vec<f64>,
+    /// The hole's bottom where the bit reached furthest, m (RGD; 0 otherwise).
+    pub hole_depth_m: Vec<f64>,
     /// Contact force (weight on bit felt by the rock), N.
     pub wob_n: Vec<f64>,
     /// Bit axial displacement, downward positive, m (the static one when axial is off).
@@ -121,6 +151,40 @@ pub(crate) struct Sample {
     pub wob_n: f64,
     pub bit_axial_displacement_m: f64,
     pub stuck: bool,
+    /// The RGD law's state (zero without it).
+    pub depth_of_cut_m: f64,
+    pub cutting_force_n: f64,
+    pub wear_flat_force_n: f64,
+    pub hole_depth_m: f64,
+    pub axial_stuck: bool,
+    /// The WOB the driller sets (F_app - Ff), N.
+    pub surface_wob_n: f64,
+}
+
+impl Sample {
+    /// Everything at rest at t = 0, the drive at `omega`: the base that a step's sample
+    /// overrides.
+    pub fn at_rest(omega: f64) -> Sample {
+        Sample {
+            t_s: 0.0,
+            table_angle_rad: 0.0,
+            bit_angle_rad: 0.0,
+            bit_speed_rad_s: 0.0,
+            bit_torque_nm: 0.0,
+            surface_torque_nm: 0.0,
+            drive_speed_rad_s: omega,
+            drive_torque_nm: 0.0,
+            wob_n: 0.0,
+            bit_axial_displacement_m: 0.0,
+            stuck: true,
+            depth_of_cut_m: 0.0,
+            cutting_force_n: 0.0,
+            wear_flat_force_n: 0.0,
+            hole_depth_m: 0.0,
+            axial_stuck: false,
+            surface_wob_n: 0.0,
+        }
+    }
 }
 
 impl TimeSeries {
@@ -134,6 +198,10 @@ impl TimeSeries {
             surface_torque_nm: Vec::with_capacity(n),
             drive_speed_rpm: Vec::with_capacity(n),
             drive_torque_nm: Vec::with_capacity(n),
+            depth_of_cut_m: Vec::with_capacity(n),
+            cutting_force_n: Vec::with_capacity(n),
+            wear_flat_force_n: Vec::with_capacity(n),
+            hole_depth_m: Vec::with_capacity(n),
             wob_n: Vec::with_capacity(n),
             bit_axial_displacement_m: Vec::with_capacity(n),
             stuck: Vec::with_capacity(n),
@@ -149,6 +217,10 @@ impl TimeSeries {
         self.surface_torque_nm.push(s.surface_torque_nm);
         self.drive_speed_rpm.push(s.drive_speed_rad_s * RPM_PER_RAD_S);
         self.drive_torque_nm.push(s.drive_torque_nm);
+        self.depth_of_cut_m.push(s.depth_of_cut_m);
+        self.cutting_force_n.push(s.cutting_force_n);
+        self.wear_flat_force_n.push(s.wear_flat_force_n);
+        self.hole_depth_m.push(s.hole_depth_m);
         self.wob_n.push(s.wob_n);
         self.bit_axial_displacement_m.push(s.bit_axial_displacement_m);
         self.stuck.push(s.stuck);
@@ -192,10 +264,35 @@ pub(crate) struct Accumulator {
     sum_drive_speed: f64,
     max_drive_speed: f64,
     min_drive_speed: f64,
+    sum_wob: f64,
+    sum_bit_torque: f64,
+    backward_steps: u64,
+    /// The drilling metrics, with the RGD law.
+    drilling: Option<Drilling>,
+}
+
+/// The running sums of the drilling metrics (RGD).
+#[derive(Clone, Debug)]
+struct Drilling {
+    /// pi a^2, m2.
+    area: f64,
+    /// The bit's displacement at t = 0, m.
+    x_start: f64,
+    axial_stuck_steps: u64,
+    /// The first window step's time, displacement and bit angle.
+    first: Option<(f64, f64, f64)>,
+    /// The previous window step.
+    last: Option<Sample>,
+    /// int W dX + int T dPhi, J.
+    bit_work: f64,
+    /// int W_s dX + int T_drive d theta_0, J.
+    surface_work: f64,
 }
 
 impl Accumulator {
-    pub fn new(omega: f64) -> Accumulator {
+    /// The statistics of a run at table speed `omega`; `drilling` is Some((bit area,
+    /// initial bit displacement)) with the RGD law.
+    pub fn new(omega: f64, drilling: Option<(f64, f64)>) -> Accumulator {
         Accumulator {
             omega,
             steps: 0,
@@ -218,6 +315,18 @@ impl Accumulator {
             sum_drive_speed: 0.0,
             max_drive_speed: f64::NEG_INFINITY,
             min_drive_speed: f64::INFINITY,
+            sum_wob: 0.0,
+            sum_bit_torque: 0.0,
+            backward_steps: 0,
+            drilling: drilling.map(|(area, x_start)| Drilling {
+                area,
+                x_start,
+                axial_stuck_steps: 0,
+                first: None,
+                last: None,
+                bit_work: 0.0,
+                surface_work: 0.0,
+            }),
         }
     }
 
@@ -253,6 +362,12 @@ impl Accumulator {
         self.sum_drive_speed += s.drive_speed_rad_s;
         self.max_drive_speed = self.max_drive_speed.max(s.drive_speed_rad_s);
         self.min_drive_speed = self.min_drive_speed.min(s.drive_speed_rad_s);
+        self.sum_wob += s.wob_n;
+        self.sum_bit_torque += s.bit_torque_nm;
+        self.backward_steps += (s.bit_speed_rad_s < 0.0) as u64;
+        if let Some(d) = self.drilling.as_mut() {
+            d.add(s);
+        }
     }
 
     pub fn finish(&self, first_slip_s: Option<f64>) -> Metrics {
@@ -286,7 +401,60 @@ impl Accumulator {
             mean_drive_speed_rpm: self.sum_drive_speed / n * RPM_PER_RAD_S,
             max_drive_speed_rpm: self.max_drive_speed * RPM_PER_RAD_S,
             min_drive_speed_rpm: self.min_drive_speed * RPM_PER_RAD_S,
+            mean_wob_n: self.sum_wob / n,
+            mean_bit_torque_nm: self.sum_bit_torque / n,
+            backward_rotation_fraction: self.backward_steps as f64 / n,
+            rop_m_per_h: self.drilling.as_ref().map_or(0.0, Drilling::rop_m_per_h),
+            depth_drilled_m: self
+                .drilling
+                .as_ref()
+                .map_or(0.0, |d| d.last.as_ref().map_or(0.0, |l| l.bit_axial_displacement_m - d.x_start)),
+            mean_depth_of_cut_m: self.drilling.as_ref().and_then(Drilling::depth_per_revolution),
+            mse_bit_pa: self.drilling.as_ref().and_then(|d| d.specific_energy(d.bit_work)),
+            mse_surface_pa: self.drilling.as_ref().and_then(|d| d.specific_energy(d.surface_work)),
+            axial_stick_fraction: self.drilling.as_ref().map(|d| d.axial_stuck_steps as f64 / n),
             first_slip_s,
         }
+    }
+}
+
+impl Drilling {
+    fn add(&mut self, s: &Sample) {
+        self.axial_stuck_steps += s.axial_stuck as u64;
+        if self.first.is_none() {
+            self.first = Some((s.t_s, s.bit_axial_displacement_m, s.bit_angle_rad));
+        }
+        if let Some(p) = &self.last {
+            // Trapezoids of force against displacement and torque against angle.
+            let dx = s.bit_axial_displacement_m - p.bit_axial_displacement_m;
+            self.bit_work += 0.5 * (p.wob_n + s.wob_n) * dx
+                + 0.5 * (p.bit_torque_nm + s.bit_torque_nm) * (s.bit_angle_rad - p.bit_angle_rad);
+            self.surface_work += 0.5 * (p.surface_wob_n + s.surface_wob_n) * dx
+                + 0.5 * (p.drive_torque_nm + s.drive_torque_nm) * (s.table_angle_rad - p.table_angle_rad);
+        }
+        self.last = Some(*s);
+    }
+
+    /// (Delta X, Delta Phi, Delta t) over the window.
+    fn progress(&self) -> Option<(f64, f64, f64)> {
+        let ((t0, x0, phi0), l) = (self.first?, self.last.as_ref()?);
+        Some((l.bit_axial_displacement_m - x0, l.bit_angle_rad - phi0, l.t_s - t0))
+    }
+
+    fn rop_m_per_h(&self) -> f64 {
+        match self.progress() {
+            Some((dx, _, dt)) if dt > 0.0 => dx / dt * 3600.0,
+            _ => 0.0,
+        }
+    }
+
+    fn depth_per_revolution(&self) -> Option<f64> {
+        let (dx, dphi, _) = self.progress()?;
+        (dphi > 0.0).then(|| dx / (dphi / (2.0 * std::f64::consts::PI)))
+    }
+
+    fn specific_energy(&self, work: f64) -> Option<f64> {
+        let (dx, _, _) = self.progress()?;
+        (dx > 0.0).then(|| work / (self.area * dx))
     }
 }

@@ -101,6 +101,65 @@ pub enum BitLaw {
     /// Stribeck: kinetic torque `(mu_c + (mu_s - mu_c) exp(-v / v_s)) r Fc`,
     /// static threshold `mu_s r Fc`.
     Stribeck,
+    /// Richard, Germay and Detournay's law: cutting on the depth of cut that the bit's
+    /// own cut surface leaves one blade sector back (the state-dependent delay), plus
+    /// wear-flat frictional contact; the rock face advances (docs/model.md section 3.1,
+    /// parameters in `bit.rgd`).
+    Rgd,
+}
+
+/// How the RGD law starts (docs/model.md section 3.1).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum RgdStart {
+    /// The bit at rest on a flat bottom in exact static equilibrium, the string unloaded
+    /// (default).
+    Rest,
+    /// Steady drilling at the table speed: the cut surface pre-filled with the steady
+    /// helix, every torsional node turning at Omega with the steady twist, the bit
+    /// displaced axially by 1e-9 m (for stability studies).
+    Steady,
+}
+
+/// The parameters of the RGD bit-rock law (docs/model.md section 3.1; defaults after
+/// ulfjakob's AxialTorsionalDrillString and Richard, Germay and Detournay 2007).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(default, deny_unknown_fields)]
+pub struct Rgd {
+    /// Number of blades n. Default 4.
+    pub blades: u32,
+    /// Intrinsic specific energy of the rock epsilon, Pa. Default 60e6.
+    pub intrinsic_specific_energy_pa: f64,
+    /// Ratio zeta of the normal to the tangential cutting force. Default 0.6.
+    pub cutting_force_ratio: f64,
+    /// Contact strength sigma under the wear flats, Pa. Default 60e6.
+    pub contact_strength_pa: f64,
+    /// Total length l of the wear flats, m. Default 1.2e-3 (a l sigma = 14.4 kN, below F0).
+    pub wear_flat_length_m: f64,
+    /// Friction coefficient mu of the wear flats. Default 0.6.
+    pub wear_flat_friction: f64,
+    /// Bit geometry number gamma (1 for a flat bit). Default 1.
+    pub bit_geometry: f64,
+    /// Bins M of the cut surface per blade sector. Default 2048.
+    pub surface_bins: u32,
+    /// "rest" (default) or "steady".
+    pub start: RgdStart,
+}
+
+impl Default for Rgd {
+    fn default() -> Self {
+        Rgd {
+            blades: 4,
+            intrinsic_specific_energy_pa: 60e6,
+            cutting_force_ratio: 0.6,
+            contact_strength_pa: 60e6,
+            wear_flat_length_m: 1.2e-3,
+            wear_flat_friction: 0.6,
+            bit_geometry: 1.0,
+            surface_bins: 2048,
+            start: RgdStart::Rest,
+        }
+    }
 }
 
 /// The arm r = R * arm that turns bit friction into torque (docs/model.md section 3).
@@ -153,6 +212,8 @@ pub struct Bit {
     /// Hertz contact stiffness km, N/m^1.5 (eq 18). Default null: km = 1.9 E (R/8) sqrt(1/2)
     /// with E the bottom section's Young's modulus.
     pub contact_stiffness: Option<f64>,
+    /// The RGD law's parameters (used with `law = "rgd"` only).
+    pub rgd: Rgd,
 }
 
 impl Default for Bit {
@@ -168,6 +229,7 @@ impl Default for Bit {
             stribeck_speed_rad_s: 1.0,
             torque_arm: TorqueArm::Radius,
             contact_stiffness: None,
+            rgd: Rgd::default(),
         }
     }
 }
@@ -288,6 +350,19 @@ impl Default for Wall {
     }
 }
 
+/// The axial boundary at the top (docs/model.md section 2).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum AxialTop {
+    /// The hook is held, x_0 = 0 (the paper's; under the RGD law, a drill-off).
+    Fixed,
+    /// The block descends at `axial.feed_rate_m_h`, x_0 = V t; the WOB is an output.
+    Feed,
+    /// The top is axially free under the applied WOB (constant hook load): the rate of
+    /// penetration is an output.
+    Wob,
+}
+
 /// The axial field (docs/model.md section 2).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(default, deny_unknown_fields)]
@@ -301,11 +376,25 @@ pub struct Axial {
     /// control that separates the harmonic WOB from the axial waves). Ignored when
     /// `enabled` is true. Default false.
     pub quasi_static_wob: bool,
+    /// The top boundary: "fixed", "feed" or "wob". Default null: "wob" under the RGD law
+    /// (the bit drills), "fixed" otherwise (the only one the Hertz contact, whose rock
+    /// face does not advance, allows).
+    pub top: Option<AxialTop>,
+    /// The block's feed rate V with `top = "feed"`, m/h. Default 9.75 (the RGD defaults'
+    /// steady rate of penetration at 30 kN and 75 rpm).
+    pub feed_rate_m_h: f64,
 }
 
 impl Default for Axial {
     fn default() -> Self {
-        Axial { enabled: true, quasi_static_wob: false }
+        Axial { enabled: true, quasi_static_wob: false, top: None, feed_rate_m_h: 9.75 }
+    }
+}
+
+impl Axial {
+    /// The top boundary in force for `law`: the one given, or the law's default.
+    pub fn top_for(&self, law: BitLaw) -> AxialTop {
+        self.top.unwrap_or(if law == BitLaw::Rgd { AxialTop::Wob } else { AxialTop::Fixed })
     }
 }
 

@@ -1,14 +1,14 @@
 //! One run: set-up (discretise, damping, factor once, static state), the step loop, and
 //! its metrics (docs/model.md sections 2-6).
 
-use crate::bit::{BitState, BitStep, Contact, RockTorque};
+use crate::bit::{Contact, RockTorque};
 use crate::chain::{Discretisation, discretise};
-use crate::drive::{self, PiDrive};
 use crate::metrics::{Accumulator, Metrics, Sample, TimeSeries};
 use crate::modal::Rayleigh;
-use crate::model::{DriveMode, Model, Simulation};
+use crate::model::{BitLaw, Model, Simulation};
 use crate::newmark::{Field, Newmark};
 use crate::solver::{FactorError, LinearSolver, SparseCholesky};
+use crate::torsion::Torsion;
 use crate::validate::InvalidInput;
 
 /// Standard gravity, m/s2 (for the wall friction, eq 13).
@@ -70,6 +70,13 @@ pub enum SimError {
         /// The field that went non-finite.
         field: FieldName,
     },
+    /// Under the RGD law, the bit turned more than a blade sector past the cut surface
+    /// in one step (the surface buffer holds one sector).
+    #[error("the bit turned more than a blade sector in the step at t = {time_s} s; reduce dt_s")]
+    StepTooLong {
+        /// Simulated time of the step, s.
+        time_s: f64,
+    },
     /// The scalar equation at the bit had no solution the solver could find.
     #[error("the {field} bit equation did not converge at t = {time_s} s")]
     ScalarSolve {
@@ -125,7 +132,7 @@ pub fn wall_friction(model: &Model, string_mass_kg: f64) -> (f64, f64) {
 }
 
 /// Index of the first step of the metrics window: the smallest k with k dt > skip_s.
-fn first_window_step(sim: &Simulation) -> u64 {
+pub(crate) fn first_window_step(sim: &Simulation) -> u64 {
     let mut k = (sim.skip_s / sim.dt_s).floor() as u64;
     while k > 0 && (k - 1) as f64 * sim.dt_s > sim.skip_s {
         k -= 1;
@@ -134,36 +141,6 @@ fn first_window_step(sim: &Simulation) -> u64 {
         k += 1;
     }
     k
-}
-
-/// Completes a step whose drive torque came out beyond the limit (docs/model.md section
-/// 5.5): the bit's equation again with the saturated drive's free speed and compliance,
-/// the correction at node 0 added to the step, and the anti-windup. `unsaturated` is the
-/// controller's torque and the bit step of the step as it was. Returns the torque held
-/// and the new bit step (`None`: the bit's equation failed). Cold: most steps of most
-/// runs never reach the limit, and keeping it out of line keeps the step loop tight.
-#[cold]
-#[inline(never)]
-#[allow(clippy::too_many_arguments)]
-fn saturate<S: LinearSolver>(
-    drive: &mut PiDrive,
-    torsion: &mut Field<S>,
-    rock: &RockTorque,
-    state: &BitState,
-    unsaturated: (f64, &BitStep),
-    v_free: f64,
-    s: f64,
-    fc: f64,
-) -> (f64, Option<BitStep>) {
-    let (torque, bit) = unsaturated;
-    let g_bit = -bit.applied_torque_nm;
-    let sat = drive.saturated(torque, g_bit, v_free, s);
-    let Some(step) = rock.step(state, sat.v_free, sat.compliance, fc) else { return (sat.torque_nm, None) };
-    let g_new = -step.applied_torque_nm;
-    torsion.add_response(drive.correction(&sat, g_new), g_new - g_bit);
-    let (u0, v0) = torsion.top_state();
-    drive.hold_at(sat.torque_nm, u0, v0);
-    (sat.torque_nm, Some(step))
 }
 
 /// Runs the model with linear solver `S` (the dense one serves as a reference in tests).
@@ -183,44 +160,35 @@ pub fn simulate_with<S: LinearSolver>(
         .into());
     }
 
-    // Set-up: chain, loads, damping, factors, static state.
     let d = discretise(model, sim.elements as usize);
+    let nm = Newmark::new(sim.dt_s, model.integrator.beta, model.integrator.gamma);
+    let torsion = Torsion::<S>::new(model, &d, nm)?;
+    if model.bit.law == BitLaw::Rgd {
+        return crate::drill::run(model, sim, every, &d, nm, torsion);
+    }
+    run_hertz(model, sim, every, &d, nm, torsion)
+}
+
+/// A run with the Hertz contact and a fixed rock face (the threshold and Stribeck laws).
+fn run_hertz<S: LinearSolver>(
+    model: &Model,
+    sim: &Simulation,
+    every: u64,
+    d: &Discretisation,
+    nm: Newmark,
+    mut torsion: Torsion<S>,
+) -> Result<Run, SimError> {
+    // Set-up: loads, the axial factor, the static state.
     let contact = Contact::of(model);
     let (ff, tw) = wall_friction(model, d.string_mass_kg);
     let rock = RockTorque::of(model, tw);
-    let nm = Newmark::new(sim.dt_s, model.integrator.beta, model.integrator.gamma);
     let omega = model.table.speed_rad_s();
     let (f0, fmax, lobes) = (model.wob.static_n, model.wob.amplitude_n, model.wob.lobes as f64);
     let load0 = f0 - ff;
-    let static_state = axial_static(&d, &contact, load0)
+    let static_state = axial_static(d, &contact, load0)
         .ok_or(SimError::ScalarSolve { time_s: 0.0, field: FieldName::Axial })?;
     let x_bit_static = *static_state.displacement_m.last().expect("at least one element");
 
-    // Rayleigh damping is the string's: from its modes with the top held, in either mode.
-    let torsion_damping = Rayleigh::for_chain(&d.torsion, model.damping.torsional_ratio);
-    let torsion_factor = |source| SimError::Factor { field: FieldName::Torsional, source };
-    let (mut torsion, mut pi) = match model.top_drive.mode {
-        DriveMode::Imposed => {
-            (Field::<S>::new(&d.torsion, torsion_damping, nm).map_err(torsion_factor)?, None)
-        }
-        DriveMode::Pi => {
-            // Node 0 is the drive (docs/model.md section 2.1).
-            let j_td = model.top_drive.inertia_kg_m2;
-            let gains = drive::gains(model, &d.torsion);
-            let chain = drive::chain_with_drive(&d, j_td, gains);
-            let c_top = drive::top_damping(torsion_damping, j_td, gains);
-            let mut field =
-                Field::<S>::with_top_damping(&chain, torsion_damping, nm, c_top).map_err(torsion_factor)?;
-            let (w_top_0, coupling) = field.solve_top_response();
-            let drag_back = torsion_damping.alpha * j_td * omega;
-            let pi =
-                PiDrive::new(gains, model.top_drive.torque_limit_nm, drag_back, nm.a1, w_top_0, coupling);
-            (field, Some(pi))
-        }
-    };
-    // alpha j_0 Omega: the drag of the half element the table turns (its share of the
-    // drive torque when the speed is imposed).
-    let table_drag = torsion_damping.alpha * d.top_inertia_kg_m2 * omega;
     let mut axial = if model.axial.enabled {
         let damping = Rayleigh::for_chain(&d.axial, model.damping.axial_ratio);
         let mut field = Field::<S>::new(&d.axial, damping, nm)
@@ -231,32 +199,14 @@ pub fn simulate_with<S: LinearSolver>(
     } else {
         None
     };
-    // Torsion is integrated in the twist phi = theta - Omega t, relative to the table's
-    // rigid rotation, so that its unknowns stay bounded (the absolute angle grows
-    // without bound, and Newmark's a0 (u_new - u) would lose a0 eps |theta| to
-    // round-off every step). The rigid rotation is free of stiffness force, and the
-    // drive's damping share cancels its stiffness-proportional damping, so what is left
-    // of it is the mass-proportional damping -alpha Omega m_i on every node.
-    torsion.set_body_load(-torsion.rayleigh().alpha * omega);
-    // At rest with the bit stuck (theta' = 0, so phi' = -Omega); the table already
-    // turns at Omega.
-    torsion.set_velocity(-omega);
-    if let Some(drive) = &pi {
-        // The drive turns at the set-point from t = 0, with no error (e = 0).
-        torsion.set_top_velocity(0.0);
-        torsion.set_consistent_acceleration(drive.load(), 0.0);
-    } else {
-        torsion.set_consistent_acceleration(0.0, 0.0);
-    }
-    torsion.hold_bit(-omega);
-    let s = torsion.bit_velocity_compliance();
-    let bit_inertia = *d.torsion.mass.last().expect("at least one element");
+    torsion.start_at_rest();
+    let s = torsion.compliance;
     let w_axial = axial.as_ref().map_or(0.0, |f| f.bit_compliance());
 
     let steps = sim.steps();
     let window_start = first_window_step(sim);
     let mut series = (every > 0).then(|| TimeSeries::with_capacity((steps / every.max(1) + 1) as usize));
-    let mut acc = Accumulator::new(omega);
+    let mut acc = Accumulator::new(omega, None);
     let mut first_slip_s = None;
     // With the axial field off the rock feels F0 - Ff at all times, or the applied WOB
     // as it varies (quasi-static).
@@ -265,17 +215,11 @@ pub fn simulate_with<S: LinearSolver>(
     let mut state = rock.at_rest(fc);
     let mut x_bit = x_bit_static;
     let mut sample = Sample {
-        t_s: 0.0,
-        table_angle_rad: 0.0,
-        bit_angle_rad: 0.0,
-        bit_speed_rad_s: 0.0,
-        bit_torque_nm: 0.0,
-        surface_torque_nm: 0.0,
-        drive_speed_rad_s: omega,
-        drive_torque_nm: if pi.is_some() { 0.0 } else { torsion.top_reaction() + table_drag },
+        drive_torque_nm: torsion.drive_torque(),
         wob_n: fc,
         bit_axial_displacement_m: x_bit,
-        stuck: true,
+        surface_wob_n: load0,
+        ..Sample::at_rest(omega)
     };
     if let Some(ts) = series.as_mut() {
         ts.push(&sample);
@@ -286,10 +230,11 @@ pub fn simulate_with<S: LinearSolver>(
         // Every load at t + dt. The two linear solves are independent and run together;
         // then the axial field's bit first, and torsion with the new contact force.
         let frame = omega * t;
-        let f_drive = pi.as_ref().map_or(0.0, PiDrive::load);
+        let f_drive = torsion.load();
+        let f_app = load0 + fmax * (lobes * omega * t).sin();
         let y_torsion = if let Some(field) = axial.as_mut() {
-            let f_app = load0 + fmax * (lobes * omega * t).sin();
-            let (y_axial, y_torsion) = Field::predict_pair(field, (0.0, f_app), &mut torsion, (f_drive, 0.0));
+            let (y_axial, y_torsion) =
+                Field::predict_pair(field, (0.0, f_app), &mut torsion.field, (f_drive, 0.0));
             x_bit = contact
                 .solve_step(field.bit_displacement_at(y_axial), w_axial, x_bit)
                 .ok_or(SimError::ScalarSolve { time_s: t, field: FieldName::Axial })?;
@@ -303,56 +248,28 @@ pub fn simulate_with<S: LinearSolver>(
             y_torsion
         } else {
             if quasi_static {
-                fc = (load0 + fmax * (lobes * omega * t).sin()).max(0.0);
+                fc = f_app.max(0.0);
             }
-            torsion.predict(f_drive, 0.0)
+            torsion.field.predict(f_drive, 0.0)
         };
         // The bit law works on the bit's own speed, theta' = phi' + Omega.
-        let v_free = torsion.bit_velocity_at(y_torsion) + omega;
-        let bit_failed = || SimError::ScalarSolve { time_s: t, field: FieldName::Torsional };
-        let mut bit = rock.step(&state, v_free, s, fc).ok_or_else(bit_failed)?;
+        let v_free = torsion.field.bit_velocity_at(y_torsion) + omega;
+        let bit = rock
+            .step(&state, v_free, s, fc)
+            .ok_or(SimError::ScalarSolve { time_s: t, field: FieldName::Torsional })?;
         match axial.as_mut() {
-            Some(field) => Field::correct_pair(field, -fc, &mut torsion, -bit.applied_torque_nm),
-            None => torsion.correct(-bit.applied_torque_nm),
+            Some(field) => Field::correct_pair(field, -fc, &mut torsion.field, -bit.applied_torque_nm),
+            None => torsion.field.correct(-bit.applied_torque_nm),
         }
-        // The drive's torque; beyond the limit, the step again with the motor at the
-        // limit (docs/model.md section 5.5): the bit's equation with the saturated
-        // drive's free speed and compliance, then the correction added to the step.
-        let (drive_torque, saturated) = match pi.as_mut() {
-            Some(drive) => {
-                let (u0, v0) = torsion.top_state();
-                let torque = drive.torque(u0, v0);
-                if torque.abs() > drive.torque_limit {
-                    let (held, step) =
-                        saturate(drive, &mut torsion, &rock, &state, (torque, &bit), v_free, s, fc);
-                    bit = step.ok_or_else(bit_failed)?;
-                    (held, true)
-                } else {
-                    (torque, false)
-                }
-            }
-            None => (torsion.top_reaction() + table_drag, false),
-        };
-        if bit.stuck() {
-            torsion.hold_bit(-omega);
-        } else if let Some(f) = bit.breakaway_fraction {
-            // The acceleration from the equation of motion with the physical torque.
-            torsion.add_bit_acceleration((bit.applied_torque_nm - bit.torque_nm) / bit_inertia);
-            if first_slip_s.is_none() {
-                first_slip_s = Some(t - sim.dt_s * (1.0 - f));
-            }
+        let settled = torsion.settle(bit, v_free, t, |v, s| rock.step(&state, v, s, fc))?;
+        let bit = settled.bit;
+        if let Some(f) = bit.breakaway_fraction
+            && first_slip_s.is_none()
+        {
+            first_slip_s = Some(t - sim.dt_s * (1.0 - f));
         }
-        let (twist, twist_rate) = torsion.bit_state();
-        if !(twist.is_finite() && twist_rate.is_finite()) {
-            return Err(SimError::NonFinite { time_s: t, field: FieldName::Torsional });
-        }
-
-        // The drive's angle and speed (the table's, Omega t and Omega, when imposed), and
-        // the pipe torque in the top string element.
-        let ((top, top_rate), pipe_torque) = match pi {
-            Some(_) => (torsion.top_state(), torsion.element_force(1)),
-            None => ((0.0, 0.0), torsion.top_force()),
-        };
+        let (twist, twist_rate) = torsion.field.bit_state();
+        let ((top, top_rate), pipe_torque) = torsion.top();
         sample = Sample {
             t_s: t,
             table_angle_rad: frame + top,
@@ -361,13 +278,15 @@ pub fn simulate_with<S: LinearSolver>(
             bit_torque_nm: bit.torque_nm,
             surface_torque_nm: pipe_torque,
             drive_speed_rad_s: top_rate + omega,
-            drive_torque_nm: drive_torque,
+            drive_torque_nm: settled.drive_torque,
             wob_n: fc,
             bit_axial_displacement_m: x_bit,
             stuck: bit.stuck(),
+            surface_wob_n: f_app,
+            ..Sample::at_rest(omega)
         };
         if k >= window_start {
-            acc.add(&sample, state.stuck, saturated);
+            acc.add(&sample, state.stuck, settled.saturated);
         }
         if every > 0
             && k % every == 0

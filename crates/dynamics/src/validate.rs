@@ -1,6 +1,6 @@
 //! Rejecting impossible input before it reaches the integrator, with the field named.
 
-use crate::model::{Model, Simulation};
+use crate::model::{AxialTop, BitLaw, Model, Simulation};
 
 /// An impossible value, named by its dotted path in the model or simulation
 /// (`sections.0.inner_diameter_m`, `dt_s`, ...).
@@ -54,6 +54,28 @@ impl Model {
         if let Some(km) = b.contact_stiffness {
             positive(km, "bit.contact_stiffness")?;
         }
+        let r = &b.rgd;
+        check(r.blades >= 1, "bit.rgd.blades", || "must be at least 1, got 0".into())?;
+        positive(r.intrinsic_specific_energy_pa, "bit.rgd.intrinsic_specific_energy_pa")?;
+        positive(r.cutting_force_ratio, "bit.rgd.cutting_force_ratio")?;
+        non_negative(r.contact_strength_pa, "bit.rgd.contact_strength_pa")?;
+        non_negative(r.wear_flat_length_m, "bit.rgd.wear_flat_length_m")?;
+        non_negative(r.wear_flat_friction, "bit.rgd.wear_flat_friction")?;
+        non_negative(r.bit_geometry, "bit.rgd.bit_geometry")?;
+        check(r.surface_bins >= 2 && r.surface_bins <= 1 << 24, "bit.rgd.surface_bins", || {
+            format!("must be between 2 and 2^24, got {}", r.surface_bins)
+        })?;
+        let top = self.axial.top_for(b.law);
+        check(b.law == BitLaw::Rgd || top == AxialTop::Fixed, "axial.top", || {
+            format!(
+                "`{}` needs bit.law = \"rgd\": the Hertz contact's rock face does not advance, so only \"fixed\" is allowed",
+                match top {
+                    AxialTop::Feed => "feed",
+                    _ => "wob",
+                }
+            )
+        })?;
+        non_negative(self.axial.feed_rate_m_h, "axial.feed_rate_m_h")?;
         positive(self.table.speed_rpm, "table.speed_rpm")?;
         let d = &self.top_drive;
         non_negative(d.inertia_kg_m2, "top_drive.inertia_kg_m2")?;

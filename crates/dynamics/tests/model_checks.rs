@@ -1,9 +1,9 @@
 //! The checks of docs/model.md section 7, each with its tolerance in the assertion.
 
 use stickslip_dynamics::{
-    BitLaw, Contact, DenseCholesky, DriveMode, Model, Options, Regime, Simulation, TopDrive, Tuning,
-    axial_static, discretise, natural_frequencies_rad_s, simulate, simulate_with, torsional_impedance,
-    wall_friction,
+    AxialTop, BitLaw, Contact, DenseCholesky, DriveMode, Model, Options, Regime, RgdStart, Simulation,
+    TopDrive, Tuning, axial_static, discretise, natural_frequencies_rad_s, simulate, simulate_with,
+    torsional_impedance, wall_friction,
 };
 
 fn relative(got: f64, want: f64) -> f64 {
@@ -560,4 +560,155 @@ fn soft_torque_ends_the_stribeck_stick_slip_that_a_stiff_drive_keeps() {
             assert!(soft.severity < stiff.severity, "{rpm} rpm: soft {soft:?} vs stiff {stiff:?}");
         }
     }
+}
+
+/// The RGD law at its defaults (bit.rgd), with `model` as the base.
+fn rgd(mut model: Model) -> Model {
+    model.bit.law = BitLaw::Rgd;
+    model
+}
+
+/// Check R1: steady drilling under the RGD law matches its closed form to 1e-6: axial
+/// off, torsional damping 0.2, window 40-80 s, Table 1 at 75 rpm and 30 kN. With
+/// W_f = a l sigma, d = n (W - W_f) / (n a zeta epsilon) per revolution, ROP = Omega d /
+/// 2 pi, T = a^2 epsilon d / 2 + mu gamma a W_f / 2, Teale's MSE = W / A + 2 pi T /
+/// (A d), and the friction line E = (1 - mu gamma zeta) epsilon + mu gamma S with
+/// E = 2 T / (a^2 d), S = W / (a d).
+#[test]
+fn check_r1_steady_rgd_drilling_matches_its_closed_form() {
+    let mut model = rgd(Model::default());
+    model.axial.enabled = false;
+    model.damping.torsional_ratio = 0.2;
+    let sim = Simulation { duration_s: 80.0, skip_s: 40.0, ..Simulation::default() };
+    let m = simulate(&model, &sim, Options::default()).unwrap().metrics;
+    assert_eq!(m.regime, Regime::Rotating, "{m:?}");
+
+    let r = &model.bit.rgd;
+    let (a, n, eps) = (model.bit.radius_m, r.blades as f64, r.intrinsic_specific_energy_pa);
+    let (zeta, mu, gamma) = (r.cutting_force_ratio, r.wear_flat_friction, r.bit_geometry);
+    let w = model.wob.static_n;
+    let flat = a * r.wear_flat_length_m * r.contact_strength_pa;
+    let d = n * (w - flat) / (n * a * zeta * eps);
+    let omega = model.table.speed_rad_s();
+    let rop = omega * d / (2.0 * std::f64::consts::PI) * 3600.0;
+    let torque = a * a * eps * d / 2.0 + mu * gamma * a * flat / 2.0;
+    let area = std::f64::consts::PI * a * a;
+    let teale = w / area + 2.0 * std::f64::consts::PI * torque / (area * d);
+    // The closed form at the defaults, as the design notes quote it.
+    assert!(relative(d, 2.167e-3) < 2e-4 && relative(rop, 9.75) < 1e-4, "{d} {rop}");
+    assert!(relative(torque, 3464.0) < 1e-6 && relative(teale, 80.18e6) < 1e-4, "{torque} {teale}");
+
+    let d_run = m.mean_depth_of_cut_m.unwrap();
+    let errors = [
+        ("depth of cut", relative(d_run, d)),
+        ("ROP", relative(m.rop_m_per_h, rop)),
+        ("bit torque", relative(m.mean_bit_torque_nm, torque)),
+        ("MSE", relative(m.mse_bit_pa.unwrap(), teale)),
+    ];
+    let (e, s) = (2.0 * m.mean_bit_torque_nm / (a * a * d_run), m.mean_wob_n / (a * d_run));
+    let line = relative(e, (1.0 - mu * gamma * zeta) * eps + mu * gamma * s);
+    eprintln!("R1: {errors:?}, friction line {line:.1e}");
+    for (what, error) in errors {
+        assert!(error < 1e-6, "{what} off by {error:e} (tolerance 1e-6)");
+    }
+    assert!(line < 1e-6, "friction line off by {line:e}");
+    assert_eq!(m.backward_rotation_fraction, 0.0);
+}
+
+/// (re, im) arithmetic for the delay equation's root.
+fn cmul(a: (f64, f64), b: (f64, f64)) -> (f64, f64) {
+    (a.0 * b.0 - a.1 * b.1, a.0 * b.1 + a.1 * b.0)
+}
+
+fn cdiv(a: (f64, f64), b: (f64, f64)) -> (f64, f64) {
+    let d = b.0 * b.0 + b.1 * b.1;
+    ((a.0 * b.0 + a.1 * b.1) / d, (a.1 * b.0 - a.0 * b.1) / d)
+}
+
+fn cexp(a: (f64, f64)) -> (f64, f64) {
+    let m = a.0.exp();
+    (m * a.1.cos(), m * a.1.sin())
+}
+
+/// The rightmost root of m s^2 + k + K_c (1 - e^{-s t_n}) = 0 near `s`, by Newton.
+fn delay_root(m: f64, k: f64, kc: f64, tn: f64, mut s: (f64, f64)) -> (f64, f64) {
+    for _ in 0..100 {
+        let e = cexp((-s.0 * tn, -s.1 * tn));
+        let s2 = cmul(s, s);
+        let f = (m * s2.0 + k + kc * (1.0 - e.0), m * s2.1 - kc * e.1);
+        let df = (2.0 * m * s.0 + kc * tn * e.0, 2.0 * m * s.1 + kc * tn * e.1);
+        let step = cdiv(f, df);
+        s = (s.0 - step.0, s.1 - step.1);
+    }
+    s
+}
+
+/// The growth rate and frequency of the dominant mode of a sampled signal over
+/// [t0, t1]: two-pole Prony on its differences (which take out the slow real mode),
+/// least squares for y_{k+1} = p y_k + q y_{k-1}, the pole z of z^2 = p z + q, s = ln z / dt.
+fn dominant_mode(t: &[f64], y: &[f64], t0: f64, t1: f64, dt: f64) -> (f64, f64) {
+    let dy: Vec<f64> = y.windows(2).map(|w| w[1] - w[0]).collect();
+    let (mut a11, mut a12, mut a22, mut b1, mut b2) = (0.0, 0.0, 0.0, 0.0, 0.0);
+    for k in 1..dy.len() - 1 {
+        if t[k] < t0 || t[k] > t1 {
+            continue;
+        }
+        let (x1, x2, z) = (dy[k], dy[k - 1], dy[k + 1]);
+        a11 += x1 * x1;
+        a12 += x1 * x2;
+        a22 += x2 * x2;
+        b1 += x1 * z;
+        b2 += x2 * z;
+    }
+    let det = a11 * a22 - a12 * a12;
+    let (p, q) = ((b1 * a22 - b2 * a12) / det, (a11 * b2 - a12 * b1) / det);
+    let disc = p * p + 4.0 * q;
+    assert!(disc < 0.0, "the dominant mode is not oscillatory: p {p} q {q}");
+    let (re, im) = (p / 2.0, (-disc).sqrt() / 2.0);
+    ((re * re + im * im).sqrt().ln() / dt, im.atan2(re) / dt)
+}
+
+/// Check R2: the regenerative axial instability. One element, a feed at the steady rate
+/// of penetration, no damping, torsion made rigid (G x 1e6), a steady start at 75 rpm:
+/// the bit's displacement from the steady helix grows at the rightmost root of
+/// m s^2 + k + K_c (1 - e^{-s t_n}) = 0 (m the bit node's half element, k = E A / L,
+/// t_n = 2 pi / (n Omega) = 0.2 s). Fitted over 1.2-2.1 s (still within the law's linear
+/// branch), the root is matched to 1e-3 at dt = 1e-3, and the error falls 3-5 times when
+/// dt halves (second order).
+#[test]
+fn check_r2_regenerative_growth_matches_the_delay_equation() {
+    let mut model = rgd(Model::default());
+    model.sections[0].shear_modulus_pa *= 1e6;
+    model.damping.axial_ratio = 0.0;
+    model.damping.torsional_ratio = 0.0;
+    model.axial.top = Some(AxialTop::Feed);
+    model.bit.rgd.start = RgdStart::Steady;
+    let s = &model.sections[0];
+    let (m, k) =
+        (s.density_kg_m3 * s.area_m2() * s.length_m / 2.0, s.youngs_modulus_pa * s.area_m2() / s.length_m);
+    let r = &model.bit.rgd;
+    let kc = r.blades as f64 * model.bit.radius_m * r.cutting_force_ratio * r.intrinsic_specific_energy_pa;
+    let tn = 2.0 * std::f64::consts::PI / (r.blades as f64 * model.table.speed_rad_s());
+    let root = delay_root(m, k, kc, tn, (4.8, 24.8));
+    assert!(relative(root.0, 4.8255) < 1e-4 && relative(root.1, 24.840) < 1e-4, "{root:?}");
+    let feed = model.axial.feed_rate_m_h / 3600.0;
+    let error = |dt: f64| {
+        let sim = Simulation { duration_s: 2.2, dt_s: dt, skip_s: 0.1, elements: 1 };
+        let run = simulate(&model, &sim, Options { timeseries_every: Some(1) }).unwrap();
+        let ts = run.timeseries.unwrap();
+        let x0 = ts.bit_axial_displacement_m[0] - 1e-9;
+        let y: Vec<f64> =
+            ts.t_s.iter().zip(&ts.bit_axial_displacement_m).map(|(t, x)| x - x0 - feed * t).collect();
+        assert!(y.iter().all(|v| v.abs() < 1e-4), "the motion left the linear branch");
+        let (growth, frequency) = dominant_mode(&ts.t_s, &y, 1.2, 2.1, dt);
+        let e = relative(growth, root.0).max(relative(frequency, root.1));
+        eprintln!(
+            "R2 dt {dt:e}: growth {growth:.6} frequency {frequency:.6} vs {:.6} {:.6}: error {e:.2e}",
+            root.0, root.1
+        );
+        e
+    };
+    let (e1, e2) = (error(1e-3), error(5e-4));
+    assert!(e1 < 1e-3, "error {e1:e} at dt = 1e-3 (tolerance 1e-3)");
+    assert!((3.0..=5.0).contains(&(e1 / e2)), "error ratio {} on halving dt (expected 3-5)", e1 / e2);
 }

@@ -95,7 +95,7 @@ pub struct Metric {
 }
 
 /// Every metric column of runs.parquet, after `regime`, in table order.
-pub const METRICS: [Metric; 20] = [
+pub const METRICS: [Metric; 29] = [
     Metric { name: "stick_slip_period_s", kind: Kind::Real, get: |m| m.stick_slip_period_s },
     Metric { name: "stick_slip_cycles", kind: Kind::Count, get: |m| Some(m.stick_slip_cycles as f64) },
     Metric { name: "stick_fraction", kind: Kind::Real, get: |m| Some(m.stick_fraction) },
@@ -116,6 +116,19 @@ pub const METRICS: [Metric; 20] = [
     Metric { name: "mean_drive_speed_rpm", kind: Kind::Real, get: |m| Some(m.mean_drive_speed_rpm) },
     Metric { name: "max_drive_speed_rpm", kind: Kind::Real, get: |m| Some(m.max_drive_speed_rpm) },
     Metric { name: "min_drive_speed_rpm", kind: Kind::Real, get: |m| Some(m.min_drive_speed_rpm) },
+    Metric { name: "mean_wob_n", kind: Kind::Real, get: |m| Some(m.mean_wob_n) },
+    Metric { name: "mean_bit_torque_nm", kind: Kind::Real, get: |m| Some(m.mean_bit_torque_nm) },
+    Metric {
+        name: "backward_rotation_fraction",
+        kind: Kind::Real,
+        get: |m| Some(m.backward_rotation_fraction),
+    },
+    Metric { name: ROP, kind: Kind::Real, get: |m| Some(m.rop_m_per_h) },
+    Metric { name: "depth_drilled_m", kind: Kind::Real, get: |m| Some(m.depth_drilled_m) },
+    Metric { name: "mean_depth_of_cut_m", kind: Kind::Real, get: |m| m.mean_depth_of_cut_m },
+    Metric { name: MSE_BIT, kind: Kind::Real, get: |m| m.mse_bit_pa },
+    Metric { name: "mse_surface_pa", kind: Kind::Real, get: |m| m.mse_surface_pa },
+    Metric { name: "axial_stick_fraction", kind: Kind::Real, get: |m| m.axial_stick_fraction },
 ];
 
 /// The stick-slip period, s.
@@ -132,11 +145,24 @@ pub const STICK_FRACTION: &str = "stick_fraction";
 pub const PEAK_DRIVE_TORQUE: &str = "peak_drive_torque_nm";
 /// The fraction of the metrics window with the drive at its torque limit.
 pub const SATURATION: &str = "torque_saturation_fraction";
+/// The rate of penetration, m/h.
+pub const ROP: &str = "rop_m_per_h";
+/// The mechanical specific energy at the bit, Pa.
+pub const MSE_BIT: &str = "mse_bit_pa";
 
 /// The metrics summarised per grid point in summary.parquet, each with the statistics
 /// of [`STATISTICS`].
-pub const SUMMARISED: [&str; 7] =
-    [PERIOD, PEAK_BIT_TORQUE, PEAK_SURFACE_TORQUE, SEVERITY, STICK_FRACTION, PEAK_DRIVE_TORQUE, SATURATION];
+pub const SUMMARISED: [&str; 9] = [
+    PERIOD,
+    PEAK_BIT_TORQUE,
+    PEAK_SURFACE_TORQUE,
+    SEVERITY,
+    STICK_FRACTION,
+    PEAK_DRIVE_TORQUE,
+    SATURATION,
+    ROP,
+    MSE_BIT,
+];
 
 /// summary.parquet's statistics of each summarised metric, as column suffixes in table
 /// order: the count, mean, standard deviation, p05, the median with its interval, and
@@ -216,7 +242,7 @@ pub const WOB: &str = "wob_n";
 pub const STUCK: &str = "stuck";
 
 /// Every column of a time series file, in file order.
-pub const SERIES: [SeriesColumn; 11] = [
+pub const SERIES: [SeriesColumn; 15] = [
     SeriesColumn { name: T, get: |t| Some(&t.t_s) },
     SeriesColumn { name: "table_angle_rad", get: |t| Some(&t.table_angle_rad) },
     SeriesColumn { name: BIT_ANGLE, get: |t| Some(&t.bit_angle_rad) },
@@ -227,6 +253,10 @@ pub const SERIES: [SeriesColumn; 11] = [
     SeriesColumn { name: DRIVE_TORQUE, get: |t| Some(&t.drive_torque_nm) },
     SeriesColumn { name: WOB, get: |t| Some(&t.wob_n) },
     SeriesColumn { name: "bit_axial_displacement_m", get: |t| Some(&t.bit_axial_displacement_m) },
+    SeriesColumn { name: "depth_of_cut_m", get: |t| Some(&t.depth_of_cut_m) },
+    SeriesColumn { name: "cutting_force_n", get: |t| Some(&t.cutting_force_n) },
+    SeriesColumn { name: "wear_flat_force_n", get: |t| Some(&t.wear_flat_force_n) },
+    SeriesColumn { name: "hole_depth_m", get: |t| Some(&t.hole_depth_m) },
     SeriesColumn { name: STUCK, get: |_| None },
 ];
 
@@ -259,6 +289,15 @@ mod tests {
             mean_drive_speed_rpm: 0.0,
             max_drive_speed_rpm: 0.0,
             min_drive_speed_rpm: 0.0,
+            mean_wob_n: 0.0,
+            mean_bit_torque_nm: 0.0,
+            backward_rotation_fraction: 0.0,
+            rop_m_per_h: 0.0,
+            depth_drilled_m: 0.0,
+            mean_depth_of_cut_m: None,
+            mse_bit_pa: None,
+            mse_surface_pa: None,
+            axial_stick_fraction: None,
             first_slip_s: None,
         };
         let value = serde_json::to_value(&m).unwrap();
