@@ -5,6 +5,8 @@
 //!   = 1000 / (Melem/s).
 //! - `element_step_pi/N`: the same with a PI top drive (stiff tuning), which adds node 0
 //!   to the torsion and checks the torque limit every step.
+//! - `element_step_rgd_pi/N`: the RGD law (its defaults, the top free under the WOB)
+//!   with a PI drive: the step issue 16 holds to 1.5 times the threshold law's cost.
 //! - `duration/T`: the same at 20 elements for T = 5, 10, 20 s (cost linear in T).
 //! - `setup/N`: a run of one step: assembly, eigenvalues for the damping, both
 //!   factorisations and the static state (the per-run set-up).
@@ -14,7 +16,7 @@
 use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
 use std::hint::black_box;
 use stickslip_dynamics::{
-    DriveMode, LinearSolver, Model, Options, Simulation, SparseCholesky, TopDrive, simulate,
+    BitLaw, DriveMode, LinearSolver, Model, Options, Simulation, SparseCholesky, TopDrive, simulate,
 };
 
 fn step_cost(c: &mut Criterion) {
@@ -25,6 +27,13 @@ fn pi_step_cost(c: &mut Criterion) {
     let model =
         Model { top_drive: TopDrive { mode: DriveMode::Pi, ..TopDrive::default() }, ..Model::default() };
     step_group(c, "element_step_pi", model);
+}
+
+fn rgd_pi_step_cost(c: &mut Criterion) {
+    let mut model =
+        Model { top_drive: TopDrive { mode: DriveMode::Pi, ..TopDrive::default() }, ..Model::default() };
+    model.bit.law = BitLaw::Rgd;
+    step_group(c, "element_step_rgd_pi", model);
 }
 
 fn step_group(c: &mut Criterion, name: &str, model: Model) {
@@ -93,5 +102,5 @@ fn solve_cost(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, step_cost, pi_step_cost, duration_cost, setup_cost, solve_cost);
+criterion_group!(benches, step_cost, pi_step_cost, rgd_pi_step_cost, duration_cost, setup_cost, solve_cost);
 criterion_main!(benches);

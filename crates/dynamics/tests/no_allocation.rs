@@ -5,7 +5,7 @@
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::sync::atomic::{AtomicUsize, Ordering};
 
-use stickslip_dynamics::{BitLaw, DriveMode, Model, Options, Simulation, TopDrive, simulate};
+use stickslip_dynamics::{BitLaw, DriveMode, Model, Options, RgdStart, Simulation, TopDrive, simulate};
 
 struct Counting;
 
@@ -47,7 +47,14 @@ fn the_step_loop_allocates_nothing() {
     let drive = Model { top_drive: pi.clone(), ..Model::default() };
     // A limit the drive reaches: the saturated step allocates nothing either.
     let saturating = Model { top_drive: TopDrive { torque_limit_nm: 4000.0, ..pi }, ..Model::default() };
-    for model in [Model::default(), stribeck, no_axial, drive, saturating] {
+    let mut rgd =
+        Model { top_drive: TopDrive { mode: DriveMode::Pi, ..TopDrive::default() }, ..Model::default() };
+    rgd.bit.law = BitLaw::Rgd;
+    let mut rgd_off = rgd.clone();
+    rgd_off.axial.enabled = false;
+    let mut rgd_steady = rgd.clone();
+    rgd_steady.bit.rgd.start = RgdStart::Steady;
+    for model in [Model::default(), stribeck, no_axial, drive, saturating, rgd, rgd_off, rgd_steady] {
         for options in [Options::default(), Options { timeseries_every: Some(3) }] {
             let short = allocations(&model, 2.0, options);
             let long = allocations(&model, 8.0, options);
