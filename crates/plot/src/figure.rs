@@ -146,12 +146,21 @@ pub fn label(path: &str) -> String {
         && !p.chars().all(|c| c.is_ascii_digit())
         && p != "simulation"
     {
-        words.push_str(p);
+        words.push_str(&p.replace('_', " "));
         words.push(' ');
     }
     words.push_str(&stem.replace('_', " "));
     let words = words.replace("stick slip", "stick-slip");
-    let words = words.split(' ').map(|w| if w == "wob" { "WOB" } else { w }).collect::<Vec<_>>().join(" ");
+    let words = words
+        .split(' ')
+        .map(|w| match w {
+            "wob" => "WOB",
+            "rgd" => "RGD",
+            "pi" => "PI",
+            _ => w,
+        })
+        .collect::<Vec<_>>()
+        .join(" ");
     if unit.is_empty() { words } else { format!("{words} ({unit})") }
 }
 
@@ -231,6 +240,12 @@ pub fn label_with_value(path: &str, value: f64) -> String {
         Some((name, unit)) => format!("{name} = {value} {}", unit.trim_end_matches(')')),
         None => format!("{text} = {value}"),
     }
+}
+
+/// `label(path) name` for a choice field's value: "bit law rgd", "top drive tuning soft
+/// torque".
+pub fn label_with_choice(path: &str, name: &str) -> String {
+    format!("{} {}", label(path), name.replace('_', " "))
 }
 
 /// Distinct, colour-blind-safe line colours (Okabe-Ito).

@@ -90,9 +90,21 @@ pub struct PlotOptions {
 struct Axis {
     path: String,
     values: Vec<f64>,
+    /// A choice field's names (its values are their indices); empty otherwise.
+    names: Vec<String>,
+    /// Whether the field is a switch (a boolean).
+    switch: bool,
 }
 
 impl Axis {
+    /// The legend or title text of value `v`: "bit law rgd", "WOB amplitude = 7500 N".
+    fn label(&self, v: f64) -> String {
+        match self.names.get(v as usize) {
+            Some(name) if !self.names.is_empty() => figure::label_with_choice(&self.path, name),
+            _ => figure::label_with_value(&self.path, v),
+        }
+    }
+
     /// The values sorted, and for each sorted position the index in study order.
     fn sorted(&self) -> (Vec<f64>, Vec<usize>) {
         let mut order: Vec<usize> = (0..self.values.len()).collect();
@@ -268,6 +280,117 @@ fn found(results: &ResultsDir, y: &Axis) -> Result<Option<map::Found>, PlotError
     Ok(Some(map::Found { ys, p50: pick("p50"), p05: pick("p05"), p95: pick("p95") }))
 }
 
+/// One figure's slice of a grid beyond its x and y axes: the summary rows at one value of
+/// each other axis, the figure's name suffix and what its title adds.
+struct Facet {
+    stem: String,
+    title: String,
+}
+
+/// Draws the map (with a y axis) and the lines of one facet of a grid study.
+#[allow(clippy::too_many_arguments)]
+fn draw_grid(
+    figures: &mut FigureDir,
+    results: &ResultsDir,
+    summary: &Columns,
+    x: &Axis,
+    y: Option<&Axis>,
+    options: &PlotOptions,
+    random: bool,
+    name: &str,
+    facet: &Facet,
+) -> Result<(), PlotError> {
+    let name = &format!("{name}{}", facet.title);
+    let (xs, _) = x.sorted();
+    if let Some(y) = y {
+        let metric = match &options.metric {
+            None if random => col::PROBABILITY.to_string(),
+            None => stat(col::SEVERITY, "mean"),
+            Some(m) if summary.numbers(m).is_some() => m.clone(),
+            Some(m) if summary.numbers(&stat(m, "mean")).is_some() => stat(m, "mean"),
+            Some(m) => {
+                let allowed = summary
+                    .names
+                    .iter()
+                    .filter(|c| summary.numbers(c).is_some())
+                    .cloned()
+                    .collect::<Vec<_>>();
+                return Err(PlotError::NoSuchMetric { name: m.clone(), allowed: allowed.join(", ") });
+            }
+        };
+        let map = Map {
+            // The metric and the study's heading, or the heading alone where both
+            // would not fit a title line (the colour bar names the metric too).
+            title: {
+                let both = format!("{}: {name}", capitalised(&figure::label(&metric)));
+                if both.chars().count() <= 80 { both } else { name.clone() }
+            },
+            x_path: x.path.clone(),
+            y_path: y.path.clone(),
+            xs: xs.clone(),
+            ys: y.sorted().0,
+            y_names: y.sorted().1.iter().map(|&j| y.names.get(j).cloned().unwrap_or_default()).filter(|_| !y.names.is_empty()).collect(),
+            values: matrix(&summary, x, Some(y), None, &metric),
+            probability: matrix(&summary, x, Some(y), None, col::PROBABILITY),
+            found: found(&results, y)?,
+            metric,
+        };
+        figures.draw(&map, &format!("map{}", facet.stem))?;
+    }
+    // One line per value of the second axis (in sorted order), or one line.
+    let groups: Vec<(String, Option<usize>)> = match y {
+        Some(y) => {
+            let (ys, order) = y.sorted();
+            ys.iter().zip(order).map(|(&v, j)| (figure::label_with_value(&y.path, v), Some(j))).collect()
+        }
+        None => vec![(if random { "median".to_string() } else { "value".to_string() }, None)],
+    };
+    let panels = [col::PERIOD, col::PEAK_SURFACE_TORQUE, col::SEVERITY]
+        .iter()
+        .map(|metric| {
+            let lines = groups
+                .iter()
+                .map(|(legend, at)| {
+                    // The period is drawn where at least half the runs are in
+                    // stick-slip: elsewhere it is the period of a few, and a line
+                    // through it would join across the change of regime.
+                    let probability = matrix(&summary, x, y, *at, col::PROBABILITY).remove(0);
+                    let pick = |suffix: &str| {
+                        let mut v = matrix(&summary, x, y, *at, &stat(metric, suffix)).remove(0);
+                        if *metric == col::PERIOD {
+                            for (v, p) in v.iter_mut().zip(&probability) {
+                                if p.is_nan() || *p < 0.5 {
+                                    *v = f64::NAN;
+                                }
+                            }
+                        }
+                        v
+                    };
+                    Line {
+                        name: legend.clone(),
+                        xs: xs.clone(),
+                        mid: pick("p50"),
+                        low: pick("p05"),
+                        high: pick("p95"),
+                    }
+                })
+                .collect();
+            Panel { metric: metric.to_string(), lines }
+        })
+        .collect();
+    let subtitle = format!(
+        "{} against {}; the period only where at least half the runs are in stick-slip (a gap: fewer are)",
+        if random { "the median of each grid point, its p05-p95 shaded," } else { "each grid point" },
+        figure::label(&x.path)
+    );
+    let lines = Lines { title: name.clone(), subtitle, x_path: x.path.clone(), panels, bands: random };
+    // Lines against a switch (a boolean axis) say nothing the time series do not.
+    if !x.switch {
+        figures.draw(&lines, &format!("lines{}", facet.stem))?;
+    }
+    Ok(())
+}
+
 /// What `plot_study` drew.
 #[derive(Clone, Debug, Default)]
 pub struct Drawn {
@@ -287,8 +410,11 @@ pub fn plot_study(dir: &Path, options: &PlotOptions) -> Result<Drawn, PlotError>
     let random = plan.random.is_some();
     let name = &figure::heading(&plan.study.name, &plan.study.description);
 
-    let axes: Vec<Axis> =
-        plan.grid.iter().map(|(p, v)| Axis { path: p.path.clone(), values: v.clone() }).collect();
+    let axes: Vec<Axis> = plan
+        .grid
+        .iter()
+        .map(|(p, v)| Axis { path: p.path.clone(), values: v.clone(), names: p.choices.clone(), switch: p.boolean })
+        .collect();
     // The boundary finder's axis is the x axis of a boundary study (its scan is the
     // grid's last axis); else table speed where it is a grid axis, else the first axis.
     let xi = if plan.boundary.is_some() {
@@ -300,91 +426,33 @@ pub fn plot_study(dir: &Path, options: &PlotOptions) -> Result<Drawn, PlotError>
     let y = axes.iter().enumerate().find(|&(k, _)| k != xi).map(|(_, a)| a);
 
     if let Some(x) = x {
-        let (xs, _) = x.sorted();
-        if let Some(y) = y {
-            let metric = match &options.metric {
-                None if random => col::PROBABILITY.to_string(),
-                None => stat(col::SEVERITY, "mean"),
-                Some(m) if summary.numbers(m).is_some() => m.clone(),
-                Some(m) if summary.numbers(&stat(m, "mean")).is_some() => stat(m, "mean"),
-                Some(m) => {
-                    let allowed = summary
-                        .names
-                        .iter()
-                        .filter(|c| summary.numbers(c).is_some())
-                        .cloned()
-                        .collect::<Vec<_>>();
-                    return Err(PlotError::NoSuchMetric { name: m.clone(), allowed: allowed.join(", ") });
-                }
-            };
-            let map = Map {
-                // The metric and the study's heading, or the heading alone where both
-                // would not fit a title line (the colour bar names the metric too).
-                title: {
-                    let both = format!("{}: {name}", capitalised(&figure::label(&metric)));
-                    if both.chars().count() <= 80 { both } else { name.clone() }
-                },
-                x_path: x.path.clone(),
-                y_path: y.path.clone(),
-                xs: xs.clone(),
-                ys: y.sorted().0,
-                values: matrix(&summary, x, Some(y), None, &metric),
-                probability: matrix(&summary, x, Some(y), None, col::PROBABILITY),
-                found: found(&results, y)?,
-                metric,
-            };
-            figures.draw(&map, "map")?;
-        }
-        // One line per value of the second axis (in sorted order), or one line.
-        let groups: Vec<(String, Option<usize>)> = match y {
-            Some(y) => {
-                let (ys, order) = y.sorted();
-                ys.iter().zip(order).map(|(&v, j)| (figure::label_with_value(&y.path, v), Some(j))).collect()
+        // Axes beyond x and y: a figure per combination of their values (averaging a
+        // choice, or any parameter, over its values would draw no study's case).
+        let others: Vec<&Axis> =
+            axes.iter().enumerate().filter(|&(k, a)| k != xi && Some(a.path.as_str()) != y.map(|y| y.path.as_str())).map(|(_, a)| a).collect();
+        let mut combination = vec![0usize; others.len()];
+        loop {
+            let mut rows: Vec<usize> = (0..summary.rows).collect();
+            let (mut stem, mut title) = (String::new(), String::new());
+            for (axis, &j) in others.iter().zip(&combination) {
+                let index = summary.numbers(&axis_index(&axis.path)).unwrap_or_default();
+                rows.retain(|&r| index.get(r) == Some(&(j as f64)));
+                let label = axis.label(axis.values[j]);
+                stem.push('-');
+                let words: Vec<&str> = label.split([' ', '=', '.', '/', '(', ')']).filter(|w| !w.is_empty()).collect();
+                stem.push_str(&words.join("-").to_lowercase());
+                title.push_str(&format!(", {label}"));
             }
-            None => vec![(if random { "median".to_string() } else { "value".to_string() }, None)],
-        };
-        let panels = [col::PERIOD, col::PEAK_SURFACE_TORQUE, col::SEVERITY]
-            .iter()
-            .map(|metric| {
-                let lines = groups
-                    .iter()
-                    .map(|(legend, at)| {
-                        // The period is drawn where at least half the runs are in
-                        // stick-slip: elsewhere it is the period of a few, and a line
-                        // through it would join across the change of regime.
-                        let probability = matrix(&summary, x, y, *at, col::PROBABILITY).remove(0);
-                        let pick = |suffix: &str| {
-                            let mut v = matrix(&summary, x, y, *at, &stat(metric, suffix)).remove(0);
-                            if *metric == col::PERIOD {
-                                for (v, p) in v.iter_mut().zip(&probability) {
-                                    if p.is_nan() || *p < 0.5 {
-                                        *v = f64::NAN;
-                                    }
-                                }
-                            }
-                            v
-                        };
-                        Line {
-                            name: legend.clone(),
-                            xs: xs.clone(),
-                            mid: pick("p50"),
-                            low: pick("p05"),
-                            high: pick("p95"),
-                        }
-                    })
-                    .collect();
-                Panel { metric: metric.to_string(), lines }
-            })
-            .collect();
-        let subtitle = format!(
-            "{} against {}; the period only where at least half the runs are in stick-slip (a gap: fewer are)",
-            if random { "the median of each grid point, its p05-p95 shaded," } else { "each grid point" },
-            figure::label(&x.path)
-        );
-        let lines = Lines { title: name.clone(), subtitle, x_path: x.path.clone(), panels, bands: random };
-        // Lines against a switch (a boolean axis) say nothing the time series do not.
-        if !plan.grid[xi].0.boolean {
-            figures.draw(&lines, "lines")?;
+            let facet = Facet { stem, title };
+            draw_grid(&mut figures, &results, &summary.subset(&rows), x, y, options, random, name, &facet)?;
+            // The next combination, the last axis fastest.
+            let Some(k) = (0..others.len()).rev().find(|&k| combination[k] + 1 < others[k].values.len()) else {
+                break;
+            };
+            combination[k] += 1;
+            for c in &mut combination[k + 1..] {
+                *c = 0;
+            }
         }
     } else {
         let ok: Vec<bool> =
@@ -422,9 +490,13 @@ pub fn plot_study(dir: &Path, options: &PlotOptions) -> Result<Drawn, PlotError>
             .params()
             .iter()
             .filter_map(|p| {
-                row.and_then(|r| {
-                    runs.numbers(&p.path)
-                        .map(|c| figure::label_with_value(&p.path, (c[r] * 1e4).round() / 1e4))
+                row.and_then(|r| match p.is_choice() {
+                    true => runs
+                        .strings(&p.path)
+                        .and_then(|c| c[r].as_deref().map(|name| figure::label_with_choice(&p.path, name))),
+                    false => runs
+                        .numbers(&p.path)
+                        .map(|c| figure::label_with_value(&p.path, (c[r] * 1e4).round() / 1e4)),
                 })
             })
             .collect();

@@ -23,6 +23,9 @@ pub struct Map {
     pub xs: Vec<f64>,
     /// Sorted y values.
     pub ys: Vec<f64>,
+    /// The names of a choice y axis, one per value of `ys` (its indices); empty for a
+    /// numeric one.
+    pub y_names: Vec<String>,
     /// Name of the coloured metric.
     pub metric: String,
     /// The coloured values, `values[j][i]`.
@@ -132,7 +135,15 @@ impl Figure for Map {
             .x_desc(label(&self.x_path))
             .y_desc(label(&self.y_path))
             .x_label_formatter(&|v| within(*v, &self.xs).map_or(String::new(), |v| tick(v, x1 - x0)))
-            .y_label_formatter(&|v| within(*v, &self.ys).map_or(String::new(), |v| tick(v, y1 - y0)))
+            .y_label_formatter(&|v| match within(*v, &self.ys) {
+                None => String::new(),
+                // A choice axis: its names at its indices, nothing between.
+                Some(v) if !self.y_names.is_empty() => match self.y_names.get(v.round() as usize) {
+                    Some(n) if (v - v.round()).abs() < 1e-9 => n.replace('_', " "),
+                    _ => String::new(),
+                },
+                Some(v) => tick(v, y1 - y0),
+            })
             .axis_desc_style((FONT, 20))
             .label_style((FONT, 16))
             .draw()
@@ -190,7 +201,8 @@ impl Figure for Map {
                 }))
                 .map_err(err)?;
             labelled = true;
-        } else {
+        } else if self.y_names.is_empty() {
+            // (Between the rows of a choice axis there is nothing to interpolate.)
             let boundary = segments(&self.xs, &self.ys, &self.probability, 0.5);
             for &(a, b) in &boundary {
                 chart.draw_series(LineSeries::new(vec![a, b], edge)).map_err(err)?;
@@ -252,6 +264,7 @@ mod tests {
             y_path: "wob.amplitude_n".into(),
             xs: vec![30.0, 60.0, 90.0],
             ys: vec![0.0, 15000.0],
+            y_names: Vec::new(),
             metric: "stick_slip_probability".into(),
             values: vec![vec![1.0, 0.5, 0.0], vec![1.0, 1.0, 0.25]],
             probability: vec![vec![1.0, 0.5, 0.0], vec![1.0, 1.0, 0.25]],

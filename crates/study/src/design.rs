@@ -51,6 +51,8 @@ pub fn axis_values(axis: &Axis, path: &str) -> Result<Vec<f64>, StudyError> {
         }
     };
     let values = match axis {
+        // A choice field's values are the indices of its names.
+        Axis::Choices(names) => (0..names.len()).map(|i| i as f64).collect(),
         Axis::List(values) => {
             if values.is_empty() {
                 return Err(StudyError::invalid(path, "an empty list: give at least one value"));
@@ -416,7 +418,10 @@ impl Plan {
         let mut grid_points: u64 = 1;
         for (path, axis) in study.grid.iter() {
             let at = format!("grid.{path}");
-            let param = base.resolve(path, "grid")?;
+            let param = match axis {
+                Axis::Choices(names) => base.resolve_choice(path, "grid", names)?,
+                _ => base.resolve(path, "grid")?,
+            };
             let values = axis_values(axis, &at)?;
             if param.boolean {
                 if let Some(bad) = values.iter().find(|v| **v != 0.0 && **v != 1.0) {

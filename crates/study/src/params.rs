@@ -38,6 +38,21 @@ pub struct Param {
     pub integer: bool,
     /// Whether the field is a boolean (`axial.enabled`), given as 0 or 1.
     pub boolean: bool,
+    /// A choice field's names as the grid lists them (`bit.law`: `stribeck`, `rgd`);
+    /// its values are their indices, 0, 1, ... Empty for a numeric field.
+    pub choices: Vec<String>,
+}
+
+impl Param {
+    /// Whether the field is a choice (its values are indices into [`Param::choices`]).
+    pub fn is_choice(&self) -> bool {
+        !self.choices.is_empty()
+    }
+
+    /// The name of a choice field's value `x` (an index), if it is one.
+    pub fn choice(&self, x: f64) -> Option<&str> {
+        (x >= 0.0 && x.fract() == 0.0).then(|| self.choices.get(x as usize).map(String::as_str)).flatten()
+    }
 }
 
 impl Param {
@@ -123,10 +138,75 @@ impl Base {
         }
     }
 
+    /// Checks `path` as a choice field that takes each of `names` (an enum such as
+    /// `bit.law` or `top_drive.tuning`, or an optional one such as `axial.top`) and returns
+    /// it as a parameter whose values are the indices of `names`.
+    pub fn resolve_choice(&self, path: &str, context: &str, names: &[String]) -> Result<Param, StudyError> {
+        let at = format!("{context}.{path}");
+        let (root, keys, node) = self.locate(path, &at)?;
+        if node.is_number() || node.is_boolean() || node.is_object() || node.is_array() {
+            return Err(StudyError::invalid(
+                at,
+                format!("`{path}` is {}, not a choice field: give numbers", type_name(node)),
+            ));
+        }
+        if names.is_empty() {
+            return Err(StudyError::invalid(at, "an empty list: give at least one name"));
+        }
+        for (i, name) in names.iter().enumerate() {
+            if names[..i].contains(name) {
+                return Err(StudyError::invalid(at, format!("`{name}` is listed twice")));
+            }
+            if let Err(e) = self.try_set(root, &keys, Value::String(name.clone())) {
+                return Err(StudyError::invalid(at, format!("`{name}` is not a value of `{path}`: {e}")));
+            }
+        }
+        Ok(Param { path: path.to_string(), root, keys, integer: true, boolean: false, choices: names.to_vec() })
+    }
+
+    /// The model or simulation with `value` at `keys`, or why it does not deserialise.
+    fn try_set(&self, root: Root, keys: &[Key], value: Value) -> Result<(), String> {
+        let mut tree = self.root(root).clone();
+        *leaf_mut(&mut tree, keys).ok_or("no such field")? = value;
+        let result = match root {
+            Root::Model => serde_json::from_value::<Model>(tree).map(|_| ()),
+            Root::Simulation => serde_json::from_value::<Simulation>(tree).map(|_| ()),
+        };
+        result.map_err(|e| e.to_string())
+    }
+
     /// Checks `path` and returns it as a parameter. `context` is where the path was
     /// written (`grid` or `random.parameters`), for the error's path.
     pub fn resolve(&self, path: &str, context: &str) -> Result<Param, StudyError> {
         let at = format!("{context}.{path}");
+        let (root, keys, node) = self.locate(path, &at)?;
+        if node.is_boolean() {
+            return Ok(Param { path: path.to_string(), root, keys, integer: true, boolean: true, choices: Vec::new() });
+        }
+        if !self.accepts(root, &keys, Value::from(1u64)) {
+            let hint = if node.is_string() || node.is_null() && self.try_set(root, &keys, Value::from(1u64)).is_err()
+            {
+                if context == "grid" {
+                    " (a choice field: a grid varies it by name, `[\"a\", \"b\"]`)"
+                } else {
+                    " (a choice field: only a grid can vary it, by name)"
+                }
+            } else {
+                ""
+            };
+            return Err(StudyError::invalid(
+                at,
+                format!("`{path}` is not a numeric field (it is {}){hint}", type_name(node)),
+            ));
+        }
+        let integer = !self.accepts(root, &keys, Value::from(0.5));
+        Ok(Param { path: path.to_string(), root, keys, integer, boolean: false, choices: Vec::new() })
+    }
+
+    /// The root, keys and current value of `path`, or an error at `at` naming the
+    /// nearest known path.
+    fn locate(&self, path: &str, at: &str) -> Result<(Root, Vec<Key>, &Value), StudyError> {
+        let at = at.to_string();
         let (root, rest) = match path.strip_prefix("simulation.") {
             Some(rest) => (Root::Simulation, rest),
             None => (Root::Model, path),
@@ -173,17 +253,7 @@ impl Base {
                 _ => return Err(unknown()),
             };
         }
-        if node.is_boolean() {
-            return Ok(Param { path: path.to_string(), root, keys, integer: true, boolean: true });
-        }
-        if !self.accepts(root, &keys, Value::from(1u64)) {
-            return Err(StudyError::invalid(
-                at,
-                format!("`{path}` is not a numeric field (it is {})", type_name(node)),
-            ));
-        }
-        let integer = !self.accepts(root, &keys, Value::from(0.5));
-        Ok(Param { path: path.to_string(), root, keys, integer, boolean: false })
+        Ok((root, keys, node))
     }
 
     /// The model and simulation with `values` set at their parameters. Fails with a
@@ -195,7 +265,12 @@ impl Base {
     ) -> Result<(Model, Simulation), String> {
         let (mut model, mut simulation) = (self.model.clone(), self.simulation.clone());
         for (param, x) in values {
-            let json = if param.boolean {
+            let json = if param.is_choice() {
+                match param.choice(x) {
+                    Some(name) => Value::String(name.to_string()),
+                    None => return Err(format!("{}: no choice has index {x}", param.path)),
+                }
+            } else if param.boolean {
                 if x != 0.0 && x != 1.0 {
                     return Err(format!("{}: a boolean takes 0 (false) or 1 (true), got {x}", param.path));
                 }
@@ -258,7 +333,7 @@ mod tests {
             e.starts_with("grid.bit.frction: unknown parameter path") && e.contains("`bit.friction`"),
             "{e}"
         );
-        assert!(error("bit.law").contains("not a numeric field (it is a string)"));
+        assert!(error("bit.law").contains("not a numeric field (it is a string) (a choice field"));
         let on = base().resolve("axial.enabled", "grid").unwrap();
         assert!(on.boolean && on.integer);
         assert!(!base().instantiate([(&on, 0.0)]).unwrap().0.axial.enabled);
@@ -266,5 +341,23 @@ mod tests {
         assert!(error("bit").contains("not a numeric field (it is an object)"));
         assert!(error("sections.3.length_m").contains("not an index below 1"));
         assert!(base().resolve("wob.lobes", "grid").unwrap().integer);
+    }
+
+    #[test]
+    fn choice_fields_resolve_by_name_and_set_by_index() {
+        let b = base();
+        let names = |v: &[&str]| v.iter().map(|s| s.to_string()).collect::<Vec<_>>();
+        let law = b.resolve_choice("bit.law", "grid", &names(&["stribeck", "rgd"])).unwrap();
+        let top = b.resolve_choice("axial.top", "grid", &names(&["feed", "wob"])).unwrap();
+        assert!(law.is_choice() && law.choice(1.0) == Some("rgd") && law.choice(2.0).is_none());
+        let (m, _) = b.instantiate([(&law, 1.0), (&top, 0.0)]).unwrap();
+        assert_eq!(m.bit.law, stickslip_dynamics::BitLaw::Rgd);
+        assert_eq!(m.axial.top, Some(stickslip_dynamics::AxialTop::Feed));
+        let bad = b.resolve_choice("bit.law", "grid", &names(&["stribeck", "rdg"])).unwrap_err().to_string();
+        assert!(bad.contains("`rdg` is not a value of `bit.law`") && bad.contains("rgd"), "{bad}");
+        let twice = b.resolve_choice("bit.law", "grid", &names(&["rgd", "rgd"])).unwrap_err().to_string();
+        assert!(twice.contains("listed twice"), "{twice}");
+        let numeric = b.resolve_choice("bit.friction", "grid", &names(&["x"])).unwrap_err().to_string();
+        assert!(numeric.contains("not a choice field"), "{numeric}");
     }
 }

@@ -118,8 +118,8 @@ pub struct Study {
     pub output: Output,
 }
 
-/// One grid axis: a list of values, `{from, to, steps}` (inclusive, evenly spaced) or
-/// `{from, to, step}`.
+/// One grid axis: a list of values, `{from, to, steps}` (inclusive, evenly spaced),
+/// `{from, to, step}`, or a list of the names of a choice field.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(untagged)]
 pub enum Axis {
@@ -129,6 +129,8 @@ pub enum Axis {
     Steps(StepsAxis),
     /// `from`, `from + step`, ... up to `to` (included when reached within 1e-9 step).
     Step(StepAxis),
+    /// The names of a choice field (`bit.law`: `["stribeck", "rgd"]`), in order.
+    Choices(Vec<String>),
 }
 
 /// `{from, to, steps}`.

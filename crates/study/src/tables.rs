@@ -36,10 +36,12 @@ pub fn read_indices(df: &DataFrame, name: &str) -> PolarsResult<Vec<u64>> {
     Ok(c.i64()?.iter().flatten().map(|v| v as u64).collect())
 }
 
-/// The column of a varied parameter: Boolean for a boolean field (given as 0 or 1),
-/// Int64 for an integer field, Float64 otherwise.
+/// The column of a varied parameter: String for a choice field (its names), Boolean for
+/// a boolean field (given as 0 or 1), Int64 for an integer field, Float64 otherwise.
 pub fn param_column(param: &Param, values: Vec<f64>) -> Column {
-    if param.boolean {
+    if param.is_choice() {
+        column(&param.path, values.iter().map(|v| param.choice(*v).map(str::to_string)).collect::<Vec<Option<String>>>())
+    } else if param.boolean {
         column(&param.path, values.iter().map(|v| *v == 1.0).collect::<Vec<bool>>())
     } else if param.integer {
         column(&param.path, values.iter().map(|v| *v as i64).collect::<Vec<i64>>())
@@ -346,6 +348,20 @@ pub struct Columns {
 }
 
 impl Columns {
+    /// The rows `rows` of the table, in that order.
+    pub fn subset(&self, rows: &[usize]) -> Columns {
+        let pick = |v: &Values| match v {
+            Values::Numbers(x) => Values::Numbers(rows.iter().map(|&r| x[r]).collect()),
+            Values::Strings(x) => Values::Strings(rows.iter().map(|&r| x[r].clone()).collect()),
+            Values::Booleans(x) => Values::Booleans(rows.iter().map(|&r| x[r]).collect()),
+        };
+        Columns {
+            names: self.names.clone(),
+            columns: self.columns.iter().map(|(k, v)| (k.clone(), pick(v))).collect(),
+            rows: rows.len(),
+        }
+    }
+
     /// A numeric column (booleans as 0 and 1), if there is one by that name.
     pub fn numbers(&self, name: &str) -> Option<Vec<f64>> {
         match self.columns.get(name)? {
