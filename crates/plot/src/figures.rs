@@ -68,6 +68,24 @@ impl FigureDir {
         self.save()
     }
 
+    /// Removes the figures stickslip drew here before that this drawing did not draw
+    /// again (a time series no longer kept, a facet of a grid that changed), where they
+    /// are as it left them; a file of the user's stays.
+    pub fn remove_undrawn(&mut self) -> Result<(), PlotError> {
+        let drawn: Vec<String> =
+            self.written.iter().filter_map(|p| p.file_name().map(|n| n.to_string_lossy().into_owned())).collect();
+        let stale: Vec<String> =
+            self.ours.keys().filter(|n| !drawn.contains(n) && self.may_write(n)).cloned().collect();
+        for name in stale {
+            let path = self.dir.join(&name);
+            if path.exists() {
+                std::fs::remove_file(&path).map_err(StudyError::io(&path))?;
+            }
+            self.ours.remove(&name);
+        }
+        self.save()
+    }
+
     /// The SVG figures stickslip drew here, as it left them.
     pub fn svgs(&self) -> Vec<PathBuf> {
         self.ours

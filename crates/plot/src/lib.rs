@@ -341,7 +341,7 @@ fn draw_grid(
     let groups: Vec<(String, Option<usize>)> = match y {
         Some(y) => {
             let (ys, order) = y.sorted();
-            ys.iter().zip(order).map(|(&v, j)| (figure::label_with_value(&y.path, v), Some(j))).collect()
+            ys.iter().zip(order).map(|(&v, j)| (y.label(v), Some(j))).collect()
         }
         None => vec![(if random { "median".to_string() } else { "value".to_string() }, None)],
     };
@@ -423,7 +423,9 @@ pub fn plot_study(dir: &Path, options: &PlotOptions) -> Result<Drawn, PlotError>
         axes.iter().position(|a| a.path == col::TABLE_SPEED).unwrap_or(0)
     };
     let x = axes.get(xi);
-    let y = axes.iter().enumerate().find(|&(k, _)| k != xi).map(|(_, a)| a);
+    // The y axis (the map's rows, one line each): the other axis with the fewest values
+    // (the first of those); any further axis makes a figure per value.
+    let y = axes.iter().enumerate().filter(|&(k, _)| k != xi).min_by_key(|(_, a)| a.values.len()).map(|(_, a)| a);
 
     if let Some(x) = x {
         // Axes beyond x and y: a figure per combination of their values (averaging a
@@ -544,5 +546,6 @@ pub fn plot_study(dir: &Path, options: &PlotOptions) -> Result<Drawn, PlotError>
         };
         figures.draw(&overlay, "overlay")?;
     }
+    figures.remove_undrawn()?;
     Ok(Drawn { files: figures.written, skipped: figures.skipped })
 }

@@ -112,6 +112,7 @@ impl Figure for Lines {
                 .light_line_style(RGBColor(235, 235, 235))
                 .draw()
                 .map_err(err)?;
+            let mut any = false;
             for (k, line) in panel.lines.iter().enumerate() {
                 let colour = PALETTE[k % PALETTE.len()];
                 if self.bands {
@@ -135,13 +136,18 @@ impl Figure for Lines {
                             PathElement::new(vec![(x, y), (x + 24, y)], colour.stroke_width(3))
                         });
                         labelled = true;
+                        any = true;
                     }
                     chart
                         .draw_series(marks.into_iter().map(|p| Circle::new(p, 3, colour.filled())))
                         .map_err(err)?;
                 }
             }
-            legend(&mut chart, 15)?;
+            // A panel with nothing to draw (no period where no run sticks and slips) has
+            // no legend: an empty box would suggest lines that are missing.
+            if any {
+                legend(&mut chart, 15)?;
+            }
         }
         Ok(())
     }
