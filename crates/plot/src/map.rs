@@ -122,7 +122,9 @@ impl Figure for Map {
         let root = root.titled(&self.title, (FONT, 26)).map_err(err)?;
         let (main, bar) = root.split_horizontally(920);
         let (xe, ye) = (edges(&self.xs), edges(&self.ys));
-        let ((x0, x1), (y0, y1)) = (span(&self.xs), span(&self.ys));
+        // A choice axis shows each row whole, its name at the row's middle.
+        let (x0, x1) = span(&self.xs);
+        let (y0, y1) = if self.y_names.is_empty() { span(&self.ys) } else { (ye[0], ye[ye.len() - 1]) };
         let mut chart = ChartBuilder::on(&main)
             .margin(16)
             .x_label_area_size(56)
