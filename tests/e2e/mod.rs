@@ -1,5 +1,6 @@
 mod boundary;
 mod cli;
+mod drilling;
 mod plot;
 mod run;
 mod survive;

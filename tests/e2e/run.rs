@@ -645,3 +645,37 @@ fn every_table_writes_signed_integers() {
         );
     }
 }
+
+/// Grid axes vary in the order written, the first slowest, whatever their names: a
+/// grid written out of alphabetical order keeps its order in study.json (a rerun of
+/// study.json numbers its samples as the first run did), and the same grid in another
+/// order is another study (its samples are other points), not a finished one.
+#[test]
+fn a_grid_keeps_its_order_through_study_json_and_its_identity() {
+    let dir = scratch("order");
+    let grid = |first: &str, second: &str| {
+        format!(
+            r#"{{
+              "name": "order",
+              "simulation": {{ "duration_s": 4, "skip_s": 2, "elements": 4 }},
+              "grid": {{ {first}, {second} }}
+            }}"#
+        )
+    };
+    let (wob, speed) = (r#""wob.amplitude_n": [0, 15000]"#, r#""table.speed_rpm": [40, 80, 120]"#);
+    let study = study_file(&dir, "order.json", &grid(wob, speed));
+    let out = dir.join("out");
+    run_ok(&study, &out, &[]);
+    let runs = read(&out.join("runs.parquet"));
+    // WOB amplitude first, so slowest.
+    assert_eq!(floats(&runs, "wob.amplitude_n"), [0.0, 0.0, 0.0, 15000.0, 15000.0, 15000.0]);
+
+    let again = dir.join("again");
+    run_ok(&out.join("study.json"), &again, &[]);
+    assert_eq!(runs_without_wall_time(&again), runs_without_wall_time(&out));
+
+    let swapped = study_file(&dir, "swapped.json", &grid(speed, wob));
+    let (code, _, stderr) =
+        status(&stickslip(&["run", swapped.to_str().unwrap(), "--out", out.to_str().unwrap(), "--quiet"]));
+    assert_ne!(code, 0, "a grid in another order was taken for the finished study: {stderr}");
+}

@@ -151,16 +151,7 @@ pub fn label(path: &str) -> String {
     }
     words.push_str(&stem.replace('_', " "));
     let words = words.replace("stick slip", "stick-slip");
-    let words = words
-        .split(' ')
-        .map(|w| match w {
-            "wob" => "WOB",
-            "rgd" => "RGD",
-            "pi" => "PI",
-            _ => w,
-        })
-        .collect::<Vec<_>>()
-        .join(" ");
+    let words = acronyms(&words);
     if unit.is_empty() { words } else { format!("{words} ({unit})") }
 }
 
@@ -242,10 +233,24 @@ pub fn label_with_value(path: &str, value: f64) -> String {
     }
 }
 
-/// `label(path) name` for a choice field's value: "bit law rgd", "top drive tuning soft
+/// Words with their acronyms in capitals: WOB, RGD, PI.
+fn acronyms(words: &str) -> String {
+    words
+        .split(' ')
+        .map(|w| match w {
+            "wob" => "WOB",
+            "rgd" => "RGD",
+            "pi" => "PI",
+            _ => w,
+        })
+        .collect::<Vec<_>>()
+        .join(" ")
+}
+
+/// `label(path) name` for a choice field's value: "bit law RGD", "top drive tuning soft
 /// torque".
 pub fn label_with_choice(path: &str, name: &str) -> String {
-    format!("{} {}", label(path), name.replace('_', " "))
+    format!("{} {}", label(path), acronyms(&name.replace('_', " ")))
 }
 
 /// Distinct, colour-blind-safe line colours (Okabe-Ito).

@@ -72,8 +72,11 @@ impl FigureDir {
     /// again (a time series no longer kept, a facet of a grid that changed), where they
     /// are as it left them; a file of the user's stays.
     pub fn remove_undrawn(&mut self) -> Result<(), PlotError> {
-        let drawn: Vec<String> =
-            self.written.iter().filter_map(|p| p.file_name().map(|n| n.to_string_lossy().into_owned())).collect();
+        let drawn: Vec<String> = self
+            .written
+            .iter()
+            .filter_map(|p| p.file_name().map(|n| n.to_string_lossy().into_owned()))
+            .collect();
         let stale: Vec<String> =
             self.ours.keys().filter(|n| !drawn.contains(n) && self.may_write(n)).cloned().collect();
         for name in stale {

@@ -329,7 +329,13 @@ fn draw_grid(
             y_path: y.path.clone(),
             xs: xs.clone(),
             ys: y.sorted().0,
-            y_names: y.sorted().1.iter().map(|&j| y.names.get(j).cloned().unwrap_or_default()).filter(|_| !y.names.is_empty()).collect(),
+            y_names: y
+                .sorted()
+                .1
+                .iter()
+                .map(|&j| y.names.get(j).cloned().unwrap_or_default())
+                .filter(|_| !y.names.is_empty())
+                .collect(),
             values: matrix(&summary, x, Some(y), None, &metric),
             probability: matrix(&summary, x, Some(y), None, col::PROBABILITY),
             found: found(&results, y)?,
@@ -413,7 +419,12 @@ pub fn plot_study(dir: &Path, options: &PlotOptions) -> Result<Drawn, PlotError>
     let axes: Vec<Axis> = plan
         .grid
         .iter()
-        .map(|(p, v)| Axis { path: p.path.clone(), values: v.clone(), names: p.choices.clone(), switch: p.boolean })
+        .map(|(p, v)| Axis {
+            path: p.path.clone(),
+            values: v.clone(),
+            names: p.choices.clone(),
+            switch: p.boolean,
+        })
         .collect();
     // The boundary finder's axis is the x axis of a boundary study (its scan is the
     // grid's last axis); else table speed where it is a grid axis, else the first axis.
@@ -425,13 +436,18 @@ pub fn plot_study(dir: &Path, options: &PlotOptions) -> Result<Drawn, PlotError>
     let x = axes.get(xi);
     // The y axis (the map's rows, one line each): the other axis with the fewest values
     // (the first of those); any further axis makes a figure per value.
-    let y = axes.iter().enumerate().filter(|&(k, _)| k != xi).min_by_key(|(_, a)| a.values.len()).map(|(_, a)| a);
+    let y =
+        axes.iter().enumerate().filter(|&(k, _)| k != xi).min_by_key(|(_, a)| a.values.len()).map(|(_, a)| a);
 
     if let Some(x) = x {
         // Axes beyond x and y: a figure per combination of their values (averaging a
         // choice, or any parameter, over its values would draw no study's case).
-        let others: Vec<&Axis> =
-            axes.iter().enumerate().filter(|&(k, a)| k != xi && Some(a.path.as_str()) != y.map(|y| y.path.as_str())).map(|(_, a)| a).collect();
+        let others: Vec<&Axis> = axes
+            .iter()
+            .enumerate()
+            .filter(|&(k, a)| k != xi && Some(a.path.as_str()) != y.map(|y| y.path.as_str()))
+            .map(|(_, a)| a)
+            .collect();
         let mut combination = vec![0usize; others.len()];
         loop {
             let mut rows: Vec<usize> = (0..summary.rows).collect();
@@ -441,14 +457,16 @@ pub fn plot_study(dir: &Path, options: &PlotOptions) -> Result<Drawn, PlotError>
                 rows.retain(|&r| index.get(r) == Some(&(j as f64)));
                 let label = axis.label(axis.values[j]);
                 stem.push('-');
-                let words: Vec<&str> = label.split([' ', '=', '.', '/', '(', ')']).filter(|w| !w.is_empty()).collect();
+                let words: Vec<&str> =
+                    label.split([' ', '=', '.', '/', '(', ')']).filter(|w| !w.is_empty()).collect();
                 stem.push_str(&words.join("-").to_lowercase());
                 title.push_str(&format!(", {label}"));
             }
             let facet = Facet { stem, title };
             draw_grid(&mut figures, &results, &summary.subset(&rows), x, y, options, random, name, &facet)?;
             // The next combination, the last axis fastest.
-            let Some(k) = (0..others.len()).rev().find(|&k| combination[k] + 1 < others[k].values.len()) else {
+            let Some(k) = (0..others.len()).rev().find(|&k| combination[k] + 1 < others[k].values.len())
+            else {
                 break;
             };
             combination[k] += 1;

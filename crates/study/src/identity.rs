@@ -71,8 +71,16 @@ impl Identity {
         let mut study = plan.study.clone();
         study.output.dir = None;
         study.description = String::new();
+        // The grid's order is part of the study (its first axis varies slowest), but a
+        // JSON value sorts an object's keys: an order other than sorted is hashed too.
+        // (A sorted grid hashes as before this was added.)
+        let order: Vec<&str> = study.grid.iter().map(|(k, _)| k).collect();
+        let mut sorted = order.clone();
+        sorted.sort_unstable();
+        let order =
+            if order == sorted { String::new() } else { format!("\ngrid order: {}", order.join(", ")) };
         let study = serde_json::to_value(&study).expect("the study serialises");
-        let hash = format!("{:016x}", fnv1a(study.to_string().as_bytes()));
+        let hash = format!("{:016x}", fnv1a(format!("{study}{order}").as_bytes()));
         Identity { hash, study, shard, engine: None }
     }
 
@@ -102,6 +110,9 @@ impl Identity {
             out.push(format!("shard: {} there, {} asked for", show(&self.shard), show(&other.shard)));
         }
         diff(&self.study, &other.study, String::new(), &mut out, limit);
+        if out.is_empty() && self.hash != other.hash {
+            out.push("grid: the same axes in another order (the first varies slowest)".to_string());
+        }
         out.truncate(limit);
         out
     }

@@ -63,10 +63,8 @@ pub fn load(path: &Path) -> Result<Study, StudyError> {
     let text = std::fs::read_to_string(path).map_err(|e| {
         StudyError::invalid(path.display().to_string(), format!("cannot read the study file: {e}"))
     })?;
-    if let Ok(value) = serde_json::from_str::<serde_json::Value>(&text)
-        && let Some(inner) = results::study_in_results(&value)
-    {
-        return Study::from_json(&inner.to_string());
+    if let Some(study) = results::study_of_results(&text) {
+        return study;
     }
     Study::from_json(&text)
 }
@@ -77,16 +75,33 @@ pub fn schema() -> serde_json::Value {
 }
 
 /// The resolved study as written to study.json: every default filled in, the engine
-/// version and the counts.
-pub(crate) fn resolved(plan: &Plan, out_dir: &Path) -> serde_json::Value {
+/// version and the counts, then the identity and provenance. Serialised from the types
+/// themselves, so that the grid keeps the order its axes were written in.
+#[derive(serde::Serialize)]
+pub(crate) struct Resolved {
+    pub engine_version: &'static str,
+    pub samples: u64,
+    pub grid_points: u64,
+    pub replicates: u64,
+    pub steps_per_sample: u64,
+    pub study: Study,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub identity: Option<serde_json::Value>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub provenance: Option<serde_json::Value>,
+}
+
+pub(crate) fn resolved(plan: &Plan, out_dir: &Path) -> Resolved {
     let mut study = plan.study.clone();
     study.output.dir = Some(out_dir.display().to_string());
-    serde_json::json!({
-        "engine_version": stickslip_dynamics::VERSION,
-        "samples": plan.samples(),
-        "grid_points": plan.grid_points,
-        "replicates": plan.replicates,
-        "steps_per_sample": plan.steps_per_sample(),
-        "study": study,
-    })
+    Resolved {
+        engine_version: stickslip_dynamics::VERSION,
+        samples: plan.samples(),
+        grid_points: plan.grid_points,
+        replicates: plan.replicates,
+        steps_per_sample: plan.steps_per_sample(),
+        study,
+        identity: None,
+        provenance: None,
+    }
 }

@@ -161,7 +161,14 @@ impl Base {
                 return Err(StudyError::invalid(at, format!("`{name}` is not a value of `{path}`: {e}")));
             }
         }
-        Ok(Param { path: path.to_string(), root, keys, integer: true, boolean: false, choices: names.to_vec() })
+        Ok(Param {
+            path: path.to_string(),
+            root,
+            keys,
+            integer: true,
+            boolean: false,
+            choices: names.to_vec(),
+        })
     }
 
     /// The model or simulation with `value` at `keys`, or why it does not deserialise.
@@ -181,10 +188,18 @@ impl Base {
         let at = format!("{context}.{path}");
         let (root, keys, node) = self.locate(path, &at)?;
         if node.is_boolean() {
-            return Ok(Param { path: path.to_string(), root, keys, integer: true, boolean: true, choices: Vec::new() });
+            return Ok(Param {
+                path: path.to_string(),
+                root,
+                keys,
+                integer: true,
+                boolean: true,
+                choices: Vec::new(),
+            });
         }
         if !self.accepts(root, &keys, Value::from(1u64)) {
-            let hint = if node.is_string() || node.is_null() && self.try_set(root, &keys, Value::from(1u64)).is_err()
+            let hint = if node.is_string()
+                || node.is_null() && self.try_set(root, &keys, Value::from(1u64)).is_err()
             {
                 if context == "grid" {
                     " (a choice field: a grid varies it by name, `[\"a\", \"b\"]`)"

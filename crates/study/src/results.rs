@@ -130,6 +130,23 @@ pub(crate) fn study_in_results(value: &serde_json::Value) -> Option<&serde_json:
     value.get("study")
 }
 
+/// The study of a study.json that a run wrote (`None` for any other file), parsed from
+/// the text itself so that the grid keeps the order its axes were written in (a JSON
+/// value's object would sort them by name).
+pub(crate) fn study_of_results(text: &str) -> Option<Result<Study, StudyError>> {
+    let value: serde_json::Value = serde_json::from_str(text).ok()?;
+    study_in_results(&value)?;
+    #[derive(serde::Deserialize)]
+    struct Holder {
+        study: Study,
+    }
+    Some(match serde_json::from_str::<Holder>(text) {
+        Ok(h) => Ok(h.study),
+        // Not as this version writes it: the study's own message.
+        Err(_) => Study::from_json(&study_in_results(&value)?.to_string()),
+    })
+}
+
 /// The identity recorded in a file that stickslip wrote: a journal's identity.json, or
 /// a finished run's study.json. A study.json without an `identity` field (written by an
 /// earlier version) is identified from the study it holds. `None` for anything else.
@@ -139,8 +156,8 @@ fn read_identity(path: &Path) -> Option<Identity> {
     if let Some(identity) = value.get("identity") {
         return serde_json::from_value(identity.clone()).ok();
     }
-    if let Some(study) = study_in_results(&value) {
-        let study = Study::from_json(&study.to_string()).ok()?;
+    if study_in_results(&value).is_some() {
+        let study = study_of_results(&text)?.ok()?;
         return Some(Identity::of(&Plan::new(study).ok()?, None));
     }
     serde_json::from_value(value).ok()
@@ -327,10 +344,9 @@ impl ResultsDir {
 
     /// The plan of the study the directory holds, as its run expanded it.
     pub fn plan(&self) -> Result<Plan, StudyError> {
-        let value = self.study_json()?;
-        let study =
-            study_in_results(&value).ok_or_else(|| StudyError::NotOurs { path: self.study_path() })?;
-        Plan::new(Study::from_json(&study.to_string())?)
+        let path = self.study_path();
+        let text = std::fs::read_to_string(&path).map_err(StudyError::io(&path))?;
+        Plan::new(study_of_results(&text).ok_or(StudyError::NotOurs { path })??)
     }
 
     /// The time series files of the run, by sample: only the files it writes.
@@ -432,10 +448,8 @@ impl ResultsDir {
         }
         let path = self.study_path();
         let mut resolved = crate::resolved(plan, &self.dir);
-        resolved["identity"] = serde_json::to_value(identity).expect("the identity serialises");
-        if let Some(p) = provenance {
-            resolved["provenance"] = p;
-        }
+        resolved.identity = Some(serde_json::to_value(identity).expect("the identity serialises"));
+        resolved.provenance = provenance;
         tables::write_json(&path, &resolved)?;
         // Committed: what an earlier run left that these tables do not replace goes now.
         self.remove_leftovers(plan, identity, &written)?;
@@ -514,7 +528,7 @@ mod tests {
         let dir = std::env::temp_dir().join(format!("stickslip-identity-{}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();
         let path = dir.join(STUDY);
-        std::fs::write(&path, crate::resolved(&plan, &dir).to_string()).unwrap();
+        std::fs::write(&path, serde_json::to_string(&crate::resolved(&plan, &dir)).unwrap()).unwrap();
         let found = read_identity(&path).unwrap();
         assert!(found.same_as(&Identity::of(&plan, None)));
         std::fs::write(&path, r#"{"name": "x"}"#).unwrap();

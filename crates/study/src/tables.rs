@@ -40,7 +40,10 @@ pub fn read_indices(df: &DataFrame, name: &str) -> PolarsResult<Vec<u64>> {
 /// a boolean field (given as 0 or 1), Int64 for an integer field, Float64 otherwise.
 pub fn param_column(param: &Param, values: Vec<f64>) -> Column {
     if param.is_choice() {
-        column(&param.path, values.iter().map(|v| param.choice(*v).map(str::to_string)).collect::<Vec<Option<String>>>())
+        column(
+            &param.path,
+            values.iter().map(|v| param.choice(*v).map(str::to_string)).collect::<Vec<Option<String>>>(),
+        )
     } else if param.boolean {
         column(&param.path, values.iter().map(|v| *v == 1.0).collect::<Vec<bool>>())
     } else if param.integer {
