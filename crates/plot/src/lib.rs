@@ -336,9 +336,9 @@ fn draw_grid(
                 .map(|&j| y.names.get(j).cloned().unwrap_or_default())
                 .filter(|_| !y.names.is_empty())
                 .collect(),
-            values: matrix(&summary, x, Some(y), None, &metric),
-            probability: matrix(&summary, x, Some(y), None, col::PROBABILITY),
-            found: found(&results, y)?,
+            values: matrix(summary, x, Some(y), None, &metric),
+            probability: matrix(summary, x, Some(y), None, col::PROBABILITY),
+            found: found(results, y)?,
             metric,
         };
         figures.draw(&map, &format!("map{}", facet.stem))?;
@@ -360,9 +360,9 @@ fn draw_grid(
                     // The period is drawn where at least half the runs are in
                     // stick-slip: elsewhere it is the period of a few, and a line
                     // through it would join across the change of regime.
-                    let probability = matrix(&summary, x, y, *at, col::PROBABILITY).remove(0);
+                    let probability = matrix(summary, x, y, *at, col::PROBABILITY).remove(0);
                     let pick = |suffix: &str| {
-                        let mut v = matrix(&summary, x, y, *at, &stat(metric, suffix)).remove(0);
+                        let mut v = matrix(summary, x, y, *at, &stat(metric, suffix)).remove(0);
                         if *metric == col::PERIOD {
                             for (v, p) in v.iter_mut().zip(&probability) {
                                 if p.is_nan() || *p < 0.5 {
