@@ -5,12 +5,12 @@
 
 use crate::bit::{BitState, step_interval};
 use crate::chain::{Chain, Discretisation};
-use crate::metrics::{Accumulator, Sample, TimeSeries};
+use crate::metrics::Sample;
 use crate::modal::Rayleigh;
 use crate::model::{AxialTop, BitLaw, Model, RgdStart, Simulation};
 use crate::newmark::{Field, Newmark};
 use crate::rgd::{AxialBit, Branch, RgdLaw, Surface};
-use crate::simulate::{FieldName, Run, SimError, first_window_step, wall_friction};
+use crate::simulate::{FieldName, Recorder, Run, SimError, wall_friction};
 use crate::solver::LinearSolver;
 use crate::torsion::Torsion;
 use crate::validate::InvalidInput;
@@ -185,12 +185,7 @@ pub fn run<S: LinearSolver>(
     let w_axial = axial.as_ref().map_or(0.0, |f| f.bit_compliance());
     let a1 = nm.a1;
 
-    let steps = sim.steps();
-    let window_start = first_window_step(sim);
-    let mut series = (every > 0).then(|| TimeSeries::with_capacity((steps / every.max(1) + 1) as usize));
     let area = std::f64::consts::PI * law.radius * law.radius;
-    let mut acc = Accumulator::new(omega, Some((area, x_bit)));
-    let mut first_slip_s = None;
     let quasi_static = axial.is_none() && model.axial.quasi_static_wob;
     let (twist0, rate0) = torsion.field.bit_state();
     let mut phi_prev = twist0;
@@ -211,11 +206,9 @@ pub fn run<S: LinearSolver>(
         surface_wob_n: applied(0.0),
         ..Sample::at_rest(omega)
     };
-    if let Some(ts) = series.as_mut() {
-        ts.push(&sample);
-    }
+    let mut record = Recorder::new(sim, every, omega, Some((area, x_bit)), &sample);
 
-    for k in 1..=steps {
+    for k in 1..=sim.steps() {
         let t = k as f64 * sim.dt_s;
         let frame = omega * t;
         let f_app = applied(t);
@@ -273,11 +266,6 @@ pub fn run<S: LinearSolver>(
         let settled =
             torsion.settle(bit, v_free, t, |v, s| Some(step_interval(&state, v, s, bounds.0, bounds.1)))?;
         let bit = settled.bit;
-        if let Some(f) = bit.breakaway_fraction
-            && first_slip_s.is_none()
-        {
-            first_slip_s = Some(t - sim.dt_s * (1.0 - f));
-        }
         let (twist, twist_rate) = torsion.field.bit_state();
         let phi = frame + twist;
         if axial.is_none() && phi > surface.max_angle() {
@@ -311,17 +299,9 @@ pub fn run<S: LinearSolver>(
                 f_app
             },
         };
-        if k >= window_start {
-            acc.add(&sample, state.stuck, settled.saturated);
-        }
-        if every > 0
-            && k % every == 0
-            && let Some(ts) = series.as_mut()
-        {
-            ts.push(&sample);
-        }
+        record.step(k, &sample, state.stuck, settled.saturated, bit.breakaway_fraction);
         state = bit.state;
         applied_torque = bit.applied_torque_nm;
     }
-    Ok(Run { metrics: acc.finish(first_slip_s), timeseries: series })
+    Ok(record.finish())
 }

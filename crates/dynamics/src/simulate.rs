@@ -143,6 +143,76 @@ pub(crate) fn first_window_step(sim: &Simulation) -> u64 {
     k
 }
 
+/// What a run keeps of its steps: the window's statistics, the decimated time series
+/// and the first breakaway; shared by both step loops.
+pub(crate) struct Recorder {
+    acc: Accumulator,
+    series: Option<TimeSeries>,
+    every: u64,
+    window_start: u64,
+    dt: f64,
+    first_slip_s: Option<f64>,
+}
+
+impl Recorder {
+    /// Keeps every `every`-th step (0: none) of `sim`, and the statistics of its window;
+    /// `drilling` as for [`Accumulator::new`]. `start` is the state at t = 0.
+    pub fn new(
+        sim: &Simulation,
+        every: u64,
+        omega: f64,
+        drilling: Option<(f64, f64)>,
+        start: &Sample,
+    ) -> Recorder {
+        let mut series =
+            (every > 0).then(|| TimeSeries::with_capacity((sim.steps() / every.max(1) + 1) as usize));
+        if let Some(ts) = series.as_mut() {
+            ts.push(start);
+        }
+        Recorder {
+            acc: Accumulator::new(omega, drilling),
+            series,
+            every,
+            window_start: first_window_step(sim),
+            dt: sim.dt_s,
+            first_slip_s: None,
+        }
+    }
+
+    /// Records step `k` (at t = k dt): its sample, whether the bit was stuck the step
+    /// before, whether the drive was at its limit, and the breakaway fraction of a
+    /// breakaway step (the first one is interpolated within its step).
+    #[inline]
+    pub fn step(
+        &mut self,
+        k: u64,
+        sample: &Sample,
+        was_stuck: bool,
+        saturated: bool,
+        breakaway: Option<f64>,
+    ) {
+        if let Some(f) = breakaway
+            && self.first_slip_s.is_none()
+        {
+            self.first_slip_s = Some(sample.t_s - self.dt * (1.0 - f));
+        }
+        if k >= self.window_start {
+            self.acc.add(sample, was_stuck, saturated);
+        }
+        if self.every > 0
+            && k % self.every == 0
+            && let Some(ts) = self.series.as_mut()
+        {
+            ts.push(sample);
+        }
+    }
+
+    /// The run's metrics and series.
+    pub fn finish(self) -> Run {
+        Run { metrics: self.acc.finish(self.first_slip_s), timeseries: self.series }
+    }
+}
+
 /// Runs the model with linear solver `S` (the dense one serves as a reference in tests).
 pub fn simulate_with<S: LinearSolver>(
     model: &Model,
@@ -203,29 +273,22 @@ fn run_hertz<S: LinearSolver>(
     let s = torsion.compliance;
     let w_axial = axial.as_ref().map_or(0.0, |f| f.bit_compliance());
 
-    let steps = sim.steps();
-    let window_start = first_window_step(sim);
-    let mut series = (every > 0).then(|| TimeSeries::with_capacity((steps / every.max(1) + 1) as usize));
-    let mut acc = Accumulator::new(omega, None);
-    let mut first_slip_s = None;
     // With the axial field off the rock feels F0 - Ff at all times, or the applied WOB
     // as it varies (quasi-static).
     let quasi_static = axial.is_none() && model.axial.quasi_static_wob;
     let mut fc = if axial.is_some() { static_state.contact_force_n } else { load0.max(0.0) };
     let mut state = rock.at_rest(fc);
     let mut x_bit = x_bit_static;
-    let mut sample = Sample {
+    let start = Sample {
         drive_torque_nm: torsion.drive_torque(),
         wob_n: fc,
         bit_axial_displacement_m: x_bit,
         surface_wob_n: load0,
         ..Sample::at_rest(omega)
     };
-    if let Some(ts) = series.as_mut() {
-        ts.push(&sample);
-    }
+    let mut record = Recorder::new(sim, every, omega, None, &start);
 
-    for k in 1..=steps {
+    for k in 1..=sim.steps() {
         let t = k as f64 * sim.dt_s;
         // Every load at t + dt. The two linear solves are independent and run together;
         // then the axial field's bit first, and torsion with the new contact force.
@@ -263,14 +326,9 @@ fn run_hertz<S: LinearSolver>(
         }
         let settled = torsion.settle(bit, v_free, t, |v, s| rock.step(&state, v, s, fc))?;
         let bit = settled.bit;
-        if let Some(f) = bit.breakaway_fraction
-            && first_slip_s.is_none()
-        {
-            first_slip_s = Some(t - sim.dt_s * (1.0 - f));
-        }
         let (twist, twist_rate) = torsion.field.bit_state();
         let ((top, top_rate), pipe_torque) = torsion.top();
-        sample = Sample {
+        let sample = Sample {
             t_s: t,
             table_angle_rad: frame + top,
             bit_angle_rad: frame + twist,
@@ -285,16 +343,8 @@ fn run_hertz<S: LinearSolver>(
             surface_wob_n: f_app,
             ..Sample::at_rest(omega)
         };
-        if k >= window_start {
-            acc.add(&sample, state.stuck, settled.saturated);
-        }
-        if every > 0
-            && k % every == 0
-            && let Some(ts) = series.as_mut()
-        {
-            ts.push(&sample);
-        }
+        record.step(k, &sample, state.stuck, settled.saturated, bit.breakaway_fraction);
         state = bit.state;
     }
-    Ok(Run { metrics: acc.finish(first_slip_s), timeseries: series })
+    Ok(record.finish())
 }
