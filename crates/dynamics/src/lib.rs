@@ -49,6 +49,8 @@ mod bit;
 mod chain;
 mod drill;
 mod drive;
+mod hertz;
+mod lanes;
 mod metrics;
 mod modal;
 mod model;
@@ -64,6 +66,7 @@ mod validate;
 pub use bit::Contact;
 pub use chain::{Chain, Discretisation, discretise};
 pub use drive::{Gains, gains, reflection, torsional_impedance};
+pub use lanes::{lane_width, simulate_batch};
 pub use metrics::{Metrics, Regime, TimeSeries};
 pub use modal::natural_frequencies_rad_s;
 pub use model::{

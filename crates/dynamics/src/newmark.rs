@@ -650,6 +650,223 @@ impl<'a> Backward<'a> {
     }
 }
 
+/// L samples of one field in lockstep, one per lane, over one shared factor (docs/model.md
+/// section 5.7): the chain, damping, Newmark constants, factor and bit response are
+/// shared; each lane has its own state, body load and forces. Each lane's
+/// operations, and their order, are those of [`Field`]'s fused passes, so a lane gives
+/// the bits of the scalar step (a test checks it).
+pub struct LaneField<const L: usize> {
+    mass: Vec<f64>,
+    k_diag: Vec<f64>,
+    k_off: Vec<f64>,
+    k_top: f64,
+    rayleigh: Rayleigh,
+    nm: Newmark,
+    pu: [f64; 2],
+    pv: f64,
+    w: Vec<f64>,
+    /// The bidiagonal factor (1 / L_jj, L_{j+1,j}).
+    d: Vec<f64>,
+    l: Vec<f64>,
+    u: Vec<[f64; L]>,
+    v: Vec<[f64; L]>,
+    a: Vec<[f64; L]>,
+    x: Vec<[f64; L]>,
+    body: [f64; L],
+}
+
+impl<const L: usize> LaneField<L> {
+    /// The lanes of `fields`, each set up as a scalar run sets it up, which must share
+    /// their chain, damping, constants and factor (the first's are taken).
+    pub fn new<S: LinearSolver>(fields: &[&Field<S>; L]) -> LaneField<L> {
+        let t = fields[0];
+        let (d, l) = t.solver.bidiagonal().expect("lanes need a bidiagonal factor");
+        let n = t.len();
+        let gather = |get: fn(&Field<S>) -> &[f64]| -> Vec<[f64; L]> {
+            (0..n).map(|i| std::array::from_fn(|k| get(fields[k])[i])).collect()
+        };
+        LaneField {
+            mass: t.mass.clone(),
+            k_diag: t.k_diag.clone(),
+            k_off: t.k_off.clone(),
+            k_top: t.k_top,
+            rayleigh: t.rayleigh,
+            nm: t.nm,
+            pu: t.pu,
+            pv: t.pv,
+            w: t.w.clone(),
+            d: d[..n].to_vec(),
+            l: l[..n].to_vec(),
+            u: gather(|f| &f.u),
+            v: gather(|f| &f.v),
+            a: gather(|f| &f.a),
+            x: vec![[0.0; L]; n],
+            body: std::array::from_fn(|k| fields[k].body),
+        }
+    }
+
+    /// Index of the bit node.
+    #[inline]
+    pub fn bit(&self) -> usize {
+        self.u.len() - 1
+    }
+
+    /// The bit's displacement at t + dt in lane `l` if it moves `y` beyond its predictor.
+    #[inline]
+    pub fn bit_displacement_at(&self, l: usize, y: f64) -> f64 {
+        let (b, pu) = (self.bit(), self.pu);
+        self.u[b][l] + pu[0] * self.v[b][l] + pu[1] * self.a[b][l] + y
+    }
+
+    /// The bit's velocity at t + dt in lane `l` if it moves `y` beyond its predictor.
+    #[inline]
+    pub fn bit_velocity_at(&self, l: usize, y: f64) -> f64 {
+        let b = self.bit();
+        self.v[b][l] + self.pv * self.a[b][l] + self.nm.a1 * y
+    }
+
+    /// The bit node's displacement and velocity in lane `l`.
+    #[inline]
+    pub fn bit_state(&self, l: usize) -> (f64, f64) {
+        let b = self.bit();
+        (self.u[b][l], self.v[b][l])
+    }
+
+    /// [`Field::hold_bit`] in lane `l`.
+    #[inline]
+    pub fn hold_bit(&mut self, l: usize, v: f64) {
+        let b = self.bit();
+        self.v[b][l] = v;
+        self.a[b][l] = 0.0;
+    }
+
+    /// [`Field::add_bit_acceleration`] in lane `l`.
+    #[inline]
+    pub fn add_bit_acceleration(&mut self, l: usize, da: f64) {
+        let b = self.bit();
+        self.a[b][l] += da;
+    }
+
+    /// [`Field::top_force`] in lane `l`.
+    #[inline]
+    pub fn top_force(&self, l: usize) -> f64 {
+        -self.k_top * self.u[0][l]
+    }
+
+    /// [`Field::top_reaction`] in lane `l`.
+    #[inline]
+    pub fn top_reaction(&self, l: usize) -> f64 {
+        -self.k_top * (self.u[0][l] + self.rayleigh.beta * self.v[0][l])
+    }
+
+    /// [`Field::predict_pair`] for two fields of lanes (the axial and torsional fields of
+    /// the same samples): the forward passes, with `fa` and `fb` the (top, bit) loads of
+    /// each lane. Returns y at the bit of each field, per lane.
+    #[inline]
+    pub fn predict_pair(
+        a: &mut Self,
+        fa: &[(f64, f64); L],
+        b: &mut Self,
+        fb: &[(f64, f64); L],
+    ) -> ([f64; L], [f64; L]) {
+        (a.forward(fa), b.forward(fb))
+    }
+
+    /// [`Field::predict`] for one field of lanes (the torsion of samples without the axial
+    /// field).
+    #[inline]
+    pub fn predict(&mut self, f: &[(f64, f64); L]) -> [f64; L] {
+        self.forward(f)
+    }
+
+    /// [`Field::correct`] for one field of lanes.
+    #[inline]
+    pub fn correct(&mut self, g: &[f64; L]) {
+        self.backward(g)
+    }
+
+    /// The fused forward pass of [`Forward::row`], lane by lane within each row.
+    #[inline(always)]
+    fn forward(&mut self, f: &[(f64, f64); L]) -> [f64; L] {
+        let n = self.u.len();
+        let (d, l_) = (&self.d, &self.l);
+        let [p1, p2, p3] = [self.pu[0], self.pu[1], self.pv];
+        let (alpha, beta) = (self.rayleigh.alpha, self.rayleigh.beta);
+        let (u, v, a, x, body) = (&self.u, &self.v, &self.a, &mut self.x, &self.body);
+        let (mass, k_diag, k_off) = (&self.mass, &self.k_diag, &self.k_off);
+        let predict = |u: &[f64; L], v: &[f64; L], a: &[f64; L]| {
+            let mut q = [0.0; L];
+            let mut vp = [0.0; L];
+            for l in 0..L {
+                vp[l] = v[l] + p3 * a[l];
+                q[l] = u[l] + p1 * v[l] + p2 * a[l] + beta * vp[l];
+            }
+            (q, vp)
+        };
+        let (mut q, mut vp) = predict(&u[0], &v[0], &a[0]);
+        let (mut q_prev, mut ko_prev) = ([0.0; L], 0.0);
+        let mut carry = [0.0; L];
+        for i in 0..n {
+            let (q_next, vp_next) =
+                if i + 1 < n { predict(&u[i + 1], &v[i + 1], &a[i + 1]) } else { ([0.0; L], [0.0; L]) };
+            let (m, kd, ko) = (mass[i], k_diag[i], k_off[i]);
+            let mut y = [0.0; L];
+            for l in 0..L {
+                let mut r = m * (body[l] - alpha * vp[l]) - kd * q[l] - ko_prev * q_prev[l] - ko * q_next[l];
+                if i == 0 {
+                    r += f[l].0;
+                }
+                if i == n - 1 {
+                    r += f[l].1;
+                }
+                if i > 0 {
+                    r -= carry[l];
+                }
+                y[l] = r * d[i];
+                carry[l] = l_[i] * y[l];
+            }
+            x[i] = y;
+            ko_prev = ko;
+            q_prev = q;
+            q = q_next;
+            vp = vp_next;
+        }
+        let b = n - 1;
+        for xb in x[b].iter_mut() {
+            *xb *= d[b];
+        }
+        x[b]
+    }
+
+    /// [`Field::correct_pair`] for two fields of lanes, with bit forces `ga` and `gb`.
+    #[inline]
+    pub fn correct_pair(a: &mut Self, ga: &[f64; L], b: &mut Self, gb: &[f64; L]) {
+        a.backward(ga);
+        b.backward(gb);
+    }
+
+    /// The fused backward pass of [`Backward::node`], lane by lane within each node.
+    #[inline(always)]
+    fn backward(&mut self, g: &[f64; L]) {
+        let n = self.u.len();
+        let (d, l_, w) = (&self.d, &self.l, &self.w);
+        let [p1, p2, p3] = [self.pu[0], self.pu[1], self.pv];
+        let (a0, a1) = (self.nm.a0, self.nm.a1);
+        let mut next = [0.0; L];
+        for j in (0..n).rev() {
+            let (u, v, a) = (&mut self.u[j], &mut self.v[j], &mut self.a[j]);
+            for l in 0..L {
+                let xj = if j + 1 == n { self.x[j][l] } else { (self.x[j][l] - l_[j] * next[l]) * d[j] };
+                next[l] = xj;
+                let y = xj + g[l] * w[j];
+                u[l] += p1 * v[l] + p2 * a[l] + y;
+                v[l] += p3 * a[l] + a1 * y;
+                a[l] = a0 * y;
+            }
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -1,12 +1,11 @@
 //! One run: set-up (discretise, damping, factor once, static state), the step loop, and
 //! its metrics (docs/model.md sections 2-6).
 
-use crate::bit::{Contact, RockTorque};
+use crate::bit::Contact;
 use crate::chain::{Discretisation, discretise};
 use crate::metrics::{Accumulator, Metrics, Sample, TimeSeries};
-use crate::modal::Rayleigh;
 use crate::model::{BitLaw, Model, Simulation};
-use crate::newmark::{Field, Newmark};
+use crate::newmark::Newmark;
 use crate::solver::{FactorError, LinearSolver, SparseCholesky};
 use crate::torsion::Torsion;
 use crate::validate::InvalidInput;
@@ -200,7 +199,7 @@ impl Recorder {
             self.acc.add(sample, was_stuck, saturated);
         }
         if self.every > 0
-            && k % self.every == 0
+            && k.is_multiple_of(self.every)
             && let Some(ts) = self.series.as_mut()
         {
             ts.push(sample);
@@ -236,115 +235,5 @@ pub fn simulate_with<S: LinearSolver>(
     if model.bit.law == BitLaw::Rgd {
         return crate::drill::run(model, sim, every, &d, nm, torsion);
     }
-    run_hertz(model, sim, every, &d, nm, torsion)
-}
-
-/// A run with the Hertz contact and a fixed rock face (the threshold and Stribeck laws).
-fn run_hertz<S: LinearSolver>(
-    model: &Model,
-    sim: &Simulation,
-    every: u64,
-    d: &Discretisation,
-    nm: Newmark,
-    mut torsion: Torsion<S>,
-) -> Result<Run, SimError> {
-    // Set-up: loads, the axial factor, the static state.
-    let contact = Contact::of(model);
-    let (ff, tw) = wall_friction(model, d.string_mass_kg);
-    let rock = RockTorque::of(model, tw);
-    let omega = model.table.speed_rad_s();
-    let (f0, fmax, lobes) = (model.wob.static_n, model.wob.amplitude_n, model.wob.lobes as f64);
-    let load0 = f0 - ff;
-    let static_state = axial_static(d, &contact, load0)
-        .ok_or(SimError::ScalarSolve { time_s: 0.0, field: FieldName::Axial })?;
-    let x_bit_static = *static_state.displacement_m.last().expect("at least one element");
-
-    let mut axial = if model.axial.enabled {
-        let damping = Rayleigh::for_chain(&d.axial, model.damping.axial_ratio);
-        let mut field = Field::<S>::new(&d.axial, damping, nm)
-            .map_err(|source| SimError::Factor { field: FieldName::Axial, source })?;
-        field.set_displacement(&static_state.displacement_m);
-        field.set_consistent_acceleration(0.0, load0 - static_state.contact_force_n);
-        Some(field)
-    } else {
-        None
-    };
-    torsion.start_at_rest();
-    let s = torsion.compliance;
-    let w_axial = axial.as_ref().map_or(0.0, |f| f.bit_compliance());
-
-    // With the axial field off the rock feels F0 - Ff at all times, or the applied WOB
-    // as it varies (quasi-static).
-    let quasi_static = axial.is_none() && model.axial.quasi_static_wob;
-    let mut fc = if axial.is_some() { static_state.contact_force_n } else { load0.max(0.0) };
-    let mut state = rock.at_rest(fc);
-    let mut x_bit = x_bit_static;
-    let start = Sample {
-        drive_torque_nm: torsion.drive_torque(),
-        wob_n: fc,
-        bit_axial_displacement_m: x_bit,
-        surface_wob_n: load0,
-        ..Sample::at_rest(omega)
-    };
-    let mut record = Recorder::new(sim, every, omega, None, &start);
-
-    for k in 1..=sim.steps() {
-        let t = k as f64 * sim.dt_s;
-        // Every load at t + dt. The two linear solves are independent and run together;
-        // then the axial field's bit first, and torsion with the new contact force.
-        let frame = omega * t;
-        let f_drive = torsion.load();
-        let f_app = load0 + fmax * (lobes * omega * t).sin();
-        let y_torsion = if let Some(field) = axial.as_mut() {
-            let (y_axial, y_torsion) =
-                Field::predict_pair(field, (0.0, f_app), &mut torsion.field, (f_drive, 0.0));
-            x_bit = contact
-                .solve_step(field.bit_displacement_at(y_axial), w_axial, x_bit)
-                .ok_or(SimError::ScalarSolve { time_s: t, field: FieldName::Axial })?;
-            fc = contact.force(x_bit);
-            // The axial bit's state once corrected, checked before torsion takes the
-            // contact force (both fields are corrected together below).
-            let y_bit = y_axial - fc * w_axial;
-            if !(field.bit_displacement_at(y_bit).is_finite() && field.bit_velocity_at(y_bit).is_finite()) {
-                return Err(SimError::NonFinite { time_s: t, field: FieldName::Axial });
-            }
-            y_torsion
-        } else {
-            if quasi_static {
-                fc = f_app.max(0.0);
-            }
-            torsion.field.predict(f_drive, 0.0)
-        };
-        // The bit law works on the bit's own speed, theta' = phi' + Omega.
-        let v_free = torsion.field.bit_velocity_at(y_torsion) + omega;
-        let bit = rock
-            .step(&state, v_free, s, fc)
-            .ok_or(SimError::ScalarSolve { time_s: t, field: FieldName::Torsional })?;
-        match axial.as_mut() {
-            Some(field) => Field::correct_pair(field, -fc, &mut torsion.field, -bit.applied_torque_nm),
-            None => torsion.field.correct(-bit.applied_torque_nm),
-        }
-        let settled = torsion.settle(bit, v_free, t, |v, s| rock.step(&state, v, s, fc))?;
-        let bit = settled.bit;
-        let (twist, twist_rate) = torsion.field.bit_state();
-        let ((top, top_rate), pipe_torque) = torsion.top();
-        let sample = Sample {
-            t_s: t,
-            table_angle_rad: frame + top,
-            bit_angle_rad: frame + twist,
-            bit_speed_rad_s: twist_rate + omega,
-            bit_torque_nm: bit.torque_nm,
-            surface_torque_nm: pipe_torque,
-            drive_speed_rad_s: top_rate + omega,
-            drive_torque_nm: settled.drive_torque,
-            wob_n: fc,
-            bit_axial_displacement_m: x_bit,
-            stuck: bit.stuck(),
-            surface_wob_n: f_app,
-            ..Sample::at_rest(omega)
-        };
-        record.step(k, &sample, state.stuck, settled.saturated, bit.breakaway_fraction);
-        state = bit.state;
-    }
-    Ok(record.finish())
+    crate::hertz::run(model, sim, every, &d, nm, torsion)
 }

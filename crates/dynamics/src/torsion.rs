@@ -77,6 +77,16 @@ impl<S: LinearSolver> Torsion<S> {
         })
     }
 
+    /// alpha j_0 Omega, the imposed table's share of the drive torque.
+    pub fn table_drag(&self) -> f64 {
+        self.table_drag
+    }
+
+    /// The bit node's inertia, kg m2.
+    pub fn bit_inertia(&self) -> f64 {
+        self.bit_inertia
+    }
+
     /// At rest with the bit stuck (theta' = 0, so phi' = -Omega); the table, or the
     /// drive with no error, already turns at Omega.
     pub fn start_at_rest(&mut self) {

@@ -1,0 +1,226 @@
+//! A run with the Hertz contact and a fixed rock face (the threshold and Stribeck laws,
+//! docs/model.md sections 2-5): its set-up, the pieces of a step that act at the bit,
+//! and the scalar step loop. The lanes of `lanes` run the same pieces over shared passes.
+
+use crate::bit::{BitState, BitStep, Contact, RockTorque};
+use crate::chain::Discretisation;
+use crate::metrics::Sample;
+use crate::modal::Rayleigh;
+use crate::model::{Model, Simulation};
+use crate::newmark::{Field, Newmark};
+use crate::simulate::{FieldName, Recorder, Run, SimError, axial_static, wall_friction};
+use crate::solver::LinearSolver;
+use crate::torsion::Torsion;
+
+/// One run's state at the bit and what its steps need, with its two fields.
+pub(crate) struct Hertz<S> {
+    contact: Contact,
+    pub rock: RockTorque,
+    pub omega: f64,
+    load0: f64,
+    fmax: f64,
+    lobes: f64,
+    /// The axial field (`None`: not integrated).
+    pub axial: Option<Field<S>>,
+    /// The torsional field with its drive.
+    pub torsion: Torsion<S>,
+    pub w_axial: f64,
+    quasi_static: bool,
+    /// The contact force at the end of the last step, N.
+    pub fc: f64,
+    /// The bit's stick/slip state at the end of the last step.
+    pub state: BitState,
+    /// The bit's axial displacement at the end of the last step, m.
+    pub x_bit: f64,
+    pub record: Recorder,
+}
+
+impl<S: LinearSolver> Hertz<S> {
+    /// Set-up: loads, the axial factor, the static state, the torsion at rest.
+    pub fn new(
+        model: &Model,
+        sim: &Simulation,
+        every: u64,
+        d: &Discretisation,
+        nm: Newmark,
+        mut torsion: Torsion<S>,
+    ) -> Result<Hertz<S>, SimError> {
+        let contact = Contact::of(model);
+        let (ff, tw) = wall_friction(model, d.string_mass_kg);
+        let rock = RockTorque::of(model, tw);
+        let omega = model.table.speed_rad_s();
+        let (f0, fmax, lobes) = (model.wob.static_n, model.wob.amplitude_n, model.wob.lobes as f64);
+        let load0 = f0 - ff;
+        let static_state = axial_static(d, &contact, load0)
+            .ok_or(SimError::ScalarSolve { time_s: 0.0, field: FieldName::Axial })?;
+        let x_bit = *static_state.displacement_m.last().expect("at least one element");
+        let axial = if model.axial.enabled {
+            let damping = Rayleigh::for_chain(&d.axial, model.damping.axial_ratio);
+            let mut field = Field::<S>::new(&d.axial, damping, nm)
+                .map_err(|source| SimError::Factor { field: FieldName::Axial, source })?;
+            field.set_displacement(&static_state.displacement_m);
+            field.set_consistent_acceleration(0.0, load0 - static_state.contact_force_n);
+            Some(field)
+        } else {
+            None
+        };
+        torsion.start_at_rest();
+        let w_axial = axial.as_ref().map_or(0.0, |f| f.bit_compliance());
+        // With the axial field off the rock feels F0 - Ff at all times, or the applied
+        // WOB as it varies (quasi-static).
+        let quasi_static = axial.is_none() && model.axial.quasi_static_wob;
+        let fc = if axial.is_some() { static_state.contact_force_n } else { load0.max(0.0) };
+        let state = rock.at_rest(fc);
+        let start = Sample {
+            drive_torque_nm: torsion.drive_torque(),
+            wob_n: fc,
+            bit_axial_displacement_m: x_bit,
+            surface_wob_n: load0,
+            ..Sample::at_rest(omega)
+        };
+        let record = Recorder::new(sim, every, omega, None, &start);
+        Ok(Hertz {
+            contact,
+            rock,
+            omega,
+            load0,
+            fmax,
+            lobes,
+            axial,
+            torsion,
+            w_axial,
+            quasi_static,
+            fc,
+            state,
+            x_bit,
+            record,
+        })
+    }
+
+    /// The applied WOB F0 - Ff + Fmax sin(lobes Omega t), N.
+    #[inline]
+    pub fn applied(&self, t: f64) -> f64 {
+        self.load0 + self.fmax * (self.lobes * self.omega * t).sin()
+    }
+
+    /// The axial bit equation of a step whose forward pass leaves the bit at `x_lin`
+    /// without the contact force: the new displacement and contact force. `corrected`
+    /// gives the bit's displacement and velocity once corrected by a bit force, checked
+    /// finite before torsion takes the contact force.
+    #[inline]
+    pub fn contact_step(
+        &mut self,
+        t: f64,
+        x_lin: f64,
+        corrected: impl Fn(f64) -> (f64, f64),
+    ) -> Result<(), SimError> {
+        self.x_bit = self
+            .contact
+            .solve_step(x_lin, self.w_axial, self.x_bit)
+            .ok_or(SimError::ScalarSolve { time_s: t, field: FieldName::Axial })?;
+        self.fc = self.contact.force(self.x_bit);
+        let (x, v) = corrected(-self.fc * self.w_axial);
+        if !(x.is_finite() && v.is_finite()) {
+            return Err(SimError::NonFinite { time_s: t, field: FieldName::Axial });
+        }
+        Ok(())
+    }
+
+    /// With the axial field off: the contact force at applied WOB `f_app` (quasi-static)
+    /// or F0 - Ff.
+    #[inline]
+    pub fn no_axial(&mut self, f_app: f64) {
+        if self.quasi_static {
+            self.fc = f_app.max(0.0);
+        }
+    }
+
+    /// The bit law for a step whose bit turns at `v_free` with no rock torque.
+    #[inline]
+    pub fn bit(&self, t: f64, v_free: f64) -> Result<BitStep, SimError> {
+        self.rock
+            .step(&self.state, v_free, self.torsion.compliance, self.fc)
+            .ok_or(SimError::ScalarSolve { time_s: t, field: FieldName::Torsional })
+    }
+
+    /// The sample of a finished step: t, the bit's twist and its rate, the drive's twist
+    /// and rate with the pipe torque, the drive torque, the bit's step and the applied WOB.
+    #[inline]
+    #[allow(clippy::too_many_arguments)]
+    pub fn sample(
+        &self,
+        t: f64,
+        bit_twist: (f64, f64),
+        top: ((f64, f64), f64),
+        drive_torque: f64,
+        bit: &BitStep,
+        f_app: f64,
+    ) -> Sample {
+        let frame = self.omega * t;
+        let ((top, top_rate), pipe_torque) = top;
+        Sample {
+            t_s: t,
+            table_angle_rad: frame + top,
+            bit_angle_rad: frame + bit_twist.0,
+            bit_speed_rad_s: bit_twist.1 + self.omega,
+            bit_torque_nm: bit.torque_nm,
+            surface_torque_nm: pipe_torque,
+            drive_speed_rad_s: top_rate + self.omega,
+            drive_torque_nm: drive_torque,
+            wob_n: self.fc,
+            bit_axial_displacement_m: self.x_bit,
+            stuck: bit.stuck(),
+            surface_wob_n: f_app,
+            ..Sample::at_rest(self.omega)
+        }
+    }
+}
+
+/// The scalar step loop.
+pub(crate) fn run<S: LinearSolver>(
+    model: &Model,
+    sim: &Simulation,
+    every: u64,
+    d: &Discretisation,
+    nm: Newmark,
+    torsion: Torsion<S>,
+) -> Result<Run, SimError> {
+    let mut h = Hertz::new(model, sim, every, d, nm, torsion)?;
+    let omega = h.omega;
+    for k in 1..=sim.steps() {
+        let t = k as f64 * sim.dt_s;
+        // Every load at t + dt. The two linear solves are independent and run together;
+        // then the axial field's bit first, and torsion with the new contact force.
+        let f_drive = h.torsion.load();
+        let f_app = h.applied(t);
+        let y_torsion = if let Some(mut field) = h.axial.take() {
+            let (y_axial, y_torsion) =
+                Field::predict_pair(&mut field, (0.0, f_app), &mut h.torsion.field, (f_drive, 0.0));
+            let contact = h.contact_step(t, field.bit_displacement_at(y_axial), |g| {
+                let y_bit = y_axial + g;
+                (field.bit_displacement_at(y_bit), field.bit_velocity_at(y_bit))
+            });
+            h.axial = Some(field);
+            contact?;
+            y_torsion
+        } else {
+            h.no_axial(f_app);
+            h.torsion.field.predict(f_drive, 0.0)
+        };
+        // The bit law works on the bit's own speed, theta' = phi' + Omega.
+        let v_free = h.torsion.field.bit_velocity_at(y_torsion) + omega;
+        let bit = h.bit(t, v_free)?;
+        match h.axial.as_mut() {
+            Some(field) => Field::correct_pair(field, -h.fc, &mut h.torsion.field, -bit.applied_torque_nm),
+            None => h.torsion.field.correct(-bit.applied_torque_nm),
+        }
+        let (rock, state, fc) = (h.rock, h.state, h.fc);
+        let settled = h.torsion.settle(bit, v_free, t, |v, s| rock.step(&state, v, s, fc))?;
+        let bit = settled.bit;
+        let sample =
+            h.sample(t, h.torsion.field.bit_state(), h.torsion.top(), settled.drive_torque, &bit, f_app);
+        h.record.step(k, &sample, h.state.stuck, settled.saturated, bit.breakaway_fraction);
+        h.state = bit.state;
+    }
+    Ok(h.record.finish())
+}

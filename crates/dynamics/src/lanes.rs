@@ -1,0 +1,287 @@
+//! Samples in SIMD lanes (docs/model.md section 5.7): runs that share a factor (the same
+//! chain, damping, integrator and fields) step in lockstep, one per lane, over one pair of
+//! passes; each lane's loads, contact, bit law and metrics stay its own, and give the bits
+//! of its scalar run. The lane width is chosen at run time: 8 with AVX-512, 4 with AVX2,
+//! else 2.
+
+use crate::bit::BitStep;
+use crate::chain::{Discretisation, discretise};
+use crate::hertz::Hertz;
+use crate::model::{BitLaw, DriveMode, Model, Simulation};
+use crate::newmark::{LaneField, Newmark};
+use crate::simulate::{FieldName, Options, Run, SimError, simulate};
+use crate::solver::SparseCholesky;
+use crate::torsion::Torsion;
+
+/// The lane width this machine runs: 8 with AVX-512F, 4 with AVX2, else 2.
+pub fn lane_width() -> usize {
+    #[cfg(target_arch = "x86_64")]
+    {
+        if std::arch::is_x86_feature_detected!("avx512f") {
+            return 8;
+        }
+        if std::arch::is_x86_feature_detected!("avx2") {
+            return 4;
+        }
+    }
+    2
+}
+
+/// What runs in lanes: the Hertz contact's laws with the imposed table (the RGD law and
+/// the PI drive run alone).
+fn in_lanes(model: &Model) -> bool {
+    model.bit.law != BitLaw::Rgd && model.top_drive.mode == DriveMode::Imposed
+}
+
+/// What two runs must share to share a factor.
+#[derive(PartialEq)]
+struct FactorKey {
+    chain: Discretisation,
+    damping: (f64, f64),
+    integrator: (f64, f64),
+    axial: bool,
+}
+
+fn key(model: &Model, sim: &Simulation) -> Option<FactorKey> {
+    (model.validate().is_ok() && sim.validate_for(model).is_ok()).then(|| FactorKey {
+        chain: discretise(model, sim.elements as usize),
+        damping: (model.damping.torsional_ratio, model.damping.axial_ratio),
+        integrator: (model.integrator.beta, model.integrator.gamma),
+        axial: model.axial.enabled,
+    })
+}
+
+/// Runs every model of `models` under `sim`, as [`simulate`] would one by one, with
+/// consecutive models that share a factor in lanes of `width` (2, 4 or 8; 1 runs all
+/// alone). Each result is bit for bit the scalar run's.
+pub fn simulate_batch(
+    models: &[Model],
+    sim: &Simulation,
+    options: Options,
+    width: usize,
+) -> Vec<Result<Run, SimError>> {
+    let mut out: Vec<Option<Result<Run, SimError>>> = (0..models.len()).map(|_| None).collect();
+    let keys: Vec<Option<FactorKey>> =
+        models.iter().map(|m| if in_lanes(m) && width > 1 { key(m, sim) } else { None }).collect();
+    let mut i = 0;
+    while i < models.len() {
+        let mut batch = vec![i];
+        if keys[i].is_some() {
+            while batch.len() < width && i + batch.len() < models.len() && keys[i + batch.len()] == keys[i] {
+                batch.push(i + batch.len());
+            }
+        }
+        if batch.len() == 1 {
+            out[i] = Some(simulate(&models[i], sim, options));
+        } else {
+            let group: Vec<&Model> = batch.iter().map(|&j| &models[j]).collect();
+            let results = match width {
+                8 => lanes::<8>(&group, sim, options),
+                4 => lanes::<4>(&group, sim, options),
+                _ => lanes::<2>(&group, sim, options),
+            };
+            for (j, r) in batch.iter().zip(results) {
+                out[*j] = Some(r);
+            }
+        }
+        i += batch.len();
+    }
+    out.into_iter().map(|r| r.expect("every model ran")).collect()
+}
+
+/// Runs up to L models in L lanes (the last repeated to fill them; its copies are
+/// dropped), with the widest instructions the machine has.
+fn lanes<const L: usize>(
+    models: &[&Model],
+    sim: &Simulation,
+    options: Options,
+) -> Vec<Result<Run, SimError>> {
+    let full: [&Model; L] = std::array::from_fn(|l| models[l.min(models.len() - 1)]);
+    #[cfg(target_arch = "x86_64")]
+    {
+        if L >= 8 && std::arch::is_x86_feature_detected!("avx512f") {
+            // SAFETY: the CPU has AVX-512F, checked just above.
+            let mut r = unsafe { run_avx512::<L>(&full, sim, options) };
+            r.truncate(models.len());
+            return r;
+        }
+        if L >= 4 && std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU has AVX2, checked just above.
+            let mut r = unsafe { run_avx2::<L>(&full, sim, options) };
+            r.truncate(models.len());
+            return r;
+        }
+    }
+    let mut r = run::<L>(&full, sim, options);
+    r.truncate(models.len());
+    r
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f")]
+fn run_avx512<const L: usize>(
+    models: &[&Model; L],
+    sim: &Simulation,
+    options: Options,
+) -> Vec<Result<Run, SimError>> {
+    run::<L>(models, sim, options)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn run_avx2<const L: usize>(
+    models: &[&Model; L],
+    sim: &Simulation,
+    options: Options,
+) -> Vec<Result<Run, SimError>> {
+    run::<L>(models, sim, options)
+}
+
+/// The lanes' step loop: [`crate::hertz::run`]'s, with the passes shared.
+#[inline(always)]
+fn run<const L: usize>(
+    models: &[&Model; L],
+    sim: &Simulation,
+    options: Options,
+) -> Vec<Result<Run, SimError>> {
+    let every = options.timeseries_every.unwrap_or(0);
+    let nm = Newmark::new(sim.dt_s, models[0].integrator.beta, models[0].integrator.gamma);
+    // Each lane's set-up is its scalar run's (a lane that cannot start fails alone).
+    let mut runs: Vec<Result<Hertz<SparseCholesky>, SimError>> = models
+        .iter()
+        .map(|m| {
+            if options.timeseries_every == Some(0) {
+                return Err(SimError::Invalid(crate::validate::InvalidInput {
+                    path: "timeseries.every".into(),
+                    message: "must be at least 1, got 0".into(),
+                }));
+            }
+            m.validate()?;
+            sim.validate_for(m)?;
+            let d = discretise(m, sim.elements as usize);
+            Hertz::new(m, sim, every, &d, nm, Torsion::new(m, &d, nm)?)
+        })
+        .collect();
+    let Some(first) = runs.iter().position(|r| r.is_ok()) else {
+        return runs.into_iter().map(|r| r.map(|_| unreachable!())).collect();
+    };
+    // Lanes that failed at set-up step with the first good lane's state (ignored).
+    let good: Vec<&Hertz<SparseCholesky>> =
+        (0..L).map(|l| runs[l].as_ref().unwrap_or_else(|_| runs[first].as_ref().unwrap())).collect();
+    let mut torsion = LaneField::<L>::new(&std::array::from_fn(|l| &good[l].torsion.field));
+    let mut axial = good[0]
+        .axial
+        .is_some()
+        .then(|| LaneField::<L>::new(&std::array::from_fn(|l| good[l].axial.as_ref().unwrap())));
+    drop(good);
+    let mut alive: [bool; L] = std::array::from_fn(|l| runs[l].is_ok());
+    let mut failed: Vec<Option<SimError>> = vec![None; L];
+
+    let zero = BitStep {
+        state: crate::bit::BitState { stuck: true, torque_nm: 0.0, threshold_nm: 0.0, kinetic_rest_nm: 0.0 },
+        torque_nm: 0.0,
+        applied_torque_nm: 0.0,
+        speed_rad_s: 0.0,
+        breakaway_fraction: None,
+    };
+    let mut f_app = [0.0; L];
+    let mut v_free = [0.0; L];
+    let mut bits = [zero; L];
+    for k in 1..=sim.steps() {
+        let t = k as f64 * sim.dt_s;
+        for l in 0..L {
+            if let Ok(h) = &runs[l] {
+                f_app[l] = h.applied(t);
+            }
+        }
+        let fa: [(f64, f64); L] = std::array::from_fn(|l| (0.0, f_app[l]));
+        let ft = [(0.0, 0.0); L];
+        let y_torsion = match axial.as_mut() {
+            Some(ax) => {
+                let (y_axial, y_torsion) = LaneField::predict_pair(ax, &fa, &mut torsion, &ft);
+                for l in 0..L {
+                    if !alive[l] {
+                        continue;
+                    }
+                    let h = runs[l].as_mut().unwrap();
+                    let ax = &*ax;
+                    let r = h.contact_step(t, ax.bit_displacement_at(l, y_axial[l]), |g| {
+                        let y_bit = y_axial[l] + g;
+                        (ax.bit_displacement_at(l, y_bit), ax.bit_velocity_at(l, y_bit))
+                    });
+                    if let Err(e) = r {
+                        (alive[l], failed[l]) = (false, Some(e));
+                    }
+                }
+                y_torsion
+            }
+            None => {
+                for l in 0..L {
+                    if let Ok(h) = runs[l].as_mut() {
+                        h.no_axial(f_app[l]);
+                    }
+                }
+                torsion.predict(&ft)
+            }
+        };
+        for l in 0..L {
+            if !alive[l] {
+                continue;
+            }
+            let h = runs[l].as_ref().unwrap();
+            v_free[l] = torsion.bit_velocity_at(l, y_torsion[l]) + h.omega;
+            match h.bit(t, v_free[l]) {
+                Ok(b) => bits[l] = b,
+                Err(e) => (alive[l], failed[l]) = (false, Some(e)),
+            }
+        }
+        let g_axial: [f64; L] =
+            std::array::from_fn(|l| if alive[l] { -runs[l].as_ref().unwrap().fc } else { 0.0 });
+        let g_torsion: [f64; L] =
+            std::array::from_fn(|l| if alive[l] { -bits[l].applied_torque_nm } else { 0.0 });
+        match axial.as_mut() {
+            Some(ax) => LaneField::correct_pair(ax, &g_axial, &mut torsion, &g_torsion),
+            None => torsion.correct(&g_torsion),
+        }
+        for l in 0..L {
+            if !alive[l] {
+                continue;
+            }
+            let h = runs[l].as_mut().unwrap();
+            // Torsion::settle with the table imposed.
+            let bit = bits[l];
+            let drive_torque = torsion.top_reaction(l) + h.torsion.table_drag();
+            if bit.stuck() {
+                torsion.hold_bit(l, -h.omega);
+            } else if bit.breakaway_fraction.is_some() {
+                torsion.add_bit_acceleration(
+                    l,
+                    (bit.applied_torque_nm - bit.torque_nm) / h.torsion.bit_inertia(),
+                );
+            }
+            let (twist, twist_rate) = torsion.bit_state(l);
+            if !(twist.is_finite() && twist_rate.is_finite()) {
+                (alive[l], failed[l]) =
+                    (false, Some(SimError::NonFinite { time_s: t, field: FieldName::Torsional }));
+                continue;
+            }
+            let sample = h.sample(
+                t,
+                (twist, twist_rate),
+                ((0.0, 0.0), torsion.top_force(l)),
+                drive_torque,
+                &bit,
+                f_app[l],
+            );
+            h.record.step(k, &sample, h.state.stuck, false, bit.breakaway_fraction);
+            h.state = bit.state;
+        }
+    }
+    runs.into_iter()
+        .zip(failed)
+        .map(|(r, e)| match (r, e) {
+            (Err(e), _) | (Ok(_), Some(e)) => Err(e),
+            (Ok(h), None) => Ok(h.record.finish()),
+        })
+        .collect()
+}

@@ -1,0 +1,93 @@
+//! Samples in lanes (docs/model.md section 5.7): every lane gives exactly the bits of the
+//! scalar run of the same model, whatever its neighbours do.
+
+use stickslip_dynamics::{
+    BitLaw, Model, Options, Run, SimError, Simulation, lane_width, simulate, simulate_batch,
+};
+
+fn same(a: &Result<Run, SimError>, b: &Result<Run, SimError>) -> bool {
+    let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+    match (a, b) {
+        (Ok(a), Ok(b)) => {
+            // Metrics compared field by field through their JSON, to the bit (NaN-free).
+            let (ja, jb) =
+                (serde_json::to_string(&a.metrics).unwrap(), serde_json::to_string(&b.metrics).unwrap());
+            let series = match (&a.timeseries, &b.timeseries) {
+                (Some(x), Some(y)) => {
+                    bits(&x.bit_speed_rpm) == bits(&y.bit_speed_rpm)
+                        && bits(&x.surface_torque_nm) == bits(&y.surface_torque_nm)
+                        && bits(&x.wob_n) == bits(&y.wob_n)
+                        && bits(&x.drive_torque_nm) == bits(&y.drive_torque_nm)
+                        && x.stuck == y.stuck
+                }
+                (None, None) => true,
+                _ => false,
+            };
+            ja == jb && a.metrics == b.metrics && series
+        }
+        (Err(a), Err(b)) => a == b,
+        _ => false,
+    }
+}
+
+/// A study's worth of models: stick-slip and steady rotation, bounce, the Stribeck law,
+/// a run that fails part way (an overflowing table speed), invalid input, another
+/// factor (more elements), the axial field off, and the RGD law (which runs alone).
+fn models() -> Vec<Model> {
+    let mut out = Vec::new();
+    for (rpm, amplitude) in [(40.0, 15000.0), (120.0, 0.0), (75.0, 45000.0), (60.0, 30000.0)] {
+        let mut m = Model::default();
+        m.table.speed_rpm = rpm;
+        m.wob.amplitude_n = amplitude;
+        m.bit.friction = 0.4 + rpm / 1000.0;
+        out.push(m);
+    }
+    let mut stribeck = Model::default();
+    stribeck.bit.law = BitLaw::Stribeck;
+    out.push(stribeck);
+    let mut overflow = Model::default();
+    overflow.table.speed_rpm = 1e307;
+    out.push(overflow);
+    let mut invalid = Model::default();
+    invalid.bit.radius_m = -1.0;
+    out.push(invalid);
+    let mut stiffer = Model::default();
+    stiffer.sections[0].shear_modulus_pa = 81e9;
+    out.push(stiffer);
+    for rpm in [30.0, 90.0, 150.0] {
+        let mut off = Model::default();
+        off.axial.enabled = false;
+        off.table.speed_rpm = rpm;
+        out.push(off);
+    }
+    let mut quasi = Model::default();
+    quasi.axial.enabled = false;
+    quasi.axial.quasi_static_wob = true;
+    quasi.wob.amplitude_n = 40000.0;
+    out.push(quasi);
+    let mut rgd = Model::default();
+    rgd.bit.law = BitLaw::Rgd;
+    out.push(rgd);
+    out
+}
+
+#[test]
+fn every_lane_gives_the_bits_of_its_scalar_run() {
+    let sim = Simulation { duration_s: 6.0, dt_s: 1e-3, skip_s: 2.0, elements: 12 };
+    let models = models();
+    for options in [Options::default(), Options { timeseries_every: Some(7) }] {
+        let scalar: Vec<_> = models.iter().map(|m| simulate(m, &sim, options)).collect();
+        // The mix has what it should: stick-slip, rotation, bounce, failures.
+        let metrics: Vec<_> = scalar.iter().filter_map(|r| r.as_ref().ok()).map(|r| &r.metrics).collect();
+        assert!(metrics.iter().any(|m| m.regime == stickslip_dynamics::Regime::StickSlip));
+        assert!(metrics.iter().any(|m| m.regime == stickslip_dynamics::Regime::Rotating));
+        assert!(metrics.iter().any(|m| m.bounce_fraction > 0.0));
+        assert_eq!(scalar.iter().filter(|r| r.is_err()).count(), 2);
+        for width in [2, 4, 8, lane_width()] {
+            let lanes = simulate_batch(&models, &sim, options, width);
+            for (i, (a, b)) in lanes.iter().zip(&scalar).enumerate() {
+                assert!(same(a, b), "width {width}, model {i}: lanes and scalar differ");
+            }
+        }
+    }
+}
