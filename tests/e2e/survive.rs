@@ -697,7 +697,10 @@ fn a_failed_write_stops_the_run_at_once_and_the_journal_resumes() {
         .and_then(|r| r.split(' ').next())
         .and_then(|n| n.parse().ok())
         .unwrap_or_else(|| panic!("no count in {stderr}"));
-    assert!(ran <= 8, "{ran} of 800 samples were computed after the write failed");
+    // Samples run in batches of the lane width, so what is in flight is a batch or two
+    // per thread.
+    let in_flight = 2 * 2 * stickslip_dynamics::lane_width() as u64;
+    assert!(ran <= in_flight, "{ran} of 800 samples were computed after the write failed");
     assert_ok(&stickslip(&[
         "run",
         study.to_str().unwrap(),

@@ -7,6 +7,9 @@
 //!   to the torsion and checks the torque limit every step.
 //! - `element_step_rgd_pi/N`: the RGD law (its defaults, the top free under the WOB)
 //!   with a PI drive: the step issue 16 holds to 1.5 times the threshold law's cost.
+//! - `lanes/W/N`: eight samples of Table 1 (40 to 110 rpm, stick-slip and rotation) at
+//!   N elements through `simulate_batch` in lanes of width W (1: one by one, the scalar
+//!   step). Criterion reports element-steps per second over the eight.
 //! - `duration/T`: the same at 20 elements for T = 5, 10, 20 s (cost linear in T).
 //! - `setup/N`: a run of one step: assembly, eigenvalues for the damping, both
 //!   factorisations and the static state (the per-run set-up).
@@ -17,6 +20,7 @@ use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_m
 use std::hint::black_box;
 use stickslip_dynamics::{
     BitLaw, DriveMode, LinearSolver, Model, Options, Simulation, SparseCholesky, TopDrive, simulate,
+    simulate_batch,
 };
 
 fn step_cost(c: &mut Criterion) {
@@ -34,6 +38,28 @@ fn rgd_pi_step_cost(c: &mut Criterion) {
         Model { top_drive: TopDrive { mode: DriveMode::Pi, ..TopDrive::default() }, ..Model::default() };
     model.bit.law = BitLaw::Rgd;
     step_group(c, "element_step_rgd_pi", model);
+}
+
+fn lane_cost(c: &mut Criterion) {
+    let mut group = c.benchmark_group("lanes");
+    let models: Vec<Model> = (0..8)
+        .map(|i| {
+            let mut m = Model::default();
+            m.table.speed_rpm = 40.0 + 10.0 * i as f64;
+            m
+        })
+        .collect();
+    for elements in [10u32, 20, 50, 200, 1000] {
+        let sim = Simulation { duration_s: 5.0, dt_s: 1e-3, skip_s: 1.0, elements };
+        group.throughput(Throughput::Elements(8 * elements as u64 * sim.steps()));
+        group.sample_size(10);
+        for width in [1usize, 2, 4, 8] {
+            group.bench_with_input(BenchmarkId::new(width.to_string(), elements), &sim, |b, sim| {
+                b.iter(|| simulate_batch(black_box(&models), black_box(sim), Options::default(), width))
+            });
+        }
+    }
+    group.finish();
 }
 
 fn step_group(c: &mut Criterion, name: &str, model: Model) {
@@ -102,5 +128,14 @@ fn solve_cost(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, step_cost, pi_step_cost, rgd_pi_step_cost, duration_cost, setup_cost, solve_cost);
+criterion_group!(
+    benches,
+    step_cost,
+    pi_step_cost,
+    rgd_pi_step_cost,
+    lane_cost,
+    duration_cost,
+    setup_cost,
+    solve_cost
+);
 criterion_main!(benches);

@@ -706,34 +706,34 @@ impl<const L: usize> LaneField<L> {
     }
 
     /// Index of the bit node.
-    #[inline]
+    #[inline(always)]
     pub fn bit(&self) -> usize {
         self.u.len() - 1
     }
 
     /// The bit's displacement at t + dt in lane `l` if it moves `y` beyond its predictor.
-    #[inline]
+    #[inline(always)]
     pub fn bit_displacement_at(&self, l: usize, y: f64) -> f64 {
         let (b, pu) = (self.bit(), self.pu);
         self.u[b][l] + pu[0] * self.v[b][l] + pu[1] * self.a[b][l] + y
     }
 
     /// The bit's velocity at t + dt in lane `l` if it moves `y` beyond its predictor.
-    #[inline]
+    #[inline(always)]
     pub fn bit_velocity_at(&self, l: usize, y: f64) -> f64 {
         let b = self.bit();
         self.v[b][l] + self.pv * self.a[b][l] + self.nm.a1 * y
     }
 
     /// The bit node's displacement and velocity in lane `l`.
-    #[inline]
+    #[inline(always)]
     pub fn bit_state(&self, l: usize) -> (f64, f64) {
         let b = self.bit();
         (self.u[b][l], self.v[b][l])
     }
 
     /// [`Field::hold_bit`] in lane `l`.
-    #[inline]
+    #[inline(always)]
     pub fn hold_bit(&mut self, l: usize, v: f64) {
         let b = self.bit();
         self.v[b][l] = v;
@@ -741,128 +741,267 @@ impl<const L: usize> LaneField<L> {
     }
 
     /// [`Field::add_bit_acceleration`] in lane `l`.
-    #[inline]
+    #[inline(always)]
     pub fn add_bit_acceleration(&mut self, l: usize, da: f64) {
         let b = self.bit();
         self.a[b][l] += da;
     }
 
     /// [`Field::top_force`] in lane `l`.
-    #[inline]
+    #[inline(always)]
     pub fn top_force(&self, l: usize) -> f64 {
         -self.k_top * self.u[0][l]
     }
 
     /// [`Field::top_reaction`] in lane `l`.
-    #[inline]
+    #[inline(always)]
     pub fn top_reaction(&self, l: usize) -> f64 {
         -self.k_top * (self.u[0][l] + self.rayleigh.beta * self.v[0][l])
     }
 
     /// [`Field::predict_pair`] for two fields of lanes (the axial and torsional fields of
-    /// the same samples): the forward passes, with `fa` and `fb` the (top, bit) loads of
-    /// each lane. Returns y at the bit of each field, per lane.
-    #[inline]
+    /// the same samples): the forward passes, interleaved row by row so that their
+    /// dependency chains overlap, with `fa` and `fb` the (top, bit) loads of each lane.
+    /// Returns y at the bit of each field, per lane.
+    #[inline(always)]
     pub fn predict_pair(
         a: &mut Self,
         fa: &[(f64, f64); L],
         b: &mut Self,
         fb: &[(f64, f64); L],
     ) -> ([f64; L], [f64; L]) {
-        (a.forward(fa), b.forward(fb))
+        let mut pa = LaneForward::new(a, fa);
+        let mut pb = LaneForward::new(b, fb);
+        let shared = pa.n.min(pb.n);
+        for i in 0..shared {
+            pa.row(i);
+            pb.row(i);
+        }
+        for i in shared..pa.n {
+            pa.row(i);
+        }
+        for i in shared..pb.n {
+            pb.row(i);
+        }
+        (pa.bit(), pb.bit())
     }
 
     /// [`Field::predict`] for one field of lanes (the torsion of samples without the axial
     /// field).
-    #[inline]
+    #[inline(always)]
     pub fn predict(&mut self, f: &[(f64, f64); L]) -> [f64; L] {
-        self.forward(f)
+        let mut p = LaneForward::new(self, f);
+        for i in 0..p.n {
+            p.row(i);
+        }
+        p.bit()
+    }
+
+    /// [`Field::correct_pair`] for two fields of lanes, with bit forces `ga` and `gb`, the
+    /// backward passes interleaved node by node.
+    #[inline(always)]
+    pub fn correct_pair(a: &mut Self, ga: &[f64; L], b: &mut Self, gb: &[f64; L]) {
+        let mut pa = LaneBackward::new(a, ga);
+        let mut pb = LaneBackward::new(b, gb);
+        let shared = pa.n.min(pb.n);
+        for j in (shared..pa.n).rev() {
+            pa.node(j);
+        }
+        for j in (shared..pb.n).rev() {
+            pb.node(j);
+        }
+        for j in (0..shared).rev() {
+            pa.node(j);
+            pb.node(j);
+        }
     }
 
     /// [`Field::correct`] for one field of lanes.
-    #[inline]
+    #[inline(always)]
     pub fn correct(&mut self, g: &[f64; L]) {
-        self.backward(g)
+        let mut p = LaneBackward::new(self, g);
+        for j in (0..p.n).rev() {
+            p.node(j);
+        }
     }
+}
 
-    /// The fused forward pass of [`Forward::row`], lane by lane within each row.
+/// One field's forward pass over lanes: [`Forward`]'s rows, each operation a whole-lane
+/// one (the row's conditions outside the lane loops, so that each is a vector
+/// instruction).
+struct LaneForward<'a, const L: usize> {
+    n: usize,
+    u: &'a [[f64; L]],
+    v: &'a [[f64; L]],
+    a: &'a [[f64; L]],
+    x: &'a mut [[f64; L]],
+    m: &'a [f64],
+    kd: &'a [f64],
+    ko: &'a [f64],
+    d: &'a [f64],
+    l: &'a [f64],
+    body: [f64; L],
+    p: [f64; 3],
+    alpha: f64,
+    beta: f64,
+    f: &'a [(f64, f64); L],
+    q_prev: [f64; L],
+    q: [f64; L],
+    vp: [f64; L],
+    ko_prev: f64,
+    carry: [f64; L],
+}
+
+impl<'a, const L: usize> LaneForward<'a, L> {
     #[inline(always)]
-    fn forward(&mut self, f: &[(f64, f64); L]) -> [f64; L] {
-        let n = self.u.len();
-        let (d, l_) = (&self.d, &self.l);
-        let [p1, p2, p3] = [self.pu[0], self.pu[1], self.pv];
-        let (alpha, beta) = (self.rayleigh.alpha, self.rayleigh.beta);
-        let (u, v, a, x, body) = (&self.u, &self.v, &self.a, &mut self.x, &self.body);
-        let (mass, k_diag, k_off) = (&self.mass, &self.k_diag, &self.k_off);
-        let predict = |u: &[f64; L], v: &[f64; L], a: &[f64; L]| {
-            let mut q = [0.0; L];
-            let mut vp = [0.0; L];
-            for l in 0..L {
-                vp[l] = v[l] + p3 * a[l];
-                q[l] = u[l] + p1 * v[l] + p2 * a[l] + beta * vp[l];
-            }
-            (q, vp)
+    fn new(field: &'a mut LaneField<L>, f: &'a [(f64, f64); L]) -> LaneForward<'a, L> {
+        let n = field.u.len();
+        let mut pass = LaneForward {
+            n,
+            u: &field.u[..n],
+            v: &field.v[..n],
+            a: &field.a[..n],
+            x: &mut field.x[..n],
+            m: &field.mass[..n],
+            kd: &field.k_diag[..n],
+            ko: &field.k_off[..n],
+            d: &field.d[..n],
+            l: &field.l[..n],
+            body: field.body,
+            p: [field.pu[0], field.pu[1], field.pv],
+            alpha: field.rayleigh.alpha,
+            beta: field.rayleigh.beta,
+            f,
+            q_prev: [0.0; L],
+            q: [0.0; L],
+            vp: [0.0; L],
+            ko_prev: 0.0,
+            carry: [0.0; L],
         };
-        let (mut q, mut vp) = predict(&u[0], &v[0], &a[0]);
-        let (mut q_prev, mut ko_prev) = ([0.0; L], 0.0);
-        let mut carry = [0.0; L];
-        for i in 0..n {
-            let (q_next, vp_next) =
-                if i + 1 < n { predict(&u[i + 1], &v[i + 1], &a[i + 1]) } else { ([0.0; L], [0.0; L]) };
-            let (m, kd, ko) = (mass[i], k_diag[i], k_off[i]);
-            let mut y = [0.0; L];
-            for l in 0..L {
-                let mut r = m * (body[l] - alpha * vp[l]) - kd * q[l] - ko_prev * q_prev[l] - ko * q_next[l];
-                if i == 0 {
-                    r += f[l].0;
-                }
-                if i == n - 1 {
-                    r += f[l].1;
-                }
-                if i > 0 {
-                    r -= carry[l];
-                }
-                y[l] = r * d[i];
-                carry[l] = l_[i] * y[l];
-            }
-            x[i] = y;
-            ko_prev = ko;
-            q_prev = q;
-            q = q_next;
-            vp = vp_next;
-        }
-        let b = n - 1;
-        for xb in x[b].iter_mut() {
-            *xb *= d[b];
-        }
-        x[b]
+        (pass.q, pass.vp) = pass.predict(0);
+        pass
     }
 
-    /// [`Field::correct_pair`] for two fields of lanes, with bit forces `ga` and `gb`.
-    #[inline]
-    pub fn correct_pair(a: &mut Self, ga: &[f64; L], b: &mut Self, gb: &[f64; L]) {
-        a.backward(ga);
-        b.backward(gb);
-    }
-
-    /// The fused backward pass of [`Backward::node`], lane by lane within each node.
     #[inline(always)]
-    fn backward(&mut self, g: &[f64; L]) {
-        let n = self.u.len();
-        let (d, l_, w) = (&self.d, &self.l, &self.w);
-        let [p1, p2, p3] = [self.pu[0], self.pu[1], self.pv];
-        let (a0, a1) = (self.nm.a0, self.nm.a1);
-        let mut next = [0.0; L];
-        for j in (0..n).rev() {
-            let (u, v, a) = (&mut self.u[j], &mut self.v[j], &mut self.a[j]);
+    fn predict(&self, i: usize) -> ([f64; L], [f64; L]) {
+        let [p1, p2, p3] = self.p;
+        let (u, v, a) = (&self.u[i], &self.v[i], &self.a[i]);
+        let mut q = [0.0; L];
+        let mut vp = [0.0; L];
+        for l in 0..L {
+            vp[l] = v[l] + p3 * a[l];
+            q[l] = u[l] + p1 * v[l] + p2 * a[l] + self.beta * vp[l];
+        }
+        (q, vp)
+    }
+
+    #[inline(always)]
+    fn row(&mut self, i: usize) {
+        let n = self.n;
+        let (q_next, vp_next) = if i + 1 < n { self.predict(i + 1) } else { ([0.0; L], [0.0; L]) };
+        let (m, kd, ko, ko_prev) = (self.m[i], self.kd[i], self.ko[i], self.ko_prev);
+        let mut r = [0.0; L];
+        for l in 0..L {
+            r[l] = m * (self.body[l] - self.alpha * self.vp[l])
+                - kd * self.q[l]
+                - ko_prev * self.q_prev[l]
+                - ko * q_next[l];
+        }
+        if i == 0 {
             for l in 0..L {
-                let xj = if j + 1 == n { self.x[j][l] } else { (self.x[j][l] - l_[j] * next[l]) * d[j] };
-                next[l] = xj;
-                let y = xj + g[l] * w[j];
-                u[l] += p1 * v[l] + p2 * a[l] + y;
-                v[l] += p3 * a[l] + a1 * y;
-                a[l] = a0 * y;
+                r[l] += self.f[l].0;
             }
+        }
+        if i == n - 1 {
+            for l in 0..L {
+                r[l] += self.f[l].1;
+            }
+        }
+        if i > 0 {
+            for l in 0..L {
+                r[l] -= self.carry[l];
+            }
+        }
+        let (d, lo) = (self.d[i], self.l[i]);
+        let mut y = [0.0; L];
+        for l in 0..L {
+            y[l] = r[l] * d;
+            self.carry[l] = lo * y[l];
+        }
+        self.x[i] = y;
+        self.ko_prev = ko;
+        self.q_prev = self.q;
+        self.q = q_next;
+        self.vp = vp_next;
+    }
+
+    #[inline(always)]
+    fn bit(self) -> [f64; L] {
+        let b = self.n - 1;
+        let d = self.d[b];
+        for xb in self.x[b].iter_mut() {
+            *xb *= d;
+        }
+        self.x[b]
+    }
+}
+
+/// One field's backward pass over lanes: [`Backward`]'s nodes, whole-lane operations.
+struct LaneBackward<'a, const L: usize> {
+    n: usize,
+    u: &'a mut [[f64; L]],
+    v: &'a mut [[f64; L]],
+    a: &'a mut [[f64; L]],
+    x: &'a [[f64; L]],
+    w: &'a [f64],
+    d: &'a [f64],
+    l: &'a [f64],
+    p: [f64; 3],
+    a0: f64,
+    a1: f64,
+    g: &'a [f64; L],
+    next: [f64; L],
+}
+
+impl<'a, const L: usize> LaneBackward<'a, L> {
+    #[inline(always)]
+    fn new(field: &'a mut LaneField<L>, g: &'a [f64; L]) -> LaneBackward<'a, L> {
+        let n = field.u.len();
+        LaneBackward {
+            n,
+            u: &mut field.u[..n],
+            v: &mut field.v[..n],
+            a: &mut field.a[..n],
+            x: &field.x[..n],
+            w: &field.w[..n],
+            d: &field.d[..n],
+            l: &field.l[..n],
+            p: [field.pu[0], field.pu[1], field.pv],
+            a0: field.nm.a0,
+            a1: field.nm.a1,
+            g,
+            next: [0.0; L],
+        }
+    }
+
+    #[inline(always)]
+    fn node(&mut self, j: usize) {
+        if j + 1 == self.n {
+            self.next = self.x[j];
+        } else {
+            let (lj, dj) = (self.l[j], self.d[j]);
+            for l in 0..L {
+                self.next[l] = (self.x[j][l] - lj * self.next[l]) * dj;
+            }
+        }
+        let [p1, p2, p3] = self.p;
+        let (wj, a0, a1) = (self.w[j], self.a0, self.a1);
+        let (u, v, a) = (&mut self.u[j], &mut self.v[j], &mut self.a[j]);
+        for l in 0..L {
+            let y = self.next[l] + self.g[l] * wj;
+            u[l] += p1 * v[l] + p2 * a[l] + y;
+            v[l] += p3 * a[l] + a1 * y;
+            a[l] = a0 * y;
         }
     }
 }

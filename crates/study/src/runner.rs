@@ -7,7 +7,7 @@ use std::sync::mpsc::Sender;
 use std::time::Instant;
 
 use rayon::prelude::*;
-use stickslip_dynamics::{Metrics, Options, SimError, TimeSeries, simulate};
+use stickslip_dynamics::{Metrics, Options, Run, SimError, TimeSeries, lane_width, simulate, simulate_batch};
 
 use crate::design::Plan;
 use crate::error::StudyError;
@@ -66,14 +66,7 @@ pub fn run_sample(plan: &Plan, index: u64) -> Outcome {
             match std::panic::catch_unwind(|| simulate(&model, &simulation, options)) {
                 Ok(Ok(run)) => (Ok(run.metrics), run.timeseries),
                 Ok(Err(e)) => (Err(SampleError::Simulation(e)), None),
-                Err(panic) => {
-                    let what = panic
-                        .downcast_ref::<&str>()
-                        .map(|s| s.to_string())
-                        .or_else(|| panic.downcast_ref::<String>().cloned())
-                        .unwrap_or_default();
-                    (Err(SampleError::Panic(what)), None)
-                }
+                Err(panic) => (Err(panicked(panic)), None),
             }
         }
     };
@@ -86,6 +79,69 @@ pub fn run_sample(plan: &Plan, index: u64) -> Outcome {
         wall_time_s: start.elapsed().as_secs_f64(),
         timeseries,
     }
+}
+
+/// The panic of a simulation as a sample's error.
+fn panicked(panic: Box<dyn std::any::Any + Send>) -> SampleError {
+    let what = panic
+        .downcast_ref::<&str>()
+        .map(|s| s.to_string())
+        .or_else(|| panic.downcast_ref::<String>().cloned())
+        .unwrap_or_default();
+    SampleError::Panic(what)
+}
+
+/// Runs the samples `indices` of `plan` (a few consecutive ones), those that share a
+/// factor and keep no time series in SIMD lanes (`stickslip_dynamics::simulate_batch`),
+/// the others one by one. Every outcome is the one [`run_sample`] gives, bit for bit,
+/// but its wall time, which is the batch's shared out.
+pub fn run_samples(plan: &Plan, indices: &[u64]) -> Vec<Outcome> {
+    let start = Instant::now();
+    let mut out: Vec<Option<Outcome>> = indices.iter().map(|_| None).collect();
+    let mut batch: Vec<(usize, stickslip_dynamics::Model)> = Vec::new();
+    let mut simulation = None;
+    for (k, &index) in indices.iter().enumerate() {
+        let values = plan.values(index);
+        match plan.model_for(&values) {
+            Ok((model, sim)) if plan.timeseries.binary_search(&index).is_err() => {
+                simulation = Some(sim);
+                batch.push((k, model));
+            }
+            _ => out[k] = Some(run_sample(plan, index)),
+        }
+    }
+    if let Some(sim) = simulation {
+        let models: Vec<stickslip_dynamics::Model> = batch.iter().map(|(_, m)| m.clone()).collect();
+        let alone = |m: &stickslip_dynamics::Model| match std::panic::catch_unwind(|| {
+            simulate(m, &sim, Options::default())
+        }) {
+            Ok(r) => r.map_err(SampleError::Simulation),
+            Err(p) => Err(panicked(p)),
+        };
+        let runs: Vec<Result<Run, SampleError>> = match std::panic::catch_unwind(|| {
+            simulate_batch(&models, &sim, Options::default(), lane_width())
+        }) {
+            Ok(runs) => runs.into_iter().map(|r| r.map_err(SampleError::Simulation)).collect(),
+            // A panic is a bug: find the sample it belongs to by running each alone.
+            Err(_) => models.iter().map(alone).collect(),
+        };
+        let share = start.elapsed().as_secs_f64() / indices.len() as f64;
+        for ((k, _), run) in batch.iter().zip(runs) {
+            let index = indices[*k];
+            let (grid_point, replicate) = plan.split(index);
+            let result = run.map(|run| run.metrics);
+            out[*k] = Some(Outcome {
+                sample: index,
+                grid_point,
+                replicate,
+                values: plan.values(index),
+                result,
+                wall_time_s: share,
+                timeseries: None,
+            });
+        }
+    }
+    out.into_iter().map(|o| o.expect("every sample ran")).collect()
 }
 
 /// The threads of a pool built with 0 threads, as rayon counts them: RAYON_NUM_THREADS
@@ -118,29 +174,40 @@ pub(crate) fn run_on_pool(
     let stop = AtomicBool::new(false);
     // An Err ends the parallel loop as soon as it can (try_for_each short-circuits), so
     // a stop does not walk the rest of a range of 2^40 samples.
-    let one = |sink: &mut Sender<Outcome>, i: u64| -> Result<(), ()> {
+    // Samples go in batches of the lane width: consecutive ones, which share a factor
+    // when they differ only in loads and bit (the replicates of a grid point).
+    let width = lane_width() as u64;
+    let batch = |sink: &mut Sender<Outcome>, indices: &[u64]| -> Result<(), ()> {
         if stop.load(Ordering::Relaxed) || cancel.is_some_and(|c| c.load(Ordering::Relaxed)) {
             stop.store(true, Ordering::Relaxed);
             return Err(());
         }
-        let outcome = run_sample(plan, i);
-        if fail_fast && !outcome.ok() {
-            stop.store(true, Ordering::Relaxed);
-        }
-        progress();
-        // The writer hangs up only when it cannot write: stop at once, not after every
-        // remaining sample has been computed and thrown away.
-        if sink.send(outcome).is_err() {
-            stop.store(true, Ordering::Relaxed);
+        for outcome in run_samples(plan, indices) {
+            if fail_fast && !outcome.ok() {
+                stop.store(true, Ordering::Relaxed);
+            }
+            progress();
+            // The writer hangs up only when it cannot write: stop at once, not after
+            // every remaining sample has been computed and thrown away.
+            if sink.send(outcome).is_err() {
+                stop.store(true, Ordering::Relaxed);
+            }
         }
         Ok(())
     };
     let _ = pool.install(|| match todo {
-        crate::run::Todo::List(list) => list.par_iter().try_for_each_with(sink, |s, &i| one(s, i)),
-        crate::run::Todo::Range { end, shard, done, .. } => (0..*end)
+        crate::run::Todo::List(list) => {
+            list.par_chunks(width as usize).try_for_each_with(sink, |s, indices| batch(s, indices))
+        }
+        crate::run::Todo::Range { end, shard, done, .. } => (0..end.div_ceil(width))
             .into_par_iter()
-            .filter(|&i| plan.in_shard(*shard, i) && !done.contains(&i))
-            .try_for_each_with(sink, |s, i| one(s, i)),
+            .map(|c| {
+                (c * width..((c + 1) * width).min(*end))
+                    .filter(|&i| plan.in_shard(*shard, i) && !done.contains(&i))
+                    .collect::<Vec<u64>>()
+            })
+            .filter(|indices| !indices.is_empty())
+            .try_for_each_with(sink, |s, indices| batch(s, &indices)),
     });
     stop.into_inner()
 }
