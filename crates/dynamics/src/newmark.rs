@@ -908,18 +908,18 @@ impl<'a, const L: usize> LaneForward<'a, L> {
                 - ko * q_next[l];
         }
         if i == 0 {
-            for l in 0..L {
-                r[l] += self.f[l].0;
+            for (r, f) in r.iter_mut().zip(self.f) {
+                *r += f.0;
             }
         }
         if i == n - 1 {
-            for l in 0..L {
-                r[l] += self.f[l].1;
+            for (r, f) in r.iter_mut().zip(self.f) {
+                *r += f.1;
             }
         }
         if i > 0 {
-            for l in 0..L {
-                r[l] -= self.carry[l];
+            for (r, c) in r.iter_mut().zip(&self.carry) {
+                *r -= c;
             }
         }
         let (d, lo) = (self.d[i], self.l[i]);
