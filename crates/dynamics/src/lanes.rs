@@ -1,8 +1,8 @@
 //! Samples in SIMD lanes (docs/model.md section 5.7): runs that share a factor (the same
 //! chain, damping, integrator and fields) step in lockstep, one per lane, over one pair of
 //! passes; each lane's loads, contact, bit law and metrics stay its own, and give the bits
-//! of its scalar run. The lane width is chosen at run time: 8 with AVX-512, 4 with AVX2,
-//! else 2.
+//! of its scalar run. The instructions are chosen at run time: AVX-512 for 8 lanes,
+//! AVX2 for 4, else SSE2.
 
 use crate::bit::BitStep;
 use crate::chain::{Discretisation, discretise};
@@ -13,13 +13,12 @@ use crate::simulate::{FieldName, Options, Run, SimError, simulate};
 use crate::solver::SparseCholesky;
 use crate::torsion::Torsion;
 
-/// The lane width this machine runs: 8 with AVX-512F, 4 with AVX2, else 2.
+/// The lane width a study runs: 4 with AVX2, else 2. (8 lanes run with AVX-512 when
+/// asked for, but on this project's machine they were 4-8% slower than 4 with AVX2 at
+/// every size measured, BENCHMARKS.md; so 4 it is.)
 pub fn lane_width() -> usize {
     #[cfg(target_arch = "x86_64")]
     {
-        if std::arch::is_x86_feature_detected!("avx512f") {
-            return 8;
-        }
         if std::arch::is_x86_feature_detected!("avx2") {
             return 4;
         }
