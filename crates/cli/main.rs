@@ -494,11 +494,13 @@ fn export(dir: &Path, out: Option<&Path>) -> Result<(), Failure> {
 /// The most rows `design` writes: a larger design is for `validate` to count.
 const MAX_DESIGN_ROWS: u64 = 50_000_000;
 
-/// Cost of one step on this machine class: a straight line through BENCHMARKS.md's
-/// `element_step` figures at 10-50 elements (Table 1 with axial vibration on, the
-/// fused step), 8.8 ns per element-step plus 70 ns per step.
-const NS_PER_ELEMENT_STEP: f64 = 8.8;
-const NS_PER_STEP: f64 = 70.0;
+/// Cost of one step of one sample on this machine class: a straight line through
+/// BENCHMARKS.md's `lanes/4` figures at 20 and 200 elements (Table 1 with axial vibration
+/// on, four samples in lanes, as a study runs them), 5.1 ns per element-step plus 90 ns
+/// per step. (Alone, or under the RGD law or with a PI drive, a sample costs about 1.6
+/// times as much.)
+const NS_PER_ELEMENT_STEP: f64 = 5.1;
+const NS_PER_STEP: f64 = 90.0;
 
 fn design(study: &Path, out: Option<&Path>, threads: Option<u32>) -> Result<(), Failure> {
     let plan = plan(study)?;
