@@ -104,6 +104,15 @@ fn lanes<const L: usize>(
             r.truncate(models.len());
             return r;
         }
+        if L == 4
+            && std::arch::is_x86_feature_detected!("avx512f")
+            && std::arch::is_x86_feature_detected!("avx512vl")
+        {
+            // SAFETY: the CPU has AVX-512F and VL, checked just above.
+            let mut r = unsafe { run_avx512vl::<L>(&full, sim, options) };
+            r.truncate(models.len());
+            return r;
+        }
         if L >= 4 && std::arch::is_x86_feature_detected!("avx2") {
             // SAFETY: the CPU has AVX2, checked just above.
             let mut r = unsafe { run_avx2::<L>(&full, sim, options) };
@@ -119,6 +128,16 @@ fn lanes<const L: usize>(
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f")]
 fn run_avx512<const L: usize>(
+    models: &[&Model; L],
+    sim: &Simulation,
+    options: Options,
+) -> Vec<Result<Run, SimError>> {
+    run::<L>(models, sim, options)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,avx512f,avx512vl")]
+fn run_avx512vl<const L: usize>(
     models: &[&Model; L],
     sim: &Simulation,
     options: Options,
