@@ -2,7 +2,7 @@
 //! chain, damping, integrator and fields) step in lockstep, one per lane, over one pair of
 //! passes; each lane's loads, contact, bit law and metrics stay its own, and give the bits
 //! of its scalar run. The instructions are chosen at run time: AVX-512 for 8 lanes,
-//! AVX2 for 4, else SSE2.
+//! AVX2 for 4 (with AVX-512VL's 32 registers where the CPU has them), else SSE2.
 
 use crate::bit::BitStep;
 use crate::chain::{Discretisation, discretise};
@@ -14,8 +14,8 @@ use crate::solver::SparseCholesky;
 use crate::torsion::Torsion;
 
 /// The lane width a study runs: 4 with AVX2, else 2. (8 lanes run with AVX-512 when
-/// asked for, but on this project's machine they were 4-8% slower than 4 with AVX2 at
-/// every size measured, BENCHMARKS.md; so 4 it is.)
+/// asked for, but on this project's machine they were 11-20% slower than 4 at every size
+/// measured, BENCHMARKS.md; so 4 it is.)
 pub fn lane_width() -> usize {
     #[cfg(target_arch = "x86_64")]
     {
