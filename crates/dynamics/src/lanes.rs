@@ -96,30 +96,36 @@ fn lanes<const L: usize>(
     options: Options,
 ) -> Vec<Result<Run, SimError>> {
     let full: [&Model; L] = std::array::from_fn(|l| models[l.min(models.len() - 1)]);
-    #[cfg(target_arch = "x86_64")]
-    {
-        if L >= 8 && std::arch::is_x86_feature_detected!("avx512f") {
-            // SAFETY: the CPU has AVX-512F, checked just above.
-            let mut r = unsafe { run_avx512::<L>(&full, sim, options) };
-            r.truncate(models.len());
-            return r;
-        }
-        if L == 4
-            && std::arch::is_x86_feature_detected!("avx512f")
-            && std::arch::is_x86_feature_detected!("avx512vl")
+    let has = |feature: &str| -> bool {
+        #[cfg(target_arch = "x86_64")]
         {
-            // SAFETY: the CPU has AVX-512F and VL, checked just above.
-            let mut r = unsafe { run_avx512vl::<L>(&full, sim, options) };
-            r.truncate(models.len());
-            return r;
+            match feature {
+                "avx512f" => std::arch::is_x86_feature_detected!("avx512f"),
+                "avx512vl" => std::arch::is_x86_feature_detected!("avx512vl"),
+                "avx2" => std::arch::is_x86_feature_detected!("avx2"),
+                _ => false,
+            }
         }
-        if L >= 4 && std::arch::is_x86_feature_detected!("avx2") {
-            // SAFETY: the CPU has AVX2, checked just above.
-            let mut r = unsafe { run_avx2::<L>(&full, sim, options) };
-            r.truncate(models.len());
-            return r;
+        #[cfg(not(target_arch = "x86_64"))]
+        {
+            let _ = feature;
+            false
         }
-    }
+    };
+    #[cfg(target_arch = "x86_64")]
+    // SAFETY: each branch runs code compiled for features the CPU was just found to have.
+    let mut r = unsafe {
+        if L >= 8 && has("avx512f") {
+            run_avx512::<L>(&full, sim, options)
+        } else if L == 4 && has("avx512f") && has("avx512vl") {
+            run_avx512vl::<L>(&full, sim, options)
+        } else if L >= 4 && has("avx2") {
+            run_avx2::<L>(&full, sim, options)
+        } else {
+            run::<L>(&full, sim, options)
+        }
+    };
+    #[cfg(not(target_arch = "x86_64"))]
     let mut r = run::<L>(&full, sim, options);
     r.truncate(models.len());
     r
