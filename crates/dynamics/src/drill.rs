@@ -13,7 +13,6 @@ use crate::rgd::{AxialBit, Branch, RgdLaw, Surface};
 use crate::simulate::{FieldName, Recorder, Run, SimError, wall_friction};
 use crate::solver::LinearSolver;
 use crate::torsion::Torsion;
-use crate::validate::InvalidInput;
 
 /// The displacement that a steady start gives the bit, m: the perturbation whose growth a
 /// stability study follows.
@@ -62,9 +61,6 @@ pub fn run<S: LinearSolver>(
     let applied = |t: f64| if top == AxialTop::Feed { 0.0 } else { load0 + fmax * (lobes * omega * t).sin() };
     let bins = model.bit.rgd.surface_bins as usize;
     let steady = model.bit.rgd.start == RgdStart::Steady;
-    let invalid = |path: &str, message: &str| {
-        SimError::Invalid(InvalidInput { path: path.into(), message: message.into() })
-    };
 
     // The axial field: a free top is node 0 made a degree of freedom of the half element
     // it carries; the Rayleigh pair is the fixed-top chain's.
@@ -104,12 +100,8 @@ pub fn run<S: LinearSolver>(
         let state = BitState { stuck: true, torque_nm: 0.0, threshold_nm: fwd, kinetic_rest_nm: back };
         (state, 0.0, Surface::flat(bins, law.sector, -depth))
     } else {
-        if model.axial.enabled && top == AxialTop::Fixed {
-            return Err(invalid(
-                "bit.rgd.start",
-                "a steady start needs axial.top \"feed\" or \"wob\" (a fixed top cannot drill steadily)",
-            ));
-        }
+        // (Validation refuses a steady start with a fixed top, or with a PI drive without
+        // an integral gain.)
         // Steady drilling at Omega: the WOB, the depth of cut and the rate of penetration.
         let mass: f64 = chain.mass.iter().sum();
         let drag = if model.axial.enabled { axial_damping.alpha * mass } else { 0.0 };
@@ -147,12 +139,6 @@ pub fn run<S: LinearSolver>(
         let t_chain = match torsion.pi {
             Some(_) => {
                 let gains = crate::drive::gains(model, &d.torsion);
-                if gains.integral_nm_per_rad <= 0.0 {
-                    return Err(invalid(
-                        "bit.rgd.start",
-                        "a steady start with a PI drive needs an integral gain above 0 (a P drive turns below its set-point)",
-                    ));
-                }
                 crate::drive::chain_with_drive(d, model.top_drive.inertia_kg_m2, gains)
             }
             None => d.torsion.clone(),

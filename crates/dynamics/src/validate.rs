@@ -1,6 +1,6 @@
 //! Rejecting impossible input before it reaches the integrator, with the field named.
 
-use crate::model::{AxialTop, BitLaw, Model, Simulation};
+use crate::model::{AxialTop, BitLaw, DriveMode, Model, RgdStart, Simulation};
 
 /// An impossible value, named by its dotted path in the model or simulation
 /// (`sections.0.inner_diameter_m`, `dt_s`, ...).
@@ -76,6 +76,20 @@ impl Model {
             )
         })?;
         non_negative(self.axial.feed_rate_m_h, "axial.feed_rate_m_h")?;
+        if b.law == BitLaw::Rgd && r.start == RgdStart::Steady {
+            check(!self.axial.enabled || top != AxialTop::Fixed, "bit.rgd.start", || {
+                "a steady start needs axial.top \"feed\" or \"wob\" (a fixed top cannot drill steadily)"
+                    .into()
+            })?;
+            // The soft-torque tuning's I is w_c^2 J_td, the stiff one's 5 J_td: zero only
+            // with no drive inertia.
+            let d = &self.top_drive;
+            let integral = d.integral_nm_per_rad.unwrap_or(d.inertia_kg_m2);
+            check(d.mode != DriveMode::Pi || integral > 0.0, "bit.rgd.start", || {
+                "a steady start with a PI drive needs an integral gain above 0 (a P drive turns below its set-point)"
+                    .into()
+            })?;
+        }
         positive(self.table.speed_rpm, "table.speed_rpm")?;
         let d = &self.top_drive;
         non_negative(d.inertia_kg_m2, "top_drive.inertia_kg_m2")?;
@@ -187,6 +201,24 @@ mod tests {
             ("top_drive.proportional_nm_s", Box::new(|m| m.top_drive.proportional_nm_s = Some(f64::NAN))),
             ("top_drive.integral_nm_per_rad", Box::new(|m| m.top_drive.integral_nm_per_rad = Some(-2.0))),
             ("top_drive.torque_limit_nm", Box::new(|m| m.top_drive.torque_limit_nm = 0.0)),
+            ("axial.top", Box::new(|m| m.axial.top = Some(AxialTop::Feed))),
+            (
+                "bit.rgd.start",
+                Box::new(|m| {
+                    m.bit.law = BitLaw::Rgd;
+                    m.bit.rgd.start = RgdStart::Steady;
+                    m.axial.top = Some(AxialTop::Fixed);
+                }),
+            ),
+            (
+                "bit.rgd.start",
+                Box::new(|m| {
+                    m.bit.law = BitLaw::Rgd;
+                    m.bit.rgd.start = RgdStart::Steady;
+                    m.top_drive.mode = DriveMode::Pi;
+                    m.top_drive.integral_nm_per_rad = Some(0.0);
+                }),
+            ),
             ("sections", Box::new(|m| m.sections.clear())),
         ];
         for (path, change) in cases {
