@@ -43,7 +43,29 @@ impl<S: LinearSolver> Hertz<S> {
         every: u64,
         d: &Discretisation,
         nm: Newmark,
+        torsion: Torsion<S>,
+    ) -> Result<Hertz<S>, SimError> {
+        let axial = if model.axial.enabled {
+            let damping = Rayleigh::for_chain(&d.axial, model.damping.axial_ratio);
+            Some(
+                Field::<S>::new(&d.axial, damping, nm)
+                    .map_err(|source| SimError::Factor { field: FieldName::Axial, source })?,
+            )
+        } else {
+            None
+        };
+        Hertz::with_fields(model, sim, every, d, torsion, axial)
+    }
+
+    /// [`Hertz::new`] with the fields already assembled and factored (fresh, as
+    /// `Field::new` and `Torsion::new` leave them): the static state and the rest.
+    pub fn with_fields(
+        model: &Model,
+        sim: &Simulation,
+        every: u64,
+        d: &Discretisation,
         mut torsion: Torsion<S>,
+        mut axial: Option<Field<S>>,
     ) -> Result<Hertz<S>, SimError> {
         let contact = Contact::of(model);
         let (ff, tw) = wall_friction(model, d.string_mass_kg);
@@ -54,16 +76,10 @@ impl<S: LinearSolver> Hertz<S> {
         let static_state = axial_static(d, &contact, load0)
             .ok_or(SimError::ScalarSolve { time_s: 0.0, field: FieldName::Axial })?;
         let x_bit = *static_state.displacement_m.last().expect("at least one element");
-        let axial = if model.axial.enabled {
-            let damping = Rayleigh::for_chain(&d.axial, model.damping.axial_ratio);
-            let mut field = Field::<S>::new(&d.axial, damping, nm)
-                .map_err(|source| SimError::Factor { field: FieldName::Axial, source })?;
+        if let Some(field) = axial.as_mut() {
             field.set_displacement(&static_state.displacement_m);
             field.set_consistent_acceleration(0.0, load0 - static_state.contact_force_n);
-            Some(field)
-        } else {
-            None
-        };
+        }
         torsion.start_at_rest();
         let w_axial = axial.as_ref().map_or(0.0, |f| f.bit_compliance());
         // With the axial field off the rock feels F0 - Ff at all times, or the applied

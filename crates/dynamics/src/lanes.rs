@@ -7,8 +7,9 @@
 use crate::bit::BitStep;
 use crate::chain::{Discretisation, discretise};
 use crate::hertz::Hertz;
+use crate::modal::Rayleigh;
 use crate::model::{BitLaw, DriveMode, Model, Simulation};
-use crate::newmark::{LaneField, Newmark};
+use crate::newmark::{Field, LaneField, Newmark};
 use crate::simulate::{FieldName, Options, Run, SimError, simulate};
 use crate::solver::SparseCholesky;
 use crate::torsion::Torsion;
@@ -170,7 +171,21 @@ fn run<const L: usize>(
 ) -> Vec<Result<Run, SimError>> {
     let every = options.timeseries_every.unwrap_or(0);
     let nm = Newmark::new(sim.dt_s, models[0].integrator.beta, models[0].integrator.gamma);
-    // Each lane's set-up is its scalar run's (a lane that cannot start fails alone).
+    // The set-up a batch shares: the chain, the modes for the damping, both factors and
+    // the bit responses, once (the lanes' models share them). Then each lane's own: its
+    // loads, contact and static state (a lane that cannot start fails alone).
+    let d = discretise(models[0], sim.elements as usize);
+    let shared = (|| -> Result<(Torsion<SparseCholesky>, Option<Field<SparseCholesky>>), SimError> {
+        let torsion = Torsion::new(models[0], &d, nm)?;
+        let axial = match models[0].axial.enabled {
+            true => Some(
+                Field::new(&d.axial, Rayleigh::for_chain(&d.axial, models[0].damping.axial_ratio), nm)
+                    .map_err(|source| SimError::Factor { field: FieldName::Axial, source })?,
+            ),
+            false => None,
+        };
+        Ok((torsion, axial))
+    })();
     let mut runs: Vec<Result<Hertz<SparseCholesky>, SimError>> = models
         .iter()
         .map(|m| {
@@ -182,8 +197,8 @@ fn run<const L: usize>(
             }
             m.validate()?;
             sim.validate_for(m)?;
-            let d = discretise(m, sim.elements as usize);
-            Hertz::new(m, sim, every, &d, nm, Torsion::new(m, &d, nm)?)
+            let (torsion, axial) = shared.as_ref().map_err(Clone::clone)?;
+            Hertz::with_fields(m, sim, every, &d, torsion.at_speed(m.table.speed_rad_s()), axial.clone())
         })
         .collect();
     let Some(first) = runs.iter().position(|r| r.is_ok()) else {

@@ -61,6 +61,7 @@ impl Newmark {
 }
 
 /// One field of the chain under Newmark-beta: its matrices, factor and state.
+#[derive(Clone)]
 pub struct Field<S> {
     mass: Vec<f64>,
     k_diag: Vec<f64>,

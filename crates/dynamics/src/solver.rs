@@ -53,6 +53,7 @@ pub trait LinearSolver: Sized {
 }
 
 /// faer's simplicial sparse LL^T of a tridiagonal matrix, identity ordering.
+#[derive(Clone)]
 pub struct SparseCholesky {
     symbolic: SymbolicSimplicialCholesky<usize>,
     values: Vec<f64>,

@@ -12,6 +12,7 @@ use crate::simulate::{FieldName, SimError};
 use crate::solver::LinearSolver;
 
 /// The torsional field, the PI drive when there is one, and what the step needs of them.
+#[derive(Clone)]
 pub struct Torsion<S> {
     /// The field, integrated in the twist phi = theta - Omega t. With a PI drive its
     /// node 0 is the drive.
@@ -21,6 +22,8 @@ pub struct Torsion<S> {
     /// alpha j_0 Omega: the drag of the half element the table turns (its share of the
     /// drive torque when the speed is imposed).
     table_drag: f64,
+    /// alpha j_0, the table's drag per unit speed.
+    drag_per_speed: f64,
     /// The bit's speed per unit bit torque, s = a1 w_n.
     pub compliance: f64,
     /// The bit node's inertia, kg m2.
@@ -71,10 +74,26 @@ impl<S: LinearSolver> Torsion<S> {
             field,
             pi,
             table_drag: damping.alpha * d.top_inertia_kg_m2 * omega,
+            drag_per_speed: damping.alpha * d.top_inertia_kg_m2,
             compliance,
             bit_inertia: *d.torsion.mass.last().expect("at least one element"),
             omega,
         })
+    }
+
+    /// This field as [`Torsion::new`] builds it for the same string turned at `omega`
+    /// (rad/s) by the imposed table: the factor, modes and bit response shared, the body
+    /// load and the table's drag of that speed. (Samples in lanes set up this way.)
+    pub fn at_speed(&self, omega: f64) -> Torsion<S>
+    where
+        S: Clone,
+    {
+        assert!(self.pi.is_none(), "a PI drive's torsion is set up for its own model");
+        let mut t = self.clone();
+        t.field.set_body_load(-t.field.rayleigh().alpha * omega);
+        t.table_drag = t.drag_per_speed * omega;
+        t.omega = omega;
+        t
     }
 
     /// alpha j_0 Omega, the imposed table's share of the drive torque.
