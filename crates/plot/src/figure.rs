@@ -253,6 +253,18 @@ pub fn label_with_choice(path: &str, name: &str) -> String {
     format!("{} {}", label(path), acronyms(&name.replace('_', " ")))
 }
 
+/// The colour of line `k` of `count`: the palette's while it has enough, else a colour
+/// along viridis in the lines' order (more lines than distinct colours are an ordered
+/// series, the values of a grid axis, which a sequential scale reads rightly).
+pub fn line_colour(k: usize, count: usize) -> RGBColor {
+    if count <= PALETTE.len() {
+        return PALETTE[k];
+    }
+    // Short of viridis' palest yellow, which a white background washes out.
+    let (r, g, b) = crate::colormap::colour(k as f64, 0.0, (count - 1) as f64 / 0.9);
+    RGBColor(r, g, b)
+}
+
 /// Distinct, colour-blind-safe line colours (Okabe-Ito).
 pub const PALETTE: [RGBColor; 7] = [
     RGBColor(0, 114, 178),

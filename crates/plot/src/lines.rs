@@ -5,7 +5,7 @@
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
-use crate::figure::{FONT, Figure, PALETTE, err, label, legend, range, tick};
+use crate::figure::{FONT, Figure, err, label, legend, line_colour, range, tick};
 
 /// One line: its legend, x values, and p50 (or the single value), p05 and p95 per x.
 #[derive(Clone, Debug, PartialEq)]
@@ -114,7 +114,7 @@ impl Figure for Lines {
                 .map_err(err)?;
             let mut any = false;
             for (k, line) in panel.lines.iter().enumerate() {
-                let colour = PALETTE[k % PALETTE.len()];
+                let colour = line_colour(k, panel.lines.len());
                 if self.bands {
                     for run in finite_runs(&[&line.low, &line.high]) {
                         let mut polygon: Vec<(f64, f64)> =
