@@ -302,4 +302,16 @@ mod tests {
         assert_eq!(label("simulation.dt_s"), "dt (s)");
         assert_eq!(label("damping.torsional_ratio"), "damping torsional ratio");
     }
+
+    #[test]
+    fn many_lines_take_distinct_colours_in_order() {
+        assert_eq!(line_colour(2, 3), PALETTE[2]);
+        let colours: Vec<RGBColor> = (0..9).map(|k| line_colour(k, 9)).collect();
+        for (k, c) in colours.iter().enumerate() {
+            assert!(colours[..k].iter().all(|d| d != c), "line {k} repeats a colour");
+        }
+        // Dark to light along viridis, short of its palest yellow.
+        assert_eq!(colours[0], RGBColor(68, 1, 84));
+        assert_ne!(colours[8], RGBColor(253, 231, 37));
+    }
 }
