@@ -181,7 +181,7 @@ impl Recorder {
     /// Records step `k` (at t = k dt): its sample, whether the bit was stuck the step
     /// before, whether the drive was at its limit, and the breakaway fraction of a
     /// breakaway step (the first one is interpolated within its step).
-    #[inline]
+    #[inline(always)]
     pub fn step(
         &mut self,
         k: u64,
