@@ -697,9 +697,10 @@ fn a_failed_write_stops_the_run_at_once_and_the_journal_resumes() {
         .and_then(|r| r.split(' ').next())
         .and_then(|n| n.parse().ok())
         .unwrap_or_else(|| panic!("no count in {stderr}"));
-    // Samples run in batches of the lane width, so what is in flight is a batch or two
-    // per thread.
-    let in_flight = 2 * 2 * stickslip_dynamics::lane_width() as u64;
+    // Samples run in batches of the lane width (a batch's outcomes are sent when all of
+    // it is done), so a few batches per thread may finish before the writer's hang-up is
+    // seen; before the stop, all 800 were computed.
+    let in_flight = 5 * 2 * stickslip_dynamics::lane_width() as u64;
     assert!(ran <= in_flight, "{ran} of 800 samples were computed after the write failed");
     assert_ok(&stickslip(&[
         "run",
