@@ -679,3 +679,31 @@ fn a_grid_keeps_its_order_through_study_json_and_its_identity() {
         status(&stickslip(&["run", swapped.to_str().unwrap(), "--out", out.to_str().unwrap(), "--quiet"]));
     assert_ne!(code, 0, "a grid in another order was taken for the finished study: {stderr}");
 }
+
+/// Samples run in batches of consecutive indices; a grid over the simulation itself (a
+/// convergence study) gives each sample its own elements and step, so every row must be
+/// the run `simulate --sample` gives alone.
+#[test]
+fn a_grid_over_the_simulation_runs_each_sample_with_its_own() {
+    let dir = scratch("convergence");
+    let study = study_file(
+        &dir,
+        "convergence.json",
+        r#"{
+          "name": "convergence",
+          "simulation": { "duration_s": 4, "skip_s": 2, "elements": 4 },
+          "grid": { "simulation.elements": [4, 6, 8, 10], "simulation.dt_s": [0.001, 0.0005] }
+        }"#,
+    );
+    let out = dir.join("out");
+    run_ok(&study, &out, &[]);
+    let runs = read(&out.join("runs.parquet"));
+    let peaks = floats(&runs, "peak_surface_torque_nm");
+    for (i, peak) in peaks.iter().enumerate() {
+        let alone = stickslip(&["simulate", study.to_str().unwrap(), "--sample", &i.to_string()]);
+        assert_ok(&alone);
+        let report: serde_json::Value = serde_json::from_slice(&alone.stdout).unwrap();
+        let want = report["metrics"]["peak_surface_torque_nm"].as_f64().unwrap();
+        assert_eq!(peak.to_bits(), want.to_bits(), "sample {i}: {peak} in the table, {want} alone");
+    }
+}

@@ -7,7 +7,7 @@ use std::sync::mpsc::Sender;
 use std::time::Instant;
 
 use rayon::prelude::*;
-use stickslip_dynamics::{Metrics, Options, Run, SimError, TimeSeries, lane_width, simulate, simulate_batch};
+use stickslip_dynamics::{Metrics, Options, SimError, TimeSeries, lane_width, simulate, simulate_batch};
 
 use crate::design::Plan;
 use crate::error::StudyError;
@@ -91,55 +91,68 @@ fn panicked(panic: Box<dyn std::any::Any + Send>) -> SampleError {
     SampleError::Panic(what)
 }
 
-/// Runs the samples `indices` of `plan` (a few consecutive ones), those that share a
-/// factor and keep no time series in SIMD lanes (`stickslip_dynamics::simulate_batch`),
-/// the others one by one. Every outcome is the one [`run_sample`] gives, bit for bit,
-/// but its wall time, which is the batch's shared out.
+/// Runs the samples `indices` of `plan` (a few consecutive ones): those that keep no time
+/// series, in runs of the same simulation, through `stickslip_dynamics::simulate_batch`
+/// (which puts those that share a factor in SIMD lanes), the others one by one. Every
+/// outcome is the one [`run_sample`] gives, bit for bit, but its wall time, which is the
+/// batch's shared out.
 pub fn run_samples(plan: &Plan, indices: &[u64]) -> Vec<Outcome> {
     let start = Instant::now();
     let mut out: Vec<Option<Outcome>> = indices.iter().map(|_| None).collect();
-    let mut batch: Vec<(usize, stickslip_dynamics::Model)> = Vec::new();
-    let mut simulation = None;
+    // A run of samples with one simulation: their positions in `indices` and values,
+    // and their models.
+    let mut slots: Vec<(usize, Vec<f64>)> = Vec::new();
+    let mut models: Vec<stickslip_dynamics::Model> = Vec::new();
+    let mut simulation: Option<stickslip_dynamics::Simulation> = None;
+    let run_group = |slots: &mut Vec<(usize, Vec<f64>)>,
+                     models: &mut Vec<stickslip_dynamics::Model>,
+                     sim: &stickslip_dynamics::Simulation,
+                     out: &mut [Option<Outcome>]| {
+        let runs = std::panic::catch_unwind(|| simulate_batch(models, sim, Options::default(), lane_width()));
+        let share = start.elapsed().as_secs_f64() / indices.len() as f64;
+        let outcomes: Vec<(usize, Outcome)> = match runs {
+            Ok(runs) => slots
+                .drain(..)
+                .zip(runs)
+                .map(|((k, values), run)| {
+                    let (grid_point, replicate) = plan.split(indices[k]);
+                    let result = run.map(|run| run.metrics).map_err(SampleError::Simulation);
+                    let outcome = Outcome {
+                        sample: indices[k],
+                        grid_point,
+                        replicate,
+                        values,
+                        result,
+                        wall_time_s: share,
+                        timeseries: None,
+                    };
+                    (k, outcome)
+                })
+                .collect(),
+            // A panic is a bug: run each alone to find the sample it belongs to.
+            Err(_) => slots.drain(..).map(|(k, _)| (k, run_sample(plan, indices[k]))).collect(),
+        };
+        for (k, outcome) in outcomes {
+            out[k] = Some(outcome);
+        }
+        models.clear();
+    };
     for (k, &index) in indices.iter().enumerate() {
         let values = plan.values(index);
         match plan.model_for(&values) {
             Ok((model, sim)) if plan.timeseries.binary_search(&index).is_err() => {
+                if let Some(previous) = simulation.as_ref().filter(|s| **s != sim) {
+                    run_group(&mut slots, &mut models, previous, &mut out);
+                }
                 simulation = Some(sim);
-                batch.push((k, model));
+                slots.push((k, values));
+                models.push(model);
             }
             _ => out[k] = Some(run_sample(plan, index)),
         }
     }
-    if let Some(sim) = simulation {
-        let models: Vec<stickslip_dynamics::Model> = batch.iter().map(|(_, m)| m.clone()).collect();
-        let alone = |m: &stickslip_dynamics::Model| match std::panic::catch_unwind(|| {
-            simulate(m, &sim, Options::default())
-        }) {
-            Ok(r) => r.map_err(SampleError::Simulation),
-            Err(p) => Err(panicked(p)),
-        };
-        let runs: Vec<Result<Run, SampleError>> = match std::panic::catch_unwind(|| {
-            simulate_batch(&models, &sim, Options::default(), lane_width())
-        }) {
-            Ok(runs) => runs.into_iter().map(|r| r.map_err(SampleError::Simulation)).collect(),
-            // A panic is a bug: find the sample it belongs to by running each alone.
-            Err(_) => models.iter().map(alone).collect(),
-        };
-        let share = start.elapsed().as_secs_f64() / indices.len() as f64;
-        for ((k, _), run) in batch.iter().zip(runs) {
-            let index = indices[*k];
-            let (grid_point, replicate) = plan.split(index);
-            let result = run.map(|run| run.metrics);
-            out[*k] = Some(Outcome {
-                sample: index,
-                grid_point,
-                replicate,
-                values: plan.values(index),
-                result,
-                wall_time_s: share,
-                timeseries: None,
-            });
-        }
+    if let Some(sim) = &simulation {
+        run_group(&mut slots, &mut models, sim, &mut out);
     }
     out.into_iter().map(|o| o.expect("every sample ran")).collect()
 }
