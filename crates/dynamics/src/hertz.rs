@@ -12,6 +12,21 @@ use crate::simulate::{FieldName, Recorder, Run, SimError, axial_static, wall_fri
 use crate::solver::LinearSolver;
 use crate::torsion::Torsion;
 
+/// The axial field of `model` assembled and factored, at rest (`None`: not integrated).
+pub(crate) fn axial_field<S: LinearSolver>(
+    model: &Model,
+    d: &Discretisation,
+    nm: Newmark,
+) -> Result<Option<Field<S>>, SimError> {
+    if !model.axial.enabled {
+        return Ok(None);
+    }
+    let damping = Rayleigh::for_chain(&d.axial, model.damping.axial_ratio);
+    Field::new(&d.axial, damping, nm)
+        .map(Some)
+        .map_err(|source| SimError::Factor { field: FieldName::Axial, source })
+}
+
 /// One run's state at the bit and what its steps need, with its two fields.
 pub(crate) struct Hertz<S> {
     contact: Contact,
@@ -45,16 +60,7 @@ impl<S: LinearSolver> Hertz<S> {
         nm: Newmark,
         torsion: Torsion<S>,
     ) -> Result<Hertz<S>, SimError> {
-        let axial = if model.axial.enabled {
-            let damping = Rayleigh::for_chain(&d.axial, model.damping.axial_ratio);
-            Some(
-                Field::<S>::new(&d.axial, damping, nm)
-                    .map_err(|source| SimError::Factor { field: FieldName::Axial, source })?,
-            )
-        } else {
-            None
-        };
-        Hertz::with_fields(model, sim, every, d, torsion, axial)
+        Hertz::with_fields(model, sim, every, d, torsion, axial_field(model, d, nm)?)
     }
 
     /// [`Hertz::new`] with the fields already assembled and factored (fresh, as

@@ -6,11 +6,10 @@
 
 use crate::bit::BitStep;
 use crate::chain::{Discretisation, discretise};
-use crate::hertz::Hertz;
-use crate::modal::Rayleigh;
+use crate::hertz::{Hertz, axial_field};
 use crate::model::{BitLaw, DriveMode, Model, Simulation};
-use crate::newmark::{Field, LaneField, Newmark};
-use crate::simulate::{FieldName, Options, Run, SimError, simulate};
+use crate::newmark::{LaneField, Newmark};
+use crate::simulate::{FieldName, Options, Run, SimError, checked, simulate};
 use crate::solver::SparseCholesky;
 use crate::torsion::Torsion;
 
@@ -53,40 +52,40 @@ fn key(model: &Model, sim: &Simulation) -> Option<FactorKey> {
 
 /// Runs every model of `models` under `sim`, as [`simulate`] would one by one, with
 /// consecutive models that share a factor in lanes of `width` (2, 4 or 8; 1 runs all
-/// alone). Each result is bit for bit the scalar run's.
+/// alone; a width between them takes the one below). Each result is bit for bit the scalar run's.
 pub fn simulate_batch(
     models: &[Model],
     sim: &Simulation,
     options: Options,
     width: usize,
 ) -> Vec<Result<Run, SimError>> {
-    let mut out: Vec<Option<Result<Run, SimError>>> = (0..models.len()).map(|_| None).collect();
+    // The lanes a batch fills: 8, 4 or 2 (a width between them takes the one below).
+    let width = match width {
+        0 | 1 => 1,
+        2 | 3 => 2,
+        4..=7 => 4,
+        _ => 8,
+    };
     let keys: Vec<Option<FactorKey>> =
         models.iter().map(|m| if in_lanes(m) && width > 1 { key(m, sim) } else { None }).collect();
+    let mut out = Vec::with_capacity(models.len());
     let mut i = 0;
     while i < models.len() {
-        let mut batch = vec![i];
-        if keys[i].is_some() {
-            while batch.len() < width && i + batch.len() < models.len() && keys[i + batch.len()] == keys[i] {
-                batch.push(i + batch.len());
-            }
+        // The run of consecutive models that share the first's factor, up to `width`.
+        let mut len = 1;
+        while keys[i].is_some() && len < width && i + len < models.len() && keys[i + len] == keys[i] {
+            len += 1;
         }
-        if batch.len() == 1 {
-            out[i] = Some(simulate(&models[i], sim, options));
-        } else {
-            let group: Vec<&Model> = batch.iter().map(|&j| &models[j]).collect();
-            let results = match width {
-                8 => lanes::<8>(&group, sim, options),
-                4 => lanes::<4>(&group, sim, options),
-                _ => lanes::<2>(&group, sim, options),
-            };
-            for (j, r) in batch.iter().zip(results) {
-                out[*j] = Some(r);
-            }
+        let group: Vec<&Model> = models[i..i + len].iter().collect();
+        match len {
+            1 => out.push(simulate(&models[i], sim, options)),
+            _ if width == 8 => out.extend(lanes::<8>(&group, sim, options)),
+            _ if width == 4 => out.extend(lanes::<4>(&group, sim, options)),
+            _ => out.extend(lanes::<2>(&group, sim, options)),
         }
-        i += batch.len();
+        i += len;
     }
-    out.into_iter().map(|r| r.expect("every model ran")).collect()
+    out
 }
 
 /// Runs up to L models in L lanes (the last repeated to fill them; its copies are
@@ -97,33 +96,20 @@ fn lanes<const L: usize>(
     options: Options,
 ) -> Vec<Result<Run, SimError>> {
     let full: [&Model; L] = std::array::from_fn(|l| models[l.min(models.len() - 1)]);
-    let has = |feature: &str| -> bool {
-        #[cfg(target_arch = "x86_64")]
-        {
-            match feature {
-                "avx512f" => std::arch::is_x86_feature_detected!("avx512f"),
-                "avx512vl" => std::arch::is_x86_feature_detected!("avx512vl"),
-                "avx2" => std::arch::is_x86_feature_detected!("avx2"),
-                _ => false,
-            }
-        }
-        #[cfg(not(target_arch = "x86_64"))]
-        {
-            let _ = feature;
-            false
-        }
-    };
     #[cfg(target_arch = "x86_64")]
-    // SAFETY: each branch runs code compiled for features the CPU was just found to have.
-    let mut r = unsafe {
-        if L >= 8 && has("avx512f") {
-            run_avx512::<L>(&full, sim, options)
-        } else if L == 4 && has("avx512f") && has("avx512vl") {
-            run_avx512vl::<L>(&full, sim, options)
-        } else if L >= 4 && has("avx2") {
-            run_avx2::<L>(&full, sim, options)
-        } else {
-            run::<L>(&full, sim, options)
+    let mut r = {
+        use std::arch::is_x86_feature_detected as has;
+        // SAFETY: each branch runs code compiled for features the CPU was just found to have.
+        unsafe {
+            if L >= 8 && has!("avx512f") {
+                run_avx512::<L>(&full, sim, options)
+            } else if L == 4 && has!("avx512f") && has!("avx512vl") {
+                run_avx512vl::<L>(&full, sim, options)
+            } else if L >= 4 && has!("avx2") {
+                run_avx2::<L>(&full, sim, options)
+            } else {
+                run::<L>(&full, sim, options)
+            }
         }
     };
     #[cfg(not(target_arch = "x86_64"))]
@@ -132,35 +118,24 @@ fn lanes<const L: usize>(
     r
 }
 
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx512f")]
-fn run_avx512<const L: usize>(
-    models: &[&Model; L],
-    sim: &Simulation,
-    options: Options,
-) -> Vec<Result<Run, SimError>> {
-    run::<L>(models, sim, options)
+/// `$name`: the lanes' step loop compiled with the target features `$features`.
+macro_rules! with_features {
+    ($name:ident, $features:literal) => {
+        #[cfg(target_arch = "x86_64")]
+        #[target_feature(enable = $features)]
+        fn $name<const L: usize>(
+            models: &[&Model; L],
+            sim: &Simulation,
+            options: Options,
+        ) -> Vec<Result<Run, SimError>> {
+            run::<L>(models, sim, options)
+        }
+    };
 }
 
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2,avx512f,avx512vl")]
-fn run_avx512vl<const L: usize>(
-    models: &[&Model; L],
-    sim: &Simulation,
-    options: Options,
-) -> Vec<Result<Run, SimError>> {
-    run::<L>(models, sim, options)
-}
-
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-fn run_avx2<const L: usize>(
-    models: &[&Model; L],
-    sim: &Simulation,
-    options: Options,
-) -> Vec<Result<Run, SimError>> {
-    run::<L>(models, sim, options)
-}
+with_features!(run_avx512, "avx512f");
+with_features!(run_avx512vl, "avx2,avx512f,avx512vl");
+with_features!(run_avx2, "avx2");
 
 /// The lanes' step loop: [`crate::hertz::run`]'s, with the passes shared.
 #[inline(always)]
@@ -169,34 +144,17 @@ fn run<const L: usize>(
     sim: &Simulation,
     options: Options,
 ) -> Vec<Result<Run, SimError>> {
-    let every = options.timeseries_every.unwrap_or(0);
     let nm = Newmark::new(sim.dt_s, models[0].integrator.beta, models[0].integrator.gamma);
     // The set-up a batch shares: the chain, the modes for the damping, both factors and
     // the bit responses, once (the lanes' models share them). Then each lane's own: its
     // loads, contact and static state (a lane that cannot start fails alone).
     let d = discretise(models[0], sim.elements as usize);
-    let shared = (|| -> Result<(Torsion<SparseCholesky>, Option<Field<SparseCholesky>>), SimError> {
-        let torsion = Torsion::new(models[0], &d, nm)?;
-        let axial = match models[0].axial.enabled {
-            true => Some(
-                Field::new(&d.axial, Rayleigh::for_chain(&d.axial, models[0].damping.axial_ratio), nm)
-                    .map_err(|source| SimError::Factor { field: FieldName::Axial, source })?,
-            ),
-            false => None,
-        };
-        Ok((torsion, axial))
-    })();
+    let shared = Torsion::<SparseCholesky>::new(models[0], &d, nm)
+        .and_then(|torsion| Ok((torsion, axial_field::<SparseCholesky>(models[0], &d, nm)?)));
     let mut runs: Vec<Result<Hertz<SparseCholesky>, SimError>> = models
         .iter()
         .map(|m| {
-            if options.timeseries_every == Some(0) {
-                return Err(SimError::Invalid(crate::validate::InvalidInput {
-                    path: "timeseries.every".into(),
-                    message: "must be at least 1, got 0".into(),
-                }));
-            }
-            m.validate()?;
-            sim.validate_for(m)?;
+            let every = checked(m, sim, options)?;
             let (torsion, axial) = shared.as_ref().map_err(Clone::clone)?;
             Hertz::with_fields(m, sim, every, &d, torsion.at_speed(m.table.speed_rad_s()), axial.clone())
         })

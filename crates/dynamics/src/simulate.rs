@@ -212,15 +212,11 @@ impl Recorder {
     }
 }
 
-/// Runs the model with linear solver `S` (the dense one serves as a reference in tests).
-pub fn simulate_with<S: LinearSolver>(
-    model: &Model,
-    sim: &Simulation,
-    options: Options,
-) -> Result<Run, SimError> {
+/// Checks a run's input: the model, the simulation for it, and the options. Returns
+/// the time series' decimation (0: none).
+pub(crate) fn checked(model: &Model, sim: &Simulation, options: Options) -> Result<u64, SimError> {
     model.validate()?;
     sim.validate_for(model)?;
-    let every = options.timeseries_every.unwrap_or(0);
     if options.timeseries_every == Some(0) {
         return Err(InvalidInput {
             path: "timeseries.every".into(),
@@ -228,7 +224,16 @@ pub fn simulate_with<S: LinearSolver>(
         }
         .into());
     }
+    Ok(options.timeseries_every.unwrap_or(0))
+}
 
+/// Runs the model with linear solver `S` (the dense one serves as a reference in tests).
+pub fn simulate_with<S: LinearSolver>(
+    model: &Model,
+    sim: &Simulation,
+    options: Options,
+) -> Result<Run, SimError> {
+    let every = checked(model, sim, options)?;
     let d = discretise(model, sim.elements as usize);
     let nm = Newmark::new(sim.dt_s, model.integrator.beta, model.integrator.gamma);
     let torsion = Torsion::<S>::new(model, &d, nm)?;

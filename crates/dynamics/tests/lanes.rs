@@ -83,7 +83,7 @@ fn every_lane_gives_the_bits_of_its_scalar_run() {
         assert!(metrics.iter().any(|m| m.regime == stickslip_dynamics::Regime::Rotating));
         assert!(metrics.iter().any(|m| m.bounce_fraction > 0.0));
         assert_eq!(scalar.iter().filter(|r| r.is_err()).count(), 2);
-        for width in [2, 4, 8, lane_width()] {
+        for width in [2, 3, 4, 6, 8, lane_width()] {
             let lanes = simulate_batch(&models, &sim, options, width);
             for (i, (a, b)) in lanes.iter().zip(&scalar).enumerate() {
                 assert!(same(a, b), "width {width}, model {i}: lanes and scalar differ");
