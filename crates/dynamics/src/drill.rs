@@ -85,7 +85,7 @@ pub fn run<S: LinearSolver>(
     // The initial state.
     let mut x_bit = 0.0;
     let mut wob = applied(0.0).max(0.0);
-    let (mut state, mut applied_torque, surface) = if !steady {
+    let (mut state, mut applied_torque, mut surface) = if !steady {
         // At rest on a flat bottom: the string unloaded, W = F_app(0) - Ff borne by the
         // wear flats up to a l sigma and by the cutters beyond, cut d_n = (W - W_f) / K_c
         // into the rock: an exact static equilibrium.
@@ -121,29 +121,15 @@ pub fn run<S: LinearSolver>(
         let (fwd, back) = law.bounds(&at);
         // Torsion turning at Omega with the steady twist: loads -alpha Omega j_i on the
         // string's nodes (the drive's own given back), -T at the bit.
-        let f = &mut torsion.field;
-        let n = f.len();
-        let mut r = vec![-f.rayleigh().alpha * omega; n];
-        let masses = match &torsion.pi {
-            Some(_) => {
-                let mut m = vec![d.top_inertia_kg_m2];
-                m.extend_from_slice(&d.torsion.mass);
-                m
-            }
-            None => d.torsion.mass.clone(),
-        };
-        for (ri, m) in r.iter_mut().zip(&masses) {
-            *ri *= m;
+        let n = torsion.chain.len();
+        let mut r = vec![-torsion.field.rayleigh().alpha * omega; n];
+        for (i, ri) in r.iter_mut().enumerate() {
+            // A PI drive's node 0 counts its string share only.
+            *ri *= if i == 0 && torsion.pi.is_some() { d.top_inertia_kg_m2 } else { torsion.chain.mass[i] };
         }
         r[n - 1] -= fwd;
-        let t_chain = match torsion.pi {
-            Some(_) => {
-                let gains = crate::drive::gains(model, &d.torsion);
-                crate::drive::chain_with_drive(d, model.top_drive.inertia_kg_m2, gains)
-            }
-            None => d.torsion.clone(),
-        };
-        let twist = steady_displacement(&t_chain, &r, false);
+        let twist = steady_displacement(&torsion.chain, &r, false);
+        let f = &mut torsion.field;
         f.set_displacement(&twist);
         f.set_velocity(0.0);
         let f_drive = torsion.load();
@@ -166,7 +152,6 @@ pub fn run<S: LinearSolver>(
         let state = BitState { stuck: false, torque_nm: fwd, threshold_nm: fwd, kinetic_rest_nm: back };
         (state, fwd, Surface::helix(bins, law.sector, angle, x0, depth))
     };
-    let mut surface = surface;
     let s = torsion.compliance;
     let w_axial = axial.as_ref().map_or(0.0, |f| f.bit_compliance());
     let a1 = nm.a1;

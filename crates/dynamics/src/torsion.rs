@@ -3,7 +3,7 @@
 //! spoken (the torque limit, the stuck bit held, the breakaway's acceleration).
 
 use crate::bit::BitStep;
-use crate::chain::Discretisation;
+use crate::chain::{Chain, Discretisation};
 use crate::drive::{self, PiDrive};
 use crate::modal::Rayleigh;
 use crate::model::{DriveMode, Model};
@@ -19,6 +19,8 @@ pub struct Torsion<S> {
     pub field: Field<S>,
     /// The PI drive (`None`: the table turns at Omega exactly).
     pub pi: Option<PiDrive>,
+    /// The chain the field was assembled from (with a PI drive, the drive as node 0).
+    pub chain: Chain,
     /// alpha j_0 Omega: the drag of the half element the table turns (its share of the
     /// drive torque when the speed is imposed).
     table_drag: f64,
@@ -50,8 +52,10 @@ impl<S: LinearSolver> Torsion<S> {
         let omega = model.table.speed_rad_s();
         let damping = Rayleigh::for_chain(&d.torsion, model.damping.torsional_ratio);
         let factor = |source| SimError::Factor { field: FieldName::Torsional, source };
-        let (mut field, pi) = match model.top_drive.mode {
-            DriveMode::Imposed => (Field::<S>::new(&d.torsion, damping, nm).map_err(factor)?, None),
+        let (mut field, pi, chain) = match model.top_drive.mode {
+            DriveMode::Imposed => {
+                (Field::<S>::new(&d.torsion, damping, nm).map_err(factor)?, None, d.torsion.clone())
+            }
             DriveMode::Pi => {
                 let j_td = model.top_drive.inertia_kg_m2;
                 let gains = drive::gains(model, &d.torsion);
@@ -62,7 +66,7 @@ impl<S: LinearSolver> Torsion<S> {
                 let drag_back = damping.alpha * j_td * omega;
                 let pi =
                     PiDrive::new(gains, model.top_drive.torque_limit_nm, drag_back, nm.a1, w_top_0, coupling);
-                (field, Some(pi))
+                (field, Some(pi), chain)
             }
         };
         // The rigid rotation is free of stiffness force, and the drive's damping share
@@ -73,6 +77,7 @@ impl<S: LinearSolver> Torsion<S> {
         Ok(Torsion {
             field,
             pi,
+            chain,
             table_drag: damping.alpha * d.top_inertia_kg_m2 * omega,
             drag_per_speed: damping.alpha * d.top_inertia_kg_m2,
             compliance,
