@@ -10,7 +10,7 @@ use crate::modal::Rayleigh;
 use crate::model::{AxialTop, BitLaw, Model, RgdStart, Simulation};
 use crate::newmark::{Field, Newmark};
 use crate::rgd::{AxialBit, Branch, RgdLaw, Surface};
-use crate::simulate::{FieldName, Recorder, Run, SimError, wall_friction};
+use crate::simulate::{AppliedWob, FieldName, Recorder, Run, SimError, wall_friction};
 use crate::solver::LinearSolver;
 use crate::torsion::Torsion;
 
@@ -52,13 +52,13 @@ pub fn run<S: LinearSolver>(
     let (ff, tw) = wall_friction(model, d.string_mass_kg);
     let law = RgdLaw::of(model, tw);
     let omega = model.table.speed_rad_s();
-    let (f0, fmax, lobes) = (model.wob.static_n, model.wob.amplitude_n, model.wob.lobes as f64);
-    let load0 = f0 - ff;
+    let wob_applied = AppliedWob::of(model, ff);
+    let load0 = wob_applied.load0;
     let top = model.axial.top_for(BitLaw::Rgd);
     let feed = model.axial.feed_rate_m_h / 3600.0;
     // The WOB the driller sets acts at the bit, except under a feed, where the block's
     // motion sets it.
-    let applied = |t: f64| if top == AxialTop::Feed { 0.0 } else { load0 + fmax * (lobes * omega * t).sin() };
+    let applied = |t: f64| if top == AxialTop::Feed { 0.0 } else { wob_applied.at(t) };
     let bins = model.bit.rgd.surface_bins as usize;
     let steady = model.bit.rgd.start == RgdStart::Steady;
 

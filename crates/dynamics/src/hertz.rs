@@ -8,7 +8,7 @@ use crate::metrics::Sample;
 use crate::modal::Rayleigh;
 use crate::model::{Model, Simulation};
 use crate::newmark::{Field, Newmark};
-use crate::simulate::{FieldName, Recorder, Run, SimError, axial_static, wall_friction};
+use crate::simulate::{AppliedWob, FieldName, Recorder, Run, SimError, axial_static, wall_friction};
 use crate::solver::LinearSolver;
 use crate::torsion::Torsion;
 
@@ -32,9 +32,7 @@ pub(crate) struct Hertz<S> {
     contact: Contact,
     pub rock: RockTorque,
     pub omega: f64,
-    load0: f64,
-    fmax: f64,
-    lobes: f64,
+    wob: AppliedWob,
     /// The axial field (`None`: not integrated).
     pub axial: Option<Field<S>>,
     /// The torsional field with its drive.
@@ -77,8 +75,8 @@ impl<S: LinearSolver> Hertz<S> {
         let (ff, tw) = wall_friction(model, d.string_mass_kg);
         let rock = RockTorque::of(model, tw);
         let omega = model.table.speed_rad_s();
-        let (f0, fmax, lobes) = (model.wob.static_n, model.wob.amplitude_n, model.wob.lobes as f64);
-        let load0 = f0 - ff;
+        let wob = AppliedWob::of(model, ff);
+        let load0 = wob.load0;
         let static_state = axial_static(d, &contact, load0)
             .ok_or(SimError::ScalarSolve { time_s: 0.0, field: FieldName::Axial })?;
         let x_bit = *static_state.displacement_m.last().expect("at least one element");
@@ -105,9 +103,7 @@ impl<S: LinearSolver> Hertz<S> {
             contact,
             rock,
             omega,
-            load0,
-            fmax,
-            lobes,
+            wob,
             axial,
             torsion,
             w_axial,
@@ -122,7 +118,7 @@ impl<S: LinearSolver> Hertz<S> {
     /// The applied WOB F0 - Ff + Fmax sin(lobes Omega t), N.
     #[inline]
     pub fn applied(&self, t: f64) -> f64 {
-        self.load0 + self.fmax * (self.lobes * self.omega * t).sin()
+        self.wob.at(t)
     }
 
     /// The axial bit equation of a step whose forward pass leaves the bit at `x_lin`

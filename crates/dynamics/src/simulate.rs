@@ -130,6 +130,34 @@ pub fn wall_friction(model: &Model, string_mass_kg: f64) -> (f64, f64) {
     (ff, ff * od / 2.0)
 }
 
+/// The applied axial force at the bit, F0 - Ff + Fmax sin(lobes Omega t) (eq 6).
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct AppliedWob {
+    /// F0 - Ff, N.
+    pub load0: f64,
+    fmax: f64,
+    lobes: f64,
+    omega: f64,
+}
+
+impl AppliedWob {
+    /// The applied WOB of `model` with wall friction `ff`.
+    pub fn of(model: &Model, ff: f64) -> AppliedWob {
+        AppliedWob {
+            load0: model.wob.static_n - ff,
+            fmax: model.wob.amplitude_n,
+            lobes: model.wob.lobes as f64,
+            omega: model.table.speed_rad_s(),
+        }
+    }
+
+    /// The force at time `t`, N.
+    #[inline]
+    pub fn at(&self, t: f64) -> f64 {
+        self.load0 + self.fmax * (self.lobes * self.omega * t).sin()
+    }
+}
+
 /// Index of the first step of the metrics window: the smallest k with k dt > skip_s.
 pub(crate) fn first_window_step(sim: &Simulation) -> u64 {
     let mut k = (sim.skip_s / sim.dt_s).floor() as u64;
