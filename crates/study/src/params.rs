@@ -127,15 +127,7 @@ impl Base {
     }
 
     fn accepts(&self, root: Root, keys: &[Key], value: Value) -> bool {
-        let mut tree = self.root(root).clone();
-        match leaf_mut(&mut tree, keys) {
-            Some(leaf) => *leaf = value,
-            None => return false,
-        }
-        match root {
-            Root::Model => serde_json::from_value::<Model>(tree).is_ok(),
-            Root::Simulation => serde_json::from_value::<Simulation>(tree).is_ok(),
-        }
+        self.try_set(root, keys, value).is_ok()
     }
 
     /// Checks `path` as a choice field that takes each of `names` (an enum such as
@@ -198,9 +190,8 @@ impl Base {
             });
         }
         if !self.accepts(root, &keys, Value::from(1u64)) {
-            let hint = if node.is_string()
-                || node.is_null() && self.try_set(root, &keys, Value::from(1u64)).is_err()
-            {
+            // A string, or a null that takes no number (an optional choice, `axial.top`).
+            let hint = if node.is_string() || node.is_null() {
                 if context == "grid" {
                     " (a choice field: a grid varies it by name, `[\"a\", \"b\"]`)"
                 } else {
