@@ -448,12 +448,14 @@ pub fn plot_study(dir: &Path, options: &PlotOptions) -> Result<Drawn, PlotError>
             .filter(|&(k, a)| k != xi && Some(a.path.as_str()) != y.map(|y| y.path.as_str()))
             .map(|(_, a)| a)
             .collect();
+        // Where each summary row sits on each of those axes, read once.
+        let index: Vec<Vec<f64>> =
+            others.iter().map(|a| summary.numbers(&axis_index(&a.path)).unwrap_or_default()).collect();
         let mut combination = vec![0usize; others.len()];
         loop {
             let mut rows: Vec<usize> = (0..summary.rows).collect();
             let (mut stem, mut title) = (String::new(), String::new());
-            for (axis, &j) in others.iter().zip(&combination) {
-                let index = summary.numbers(&axis_index(&axis.path)).unwrap_or_default();
+            for ((axis, index), &j) in others.iter().zip(&index).zip(&combination) {
                 rows.retain(|&r| index.get(r) == Some(&(j as f64)));
                 let label = axis.label(axis.values[j]);
                 stem.push('-');
