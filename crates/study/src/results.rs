@@ -134,17 +134,18 @@ pub(crate) fn study_in_results(value: &serde_json::Value) -> Option<&serde_json:
 /// the text itself so that the grid keeps the order its axes were written in (a JSON
 /// value's object would sort them by name).
 pub(crate) fn study_of_results(text: &str) -> Option<Result<Study, StudyError>> {
-    let value: serde_json::Value = serde_json::from_str(text).ok()?;
-    study_in_results(&value)?;
     #[derive(serde::Deserialize)]
     struct Holder {
+        #[serde(rename = "engine_version")]
+        _engine_version: serde::de::IgnoredAny,
         study: Study,
     }
-    Some(match serde_json::from_str::<Holder>(text) {
-        Ok(h) => Ok(h.study),
-        // Not as this version writes it: the study's own message.
-        Err(_) => Study::from_json(&study_in_results(&value)?.to_string()),
-    })
+    if let Ok(h) = serde_json::from_str::<Holder>(text) {
+        return Some(Ok(h.study));
+    }
+    // Not as this version writes it: a results file gets the study's own message.
+    let value: serde_json::Value = serde_json::from_str(text).ok()?;
+    Some(Study::from_json(&study_in_results(&value)?.to_string()))
 }
 
 /// The identity recorded in a file that stickslip wrote: a journal's identity.json, or
