@@ -212,9 +212,14 @@ pub(crate) fn write_json(path: &Path, value: &impl serde::Serialize) -> Result<(
     write_text(path, &format!("{text}\n"))
 }
 
-/// Writes a table as Parquet (zstd), atomically, in the form every reader opens.
+/// Writes a table as Parquet (zstd), atomically, in the form every reader opens. The
+/// file is encoded in memory and then written, so that a failed write (a full disk)
+/// is reported with the system's own error: polars' writer can turn it into a Thrift
+/// transport error, depending on where in the file it falls.
 pub fn write_parquet(df: &mut DataFrame, path: &Path) -> Result<(), StudyError> {
-    write_atomically(path, |out| write_compatible(df, out).map_err(StudyError::table(path)))
+    let mut bytes = Vec::new();
+    write_compatible(df, &mut bytes).map_err(StudyError::table(path))?;
+    write_atomically(path, |out| out.write_all(&bytes).map_err(StudyError::io(path)))
 }
 
 /// Parquet at polars' oldest compatibility level: strings as large UTF-8, not the
