@@ -1,8 +1,11 @@
 //! The step loop allocates nothing: a counting global allocator sees the same number of
 //! allocations for a run of 2 s and a run of 8 s (set-up allocates, the steps do not),
-//! with and without a time series (whose buffers are sized before the loop).
+//! with and without a time series (whose buffers are sized before the loop). Only the
+//! test's own thread is counted: the test harness's threads allocate when they will
+//! (which once made about one run in thirty differ by four allocations).
 
 use std::alloc::{GlobalAlloc, Layout, System};
+use std::cell::Cell;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
 use stickslip_dynamics::{BitLaw, DriveMode, Model, Options, RgdStart, Simulation, TopDrive, simulate};
@@ -11,16 +14,27 @@ struct Counting;
 
 static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
 
+thread_local! {
+    /// Whether this thread's allocations are counted.
+    static COUNTED: Cell<bool> = const { Cell::new(false) };
+}
+
+fn count() {
+    if COUNTED.try_with(Cell::get).unwrap_or(false) {
+        ALLOCATIONS.fetch_add(1, Ordering::SeqCst);
+    }
+}
+
 unsafe impl GlobalAlloc for Counting {
     unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        ALLOCATIONS.fetch_add(1, Ordering::SeqCst);
+        count();
         unsafe { System.alloc(layout) }
     }
     unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
         unsafe { System.dealloc(ptr, layout) }
     }
     unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        ALLOCATIONS.fetch_add(1, Ordering::SeqCst);
+        count();
         unsafe { System.realloc(ptr, layout, new_size) }
     }
 }
@@ -30,9 +44,11 @@ static GLOBAL: Counting = Counting;
 
 fn allocations(model: &Model, duration_s: f64, options: Options) -> usize {
     let sim = Simulation { duration_s, dt_s: 1e-3, skip_s: 1.0, elements: 20 };
+    COUNTED.set(true);
     let before = ALLOCATIONS.load(Ordering::SeqCst);
     let run = simulate(model, &sim, options).unwrap();
     let after = ALLOCATIONS.load(Ordering::SeqCst);
+    COUNTED.set(false);
     drop(run);
     after - before
 }
@@ -54,11 +70,17 @@ fn the_step_loop_allocates_nothing() {
     rgd_off.axial.enabled = false;
     let mut rgd_steady = rgd.clone();
     rgd_steady.bit.rgd.start = RgdStart::Steady;
-    for model in [Model::default(), stribeck, no_axial, drive, saturating, rgd, rgd_off, rgd_steady] {
+    for (m, model) in
+        [Model::default(), stribeck, no_axial, drive, saturating, rgd, rgd_off, rgd_steady].iter().enumerate()
+    {
         for options in [Options::default(), Options { timeseries_every: Some(3) }] {
-            let short = allocations(&model, 2.0, options);
-            let long = allocations(&model, 8.0, options);
-            assert_eq!(short, long, "a run of 8 s allocated {long} times, one of 2 s {short} times");
+            let short = allocations(model, 2.0, options);
+            let long = allocations(model, 8.0, options);
+            assert!(short > 0, "the counter saw none of the set-up's allocations");
+            assert_eq!(
+                short, long,
+                "model {m}, {options:?}: a run of 8 s allocated {long} times, one of 2 s {short} times"
+            );
         }
     }
 }
