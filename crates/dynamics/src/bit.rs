@@ -46,6 +46,87 @@ pub fn bracketed_newton(
     None
 }
 
+/// The axial bit equations x = x_lin - w km max(x, 0)^(3/2) of L runs at once (the
+/// lanes of `lanes`, or one run), with c = w km per run, `x_lin` the bit's displacement
+/// without the contact force and `guess` the last step's root. Each is solved in its
+/// root s = sqrt(x), where it is the polynomial g(s) = s^2 (1 + c s) - x_lin = 0 (no
+/// square root in the iteration), by Newton's method kept inside [0, sqrt(x_lin)]
+/// (bisection whenever a step would leave it, as [`bracketed_newton`]) to
+/// `SCALAR_TOLERANCE` of sqrt(x_lin): a step below that tolerance, or a Newton step d
+/// with d^2 <= tol s, ends it, since the error after a Newton step is at most
+/// g''/(2 g') d^2 < d^2 / s.
+/// The runs iterate in lockstep; one that has converged keeps its root while the others
+/// go on, so each run's operations are those it makes alone, and its root has the same
+/// bits in any batch. Returns (x, s) per run (x = x_lin, s = 0 off bottom); `None` where
+/// x_lin is not finite or the iteration meets a non-finite value or does not converge in
+/// 200 steps.
+#[inline(always)]
+pub fn solve_steps<const L: usize>(
+    c: &[f64; L],
+    x_lin: &[f64; L],
+    guess: &[f64; L],
+) -> [Option<(f64, f64)>; L] {
+    let mut out = [None; L];
+    let mut active = [false; L];
+    let (mut lo, mut hi, mut s, mut tol) = ([0.0; L], [0.0; L], [0.0; L], [0.0; L]);
+    for l in 0..L {
+        if !x_lin[l].is_finite() {
+            continue;
+        }
+        if x_lin[l] <= 0.0 {
+            out[l] = Some((x_lin[l], 0.0));
+            continue;
+        }
+        hi[l] = x_lin[l].sqrt();
+        s[l] = if guess[l].is_finite() { guess[l].clamp(0.0, hi[l]) } else { hi[l] };
+        tol[l] = SCALAR_TOLERANCE * hi[l];
+        active[l] = true;
+    }
+    let mut left = active.iter().filter(|a| **a).count();
+    let mut iterations = 0;
+    while left > 0 && iterations < 200 {
+        iterations += 1;
+        // One Newton step in every lane (vector operations; a finished lane's are unused).
+        let (mut f, mut df, mut next) = ([0.0; L], [0.0; L], [0.0; L]);
+        let (mut lo_new, mut hi_new, mut newton) = ([0.0; L], [0.0; L], [false; L]);
+        for l in 0..L {
+            let (x, cl) = (s[l], c[l]);
+            f[l] = x * x * (1.0 + cl * x) - x_lin[l];
+            df[l] = x * (2.0 + 3.0 * cl * x);
+            (lo_new[l], hi_new[l]) = if f[l] < 0.0 { (x, hi[l]) } else { (lo[l], x) };
+            let step = x - f[l] / df[l];
+            newton[l] = df[l] > 0.0 && step > lo_new[l] && step < hi_new[l];
+            next[l] = if newton[l] { step } else { 0.5 * (lo_new[l] + hi_new[l]) };
+        }
+        for l in 0..L {
+            if !active[l] {
+                continue;
+            }
+            let done = if !(f[l].is_finite() && df[l].is_finite()) {
+                Some(None)
+            } else if f[l] == 0.0 {
+                Some(Some(s[l]))
+            } else if (next[l] - s[l]).abs() <= tol[l]
+                || hi_new[l] - lo_new[l] <= tol[l]
+                || (newton[l] && (next[l] - s[l]) * (next[l] - s[l]) <= tol[l] * s[l])
+            {
+                Some(Some(next[l]))
+            } else {
+                None
+            };
+            match done {
+                Some(root) => {
+                    out[l] = root.map(|r| (r * r, r));
+                    active[l] = false;
+                    left -= 1;
+                }
+                None => (s[l], lo[l], hi[l]) = (next[l], lo_new[l], hi_new[l]),
+            }
+        }
+    }
+    out
+}
+
 /// The rock contact: Fc = km h^(3/2), h = max(x_bit, 0) (eqs 15-18).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Contact {
@@ -71,23 +152,19 @@ impl Contact {
         if x > 0.0 { self.km * x * x.sqrt() } else { 0.0 }
     }
 
-    /// Solves x = x_lin - w Fc(x) for the bit's displacement (monotone: one root).
-    /// `guess` (the previous step's value) only speeds it up.
+    /// Solves x = x_lin - w Fc(x) for the bit's displacement (monotone: one root), from
+    /// `guess`, the last step's root s = sqrt(max(x, 0)), which only speeds it up.
+    /// Returns (x, s). [`solve_steps`] with one lane.
     #[inline]
-    pub fn solve_step(&self, x_lin: f64, w: f64, guess: f64) -> Option<f64> {
-        if !x_lin.is_finite() {
-            return None;
-        }
-        if x_lin <= 0.0 {
-            return Some(x_lin);
-        }
-        let c = w * self.km;
-        bracketed_newton(0.0, x_lin, guess, x_lin, |x| {
-            let r = x.sqrt();
-            (x + c * x * r - x_lin, 1.0 + 1.5 * c * r)
-        })
+    pub fn solve_step(&self, x_lin: f64, w: f64, guess: f64) -> Option<(f64, f64)> {
+        solve_steps(&[w * self.km], &[x_lin], &[guess])[0]
     }
 
+    /// The contact force at a root (x, s = sqrt(x)) of [`Contact::solve_step`]: km x s.
+    #[inline]
+    pub fn force_at(&self, (x, s): (f64, f64)) -> f64 {
+        if x > 0.0 { self.km * x * s } else { 0.0 }
+    }
     /// The static bit displacement under `load` through a chain of series stiffness
     /// `k_eq`: load = km x^(3/2) + k_eq x.
     pub fn solve_static(&self, load: f64, k_eq: f64) -> Option<f64> {
@@ -408,12 +485,34 @@ mod tests {
     fn contact_step_solves_its_equation() {
         let c = Contact { km: 7e9 };
         let (x_lin, w) = (1e-3, 2e-9);
-        let x = c.solve_step(x_lin, w, 0.0).unwrap();
-        assert!((x + w * c.force(x) - x_lin).abs() < 1e-15, "{x}");
-        assert_eq!(c.solve_step(-2e-4, w, 1e-4), Some(-2e-4));
+        for guess in [0.0, 0.02, 1.0, f64::NAN] {
+            let (x, s) = c.solve_step(x_lin, w, guess).unwrap();
+            assert!((x + w * c.force(x) - x_lin).abs() < 1e-15, "{x}");
+            assert!((x + w * c.force_at((x, s)) - x_lin).abs() < 1e-15, "{x}");
+            assert_eq!(s * s, x);
+        }
+        assert_eq!(c.solve_step(-2e-4, w, 1e-2), Some((-2e-4, 0.0)));
         // A non-finite state is a failed solve, never a panic.
         assert_eq!(c.solve_step(f64::NAN, w, 0.0), None);
         assert_eq!(c.solve_step(f64::INFINITY, w, 0.0), None);
+    }
+
+    /// Runs solved together in lanes get the bits each gets alone, whichever lanes finish
+    /// first (one off bottom, one failing, the rest with different guesses and stiffness).
+    #[test]
+    fn contact_steps_in_lanes_are_each_alone() {
+        let c = [2e-9 * 7e9, 2e-9 * 3e9, 1e-8 * 7e9, 14.0, 5.0, 14.0];
+        let x_lin = [1e-3, 4e-4, 2e-3, -1e-4, f64::NAN, 1e-3];
+        let guess = [0.0316, 0.0, 0.05, 0.01, 0.0, 1.0];
+        let together = solve_steps(&c, &x_lin, &guess);
+        for l in 0..6 {
+            let alone = solve_steps(&[c[l]], &[x_lin[l]], &[guess[l]])[0];
+            assert_eq!(
+                together[l].map(|(x, s)| (x.to_bits(), s.to_bits())),
+                alone.map(|(x, s)| (x.to_bits(), s.to_bits()))
+            );
+        }
+        assert!(together[4].is_none() && together[3] == Some((-1e-4, 0.0)));
     }
 
     #[test]

@@ -27,9 +27,76 @@ pub(crate) fn axial_field<S: LinearSolver>(
         .map_err(|source| SimError::Factor { field: FieldName::Axial, source })
 }
 
+/// The bit on the rock: the Hertz contact, the bit's axial compliance through the
+/// chain, and the contact's state at the end of the last step.
+pub(crate) struct BitContact {
+    contact: Contact,
+    /// The axial field's bit compliance w_bit (0 without the axial field).
+    w: f64,
+    /// The contact force, N.
+    pub fc: f64,
+    /// The bit's axial displacement, m.
+    pub x_bit: f64,
+    /// sqrt(max(x_bit, 0)), the root the contact's equation is solved in, at the end
+    /// of the last step and of the step before.
+    root: f64,
+    root_before: f64,
+}
+
+impl BitContact {
+    /// The axial bit equation of a step whose forward pass leaves the bit at `x_lin`
+    /// without the contact force: the new displacement and contact force. `corrected`
+    /// gives the bit's displacement and velocity once corrected by a bit force, checked
+    /// finite before torsion takes the contact force.
+    #[inline]
+    pub fn step(
+        &mut self,
+        t: f64,
+        x_lin: f64,
+        corrected: impl Fn(f64) -> (f64, f64),
+    ) -> Result<(), SimError> {
+        let root = self
+            .contact
+            .solve_step(x_lin, self.w, self.guess())
+            .ok_or(SimError::ScalarSolve { time_s: t, field: FieldName::Axial })?;
+        self.settle(t, root, corrected)
+    }
+
+    /// The start of the next step's contact solve: the root extrapolated from the last
+    /// two steps.
+    #[inline]
+    pub fn guess(&self) -> f64 {
+        2.0 * self.root - self.root_before
+    }
+
+    /// The contact's c = w km, what [`crate::bit::solve_steps`] takes.
+    #[inline]
+    pub fn compliance_stiffness(&self) -> f64 {
+        self.w * self.contact.km
+    }
+
+    /// [`BitContact::step`] with its root (x, s) found: the contact force and the check.
+    #[inline]
+    pub fn settle(
+        &mut self,
+        t: f64,
+        root: (f64, f64),
+        corrected: impl Fn(f64) -> (f64, f64),
+    ) -> Result<(), SimError> {
+        self.root_before = self.root;
+        (self.x_bit, self.root) = root;
+        self.fc = self.contact.force_at(root);
+        let (x, v) = corrected(-self.fc * self.w);
+        if !(x.is_finite() && v.is_finite()) {
+            return Err(SimError::NonFinite { time_s: t, field: FieldName::Axial });
+        }
+        Ok(())
+    }
+}
+
 /// One run's state at the bit and what its steps need, with its two fields.
 pub(crate) struct Hertz<S> {
-    contact: Contact,
+    pub at_bit: BitContact,
     pub rock: RockTorque,
     pub omega: f64,
     wob: AppliedWob,
@@ -37,14 +104,9 @@ pub(crate) struct Hertz<S> {
     pub axial: Option<Field<S>>,
     /// The torsional field with its drive.
     pub torsion: Torsion<S>,
-    pub w_axial: f64,
     quasi_static: bool,
-    /// The contact force at the end of the last step, N.
-    pub fc: f64,
     /// The bit's stick/slip state at the end of the last step.
     pub state: BitState,
-    /// The bit's axial displacement at the end of the last step, m.
-    pub x_bit: f64,
     pub record: Recorder,
 }
 
@@ -100,17 +162,21 @@ impl<S: LinearSolver> Hertz<S> {
         };
         let record = Recorder::new(sim, every, omega, None, &start);
         Ok(Hertz {
-            contact,
+            at_bit: BitContact {
+                contact,
+                w: w_axial,
+                fc,
+                x_bit,
+                root: x_bit.max(0.0).sqrt(),
+                root_before: x_bit.max(0.0).sqrt(),
+            },
             rock,
             omega,
             wob,
             axial,
             torsion,
-            w_axial,
             quasi_static,
-            fc,
             state,
-            x_bit,
             record,
         })
     }
@@ -121,35 +187,12 @@ impl<S: LinearSolver> Hertz<S> {
         self.wob.at(t)
     }
 
-    /// The axial bit equation of a step whose forward pass leaves the bit at `x_lin`
-    /// without the contact force: the new displacement and contact force. `corrected`
-    /// gives the bit's displacement and velocity once corrected by a bit force, checked
-    /// finite before torsion takes the contact force.
-    #[inline]
-    pub fn contact_step(
-        &mut self,
-        t: f64,
-        x_lin: f64,
-        corrected: impl Fn(f64) -> (f64, f64),
-    ) -> Result<(), SimError> {
-        self.x_bit = self
-            .contact
-            .solve_step(x_lin, self.w_axial, self.x_bit)
-            .ok_or(SimError::ScalarSolve { time_s: t, field: FieldName::Axial })?;
-        self.fc = self.contact.force(self.x_bit);
-        let (x, v) = corrected(-self.fc * self.w_axial);
-        if !(x.is_finite() && v.is_finite()) {
-            return Err(SimError::NonFinite { time_s: t, field: FieldName::Axial });
-        }
-        Ok(())
-    }
-
     /// With the axial field off: the contact force at applied WOB `f_app` (quasi-static)
     /// or F0 - Ff.
     #[inline]
     pub fn no_axial(&mut self, f_app: f64) {
         if self.quasi_static {
-            self.fc = f_app.max(0.0);
+            self.at_bit.fc = f_app.max(0.0);
         }
     }
 
@@ -157,7 +200,7 @@ impl<S: LinearSolver> Hertz<S> {
     #[inline]
     pub fn bit(&self, t: f64, v_free: f64) -> Result<BitStep, SimError> {
         self.rock
-            .step(&self.state, v_free, self.torsion.compliance, self.fc)
+            .step(&self.state, v_free, self.torsion.compliance, self.at_bit.fc)
             .ok_or(SimError::ScalarSolve { time_s: t, field: FieldName::Torsional })
     }
 
@@ -185,8 +228,8 @@ impl<S: LinearSolver> Hertz<S> {
             surface_torque_nm: pipe_torque,
             drive_speed_rad_s: top_rate + self.omega,
             drive_torque_nm: drive_torque,
-            wob_n: self.fc,
-            bit_axial_displacement_m: self.x_bit,
+            wob_n: self.at_bit.fc,
+            bit_axial_displacement_m: self.at_bit.x_bit,
             stuck: bit.stuck(),
             surface_wob_n: f_app,
             ..Sample::at_rest(self.omega)
@@ -211,15 +254,14 @@ pub(crate) fn run<S: LinearSolver>(
         // then the axial field's bit first, and torsion with the new contact force.
         let f_drive = h.torsion.load();
         let f_app = h.applied(t);
-        let y_torsion = if let Some(mut field) = h.axial.take() {
+        let y_torsion = if let Some(field) = h.axial.as_mut() {
             let (y_axial, y_torsion) =
-                Field::predict_pair(&mut field, (0.0, f_app), &mut h.torsion.field, (f_drive, 0.0));
-            let contact = h.contact_step(t, field.bit_displacement_at(y_axial), |g| {
+                Field::predict_pair(field, (0.0, f_app), &mut h.torsion.field, (f_drive, 0.0));
+            let field = &*field;
+            h.at_bit.step(t, field.bit_displacement_at(y_axial), |g| {
                 let y_bit = y_axial + g;
                 (field.bit_displacement_at(y_bit), field.bit_velocity_at(y_bit))
-            });
-            h.axial = Some(field);
-            contact?;
+            })?;
             y_torsion
         } else {
             h.no_axial(f_app);
@@ -229,10 +271,12 @@ pub(crate) fn run<S: LinearSolver>(
         let v_free = h.torsion.field.bit_velocity_at(y_torsion) + omega;
         let bit = h.bit(t, v_free)?;
         match h.axial.as_mut() {
-            Some(field) => Field::correct_pair(field, -h.fc, &mut h.torsion.field, -bit.applied_torque_nm),
+            Some(field) => {
+                Field::correct_pair(field, -h.at_bit.fc, &mut h.torsion.field, -bit.applied_torque_nm)
+            }
             None => h.torsion.field.correct(-bit.applied_torque_nm),
         }
-        let (rock, state, fc) = (h.rock, h.state, h.fc);
+        let (rock, state, fc) = (h.rock, h.state, h.at_bit.fc);
         let settled = h.torsion.settle(bit, v_free, t, |v, s| rock.step(&state, v, s, fc))?;
         let bit = settled.bit;
         let sample =

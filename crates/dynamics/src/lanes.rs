@@ -4,7 +4,7 @@
 //! of its scalar run. The instructions are chosen at run time: AVX-512 for 8 lanes,
 //! AVX2 for 4 (with AVX-512VL's 32 registers where the CPU has them), else SSE2.
 
-use crate::bit::BitStep;
+use crate::bit::{BitStep, solve_steps};
 use crate::chain::{Discretisation, discretise};
 use crate::hertz::{Hertz, axial_field};
 use crate::model::{BitLaw, DriveMode, Model, Simulation};
@@ -181,6 +181,8 @@ fn run<const L: usize>(
         speed_rad_s: 0.0,
         breakaway_fraction: None,
     };
+    let contact_c: [f64; L] =
+        std::array::from_fn(|l| runs[l].as_ref().map_or(0.0, |h| h.at_bit.compliance_stiffness()));
     let mut f_app = [0.0; L];
     let mut v_free = [0.0; L];
     let mut bits = [zero; L];
@@ -196,16 +198,29 @@ fn run<const L: usize>(
         let y_torsion = match axial.as_mut() {
             Some(ax) => {
                 let (y_axial, y_torsion) = LaneField::predict_pair(ax, &fa, &mut torsion, &ft);
+                // The lanes' contact equations in lockstep (a lane no longer alive is
+                // given an x_lin off bottom, which ends at once).
+                let ax = &*ax;
+                let x_lin: [f64; L] =
+                    std::array::from_fn(
+                        |l| if alive[l] { ax.bit_displacement_at(l, y_axial[l]) } else { 0.0 },
+                    );
+                let guess: [f64; L] =
+                    std::array::from_fn(|l| runs[l].as_ref().map_or(0.0, |h| h.at_bit.guess()));
+                let roots = solve_steps(&contact_c, &x_lin, &guess);
                 for l in 0..L {
                     if !alive[l] {
                         continue;
                     }
                     let h = runs[l].as_mut().unwrap();
-                    let ax = &*ax;
-                    let r = h.contact_step(t, ax.bit_displacement_at(l, y_axial[l]), |g| {
-                        let y_bit = y_axial[l] + g;
-                        (ax.bit_displacement_at(l, y_bit), ax.bit_velocity_at(l, y_bit))
-                    });
+                    let r = roots[l]
+                        .ok_or(SimError::ScalarSolve { time_s: t, field: FieldName::Axial })
+                        .and_then(|root| {
+                            h.at_bit.settle(t, root, |g| {
+                                let y_bit = y_axial[l] + g;
+                                (ax.bit_displacement_at(l, y_bit), ax.bit_velocity_at(l, y_bit))
+                            })
+                        });
                     if let Err(e) = r {
                         (alive[l], failed[l]) = (false, Some(e));
                     }
@@ -233,7 +248,7 @@ fn run<const L: usize>(
             }
         }
         let g_axial: [f64; L] =
-            std::array::from_fn(|l| if alive[l] { -runs[l].as_ref().unwrap().fc } else { 0.0 });
+            std::array::from_fn(|l| if alive[l] { -runs[l].as_ref().unwrap().at_bit.fc } else { 0.0 });
         let g_torsion: [f64; L] =
             std::array::from_fn(|l| if alive[l] { -bits[l].applied_torque_nm } else { 0.0 });
         match axial.as_mut() {

@@ -60,7 +60,39 @@ impl Newmark {
     }
 }
 
+/// One node's state at the end of a step: displacement, velocity and acceleration.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Node {
+    pub u: f64,
+    pub v: f64,
+    pub a: f64,
+}
+
+/// The state at t of the nodes the run reads or sets: node 0 (the top), node 1 (the
+/// far end of the top string element) and the bit. Where they coincide (one or two
+/// nodes) each holds the same node.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+struct Ends {
+    top: Node,
+    second: Node,
+    bit: Node,
+}
+
+/// The state a field is given before its first step (the static state, a rigid
+/// rotation, a mode), from which the predictors of the first step are formed.
+#[derive(Clone, Debug)]
+struct Start {
+    u: Vec<f64>,
+    v: Vec<f64>,
+    a: Vec<f64>,
+}
+
 /// One field of the chain under Newmark-beta: its matrices, factor and state.
+///
+/// The state a step carries is the predictors of the step to come at every node,
+/// q~ = u~ + beta v~ (what K multiplies: the elastic force and the stiffness-proportional
+/// damping) and v~; the displacement, velocity and acceleration themselves are kept for
+/// node 0, node 1 and the bit, which the run reads (docs/model.md section 5.1).
 #[derive(Clone)]
 pub struct Field<S> {
     mass: Vec<f64>,
@@ -78,14 +110,22 @@ pub struct Field<S> {
     pu: [f64; 2],
     /// dt (1 - gamma): the velocity predictor's coefficient of a.
     pv: f64,
+    /// The coefficients of a step's y in the next step's predictors: q~ gains
+    /// dt v~ + kq y, v~ gains kv y.
+    kq: f64,
+    kv: f64,
     /// A constant load per unit mass on every node (N/kg or N m/(kg m2)): m_i g.
     body: f64,
-    /// Displacement of the free nodes, m or rad.
-    u: Vec<f64>,
-    /// Velocity of the free nodes, m/s or rad/s.
-    v: Vec<f64>,
-    /// Acceleration of the free nodes, m/s2 or rad/s2.
-    a: Vec<f64>,
+    /// The state set before the first step (set-up only; the steps carry `q` and `vt`).
+    start: Start,
+    /// Whether a step has been taken (the set-up's setters are refused after it).
+    stepped: bool,
+    /// q~ = u~ + beta v~ of the step to come, at every node.
+    q: Vec<f64>,
+    /// v~ of the step to come, at every node.
+    vt: Vec<f64>,
+    /// The state at t of node 0, node 1 and the bit.
+    ends: Ends,
     /// Right-hand side, then the linear solution y = K^-1 rhs: the displacement beyond
     /// the predictor without the bit force.
     x: Vec<f64>,
@@ -94,6 +134,10 @@ pub struct Field<S> {
     /// K^-1 e_0: the response of every node to a unit force at node 0 (solved only for a
     /// drive that can saturate; empty otherwise).
     w_top: Vec<f64>,
+    /// K^ = L D L^T with L unit lower bidiagonal: L_{j+1,j} and 1 / D_j, from the
+    /// solver's Cholesky factor (empty for a solver without a bidiagonal one).
+    lower: Vec<f64>,
+    inv_pivot: Vec<f64>,
     solver: S,
 }
 
@@ -128,9 +172,17 @@ impl<S: LinearSolver> Field<S> {
         let mut w = vec![0.0; n];
         w[n - 1] = 1.0;
         solver.solve_in_place(&mut w);
+        // L_{j+1,j} = C_{j+1,j} / C_jj and 1 / D_j = (1 / C_jj)^2 from the Cholesky C.
+        let (lower, inv_pivot) = match solver.bidiagonal() {
+            Some((d, l)) => ((0..n).map(|j| l[j] * d[j]).collect(), (0..n).map(|j| d[j] * d[j]).collect()),
+            None => (Vec::new(), Vec::new()),
+        };
         k_off.push(0.0);
         let pu = [nm.dt, nm.dt * nm.dt * (0.5 - nm.beta)];
         let pv = nm.dt * (1.0 - nm.gamma);
+        // u~' = u~ + dt v~ + (1 + dt a1 + pu_1 a0) y and v~' = v~ + (a1 + pv a0) y.
+        let kv = nm.a1 + pv * nm.a0;
+        let kq = 1.0 + nm.dt * nm.a1 + pu[1] * nm.a0 + rayleigh.beta * kv;
         Ok(Field {
             mass: chain.mass.clone(),
             k_diag,
@@ -141,13 +193,19 @@ impl<S: LinearSolver> Field<S> {
             nm,
             pu,
             pv,
+            kq,
+            kv,
             body: 0.0,
-            u: vec![0.0; n],
-            v: vec![0.0; n],
-            a: vec![0.0; n],
+            start: Start { u: vec![0.0; n], v: vec![0.0; n], a: vec![0.0; n] },
+            stepped: false,
+            q: vec![0.0; n],
+            vt: vec![0.0; n],
+            ends: Ends::default(),
             x: vec![0.0; n],
             w,
             w_top: Vec::new(),
+            lower,
+            inv_pivot,
             solver,
         })
     }
@@ -165,26 +223,35 @@ impl<S: LinearSolver> Field<S> {
 
     /// Adds the response to a force `g_top` at node 0 and `g_bit` at the bit to the
     /// step just completed: y += g_top w_top + g_bit w, and the Newmark updates of y
-    /// (u += y, v += a1 y, a += a0 y). A step completed with forces g is, by
-    /// linearity, the step with g plus these. Needs [`Field::solve_top_response`].
+    /// (u += y, v += a1 y, a += a0 y, so the predictors gain kq y and kv y). A step
+    /// completed with forces g is, by linearity, the step with g plus these. Needs
+    /// [`Field::solve_top_response`].
     pub fn add_response(&mut self, g_top: f64, g_bit: f64) {
         assert_eq!(self.w_top.len(), self.len(), "solve_top_response comes first");
-        for j in 0..self.len() {
+        let (a0, a1) = (self.nm.a0, self.nm.a1);
+        let n = self.len();
+        for j in 0..n {
             let y = g_top * self.w_top[j] + g_bit * self.w[j];
-            self.u[j] += y;
-            self.v[j] += self.nm.a1 * y;
-            self.a[j] += self.nm.a0 * y;
+            self.q[j] += self.kq * y;
+            self.vt[j] += self.kv * y;
+            let mut node = self.node(j);
+            node.u += y;
+            node.v += a1 * y;
+            node.a += a0 * y;
+            if j < 2 || j + 1 == n {
+                self.ends.set(j, n, node);
+            }
         }
     }
 
     /// Number of free nodes.
     pub fn len(&self) -> usize {
-        self.u.len()
+        self.q.len()
     }
 
     /// Index of the bit node.
     pub fn bit(&self) -> usize {
-        self.u.len() - 1
+        self.q.len() - 1
     }
 
     /// The Rayleigh pair of this field.
@@ -199,9 +266,7 @@ impl<S: LinearSolver> Field<S> {
         self.body = g;
     }
 
-    /// Row i of the tridiagonal product K x. (The step's [`Field::assemble`] fuses the
-    /// same product with the predictor, so that it makes one pass over the nodes.)
-    #[inline]
+    /// Row i of the tridiagonal product K x.
     fn k_times(&self, x: &[f64], i: usize) -> f64 {
         let mut kx = self.k_diag[i] * x[i];
         if i > 0 {
@@ -213,75 +278,108 @@ impl<S: LinearSolver> Field<S> {
         kx
     }
 
+    /// The predictors (q~, v~) of a step from a node's state at its start.
+    #[inline(always)]
+    fn predictors(&self, n: Node) -> (f64, f64) {
+        predictors(self.pu, self.pv, self.rayleigh.beta, n)
+    }
+
+    /// A set-up change of the start state, and the predictors of the first step anew.
+    fn set_up(&mut self, change: impl FnOnce(&mut Start)) {
+        assert!(!self.stepped, "the start state is set before the first step");
+        change(&mut self.start);
+        let n = self.len();
+        for i in 0..n {
+            let node = Node { u: self.start.u[i], v: self.start.v[i], a: self.start.a[i] };
+            (self.q[i], self.vt[i]) = self.predictors(node);
+            if i < 2 || i + 1 == n {
+                self.ends.set(i, n, node);
+            }
+        }
+    }
+
+    /// Node `i`'s state at t, for node 0, node 1 or the bit.
+    #[inline(always)]
+    fn node(&self, i: usize) -> Node {
+        self.ends.get(i, self.len())
+    }
+
+    /// Sets the bit node's state at t, and its predictors for the step to come.
+    fn set_bit(&mut self, node: Node) {
+        let (n, b) = (self.len(), self.bit());
+        if !self.stepped {
+            (self.start.u[b], self.start.v[b], self.start.a[b]) = (node.u, node.v, node.a);
+        }
+        self.ends.set(b, n, node);
+        (self.q[b], self.vt[b]) = self.predictors(node);
+    }
+
     /// Sets every node's displacement (the static state, say).
     pub fn set_displacement(&mut self, u: &[f64]) {
-        self.u.copy_from_slice(u);
+        self.set_up(|s| s.u.copy_from_slice(u));
     }
 
     /// Sets every node's velocity to `v` (a rigid motion).
     pub fn set_velocity(&mut self, v: f64) {
-        self.v.fill(v);
+        self.set_up(|s| s.v.fill(v));
     }
 
     /// Sets every node's velocity (a mode's, say).
     #[cfg(test)]
     pub fn set_mode_velocity(&mut self, v: &[f64]) {
-        self.v.copy_from_slice(v);
+        self.set_up(|s| s.v.copy_from_slice(v));
     }
 
     /// Sets node 0's velocity (a drive that turns with the frame while the string
     /// is at rest).
     pub fn set_top_velocity(&mut self, v: f64) {
-        self.v[0] = v;
+        self.set_up(|s| s.v[0] = v);
     }
 
     /// Node 0's displacement and velocity.
     #[inline]
     pub fn top_state(&self) -> (f64, f64) {
-        (self.u[0], self.v[0])
+        (self.ends.top.u, self.ends.top.v)
     }
 
-    /// The elastic force in element `e` (1 <= e < len), which joins node e - 1 to
-    /// node e: k_e (u_{e-1} - u_e).
+    /// The elastic force in the top string element (between node 0 and node 1; a PI
+    /// drive's node 0 is the drive): k_2 (u_1 - u_0).
     #[inline]
-    pub fn element_force(&self, e: usize) -> f64 {
-        self.k_off[e - 1] * (self.u[e] - self.u[e - 1])
+    pub fn top_element_force(&self) -> f64 {
+        self.k_off[0] * (self.ends.second.u - self.ends.top.u)
     }
 
     /// The force the frame puts into the top element, elastic and stiffness-proportional
     /// damping: -k_1 (u_1 + beta v_1), with the frame at rest in the field's coordinates.
     #[inline]
     pub fn top_reaction(&self) -> f64 {
-        -self.k_top * (self.u[0] + self.rayleigh.beta * self.v[0])
+        -self.k_top * (self.ends.top.u + self.rayleigh.beta * self.ends.top.v)
     }
 
     /// Holds the bit node at velocity `v`, without acceleration (a stuck bit moving
     /// with the frame the field is integrated in).
     pub fn hold_bit(&mut self, v: f64) {
-        let b = self.bit();
-        self.v[b] = v;
-        self.a[b] = 0.0;
+        self.set_bit(Node { v, a: 0.0, ..self.ends.bit });
     }
 
     /// Adds `da` to the bit node's acceleration (the equation of motion's own torque
     /// in a step where the bit law's torque was an impulse equivalent).
     pub fn add_bit_acceleration(&mut self, da: f64) {
-        let b = self.bit();
-        self.a[b] += da;
+        let bit = self.ends.bit;
+        self.set_bit(Node { a: bit.a + da, ..bit });
     }
 
     /// The bit node's displacement and velocity.
     #[inline]
     pub fn bit_state(&self) -> (f64, f64) {
-        let b = self.bit();
-        (self.u[b], self.v[b])
+        (self.ends.bit.u, self.ends.bit.v)
     }
 
     /// The force in the top element, which ties node 1 to the table: -k_1 u_1 (N or
     /// N m; the table's own displacement is the frame's zero).
     #[inline]
     pub fn top_force(&self) -> f64 {
-        -self.k_top * self.u[0]
+        -self.k_top * self.ends.top.u
     }
 
     /// Sets the accelerations from the equations of motion, a = M^-1 (f - C v - K u),
@@ -289,20 +387,23 @@ impl<S: LinearSolver> Field<S> {
     pub fn set_consistent_acceleration(&mut self, f_top: f64, f_bit: f64) {
         let n = self.len();
         let (alpha, beta) = (self.rayleigh.alpha, self.rayleigh.beta);
-        for i in 0..n {
-            let (ku, kv) = (self.k_times(&self.u, i), self.k_times(&self.v, i));
-            let mut f = 0.0;
-            if i == 0 {
-                f += f_top;
-            }
-            if i == n - 1 {
-                f += f_bit;
-            }
-            if i == 0 {
-                f -= self.top_damping * self.v[0];
-            }
-            self.a[i] = (f - alpha * self.mass[i] * self.v[i] - beta * kv - ku) / self.mass[i] + self.body;
-        }
+        let a: Vec<f64> = (0..n)
+            .map(|i| {
+                let (ku, kv) = (self.k_times(&self.start.u, i), self.k_times(&self.start.v, i));
+                let mut f = 0.0;
+                if i == 0 {
+                    f += f_top;
+                }
+                if i == n - 1 {
+                    f += f_bit;
+                }
+                if i == 0 {
+                    f -= self.top_damping * self.start.v[0];
+                }
+                (f - alpha * self.mass[i] * self.start.v[i] - beta * kv - ku) / self.mass[i] + self.body
+            })
+            .collect();
+        self.set_up(|s| s.a = a);
     }
 
     /// Builds the right-hand side and solves K^ x = rhs as far as the bit: returns y at
@@ -311,11 +412,9 @@ impl<S: LinearSolver> Field<S> {
     /// bit's displacement and velocity). [`Field::correct`] finishes the step.
     ///
     /// With a bidiagonal factor (the production solver) this is one pass over the nodes,
-    /// the assembly of each row fused with the forward substitution, which leaves the
-    /// bit's solution at the end; the back substitution is fused with the correction.
-    /// The operations per node and their order are those of the unfused path
-    /// ([`Field::assemble`], the solver's substitutions, the correction), so the bits
-    /// are the same; a test checks it.
+    /// the assembly of each row fused with the forward substitution through L D L^T,
+    /// which leaves the bit's solution at the end; the back substitution is fused with
+    /// the correction. Without one, the solver solves the assembled right-hand side.
     #[inline]
     pub fn predict(&mut self, f_top: f64, f_bit: f64) -> f64 {
         if self.solver.bidiagonal().is_some() {
@@ -341,8 +440,8 @@ impl<S: LinearSolver> Field<S> {
     }
 
     /// The fused forward pass: row i of the right-hand side (as [`Field::assemble`]
-    /// builds it), then at once y_i = (rhs_i - L_{i,i-1} y_{i-1}) / L_ii into x_i; at the
-    /// bit the back substitution's first step, x_bit = y_bit / L_bb. Returns x_bit.
+    /// builds it), then at once z_i = rhs_i - L_{i,i-1} z_{i-1} and x_i = z_i / D_i; at
+    /// the bit that is already the back substitution's first value. Returns x_bit.
     #[inline]
     fn forward(&mut self, f_top: f64, f_bit: f64) -> f64 {
         let mut pass = Forward::new(self, f_top, f_bit, true);
@@ -391,14 +490,14 @@ impl<S: LinearSolver> Field<S> {
     #[inline]
     pub fn bit_displacement_at(&self, y_bit: f64) -> f64 {
         let b = self.bit();
-        self.u[b] + self.pu[0] * self.v[b] + self.pu[1] * self.a[b] + y_bit
+        self.q[b] - self.rayleigh.beta * self.vt[b] + y_bit
     }
 
     /// The bit's velocity at t + dt if it moves `y_bit` beyond its predictor.
     #[inline]
     pub fn bit_velocity_at(&self, y_bit: f64) -> f64 {
         let b = self.bit();
-        self.v[b] + self.pv * self.a[b] + self.nm.a1 * y_bit
+        self.vt[b] + self.nm.a1 * y_bit
     }
 
     /// Bit velocity per unit bit force: v_bit = v_free + a1 w_bit g.
@@ -406,9 +505,10 @@ impl<S: LinearSolver> Field<S> {
         self.nm.a1 * self.bit_compliance()
     }
 
-    /// Completes the step with bit force `g`: y = x + g w beyond the predictors, then the
-    /// Newmark updates of displacement, velocity and acceleration at every node (with a
-    /// bidiagonal factor, in one backward pass fused with the back substitution).
+    /// Completes the step with bit force `g`: y = x + g w beyond the predictors, the
+    /// Newmark updates of the nodes the run reads, and the next step's predictors at
+    /// every node (with a bidiagonal factor, in one backward pass fused with the back
+    /// substitution).
     #[inline]
     pub fn correct(&mut self, g: f64) {
         let solve = self.solver.bidiagonal().is_some();
@@ -447,29 +547,53 @@ impl<S: LinearSolver> Field<S> {
         a.correct(ga);
         b.correct(gb);
     }
+}
 
-    /// Discrete energy 1/2 v^T M v + 1/2 u^T K u (the table held at zero).
-    #[cfg(test)]
-    fn energy(&self) -> f64 {
-        let n = self.len();
-        let mut e = 0.0;
-        for i in 0..n {
-            e += 0.5 * self.mass[i] * self.v[i] * self.v[i] + 0.5 * self.u[i] * self.k_times(&self.u, i);
+/// The predictors q~ = u~ + beta v~ and v~ of a step from a node's state at its start,
+/// with u~ = u + pu_0 v + pu_1 a and v~ = v + pv a.
+#[inline(always)]
+fn predictors(pu: [f64; 2], pv: f64, beta: f64, n: Node) -> (f64, f64) {
+    let vt = n.v + pv * n.a;
+    (n.u + pu[0] * n.v + pu[1] * n.a + beta * vt, vt)
+}
+
+impl Ends {
+    /// Node `i`'s state of a field of `n` nodes (node 0, node 1 or the bit).
+    #[inline(always)]
+    fn get(&self, i: usize, n: usize) -> Node {
+        match i {
+            0 => self.top,
+            1 => self.second,
+            _ => {
+                debug_assert_eq!(i + 1, n, "only node 0, node 1 and the bit are kept");
+                self.bit
+            }
         }
-        e
+    }
+
+    /// Sets node `i`'s state (node 0, node 1 or the bit, each place that holds it).
+    #[inline(always)]
+    fn set(&mut self, i: usize, n: usize, node: Node) {
+        if i + 1 == n {
+            self.bit = node;
+        }
+        match i {
+            0 => self.top = node,
+            1 => self.second = node,
+            _ => {}
+        }
     }
 }
 
-/// The bidiagonal factor's (1 / L_jj, L_{j+1,j}) for a pass that will `solve`, empty
+/// The unit lower factor (L_{j+1,j}, 1 / D_j) for a pass that will `solve`, empty
 /// slices for one that will not.
 #[inline(always)]
-fn factor<S: LinearSolver>(solver: &S, solve: bool, n: usize) -> (&[f64], &[f64]) {
-    match solver.bidiagonal() {
-        Some((d, l)) if solve => (&d[..n], &l[..n]),
-        _ => {
-            assert!(!solve, "a pass that solves needs a bidiagonal factor");
-            (&[], &[])
-        }
+fn factor<'a>(lower: &'a [f64], inv_pivot: &'a [f64], solve: bool, n: usize) -> (&'a [f64], &'a [f64]) {
+    if solve {
+        assert!(lower.len() == n, "a pass that solves needs a bidiagonal factor");
+        (&lower[..n], &inv_pivot[..n])
+    } else {
+        (&[], &[])
     }
 }
 
@@ -477,27 +601,22 @@ fn factor<S: LinearSolver>(solver: &S, solve: bool, n: usize) -> (&[f64], &[f64]
 /// and what it carries from row to row.
 struct Forward<'a> {
     n: usize,
-    u: &'a [f64],
-    v: &'a [f64],
-    a: &'a [f64],
+    q: &'a [f64],
+    vt: &'a [f64],
     m: &'a [f64],
     kd: &'a [f64],
     ko: &'a [f64],
-    d: &'a [f64],
-    l: &'a [f64],
+    lower: &'a [f64],
+    inv_pivot: &'a [f64],
     x: &'a mut [f64],
-    p: [f64; 3],
     alpha: f64,
-    beta: f64,
     g: f64,
     f_top: f64,
     f_bit: f64,
-    /// q and the velocity predictor of the rows before, at and after the current.
+    /// q~ of the row before, and K_{i-1,i}.
     q_prev: f64,
-    q: f64,
-    vp: f64,
     ko_prev: f64,
-    /// L_{i,i-1} y_{i-1}, which row i subtracts.
+    /// L_{i,i-1} z_{i-1}, which row i subtracts.
     carry: f64,
 }
 
@@ -506,57 +625,39 @@ impl<'a> Forward<'a> {
     /// have a bidiagonal one).
     #[inline(always)]
     fn new<S: LinearSolver>(f: &'a mut Field<S>, f_top: f64, f_bit: f64, solve: bool) -> Forward<'a> {
-        let n = f.u.len();
-        let (d, l) = factor(&f.solver, solve, n);
-        let mut pass = Forward {
+        f.stepped = true;
+        let n = f.q.len();
+        let (lower, inv_pivot) = factor(&f.lower, &f.inv_pivot, solve, n);
+        Forward {
             n,
-            u: &f.u[..n],
-            v: &f.v[..n],
-            a: &f.a[..n],
+            q: &f.q[..n],
+            vt: &f.vt[..n],
             m: &f.mass[..n],
             kd: &f.k_diag[..n],
             ko: &f.k_off[..n],
-            d,
-            l,
+            lower,
+            inv_pivot,
             x: &mut f.x[..n],
-            p: [f.pu[0], f.pu[1], f.pv],
             alpha: f.rayleigh.alpha,
-            beta: f.rayleigh.beta,
             g: f.body,
             // Node 0's own damper acts on its velocity predictor, a load of the row.
-            f_top: if f.top_damping != 0.0 {
-                f_top - f.top_damping * (f.v[0] + f.pv * f.a[0])
-            } else {
-                f_top
-            },
+            f_top: if f.top_damping != 0.0 { f_top - f.top_damping * f.vt[0] } else { f_top },
             f_bit,
             q_prev: 0.0,
-            q: 0.0,
-            vp: 0.0,
             ko_prev: 0.0,
             carry: 0.0,
-        };
-        (pass.q, pass.vp) = pass.predict(0);
-        pass
+        }
     }
 
-    /// q = u~ + beta v~ and v~ at node i: what K multiplies (the elastic force and the
-    /// stiffness-proportional damping), and what M does.
-    #[inline(always)]
-    fn predict(&self, i: usize) -> (f64, f64) {
-        let [p1, p2, p3] = self.p;
-        let vp = self.v[i] + p3 * self.a[i];
-        (self.u[i] + p1 * self.v[i] + p2 * self.a[i] + self.beta * vp, vp)
-    }
-
-    /// Row i: its right-hand side, rhs = f - K (u~ + beta v~) - alpha M v~, then (with
-    /// `SOLVE`) its forward substitution; x_i is the one or the other.
+    /// Row i: its right-hand side, rhs = f - K q~ - alpha M v~, then (with `SOLVE`) its
+    /// forward substitution; x_i is the one or the other.
     #[inline(always)]
     fn row<const SOLVE: bool>(&mut self, i: usize) {
         let n = self.n;
-        let (q_next, vp_next) = if i + 1 < n { self.predict(i + 1) } else { (0.0, 0.0) };
-        let mut r = self.m[i] * (self.g - self.alpha * self.vp)
-            - self.kd[i] * self.q
+        let q = self.q[i];
+        let q_next = if i + 1 < n { self.q[i + 1] } else { 0.0 };
+        let mut r = self.m[i] * (self.g - self.alpha * self.vt[i])
+            - self.kd[i] * q
             - self.ko_prev * self.q_prev
             - self.ko[i] * q_next;
         if i == 0 {
@@ -569,24 +670,19 @@ impl<'a> Forward<'a> {
             if i > 0 {
                 r -= self.carry;
             }
-            let y = r * self.d[i];
-            self.x[i] = y;
-            self.carry = self.l[i] * y;
+            self.x[i] = r * self.inv_pivot[i];
+            self.carry = self.lower[i] * r;
         } else {
             self.x[i] = r;
         }
         self.ko_prev = self.ko[i];
-        self.q_prev = self.q;
-        self.q = q_next;
-        self.vp = vp_next;
+        self.q_prev = q;
     }
 
-    /// The back substitution's first step, at the bit: x_bit = y_bit / L_bb.
+    /// The bit's solution: the forward pass leaves x_bit = z_bit / D_bit.
     #[inline(always)]
     fn bit(self) -> f64 {
-        let b = self.n - 1;
-        self.x[b] *= self.d[b];
-        self.x[b]
+        self.x[self.n - 1]
     }
 }
 
@@ -594,14 +690,16 @@ impl<'a> Forward<'a> {
 /// Newmark update of each node as soon as its solution is known.
 struct Backward<'a> {
     n: usize,
-    u: &'a mut [f64],
-    v: &'a mut [f64],
-    a: &'a mut [f64],
+    q: &'a mut [f64],
+    vt: &'a mut [f64],
+    ends: &'a mut Ends,
     x: &'a [f64],
     w: &'a [f64],
-    d: &'a [f64],
-    l: &'a [f64],
-    p: [f64; 3],
+    lower: &'a [f64],
+    beta: f64,
+    dt: f64,
+    kq: f64,
+    kv: f64,
     a0: f64,
     a1: f64,
     g: f64,
@@ -613,18 +711,20 @@ impl<'a> Backward<'a> {
     /// The pass over `f` with bit force `g`, taking the factor when it is to `solve`.
     #[inline(always)]
     fn new<S: LinearSolver>(f: &'a mut Field<S>, g: f64, solve: bool) -> Backward<'a> {
-        let n = f.u.len();
-        let (d, l) = factor(&f.solver, solve, n);
+        let n = f.q.len();
+        let (lower, _) = factor(&f.lower, &f.inv_pivot, solve, n);
         Backward {
             n,
-            u: &mut f.u[..n],
-            v: &mut f.v[..n],
-            a: &mut f.a[..n],
+            q: &mut f.q[..n],
+            vt: &mut f.vt[..n],
+            ends: &mut f.ends,
             x: &f.x[..n],
             w: &f.w[..n],
-            d,
-            l,
-            p: [f.pu[0], f.pu[1], f.pv],
+            lower,
+            beta: f.rayleigh.beta,
+            dt: f.nm.dt,
+            kq: f.kq,
+            kv: f.kv,
             a0: f.nm.a0,
             a1: f.nm.a1,
             g,
@@ -632,22 +732,22 @@ impl<'a> Backward<'a> {
         }
     }
 
-    /// Node j (from the bit up): with `SOLVE`, x_j = (y_j - L_{j+1,j} x_{j+1}) / L_jj
-    /// (the bit's was found by the forward pass), else x_j as solved; then y = x_j + g w_j
-    /// and the updates.
+    /// Node j (from the bit up): with `SOLVE`, x_j = z_j / D_j - L_{j+1,j} x_{j+1}
+    /// (the bit's was found by the forward pass), else x_j as solved; then
+    /// y = x_j + g w_j, the node's state at t + dt where the run reads it
+    /// (u = u~ + y, v = v~ + a1 y, a = a0 y), and its predictors for the step after.
     #[inline(always)]
     fn node<const SOLVE: bool>(&mut self, j: usize) {
-        let xj = if !SOLVE || j + 1 == self.n {
-            self.x[j]
-        } else {
-            (self.x[j] - self.l[j] * self.next) * self.d[j]
-        };
+        let xj = if !SOLVE || j + 1 == self.n { self.x[j] } else { self.x[j] - self.lower[j] * self.next };
         self.next = xj;
-        let [p1, p2, p3] = self.p;
         let y = xj + self.g * self.w[j];
-        self.u[j] += p1 * self.v[j] + p2 * self.a[j] + y;
-        self.v[j] += p3 * self.a[j] + self.a1 * y;
-        self.a[j] = self.a0 * y;
+        let (q, vt) = (self.q[j], self.vt[j]);
+        if j < 2 || j + 1 == self.n {
+            let node = Node { u: q - self.beta * vt + y, v: vt + self.a1 * y, a: self.a0 * y };
+            self.ends.set(j, self.n, node);
+        }
+        self.q[j] = q + (self.dt * vt + self.kq * y);
+        self.vt[j] = vt + self.kv * y;
     }
 }
 
@@ -665,23 +765,27 @@ pub struct LaneField<const L: usize> {
     nm: Newmark,
     pu: [f64; 2],
     pv: f64,
+    kq: f64,
+    kv: f64,
     w: Vec<f64>,
-    /// The bidiagonal factor (1 / L_jj, L_{j+1,j}).
-    d: Vec<f64>,
-    l: Vec<f64>,
-    u: Vec<[f64; L]>,
-    v: Vec<[f64; L]>,
-    a: Vec<[f64; L]>,
+    /// The unit lower factor (L_{j+1,j}, 1 / D_j).
+    lower: Vec<f64>,
+    inv_pivot: Vec<f64>,
+    q: Vec<[f64; L]>,
+    vt: Vec<[f64; L]>,
     x: Vec<[f64; L]>,
     body: [f64; L],
+    ends: [Ends; L],
 }
 
 impl<const L: usize> LaneField<L> {
     /// The lanes of `fields`, each set up as a scalar run sets it up, which must share
-    /// their chain, damping, constants and factor (the first's are taken).
+    /// their chain, damping, constants and factor (the first's are taken) and have no
+    /// top damping (a PI drive runs alone).
     pub fn new<S: LinearSolver>(fields: &[&Field<S>; L]) -> LaneField<L> {
         let t = fields[0];
-        let (d, l) = t.solver.bidiagonal().expect("lanes need a bidiagonal factor");
+        assert!(t.lower.len() == t.len(), "lanes need a bidiagonal factor");
+        assert!(fields.iter().all(|f| f.top_damping == 0.0), "lanes have no top damping");
         let n = t.len();
         let gather = |get: fn(&Field<S>) -> &[f64]| -> Vec<[f64; L]> {
             (0..n).map(|i| std::array::from_fn(|k| get(fields[k])[i])).collect()
@@ -695,69 +799,76 @@ impl<const L: usize> LaneField<L> {
             nm: t.nm,
             pu: t.pu,
             pv: t.pv,
+            kq: t.kq,
+            kv: t.kv,
             w: t.w.clone(),
-            d: d[..n].to_vec(),
-            l: l[..n].to_vec(),
-            u: gather(|f| &f.u),
-            v: gather(|f| &f.v),
-            a: gather(|f| &f.a),
+            lower: t.lower.clone(),
+            inv_pivot: t.inv_pivot.clone(),
+            q: gather(|f| &f.q),
+            vt: gather(|f| &f.vt),
             x: vec![[0.0; L]; n],
             body: std::array::from_fn(|k| fields[k].body),
+            ends: std::array::from_fn(|k| fields[k].ends),
         }
     }
 
     /// Index of the bit node.
     #[inline(always)]
     pub fn bit(&self) -> usize {
-        self.u.len() - 1
+        self.q.len() - 1
     }
 
     /// The bit's displacement at t + dt in lane `l` if it moves `y` beyond its predictor.
     #[inline(always)]
     pub fn bit_displacement_at(&self, l: usize, y: f64) -> f64 {
-        let (b, pu) = (self.bit(), self.pu);
-        self.u[b][l] + pu[0] * self.v[b][l] + pu[1] * self.a[b][l] + y
+        let b = self.bit();
+        self.q[b][l] - self.rayleigh.beta * self.vt[b][l] + y
     }
 
     /// The bit's velocity at t + dt in lane `l` if it moves `y` beyond its predictor.
     #[inline(always)]
     pub fn bit_velocity_at(&self, l: usize, y: f64) -> f64 {
-        let b = self.bit();
-        self.v[b][l] + self.pv * self.a[b][l] + self.nm.a1 * y
+        self.vt[self.bit()][l] + self.nm.a1 * y
     }
 
     /// The bit node's displacement and velocity in lane `l`.
     #[inline(always)]
     pub fn bit_state(&self, l: usize) -> (f64, f64) {
-        let b = self.bit();
-        (self.u[b][l], self.v[b][l])
+        (self.ends[l].bit.u, self.ends[l].bit.v)
+    }
+
+    /// [`Field::set_bit`] in lane `l`.
+    #[inline(always)]
+    fn set_bit(&mut self, l: usize, node: Node) {
+        let (n, b) = (self.q.len(), self.bit());
+        self.ends[l].set(b, n, node);
+        (self.q[b][l], self.vt[b][l]) = predictors(self.pu, self.pv, self.rayleigh.beta, node);
     }
 
     /// [`Field::hold_bit`] in lane `l`.
     #[inline(always)]
     pub fn hold_bit(&mut self, l: usize, v: f64) {
-        let b = self.bit();
-        self.v[b][l] = v;
-        self.a[b][l] = 0.0;
+        self.set_bit(l, Node { v, a: 0.0, ..self.ends[l].bit });
     }
 
     /// [`Field::add_bit_acceleration`] in lane `l`.
     #[inline(always)]
     pub fn add_bit_acceleration(&mut self, l: usize, da: f64) {
-        let b = self.bit();
-        self.a[b][l] += da;
+        let bit = self.ends[l].bit;
+        self.set_bit(l, Node { a: bit.a + da, ..bit });
     }
 
     /// [`Field::top_force`] in lane `l`.
     #[inline(always)]
     pub fn top_force(&self, l: usize) -> f64 {
-        -self.k_top * self.u[0][l]
+        -self.k_top * self.ends[l].top.u
     }
 
     /// [`Field::top_reaction`] in lane `l`.
     #[inline(always)]
     pub fn top_reaction(&self, l: usize) -> f64 {
-        -self.k_top * (self.u[0][l] + self.rayleigh.beta * self.v[0][l])
+        let top = self.ends[l].top;
+        -self.k_top * (top.u + self.rayleigh.beta * top.v)
     }
 
     /// [`Field::predict_pair`] for two fields of lanes (the axial and torsional fields of
@@ -832,23 +943,18 @@ impl<const L: usize> LaneField<L> {
 /// instruction).
 struct LaneForward<'a, const L: usize> {
     n: usize,
-    u: &'a [[f64; L]],
-    v: &'a [[f64; L]],
-    a: &'a [[f64; L]],
+    q: &'a [[f64; L]],
+    vt: &'a [[f64; L]],
     x: &'a mut [[f64; L]],
     m: &'a [f64],
     kd: &'a [f64],
     ko: &'a [f64],
-    d: &'a [f64],
-    l: &'a [f64],
+    lower: &'a [f64],
+    inv_pivot: &'a [f64],
     body: [f64; L],
-    p: [f64; 3],
     alpha: f64,
-    beta: f64,
     f: &'a [(f64, f64); L],
     q_prev: [f64; L],
-    q: [f64; L],
-    vp: [f64; L],
     ko_prev: f64,
     carry: [f64; L],
 }
@@ -856,55 +962,36 @@ struct LaneForward<'a, const L: usize> {
 impl<'a, const L: usize> LaneForward<'a, L> {
     #[inline(always)]
     fn new(field: &'a mut LaneField<L>, f: &'a [(f64, f64); L]) -> LaneForward<'a, L> {
-        let n = field.u.len();
-        let mut pass = LaneForward {
+        let n = field.q.len();
+        LaneForward {
             n,
-            u: &field.u[..n],
-            v: &field.v[..n],
-            a: &field.a[..n],
+            q: &field.q[..n],
+            vt: &field.vt[..n],
             x: &mut field.x[..n],
             m: &field.mass[..n],
             kd: &field.k_diag[..n],
             ko: &field.k_off[..n],
-            d: &field.d[..n],
-            l: &field.l[..n],
+            lower: &field.lower[..n],
+            inv_pivot: &field.inv_pivot[..n],
             body: field.body,
-            p: [field.pu[0], field.pu[1], field.pv],
             alpha: field.rayleigh.alpha,
-            beta: field.rayleigh.beta,
             f,
             q_prev: [0.0; L],
-            q: [0.0; L],
-            vp: [0.0; L],
             ko_prev: 0.0,
             carry: [0.0; L],
-        };
-        (pass.q, pass.vp) = pass.predict(0);
-        pass
-    }
-
-    #[inline(always)]
-    fn predict(&self, i: usize) -> ([f64; L], [f64; L]) {
-        let [p1, p2, p3] = self.p;
-        let (u, v, a) = (&self.u[i], &self.v[i], &self.a[i]);
-        let mut q = [0.0; L];
-        let mut vp = [0.0; L];
-        for l in 0..L {
-            vp[l] = v[l] + p3 * a[l];
-            q[l] = u[l] + p1 * v[l] + p2 * a[l] + self.beta * vp[l];
         }
-        (q, vp)
     }
 
     #[inline(always)]
     fn row(&mut self, i: usize) {
         let n = self.n;
-        let (q_next, vp_next) = if i + 1 < n { self.predict(i + 1) } else { ([0.0; L], [0.0; L]) };
+        let (q, vt) = (self.q[i], &self.vt[i]);
+        let q_next = if i + 1 < n { self.q[i + 1] } else { [0.0; L] };
         let (m, kd, ko, ko_prev) = (self.m[i], self.kd[i], self.ko[i], self.ko_prev);
         let mut r = [0.0; L];
         for l in 0..L {
-            r[l] = m * (self.body[l] - self.alpha * self.vp[l])
-                - kd * self.q[l]
+            r[l] = m * (self.body[l] - self.alpha * vt[l])
+                - kd * q[l]
                 - ko_prev * self.q_prev[l]
                 - ko * q_next[l];
         }
@@ -923,41 +1010,36 @@ impl<'a, const L: usize> LaneForward<'a, L> {
                 *r -= c;
             }
         }
-        let (d, lo) = (self.d[i], self.l[i]);
-        let mut y = [0.0; L];
+        let (ip, lo) = (self.inv_pivot[i], self.lower[i]);
+        let mut x = [0.0; L];
         for l in 0..L {
-            y[l] = r[l] * d;
-            self.carry[l] = lo * y[l];
+            x[l] = r[l] * ip;
+            self.carry[l] = lo * r[l];
         }
-        self.x[i] = y;
+        self.x[i] = x;
         self.ko_prev = ko;
-        self.q_prev = self.q;
-        self.q = q_next;
-        self.vp = vp_next;
+        self.q_prev = q;
     }
 
     #[inline(always)]
     fn bit(self) -> [f64; L] {
-        let b = self.n - 1;
-        let d = self.d[b];
-        for xb in self.x[b].iter_mut() {
-            *xb *= d;
-        }
-        self.x[b]
+        self.x[self.n - 1]
     }
 }
 
 /// One field's backward pass over lanes: [`Backward`]'s nodes, whole-lane operations.
 struct LaneBackward<'a, const L: usize> {
     n: usize,
-    u: &'a mut [[f64; L]],
-    v: &'a mut [[f64; L]],
-    a: &'a mut [[f64; L]],
+    q: &'a mut [[f64; L]],
+    vt: &'a mut [[f64; L]],
+    ends: &'a mut [Ends; L],
     x: &'a [[f64; L]],
     w: &'a [f64],
-    d: &'a [f64],
-    l: &'a [f64],
-    p: [f64; 3],
+    lower: &'a [f64],
+    beta: f64,
+    dt: f64,
+    kq: f64,
+    kv: f64,
     a0: f64,
     a1: f64,
     g: &'a [f64; L],
@@ -967,17 +1049,19 @@ struct LaneBackward<'a, const L: usize> {
 impl<'a, const L: usize> LaneBackward<'a, L> {
     #[inline(always)]
     fn new(field: &'a mut LaneField<L>, g: &'a [f64; L]) -> LaneBackward<'a, L> {
-        let n = field.u.len();
+        let n = field.q.len();
         LaneBackward {
             n,
-            u: &mut field.u[..n],
-            v: &mut field.v[..n],
-            a: &mut field.a[..n],
+            q: &mut field.q[..n],
+            vt: &mut field.vt[..n],
+            ends: &mut field.ends,
             x: &field.x[..n],
             w: &field.w[..n],
-            d: &field.d[..n],
-            l: &field.l[..n],
-            p: [field.pu[0], field.pu[1], field.pv],
+            lower: &field.lower[..n],
+            beta: field.rayleigh.beta,
+            dt: field.nm.dt,
+            kq: field.kq,
+            kv: field.kv,
             a0: field.nm.a0,
             a1: field.nm.a1,
             g,
@@ -987,22 +1071,29 @@ impl<'a, const L: usize> LaneBackward<'a, L> {
 
     #[inline(always)]
     fn node(&mut self, j: usize) {
-        if j + 1 == self.n {
+        let n = self.n;
+        if j + 1 == n {
             self.next = self.x[j];
         } else {
-            let (lj, dj) = (self.l[j], self.d[j]);
+            let lj = self.lower[j];
             for l in 0..L {
-                self.next[l] = (self.x[j][l] - lj * self.next[l]) * dj;
+                self.next[l] = self.x[j][l] - lj * self.next[l];
             }
         }
-        let [p1, p2, p3] = self.p;
-        let (wj, a0, a1) = (self.w[j], self.a0, self.a1);
-        let (u, v, a) = (&mut self.u[j], &mut self.v[j], &mut self.a[j]);
+        let wj = self.w[j];
+        let y: [f64; L] = std::array::from_fn(|l| self.next[l] + self.g[l] * wj);
+        let (q, vt) = (self.q[j], self.vt[j]);
+        if j < 2 || j + 1 == n {
+            for l in 0..L {
+                let node =
+                    Node { u: q[l] - self.beta * vt[l] + y[l], v: vt[l] + self.a1 * y[l], a: self.a0 * y[l] };
+                self.ends[l].set(j, n, node);
+            }
+        }
+        let (qj, vj) = (&mut self.q[j], &mut self.vt[j]);
         for l in 0..L {
-            let y = self.next[l] + self.g[l] * wj;
-            u[l] += p1 * v[l] + p2 * a[l] + y;
-            v[l] += p3 * a[l] + a1 * y;
-            a[l] = a0 * y;
+            qj[l] = q[l] + (self.dt * vt[l] + self.kq * y[l]);
+            vj[l] = vt[l] + self.kv * y[l];
         }
     }
 }
@@ -1019,23 +1110,32 @@ mod tests {
         }
     }
 
+    /// Discrete energy 1/2 v^T M v + 1/2 u^T K u (the table held at zero) of a field whose
+    /// nodes are all kept (three or fewer).
+    fn energy(f: &Field<SparseCholesky>) -> f64 {
+        let n = f.len();
+        assert!(n <= 3, "only node 0, node 1 and the bit are kept");
+        let (u, v): (Vec<f64>, Vec<f64>) = (0..n).map(|i| (f.node(i).u, f.node(i).v)).unzip();
+        (0..n).map(|i| 0.5 * f.mass[i] * v[i] * v[i] + 0.5 * u[i] * f.k_times(&u, i)).sum()
+    }
+
     /// docs/model.md check 3: average acceleration conserves the discrete energy of a free,
     /// undamped vibration to round-off.
     #[test]
     fn undamped_newmark_conserves_energy_to_round_off() {
-        let c = chain(10);
+        // Three nodes, so that every node's state is one the field keeps (node 0, node 1,
+        // the bit); `predictor_form_is_the_textbook_step` covers the nodes between.
+        let c = chain(3);
         let none = Rayleigh { alpha: 0.0, beta: 0.0 };
         let mut f = Field::<SparseCholesky>::new(&c, none, Newmark::new(0.01, 0.25, 0.5)).unwrap();
-        for i in 0..f.len() {
-            f.u[i] = (i as f64 * 0.7).sin();
-        }
+        f.set_displacement(&(0..3).map(|i| (i as f64 * 0.7).sin()).collect::<Vec<_>>());
         f.set_consistent_acceleration(0.0, 0.0);
-        let e0 = f.energy();
+        let e0 = energy(&f);
         let mut worst: f64 = 0.0;
         for _ in 0..20_000 {
             f.predict(0.0, 0.0);
             f.correct(0.0);
-            worst = worst.max((f.energy() - e0).abs() / e0);
+            worst = worst.max((energy(&f) - e0).abs() / e0);
         }
         assert!(worst < 1e-12, "relative energy drift {worst:e} (tolerance 1e-12)");
     }
@@ -1049,14 +1149,14 @@ mod tests {
         let none = Rayleigh { alpha: 0.0, beta: 0.0 };
         let error = |dt: f64| {
             let mut f = Field::<SparseCholesky>::new(&c, none, Newmark::new(dt, 0.25, 0.5)).unwrap();
-            f.u[0] = 1.0;
+            f.set_displacement(&[1.0]);
             f.set_consistent_acceleration(0.0, 0.0);
             let steps = (20.0 / dt).round() as usize;
             let mut worst: f64 = 0.0;
             for k in 1..=steps {
                 f.predict(0.0, 0.0);
                 f.correct(0.0);
-                worst = worst.max((f.u[0] - (w * k as f64 * dt).cos()).abs());
+                worst = worst.max((f.bit_state().0 - (w * k as f64 * dt).cos()).abs());
             }
             worst
         };
@@ -1078,10 +1178,11 @@ mod tests {
         }
     }
 
-    /// The fused passes (assembly with the forward substitution, the back substitution
-    /// with the correction, two fields interleaved) give the unfused step's bits.
+    /// The fused passes (assembly with the forward substitution through L D L^T, the back
+    /// substitution with the correction, two fields interleaved) solve the unfused step's
+    /// system (assembly, faer's L L^T substitutions, the correction) to round-off.
     #[test]
-    fn the_fused_step_gives_the_unfused_steps_bits() {
+    fn the_fused_step_solves_the_unfused_steps_system() {
         let nm = Newmark::new(1e-3, 0.25, 0.5);
         let (ca, cb) =
             (chain(9), Chain { mass: vec![3.0; 9], stiffness: (0..9).map(|i| 80.0 + i as f64).collect() });
@@ -1096,29 +1197,93 @@ mod tests {
         );
         fused.0.set_body_load(-0.3);
         plain.0.set_body_load(-0.3);
+        let close = |x: f64, y: f64, what: &str| {
+            assert!((x - y).abs() <= 1e-12 * x.abs().max(y.abs()).max(1e-3), "{what}: {x:e} vs {y:e}");
+        };
         for k in 0..400 {
             let t = k as f64 * 1e-3;
             let (fa, fb) = ((0.1 * t.sin(), 2.0 * (3.0 * t).cos()), (0.0, (7.0 * t).sin()));
             let (ya, yb) = Field::predict_pair(&mut fused.0, fa, &mut fused.1, fb);
             let (za, zb) = Field::predict_pair(&mut plain.0, fa, &mut plain.1, fb);
-            assert_eq!((ya.to_bits(), yb.to_bits()), (za.to_bits(), zb.to_bits()), "step {k}");
+            close(ya, za, "y_bit a");
+            close(yb, zb, "y_bit b");
             let (ga, gb) = (-0.5 * ya, 0.25 * yb.cos());
             Field::correct_pair(&mut fused.0, ga, &mut fused.1, gb);
             Field::correct_pair(&mut plain.0, ga, &mut plain.1, gb);
             // And one field alone.
             let y = fused.1.predict(0.2, -0.1);
-            assert_eq!(y.to_bits(), plain.1.predict(0.2, -0.1).to_bits());
+            close(y, plain.1.predict(0.2, -0.1), "y_bit alone");
             fused.1.correct(0.01 * y);
             plain.1.correct(0.01 * y);
         }
-        let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
-        for (f, p) in [(&fused.0.u, &plain.0.u), (&fused.0.v, &plain.0.v), (&fused.0.a, &plain.0.a)] {
-            assert_eq!(bits(f), bits(p));
+        for (f, p) in [(&fused.0.q, &plain.0.q), (&fused.0.vt, &plain.0.vt), (&fused.1.q, &plain.1.q)] {
+            f.iter().zip(p.iter()).for_each(|(x, y)| close(*x, *y, "predictor"));
         }
-        for (f, p) in [(&fused.1.u, &plain.1.u), (&fused.1.v, &plain.1.v), (&fused.1.a, &plain.1.a)] {
-            assert_eq!(bits(f), bits(p));
+        assert!(fused.0.q.iter().any(|u| *u != 0.0), "the test moved nothing");
+    }
+
+    /// The predictor form of the step (the state carried as q~ and v~, docs/model.md
+    /// section 5.1) is the textbook Newmark step on (u, v, a) to round-off, at every node:
+    /// the same loads and bit forces through both for 2000 steps, with Rayleigh damping,
+    /// a body load and a damper at node 0.
+    #[test]
+    fn predictor_form_is_the_textbook_step() {
+        let nm = Newmark::new(1e-3, 0.25, 0.5);
+        let c = chain(12);
+        let ray = Rayleigh::for_chain(&c, 0.05);
+        let (n, top_damping, body) = (12, 0.7, -0.4);
+        let mut f = Field::<SparseCholesky>::with_top_damping(&c, ray, nm, top_damping).unwrap();
+        f.set_body_load(body);
+        let u0: Vec<f64> = (0..n).map(|i| 0.05 * (i as f64 * 0.9).cos()).collect();
+        f.set_displacement(&u0);
+        f.set_velocity(0.3);
+        f.set_consistent_acceleration(0.2, -0.1);
+        // The textbook step: u~, v~ from (u, v, a); K^ y = f - K u~ - C v~; u, v, a anew.
+        let (mut u, mut v, mut a) = (f.start.u.clone(), f.start.v.clone(), f.start.a.clone());
+        let (diag, off): (Vec<f64>, Vec<f64>) = {
+            let stiff = 1.0 + nm.a1 * ray.beta;
+            let inertial = nm.a0 + nm.a1 * ray.alpha;
+            let mut d: Vec<f64> = (0..n).map(|i| stiff * f.k_diag[i] + inertial * f.mass[i]).collect();
+            d[0] += nm.a1 * top_damping;
+            (d, (0..n - 1).map(|i| stiff * f.k_off[i]).collect())
+        };
+        let mut solver = SparseCholesky::factor(&diag, &off).unwrap();
+        let mut worst: f64 = 0.0;
+        for k in 1..=2000 {
+            let t = k as f64 * 1e-3;
+            let (f_top, f_bit) = (0.3 * (2.0 * t).sin(), -0.2 + 0.1 * (5.0 * t).cos());
+            let y_bit = f.predict(f_top, f_bit);
+            let g = -0.5 * (f.bit_displacement_at(y_bit) - 0.05);
+            f.correct(g);
+            let ut: Vec<f64> = (0..n).map(|i| u[i] + nm.dt * v[i] + f.pu[1] * a[i]).collect();
+            let vt: Vec<f64> = (0..n).map(|i| v[i] + f.pv * a[i]).collect();
+            let mut rhs: Vec<f64> = (0..n)
+                .map(|i| {
+                    f.mass[i] * body
+                        - f.k_times(&ut, i)
+                        - ray.alpha * f.mass[i] * vt[i]
+                        - ray.beta * f.k_times(&vt, i)
+                })
+                .collect();
+            rhs[0] += f_top - top_damping * vt[0];
+            rhs[n - 1] += f_bit + g;
+            solver.solve_in_place(&mut rhs);
+            for i in 0..n {
+                (u[i], v[i], a[i]) = (ut[i] + rhs[i], vt[i] + nm.a1 * rhs[i], nm.a0 * rhs[i]);
+                let (q, vt) = f.predictors(Node { u: u[i], v: v[i], a: a[i] });
+                worst = worst.max((q - f.q[i]).abs() / q.abs().max(1e-3));
+                worst = worst.max((vt - f.vt[i]).abs() / vt.abs().max(1e-3));
+            }
+            for i in [0, 1, n - 1] {
+                let node = f.node(i);
+                worst = worst.max((node.u - u[i]).abs() / u[i].abs().max(1e-3));
+                worst = worst.max((node.v - v[i]).abs() / v[i].abs().max(1e-3));
+                worst = worst.max((node.a - a[i]).abs() / a[i].abs().max(1e-3));
+            }
         }
-        assert!(fused.0.u.iter().any(|u| *u != 0.0), "the test moved nothing");
+        eprintln!("predictor form vs textbook: largest relative difference {worst:.1e}");
+        assert!(worst < 1e-9, "largest relative difference {worst:e} (tolerance 1e-9)");
+        assert!(u.iter().any(|u| u.abs() > 1e-3), "the test moved nothing");
     }
 
     /// Two fields of different lengths (the axial field and a PI drive's torsion, which
@@ -1148,10 +1313,11 @@ mod tests {
             alone.0.correct(ga);
             alone.1.correct(gb);
         }
-        assert_eq!(together.0.u, alone.0.u);
-        assert_eq!(together.1.u, alone.1.u);
-        assert_eq!(together.1.v, alone.1.v);
-        assert!(together.1.u.iter().any(|u| *u != 0.0), "the test moved nothing");
+        assert_eq!(together.0.q, alone.0.q);
+        assert_eq!(together.1.q, alone.1.q);
+        assert_eq!(together.1.vt, alone.1.vt);
+        assert_eq!(together.1.ends, alone.1.ends);
+        assert!(together.1.q.iter().any(|u| *u != 0.0), "the test moved nothing");
     }
 
     #[test]
@@ -1162,7 +1328,7 @@ mod tests {
         let mut a = Field::<SparseCholesky>::new(&c, ray, nm).unwrap();
         let mut b = Field::<SparseCholesky>::new(&c, ray, nm).unwrap();
         for f in [&mut a, &mut b] {
-            f.u.iter_mut().enumerate().for_each(|(i, u)| *u = 0.01 * i as f64);
+            f.set_displacement(&(0..6).map(|i| 0.01 * i as f64).collect::<Vec<_>>());
             f.set_consistent_acceleration(1.0, 0.0);
         }
         // a: the bit force -3 condensed; b: the same force put in the right-hand side.
@@ -1172,8 +1338,12 @@ mod tests {
         b.predict(1.0, -3.0);
         b.correct(0.0);
         for i in 0..6 {
-            assert!((a.u[i] - b.u[i]).abs() < 1e-15 && (a.v[i] - b.v[i]).abs() < 1e-12);
+            assert!((a.q[i] - b.q[i]).abs() < 1e-15 && (a.vt[i] - b.vt[i]).abs() < 1e-12);
         }
-        assert!((v_pred - a.v[5]).abs() < 1e-12);
+        for i in [0, 1, 5] {
+            let (x, y) = (a.node(i), b.node(i));
+            assert!((x.u - y.u).abs() < 1e-15 && (x.v - y.v).abs() < 1e-12, "node {i}");
+        }
+        assert!((v_pred - a.bit_state().1).abs() < 1e-12);
     }
 }

@@ -188,7 +188,7 @@ impl<S: LinearSolver> Torsion<S> {
     #[inline]
     pub fn top(&self) -> ((f64, f64), f64) {
         match self.pi {
-            Some(_) => (self.field.top_state(), self.field.element_force(1)),
+            Some(_) => (self.field.top_state(), self.field.top_element_force()),
             None => ((0.0, 0.0), self.field.top_force()),
         }
     }
