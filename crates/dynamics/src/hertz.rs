@@ -99,7 +99,7 @@ pub(crate) struct Hertz<S> {
     pub at_bit: BitContact,
     pub rock: RockTorque,
     pub omega: f64,
-    wob: AppliedWob,
+    pub wob: AppliedWob,
     /// The axial field (`None`: not integrated).
     pub axial: Option<Field<S>>,
     /// The torsional field with its drive.

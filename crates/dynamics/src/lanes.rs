@@ -10,6 +10,7 @@ use crate::hertz::{Hertz, axial_field};
 use crate::model::{BitLaw, DriveMode, Model, Simulation};
 use crate::newmark::{LaneField, Newmark};
 use crate::simulate::{FieldName, Options, Run, SimError, checked, simulate};
+use crate::sine::sin_lanes;
 use crate::solver::SparseCholesky;
 use crate::torsion::Torsion;
 
@@ -188,9 +189,12 @@ fn run<const L: usize>(
     let mut bits = [zero; L];
     for k in 1..=sim.steps() {
         let t = k as f64 * sim.dt_s;
+        // The harmonic WOB's sines of all lanes at once (Hertz::applied's, lane by lane).
+        let phase: [f64; L] = std::array::from_fn(|l| runs[l].as_ref().map_or(0.0, |h| h.wob.phase(t)));
+        let sines = sin_lanes(&phase);
         for l in 0..L {
             if let Ok(h) = &runs[l] {
-                f_app[l] = h.applied(t);
+                f_app[l] = h.wob.with_sine(sines[l]);
             }
         }
         let fa: [(f64, f64); L] = std::array::from_fn(|l| (0.0, f_app[l]));

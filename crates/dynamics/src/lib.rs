@@ -57,6 +57,7 @@ mod model;
 mod newmark;
 mod rgd;
 mod simulate;
+mod sine;
 mod solver;
 mod torsion;
 mod validate;

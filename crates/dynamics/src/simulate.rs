@@ -154,7 +154,19 @@ impl AppliedWob {
     /// The force at time `t`, N.
     #[inline]
     pub fn at(&self, t: f64) -> f64 {
-        self.load0 + self.fmax * (self.lobes * self.omega * t).sin()
+        self.with_sine(crate::sine::sin(self.phase(t)))
+    }
+
+    /// lobes Omega t, the phase of the harmonic at time `t`.
+    #[inline(always)]
+    pub fn phase(&self, t: f64) -> f64 {
+        self.lobes * self.omega * t
+    }
+
+    /// The force with the harmonic's sine `sine` (of [`AppliedWob::phase`]), N.
+    #[inline(always)]
+    pub fn with_sine(&self, sine: f64) -> f64 {
+        self.load0 + self.fmax * sine
     }
 }
 
