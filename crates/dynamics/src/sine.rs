@@ -11,6 +11,10 @@
 //! beyond 2^19 pi/2, where the reduction would lose bits, and ones that are not finite,
 //! take the platform's `sin`.
 
+// The constants are fdlibm's, written as it prints them (their bits were checked
+// against fdlibm's hexadecimal ones).
+#![allow(clippy::excessive_precision)]
+
 use std::f64::consts::FRAC_2_PI;
 
 /// The largest |x| reduced here: n pi/2 with n < 2^20, so that n PIO2_1 is exact.
@@ -35,6 +39,12 @@ const C4: f64 = -2.755_731_435_139_066_330_35e-7;
 const C5: f64 = 2.087_572_321_298_174_827_90e-9;
 const C6: f64 = -1.135_964_755_778_819_482_65e-11;
 
+/// Whether `x` is reduced here (finite and within the limit).
+#[inline(always)]
+fn reduced(x: f64) -> bool {
+    x.abs() <= LIMIT
+}
+
 /// sin(x): [`sin_lanes`] of one.
 #[inline]
 pub fn sin(x: f64) -> f64 {
@@ -48,7 +58,7 @@ pub fn sin_lanes<const L: usize>(x: &[f64; L]) -> [f64; L] {
     let mut far = false;
     for l in 0..L {
         let xl = x[l];
-        far |= !(xl.abs() <= LIMIT);
+        far |= !reduced(xl);
         let shifted = xl * FRAC_2_PI + SHIFTER;
         let n = shifted - SHIFTER;
         let quadrant = shifted.to_bits() & 3;
@@ -69,7 +79,7 @@ pub fn sin_lanes<const L: usize>(x: &[f64; L]) -> [f64; L] {
     }
     if far {
         for l in 0..L {
-            if !(x[l].abs() <= LIMIT) {
+            if !reduced(x[l]) {
                 out[l] = x[l].sin();
             }
         }
