@@ -496,11 +496,11 @@ const MAX_DESIGN_ROWS: u64 = 50_000_000;
 
 /// Cost of one step of one sample on this machine class: a straight line through
 /// BENCHMARKS.md's `lanes/4` figures at 20 and 200 elements (Table 1 with axial vibration
-/// on, four samples in lanes, as a study runs them), 5.1 ns per element-step plus 90 ns
-/// per step. (Alone, or under the RGD law or with a PI drive, a sample costs about 1.6
-/// times as much.)
-const NS_PER_ELEMENT_STEP: f64 = 5.1;
-const NS_PER_STEP: f64 = 90.0;
+/// on, four samples in lanes, as a study runs them), 3.1 ns per element-step plus 50 ns
+/// per step. (Alone, or with a PI drive, a sample costs about 1.8 times as much; under
+/// the RGD law, with its own 110 ns per step, more at few elements.)
+const NS_PER_ELEMENT_STEP: f64 = 3.1;
+const NS_PER_STEP: f64 = 50.0;
 
 fn design(study: &Path, out: Option<&Path>, threads: Option<u32>) -> Result<(), Failure> {
     let plan = plan(study)?;
