@@ -175,6 +175,9 @@ impl RgdLaw {
     }
 }
 
+/// The relative round-off of a bit angle that [`Surface::under`] does not read as motion.
+const ANGLE_ROUND_OFF: f64 = 1e-12;
+
 /// The cut surface against the bit angle (docs/model.md section 3.1): a ring of M + 2
 /// values on the grid phi_j = j h, h = (2 pi / n) / M, over the last blade sector of
 /// angle reached, allocated at set-up.
@@ -261,10 +264,16 @@ impl Surface {
     /// after backward rotation the surface last cut at that position, S(phi + k 2 pi/n)
     /// with k >= 0 putting the angle in the last sector reached. `None` if a step turned
     /// the bit more than a sector past the furthest angle (the step is too long).
+    ///
+    /// Within round-off of the furthest angle (`ANGLE_ROUND_OFF` of it, or of a sector)
+    /// the blade is at the end of its cut, pressed on the rock ahead: fresh rock. A stuck
+    /// bit's angle, Omega t plus its twist, moves by round-off from step to step; read
+    /// as backward rotation onto its own cut, that took the cutting force away from a
+    /// stuck bit and launched it off a rest start (check R5).
     #[inline]
     pub fn under(&self, phi: f64) -> Option<f64> {
-        if phi >= self.max_angle {
-            return self.at(phi - self.sector);
+        if phi >= self.max_angle - ANGLE_ROUND_OFF * self.max_angle.abs().max(self.sector) {
+            return self.at(phi.max(self.max_angle) - self.sector);
         }
         let k = ((self.max_angle - phi) / self.sector).floor();
         let mut p = phi + k * self.sector;

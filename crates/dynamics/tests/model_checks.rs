@@ -712,3 +712,28 @@ fn check_r2_regenerative_growth_matches_the_delay_equation() {
     assert!(e1 < 1e-3, "error {e1:e} at dt = 1e-3 (tolerance 1e-3)");
     assert!((3.0..=5.0).contains(&(e1 / e2)), "error ratio {} on halving dt (expected 3-5)", e1 / e2);
 }
+
+/// Check R5: an RGD bit at rest on the rock under a constant WOB stays at rest, axially,
+/// until the string's torque turns it: the exact static equilibrium of the rest start
+/// (docs/model.md section 5.6) is not left by round-off. Table 1 with no WOB amplitude
+/// at 75 rpm: every step before the first slip keeps the WOB at F0 - Ff to 1e-9 and
+/// the bit where it started to 1e-12 m.
+#[test]
+fn check_r5_an_rgd_bit_at_rest_stays_at_rest_until_it_turns() {
+    let mut model = rgd(Model::default());
+    model.wob.amplitude_n = 0.0;
+    let sim = Simulation { duration_s: 5.0, skip_s: 1.0, ..Simulation::default() };
+    let run = simulate(&model, &sim, Options { timeseries_every: Some(1) }).unwrap();
+    let ts = run.timeseries.unwrap();
+    let slip = ts.stuck.iter().position(|s| !s).expect("the bit turns within 5 s");
+    let (ff, _) = wall_friction(&model, discretise(&model, sim.elements as usize).string_mass_kg);
+    let load = model.wob.static_n - ff;
+    let (mut wob, mut x) = (0.0_f64, 0.0_f64);
+    for k in 0..slip {
+        wob = wob.max(relative(ts.wob_n[k], load));
+        x = x.max((ts.bit_axial_displacement_m[k] - ts.bit_axial_displacement_m[0]).abs());
+    }
+    eprintln!("R5: {slip} steps stuck; WOB within {wob:.1e} of F0 - Ff, the bit within {x:.1e} m");
+    assert!(slip > 20, "the bit slipped at step {slip}");
+    assert!(wob < 1e-9 && x < 1e-12, "the bit left its rest: WOB {wob:e}, displacement {x:e} m");
+}
