@@ -175,15 +175,29 @@ impl RgdLaw {
     }
 }
 
+/// floor(u) as an integer, for |u| < 2^53 (a grid index: u = phi / h), as
+/// `u.floor() as i64` gives it but without the C library's floor, which the x86-64
+/// baseline calls as a function.
+#[inline(always)]
+fn floor(u: f64) -> i64 {
+    let t = u as i64;
+    if (t as f64) > u { t - 1 } else { t }
+}
+
 /// The relative round-off of a bit angle that [`Surface::under`] does not read as motion.
 const ANGLE_ROUND_OFF: f64 = 1e-12;
 
-/// The cut surface against the bit angle (docs/model.md section 3.1): a ring of M + 2
-/// values on the grid phi_j = j h, h = (2 pi / n) / M, over the last blade sector of
-/// angle reached, allocated at set-up.
+/// The cut surface against the bit angle (docs/model.md section 3.1): M + 2 values on
+/// the grid phi_j = j h, h = (2 pi / n) / M, over the last blade sector of angle
+/// reached, in a ring allocated at set-up. The ring has a power of two of slots (at
+/// least M + 2), so that a grid point's slot is a mask, not a division.
 #[derive(Clone, Debug)]
 pub struct Surface {
     ring: Vec<f64>,
+    /// The ring's length less one (a power of two less one).
+    mask: usize,
+    /// M + 2: the grid points the surface keeps.
+    window: i64,
     /// The grid spacing h, rad.
     h: f64,
     /// The blade sector 2 pi / n, rad.
@@ -198,8 +212,11 @@ pub struct Surface {
 impl Surface {
     /// A flat bottom at height `level` (m), the bit at angle 0.
     pub fn flat(bins: usize, sector: f64, level: f64) -> Surface {
+        let slots = (bins + 2).next_power_of_two();
         Surface {
-            ring: vec![level; bins + 2],
+            ring: vec![level; slots],
+            mask: slots - 1,
+            window: bins as i64 + 2,
             h: sector / bins as f64,
             sector,
             max_angle: 0.0,
@@ -213,7 +230,7 @@ impl Surface {
     pub fn helix(bins: usize, sector: f64, angle: f64, x: f64, depth: f64) -> Surface {
         let mut s = Surface::flat(bins, sector, x);
         s.max_angle = angle;
-        s.last = (angle / s.h).floor() as i64;
+        s.last = floor(angle / s.h);
         for j in s.last - bins as i64 - 1..=s.last {
             let slot = s.slot(j);
             s.ring[slot] = x + depth * (j as f64 * s.h - angle) / sector;
@@ -223,7 +240,8 @@ impl Surface {
 
     #[inline]
     fn slot(&self, j: i64) -> usize {
-        j.rem_euclid(self.ring.len() as i64) as usize
+        // Two's complement: j mod 2^k for negative j too.
+        j as usize & self.mask
     }
 
     /// The largest bit angle reached, rad.
@@ -242,8 +260,8 @@ impl Surface {
     #[inline]
     fn at(&self, phi: f64) -> Option<f64> {
         let u = phi / self.h;
-        let j = u.floor();
-        let ji = j as i64;
+        let ji = floor(u);
+        let j = ji as f64;
         if ji >= self.last {
             // Between the last grid point and the furthest angle.
             let (p0, x0) = (self.last as f64 * self.h, self.ring[self.slot(self.last)]);
@@ -252,7 +270,7 @@ impl Surface {
             }
             return Some(x0 + (self.at_max - x0) * (phi - p0) / (self.max_angle - p0));
         }
-        if ji < self.last - self.ring.len() as i64 + 2 {
+        if ji < self.last - self.window + 2 {
             return None;
         }
         let (a, b) = (self.ring[self.slot(ji)], self.ring[self.slot(ji + 1)]);
@@ -295,7 +313,7 @@ impl Surface {
         if phi1 - self.max_angle > self.sector - 2.0 * self.h {
             return false;
         }
-        let end = (phi1 / self.h).floor() as i64;
+        let end = floor(phi1 / self.h);
         let slope = (x1 - x0) / (phi1 - phi0);
         for j in self.last + 1..=end {
             let slot = self.slot(j);
@@ -311,6 +329,20 @@ impl Surface {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The grid index is `u.floor() as i64` exactly: integers, their neighbours, both
+    /// signs, and what a NaN gives (0).
+    #[test]
+    fn the_grid_floor_is_the_libraries() {
+        for k in -3000..3000 {
+            for u in [k as f64, k as f64 + 1e-12, k as f64 - 1e-12, k as f64 + 0.5, (k as f64).next_down()] {
+                assert_eq!(floor(u), u.floor() as i64, "{u:e}");
+            }
+        }
+        for u in [1e15 + 0.5, -1e15 - 0.5, -0.0, 4.9e-324, -4.9e-324, f64::NAN] {
+            assert_eq!(floor(u), u.floor() as i64, "{u:e}");
+        }
+    }
     use crate::model::{BitLaw, Model};
 
     fn law() -> RgdLaw {
