@@ -498,7 +498,7 @@ const MAX_DESIGN_ROWS: u64 = 50_000_000;
 /// BENCHMARKS.md's `lanes/4` figures at 20 and 200 elements (Table 1 with axial vibration
 /// on, four samples in lanes, as a study runs them), 3.1 ns per element-step plus 50 ns
 /// per step. (Alone, or with a PI drive, a sample costs about 1.8 times as much; under
-/// the RGD law, with its own 110 ns per step, more at few elements.)
+/// the RGD law, with its own 64-71 ns per step, a little more.)
 const NS_PER_ELEMENT_STEP: f64 = 3.1;
 const NS_PER_STEP: f64 = 50.0;
 
