@@ -15,7 +15,7 @@ use crate::solver::SparseCholesky;
 use crate::torsion::Torsion;
 
 /// The lane width a study runs: 4 with AVX2, else 2. (8 lanes run with AVX-512 when
-/// asked for, but on this project's machine they were 11-20% slower than 4 at every size
+/// asked for, but on this project's machine they were 11-21% slower than 4 at every size
 /// measured, BENCHMARKS.md; so 4 it is.)
 pub fn lane_width() -> usize {
     #[cfg(target_arch = "x86_64")]
