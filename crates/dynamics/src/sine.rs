@@ -1,6 +1,6 @@
 //! The sine of the harmonic WOB, F0 - Ff + Fmax sin(lobes Omega t), our own rather than
-//! the platform's: the same bits on every machine and C library, and the same bits for a
-//! run alone and in lanes, where [`sin_lanes`] takes the sines of all lanes at once in
+//! the platform's: the same bits whatever the C library, and the same bits for a run
+//! alone and in lanes, where [`sin_lanes`] takes the sines of all lanes at once in
 //! vector instructions (docs/model.md section 5.1).
 //!
 //! The argument is reduced by pi/2 in three parts (Cody and Waite, as fdlibm's
