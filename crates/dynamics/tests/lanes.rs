@@ -91,3 +91,22 @@ fn every_lane_gives_the_bits_of_its_scalar_run() {
         }
     }
 }
+
+/// With one, two or three elements the nodes the fields keep (node 0, node 1, the bit)
+/// coincide or touch: the lanes still give each run's bits.
+#[test]
+fn few_elements_keep_the_bits_of_the_scalar_run() {
+    let models: Vec<Model> =
+        models().into_iter().take(5).chain(models().into_iter().skip(9).take(2)).collect();
+    for elements in [1, 2, 3] {
+        let sim = Simulation { duration_s: 3.0, dt_s: 1e-3, skip_s: 1.0, elements };
+        let scalar: Vec<_> = models.iter().map(|m| simulate(m, &sim, Options::default())).collect();
+        assert!(scalar.iter().filter(|r| r.is_ok()).count() >= 5, "{elements} elements: the runs failed");
+        for width in [2, 4, lane_width()] {
+            let lanes = simulate_batch(&models, &sim, Options::default(), width);
+            for (i, (a, b)) in lanes.iter().zip(&scalar).enumerate() {
+                assert!(same(a, b), "{elements} elements, width {width}, model {i}: lanes and scalar differ");
+            }
+        }
+    }
+}
