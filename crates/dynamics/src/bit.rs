@@ -157,7 +157,14 @@ impl Contact {
     /// Returns (x, s). [`solve_steps`] with one lane.
     #[inline]
     pub fn solve_step(&self, x_lin: f64, w: f64, guess: f64) -> Option<(f64, f64)> {
-        solve_steps(&[w * self.km], &[x_lin], &[guess])[0]
+        solve_steps(&[self.coefficient(w)], &[x_lin], &[guess])[0]
+    }
+
+    /// c = w km, the coefficient of the contact equation through a chain of bit
+    /// compliance `w` that [`solve_steps`] takes (one run or lanes: the same bits).
+    #[inline]
+    pub fn coefficient(&self, w: f64) -> f64 {
+        w * self.km
     }
 
     /// The contact force at a root (x, s = sqrt(x)) of [`Contact::solve_step`]: km x s.

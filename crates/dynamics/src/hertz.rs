@@ -72,7 +72,7 @@ impl BitContact {
     /// The contact's c = w km, what [`crate::bit::solve_steps`] takes.
     #[inline]
     pub fn compliance_stiffness(&self) -> f64 {
-        self.w * self.contact.km
+        self.contact.coefficient(self.w)
     }
 
     /// [`BitContact::step`] with its root (x, s) found: the contact force and the check.
@@ -161,15 +161,9 @@ impl<S: LinearSolver> Hertz<S> {
             ..Sample::at_rest(omega)
         };
         let record = Recorder::new(sim, every, omega, None, &start);
+        let root = x_bit.max(0.0).sqrt();
         Ok(Hertz {
-            at_bit: BitContact {
-                contact,
-                w: w_axial,
-                fc,
-                x_bit,
-                root: x_bit.max(0.0).sqrt(),
-                root_before: x_bit.max(0.0).sqrt(),
-            },
+            at_bit: BitContact { contact, w: w_axial, fc, x_bit, root, root_before: root },
             rock,
             omega,
             wob,

@@ -234,11 +234,11 @@ impl<S: LinearSolver> Field<S> {
             let y = g_top * self.w_top[j] + g_bit * self.w[j];
             self.q[j] += self.kq * y;
             self.vt[j] += self.kv * y;
-            let mut node = self.node(j);
-            node.u += y;
-            node.v += a1 * y;
-            node.a += a0 * y;
             if j < 2 || j + 1 == n {
+                let mut node = self.node(j);
+                node.u += y;
+                node.v += a1 * y;
+                node.a += a0 * y;
                 self.ends.set(j, n, node);
             }
         }
