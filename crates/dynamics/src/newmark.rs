@@ -15,6 +15,10 @@
 //! every new acceleration a0 (u' - u) - a2 v - a3 a, which at dt = 6.25e-5 and a bit
 //! angle of tens of radians is an error of 1e-6 rad per slip, larger than the scheme's
 //! own; here the acceleration is a0 y with y computed to its own precision.
+//!
+//! What a field carries from one step to the next is those predictors themselves
+//! (q~ = u~ + beta v~, what K multiplies, and v~) at every node; u, v and a are formed
+//! only at node 0, node 1 and the bit, which the run reads ([`Field`]).
 
 use crate::chain::Chain;
 use crate::modal::Rayleigh;
