@@ -514,26 +514,32 @@ fn design(study: &Path, out: Option<&Path>, threads: Option<u32>) -> Result<(), 
         stickslip_study::check_table_format(path)?;
     }
     stickslip_study::write_design(&plan, out)?;
-    // Each grid point may simulate its own duration, step or elements.
-    let mut element_steps = 0.0;
-    let mut steps = 0.0;
+    // Each grid point may simulate its own duration, step or elements. A run that searches
+    // for its steady state takes at least three windows and at most its cap.
+    let (mut least, mut most) = (0.0, 0.0);
     for g in 0..plan.grid_points {
-        if let Ok((_, sim)) = plan.sample(g * plan.replicates) {
-            let n = sim.steps() as f64 * plan.replicates as f64;
-            steps += n;
-            element_steps += n * f64::from(sim.elements);
+        if let Ok((model, sim)) = plan.sample(g * plan.replicates) {
+            let per_step = f64::from(sim.elements_for(&model)) * NS_PER_ELEMENT_STEP + NS_PER_STEP;
+            let cost = |steps: f64| steps * plan.replicates as f64 * per_step * 1e-9;
+            most += cost(sim.steps() as f64);
+            least += cost(match sim.window() {
+                stickslip_dynamics::Window::Search(s) => (3.0 * s.window_s / sim.dt_s).min(sim.steps() as f64),
+                stickslip_dynamics::Window::Fixed { .. } => sim.steps() as f64,
+            });
         }
     }
     let threads = threads.map_or_else(rayon_threads, |t| t as usize);
-    let seconds = (element_steps * NS_PER_ELEMENT_STEP + steps * NS_PER_STEP) * 1e-9 / threads as f64;
+    let (least, most) = (least / threads as f64, most / threads as f64);
+    let estimate =
+        if most > least { format!("{} to {}", duration(least), duration(most)) } else { duration(most) };
     eprintln!(
-        "study `{}`: {samples} samples ({} grid point(s) x {} replicate(s)){}; estimated run time {} on {threads} thread(s) \
-         (at {NS_PER_ELEMENT_STEP} ns per element-step and {NS_PER_STEP} ns per step, this machine class's benchmark: a guide, not a promise)",
+        "study `{}`: {samples} samples ({} grid point(s) x {} replicate(s)){}; estimated run time {estimate} on {threads} thread(s) \
+         (at {NS_PER_ELEMENT_STEP} ns per element-step and {NS_PER_STEP} ns per step, this machine class's benchmark: a guide, not a promise; \
+         a run that searches for its steady state takes three windows to its cap)",
         plan.study.name,
         plan.grid_points,
         plan.replicates,
         out.map_or(String::new(), |p| format!("; wrote {}", p.display())),
-        duration(seconds)
     );
     Ok(())
 }

@@ -50,7 +50,7 @@ fn lane_cost(c: &mut Criterion) {
         })
         .collect();
     for elements in [10u32, 20, 50, 200, 1000] {
-        let sim = Simulation { duration_s: 5.0, dt_s: 1e-3, skip_s: 1.0, elements };
+        let sim = Simulation::fixed(5.0, 1e-3, 1.0, elements);
         group.throughput(Throughput::Elements(8 * elements as u64 * sim.steps()));
         group.sample_size(10);
         for width in [1usize, 2, 4, 8] {
@@ -65,7 +65,7 @@ fn lane_cost(c: &mut Criterion) {
 fn step_group(c: &mut Criterion, name: &str, model: Model) {
     let mut group = c.benchmark_group(name);
     for elements in [10u32, 20, 50, 200, 1000] {
-        let sim = Simulation { duration_s: 5.0, dt_s: 1e-3, skip_s: 1.0, elements };
+        let sim = Simulation::fixed(5.0, 1e-3, 1.0, elements);
         group.throughput(Throughput::Elements(elements as u64 * sim.steps()));
         group.sample_size(if elements >= 200 { 10 } else { 20 });
         group.bench_with_input(BenchmarkId::from_parameter(elements), &sim, |b, sim| {
@@ -79,7 +79,7 @@ fn duration_cost(c: &mut Criterion) {
     let mut group = c.benchmark_group("duration");
     let model = Model::default();
     for duration_s in [5.0, 10.0, 20.0] {
-        let sim = Simulation { duration_s, dt_s: 1e-3, skip_s: 1.0, elements: 20 };
+        let sim = Simulation::fixed(duration_s, 1e-3, 1.0, 20);
         group.throughput(Throughput::Elements(20 * sim.steps()));
         group.sample_size(10);
         group.bench_with_input(BenchmarkId::from_parameter(duration_s), &sim, |b, sim| {
@@ -93,7 +93,7 @@ fn setup_cost(c: &mut Criterion) {
     let mut group = c.benchmark_group("setup");
     let model = Model::default();
     for elements in [20u32, 200] {
-        let sim = Simulation { duration_s: 1e-3, dt_s: 1e-3, skip_s: 0.0, elements };
+        let sim = Simulation::fixed(1e-3, 1e-3, 0.0, elements);
         group.bench_with_input(BenchmarkId::from_parameter(elements), &sim, |b, sim| {
             b.iter(|| simulate(black_box(&model), black_box(sim), Options::default()).unwrap())
         });

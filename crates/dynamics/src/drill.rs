@@ -10,7 +10,8 @@ use crate::modal::Rayleigh;
 use crate::model::{AxialTop, BitLaw, Model, RgdStart, Simulation};
 use crate::newmark::{Field, Newmark};
 use crate::rgd::{AxialBit, Branch, RgdLaw, Surface};
-use crate::simulate::{AppliedWob, FieldName, Recorder, Run, SimError, wall_friction};
+use crate::simulate::{AppliedWob, FieldName, Run, SimError, wall_friction};
+use crate::window::Recorder;
 use crate::solver::LinearSolver;
 use crate::torsion::Torsion;
 
@@ -270,9 +271,12 @@ pub fn run<S: LinearSolver>(
                 f_app
             },
         };
-        record.step(k, &sample, state.stuck, settled.saturated, bit.breakaway_fraction);
+        let done = record.step(k, &sample, state.stuck, settled.saturated, bit.breakaway_fraction);
         state = bit.state;
         applied_torque = bit.applied_torque_nm;
+        if done {
+            break;
+        }
     }
     Ok(record.finish())
 }

@@ -8,7 +8,8 @@ use crate::metrics::Sample;
 use crate::modal::Rayleigh;
 use crate::model::{Model, Simulation};
 use crate::newmark::{Field, Newmark};
-use crate::simulate::{AppliedWob, FieldName, Recorder, Run, SimError, axial_static, wall_friction};
+use crate::simulate::{AppliedWob, FieldName, Run, SimError, axial_static, wall_friction};
+use crate::window::Recorder;
 use crate::solver::LinearSolver;
 use crate::torsion::Torsion;
 
@@ -275,8 +276,11 @@ pub(crate) fn run<S: LinearSolver>(
         let bit = settled.bit;
         let sample =
             h.sample(t, h.torsion.field.bit_state(), h.torsion.top(), settled.drive_torque, &bit, f_app);
-        h.record.step(k, &sample, h.state.stuck, settled.saturated, bit.breakaway_fraction);
+        let done = h.record.step(k, &sample, h.state.stuck, settled.saturated, bit.breakaway_fraction);
         h.state = bit.state;
+        if done {
+            break;
+        }
     }
     Ok(h.record.finish())
 }

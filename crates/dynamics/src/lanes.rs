@@ -44,7 +44,7 @@ struct FactorKey {
 
 fn key(model: &Model, sim: &Simulation) -> Option<FactorKey> {
     (model.validate().is_ok() && sim.validate_for(model).is_ok()).then(|| FactorKey {
-        chain: discretise(model, sim.elements as usize),
+        chain: discretise(model, sim.elements_for(model) as usize),
         damping: (model.damping.torsional_ratio, model.damping.axial_ratio),
         integrator: (model.integrator.beta, model.integrator.gamma),
         axial: model.axial.enabled,
@@ -149,7 +149,7 @@ fn run<const L: usize>(
     // The set-up a batch shares: the chain, the modes for the damping, both factors and
     // the bit responses, once (the lanes' models share them). Then each lane's own: its
     // loads, contact and static state (a lane that cannot start fails alone).
-    let d = discretise(models[0], sim.elements as usize);
+    let d = discretise(models[0], sim.elements_for(models[0]) as usize);
     let shared = Torsion::<SparseCholesky>::new(models[0], &d, nm)
         .and_then(|torsion| Ok((torsion, axial_field::<SparseCholesky>(models[0], &d, nm)?)));
     let mut runs: Vec<Result<Hertz<SparseCholesky>, SimError>> = models
@@ -289,8 +289,16 @@ fn run<const L: usize>(
                 &bit,
                 f_app[l],
             );
-            h.record.step(k, &sample, h.state.stuck, false, bit.breakaway_fraction);
+            let done = h.record.step(k, &sample, h.state.stuck, false, bit.breakaway_fraction);
             h.state = bit.state;
+            if done {
+                // The lane's run is over (its window found, or its last step): it steps
+                // on with the others, ignored, as a failed lane does.
+                alive[l] = false;
+            }
+        }
+        if !alive.iter().any(|&a| a) {
+            break;
         }
     }
     runs.into_iter()

@@ -61,6 +61,7 @@ mod sine;
 mod solver;
 mod torsion;
 mod validate;
+mod window;
 
 // The model checks (tests/model_checks.rs) test the building blocks themselves: the
 // chain, its modes, the contact, the static state and a second linear solver.
@@ -71,9 +72,11 @@ pub use lanes::{lane_width, simulate_batch};
 pub use metrics::{Metrics, Regime, TimeSeries};
 pub use modal::natural_frequencies_rad_s;
 pub use model::{
-    Axial, AxialTop, Bit, BitLaw, Damping, DriveMode, Integrator, Model, Rgd, RgdStart, Section, Simulation,
-    Table, TopDrive, TorqueArm, Tuning, Wall, Wob,
+    AUTO_ELEMENTS_PER_WAVELENGTH, AUTO_MIN_ELEMENTS, Axial, AxialTop, Bit, BitLaw, Damping, DriveMode, Elements,
+    FIXED_DURATION_S, FIXED_SKIP_S, Integrator, Model, Rgd, RgdStart, Section, Simulation, Steady, Table, TopDrive,
+    TorqueArm, Tuning, Wall, Wob, Window, auto_elements,
 };
+pub use window::agree;
 pub use simulate::{AxialStatic, FieldName, axial_static, wall_friction};
 pub use simulate::{Options, Run, SimError, simulate, simulate_with};
 pub use solver::{DenseCholesky, FactorError, LinearSolver, SparseCholesky};

@@ -100,6 +100,23 @@ pub struct Metrics {
     /// linearly between the last stuck step and the breakaway step, reaches Ts.
     /// `None` if the bit never slips.
     pub first_slip_s: Option<f64>,
+    /// Whether the window measured is the state the run settled into: two consecutive
+    /// windows agreed within `simulation.steady.tolerance` (the search), or the two
+    /// halves of a fixed window did (docs/model.md section 6.1).
+    pub steady: bool,
+    /// Start of the window measured, s (exclusive: the metrics cover t > this).
+    pub window_start_s: f64,
+    /// End of the window measured, s: the last step the metrics cover.
+    pub window_end_s: f64,
+}
+
+/// The result of a run that completed.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Run {
+    /// Every metric of docs/model.md section 6.
+    pub metrics: Metrics,
+    /// The decimated time series, when asked for.
+    pub timeseries: Option<TimeSeries>,
 }
 
 /// A decimated time series, one entry per kept step (docs/model.md section 6).
@@ -267,6 +284,11 @@ pub(crate) struct Accumulator {
     sum_wob: f64,
     sum_bit_torque: f64,
     backward_steps: u64,
+    /// The time step, s.
+    dt: f64,
+    /// The time of the step before the first window step, and of the last, s.
+    start_s: f64,
+    end_s: f64,
     /// The drilling metrics, with the RGD law.
     drilling: Option<Drilling>,
 }
@@ -290,9 +312,9 @@ struct Drilling {
 }
 
 impl Accumulator {
-    /// The statistics of a run at table speed `omega`; `drilling` is Some((bit area,
-    /// initial bit displacement)) with the RGD law.
-    pub fn new(omega: f64, drilling: Option<(f64, f64)>) -> Accumulator {
+    /// The statistics of a run at table speed `omega` with time step `dt`; `drilling` is
+    /// Some((bit area, initial bit displacement)) with the RGD law.
+    pub fn new(omega: f64, dt: f64, drilling: Option<(f64, f64)>) -> Accumulator {
         Accumulator {
             omega,
             steps: 0,
@@ -318,6 +340,9 @@ impl Accumulator {
             sum_wob: 0.0,
             sum_bit_torque: 0.0,
             backward_steps: 0,
+            dt,
+            start_s: 0.0,
+            end_s: 0.0,
             drilling: drilling.map(|(area, x_start)| Drilling {
                 area,
                 x_start,
@@ -334,6 +359,10 @@ impl Accumulator {
     /// whether the drive was at its torque limit.
     #[inline]
     pub fn add(&mut self, s: &Sample, was_stuck: bool, saturated: bool) {
+        if self.steps == 0 {
+            self.start_s = s.t_s - self.dt;
+        }
+        self.end_s = s.t_s;
         self.steps += 1;
         if s.stuck {
             self.stuck_steps += 1;
@@ -370,6 +399,13 @@ impl Accumulator {
         }
     }
 
+    /// The stick onsets so far.
+    #[inline(always)]
+    pub fn onsets(&self) -> u64 {
+        self.onsets
+    }
+
+    /// The window's metrics; `steady` false until the recorder says otherwise.
     pub fn finish(&self, first_slip_s: Option<f64>) -> Metrics {
         let n = self.steps as f64;
         let regime = if self.onsets > 0 {
@@ -414,6 +450,9 @@ impl Accumulator {
             mse_surface_pa: self.drilling.as_ref().and_then(|d| d.specific_energy(d.surface_work)),
             axial_stick_fraction: self.drilling.as_ref().map(|d| d.axial_stuck_steps as f64 / n),
             first_slip_s,
+            steady: false,
+            window_start_s: self.start_s,
+            window_end_s: self.end_s,
         }
     }
 }

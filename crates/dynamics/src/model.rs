@@ -432,28 +432,231 @@ impl Default for Integrator {
 }
 
 /// How long and how finely to simulate (docs/model.md sections 1, 5, 6).
+///
+/// With neither `duration_s` nor `skip_s` given, a run goes on until its metrics are
+/// those of the state it settles into (the steady-state search of docs/model.md section
+/// 6.1, set by `steady`); with either given, the window skip_s < t <= duration_s is
+/// measured exactly as written (defaults 20 and 60 for the one left out).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(default, deny_unknown_fields)]
 pub struct Simulation {
-    /// Simulated time, s. Default 60.
-    pub duration_s: f64,
-    /// Time step, s. Default 1e-3. The run takes round(duration_s / dt_s) steps.
+    /// Simulated time, s. Default: none, the run ends when it is steady (at most
+    /// `steady.max_duration_s`). Given, the run takes exactly round(duration_s / dt_s)
+    /// steps and measures skip_s < t <= duration_s (skip_s 20 unless given).
+    pub duration_s: Option<f64>,
+    /// Time step, s. Default 1e-3.
     pub dt_s: f64,
-    /// Start of the metrics window, s: metrics cover skip_s < t <= duration_s. Default 20.
-    pub skip_s: f64,
-    /// Number of finite elements along the whole string. Default 20.
-    pub elements: u32,
+    /// Start of the metrics window, s. Default: none (the steady-state search). Given,
+    /// the window is skip_s < t <= duration_s (duration_s 60 unless given).
+    pub skip_s: Option<f64>,
+    /// Number of finite elements along the whole string, or "auto" (default): enough
+    /// elements per wavelength of the highest forcing frequency (docs/model.md section 1.1).
+    pub elements: Elements,
+    /// The steady-state search: its window, tolerance and cap.
+    pub steady: Steady,
 }
 
 impl Default for Simulation {
     fn default() -> Self {
-        Simulation { duration_s: 60.0, dt_s: 1e-3, skip_s: 20.0, elements: 20 }
+        Simulation { duration_s: None, dt_s: 1e-3, skip_s: None, elements: Elements::Auto, steady: Steady::default() }
     }
 }
 
+/// The fixed window of the paper's studies before the steady-state search: 60 s, from 20 s.
+pub const FIXED_DURATION_S: f64 = 60.0;
+/// The start of the fixed window when only `duration_s` is given, s.
+pub const FIXED_SKIP_S: f64 = 20.0;
+
+/// Which steps a run measures (docs/model.md section 6.1).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Window {
+    /// skip_s < t <= duration_s, as given.
+    Fixed {
+        /// Start of the window, s (exclusive).
+        skip_s: f64,
+        /// End of the run and of the window, s.
+        duration_s: f64,
+    },
+    /// Consecutive blocks of at least `window_s`, each of whole stick-slip cycles when
+    /// the bit sticks, until two in a row agree within `tolerance`, or `max_duration_s`.
+    Search(Steady),
+}
+
 impl Simulation {
-    /// Number of time steps, round(duration_s / dt_s).
+    /// A fixed window: `duration_s` of simulated time at `dt_s`, measured from `skip_s`,
+    /// on `elements` elements (the form of the model checks and benchmarks).
+    pub fn fixed(duration_s: f64, dt_s: f64, skip_s: f64, elements: u32) -> Simulation {
+        Simulation {
+            duration_s: Some(duration_s),
+            dt_s,
+            skip_s: Some(skip_s),
+            elements: Elements::Count(elements),
+            steady: Steady::default(),
+        }
+    }
+
+    /// The window the run measures.
+    pub fn window(&self) -> Window {
+        match (self.duration_s, self.skip_s) {
+            (None, None) => Window::Search(self.steady),
+            (duration, skip) => Window::Fixed {
+                skip_s: skip.unwrap_or(FIXED_SKIP_S),
+                duration_s: duration.unwrap_or(FIXED_DURATION_S),
+            },
+        }
+    }
+
+    /// The window in words, for reports: "20 s < t <= 60 s", or the search's rule.
+    pub fn window_text(&self) -> String {
+        match self.window() {
+            Window::Fixed { skip_s, duration_s } => format!("{skip_s} s < t <= {duration_s} s"),
+            Window::Search(s) => format!(
+                "the run's steady state: the first block of at least {} s (whole stick-slip cycles) that agrees \
+                 with the one before within {}, at most {} s from the start",
+                s.window_s, s.tolerance, s.max_duration_s
+            ),
+        }
+    }
+
+    /// The longest the run may last, s: the fixed duration, or the search's cap.
+    pub fn max_duration_s(&self) -> f64 {
+        match self.window() {
+            Window::Fixed { duration_s, .. } => duration_s,
+            Window::Search(s) => s.max_duration_s,
+        }
+    }
+
+    /// Number of time steps of a fixed window, or the most a search may take:
+    /// round(duration / dt_s).
     pub fn steps(&self) -> u64 {
-        (self.duration_s / self.dt_s).round() as u64
+        (self.max_duration_s() / self.dt_s).round() as u64
+    }
+
+    /// The number of elements for `model`: the given count, or the rule of "auto"
+    /// (docs/model.md section 1.1).
+    pub fn elements_for(&self, model: &Model) -> u32 {
+        match self.elements {
+            Elements::Count(n) => n,
+            Elements::Auto => auto_elements(model),
+        }
+    }
+}
+
+/// The number of elements of "auto" (docs/model.md section 1.1).
+pub const AUTO_MIN_ELEMENTS: u32 = 40;
+/// Elements per torsional wavelength of the highest forcing frequency under "auto".
+pub const AUTO_ELEMENTS_PER_WAVELENGTH: f64 = 20.0;
+
+/// The rule of `elements: "auto"`: at least [`AUTO_MIN_ELEMENTS`], and at least
+/// [`AUTO_ELEMENTS_PER_WAVELENGTH`] elements per wavelength of the slowest wave (the
+/// torsional one of the slowest section) at the highest forcing frequency: the
+/// lobes' lobes Omega / 2 pi with a WOB amplitude, the blades' n Omega / 2 pi under the
+/// RGD law.
+pub fn auto_elements(model: &Model) -> u32 {
+    let omega = model.table.speed_rad_s().abs();
+    let mut f = 0.0_f64;
+    if model.wob.amplitude_n > 0.0 {
+        f = f.max(model.wob.lobes as f64 * omega / std::f64::consts::TAU);
+    }
+    if model.bit.law == BitLaw::Rgd {
+        f = f.max(model.bit.rgd.blades as f64 * omega / std::f64::consts::TAU);
+    }
+    let length: f64 = model.sections.iter().map(|s| s.length_m).sum();
+    let speed = model
+        .sections
+        .iter()
+        .map(|s| (s.shear_modulus_pa / s.density_kg_m3).sqrt())
+        .fold(f64::INFINITY, f64::min);
+    let per_wave = AUTO_ELEMENTS_PER_WAVELENGTH * length * f / speed;
+    let n = if per_wave.is_finite() { per_wave.ceil().min(crate::validate::MAX_ELEMENTS as f64) } else { 0.0 };
+    (n as u32).max(AUTO_MIN_ELEMENTS).max(model.sections.len() as u32)
+}
+
+/// `simulation.elements`: a count, or "auto".
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Elements {
+    /// This many elements along the whole string.
+    Count(u32),
+    /// The rule of docs/model.md section 1.1 ([`auto_elements`]).
+    Auto,
+}
+
+impl std::fmt::Display for Elements {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Elements::Count(n) => write!(f, "{n}"),
+            Elements::Auto => f.write_str("auto"),
+        }
+    }
+}
+
+impl Serialize for Elements {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        match self {
+            Elements::Count(n) => s.serialize_u32(*n),
+            Elements::Auto => s.serialize_str("auto"),
+        }
+    }
+}
+
+impl JsonSchema for Elements {
+    fn schema_name() -> std::borrow::Cow<'static, str> {
+        "Elements".into()
+    }
+
+    fn json_schema(_: &mut schemars::SchemaGenerator) -> schemars::Schema {
+        schemars::json_schema!({
+            "description": "A whole number of elements, or \"auto\": enough elements per wavelength of the highest forcing frequency.",
+            "anyOf": [{ "type": "integer", "format": "uint32", "minimum": 0 }, { "const": "auto" }]
+        })
+    }
+}
+
+impl<'de> Deserialize<'de> for Elements {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct Visitor;
+        impl serde::de::Visitor<'_> for Visitor {
+            type Value = Elements;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                f.write_str("a whole number of elements or \"auto\"")
+            }
+            fn visit_u64<E: serde::de::Error>(self, v: u64) -> Result<Elements, E> {
+                u32::try_from(v).map(Elements::Count).map_err(|_| E::custom(format!("{v} elements is too many")))
+            }
+            fn visit_i64<E: serde::de::Error>(self, v: i64) -> Result<Elements, E> {
+                Err(E::custom(format!("expected a whole number of elements or \"auto\", got {v}")))
+            }
+            fn visit_f64<E: serde::de::Error>(self, v: f64) -> Result<Elements, E> {
+                Err(E::custom(format!("expected a whole number of elements or \"auto\", got {v}")))
+            }
+            fn visit_str<E: serde::de::Error>(self, v: &str) -> Result<Elements, E> {
+                match v {
+                    "auto" => Ok(Elements::Auto),
+                    _ => Err(E::custom(format!("expected a whole number of elements or \"auto\", got \"{v}\""))),
+                }
+            }
+        }
+        d.deserialize_any(Visitor)
+    }
+}
+
+/// The steady-state search (docs/model.md section 6.1).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(default, deny_unknown_fields)]
+pub struct Steady {
+    /// The shortest block, s; a block of a run that sticks ends at a stick onset, so it
+    /// holds whole cycles. Default 20.
+    pub window_s: f64,
+    /// How closely two consecutive blocks must agree, relative to each metric's scale
+    /// (docs/model.md section 6.1). Default 0.01.
+    pub tolerance: f64,
+    /// The longest a run may go on, s; a run still unsettled then is reported with
+    /// `steady = false`. Default 300.
+    pub max_duration_s: f64,
+}
+
+impl Default for Steady {
+    fn default() -> Self {
+        Steady { window_s: 20.0, tolerance: 0.01, max_duration_s: 300.0 }
     }
 }

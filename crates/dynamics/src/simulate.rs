@@ -3,7 +3,7 @@
 
 use crate::bit::Contact;
 use crate::chain::{Discretisation, discretise};
-use crate::metrics::{Accumulator, Metrics, Sample, TimeSeries};
+pub use crate::metrics::Run;
 use crate::model::{BitLaw, Model, Simulation};
 use crate::newmark::Newmark;
 use crate::solver::{FactorError, LinearSolver, SparseCholesky};
@@ -18,15 +18,6 @@ pub const GRAVITY_M_S2: f64 = 9.80665;
 pub struct Options {
     /// Keep a time series of every `n`-th step (from t = 0), or none.
     pub timeseries_every: Option<u64>,
-}
-
-/// The result of a run that completed.
-#[derive(Clone, Debug, PartialEq)]
-pub struct Run {
-    /// Every metric of docs/model.md section 6.
-    pub metrics: Metrics,
-    /// The decimated time series, when asked for.
-    pub timeseries: Option<TimeSeries>,
 }
 
 /// Which field of the chain a failure happened in.
@@ -170,88 +161,6 @@ impl AppliedWob {
     }
 }
 
-/// Index of the first step of the metrics window: the smallest k with k dt > skip_s.
-pub(crate) fn first_window_step(sim: &Simulation) -> u64 {
-    let mut k = (sim.skip_s / sim.dt_s).floor() as u64;
-    while k > 0 && (k - 1) as f64 * sim.dt_s > sim.skip_s {
-        k -= 1;
-    }
-    while k as f64 * sim.dt_s <= sim.skip_s {
-        k += 1;
-    }
-    k
-}
-
-/// What a run keeps of its steps: the window's statistics, the decimated time series
-/// and the first breakaway; shared by both step loops.
-pub(crate) struct Recorder {
-    acc: Accumulator,
-    series: Option<TimeSeries>,
-    every: u64,
-    window_start: u64,
-    dt: f64,
-    first_slip_s: Option<f64>,
-}
-
-impl Recorder {
-    /// Keeps every `every`-th step (0: none) of `sim`, and the statistics of its window;
-    /// `drilling` as for [`Accumulator::new`]. `start` is the state at t = 0.
-    pub fn new(
-        sim: &Simulation,
-        every: u64,
-        omega: f64,
-        drilling: Option<(f64, f64)>,
-        start: &Sample,
-    ) -> Recorder {
-        let mut series =
-            (every > 0).then(|| TimeSeries::with_capacity((sim.steps() / every.max(1) + 1) as usize));
-        if let Some(ts) = series.as_mut() {
-            ts.push(start);
-        }
-        Recorder {
-            acc: Accumulator::new(omega, drilling),
-            series,
-            every,
-            window_start: first_window_step(sim),
-            dt: sim.dt_s,
-            first_slip_s: None,
-        }
-    }
-
-    /// Records step `k` (at t = k dt): its sample, whether the bit was stuck the step
-    /// before, whether the drive was at its limit, and the breakaway fraction of a
-    /// breakaway step (the first one is interpolated within its step).
-    #[inline(always)]
-    pub fn step(
-        &mut self,
-        k: u64,
-        sample: &Sample,
-        was_stuck: bool,
-        saturated: bool,
-        breakaway: Option<f64>,
-    ) {
-        if let Some(f) = breakaway
-            && self.first_slip_s.is_none()
-        {
-            self.first_slip_s = Some(sample.t_s - self.dt * (1.0 - f));
-        }
-        if k >= self.window_start {
-            self.acc.add(sample, was_stuck, saturated);
-        }
-        if self.every > 0
-            && k.is_multiple_of(self.every)
-            && let Some(ts) = self.series.as_mut()
-        {
-            ts.push(sample);
-        }
-    }
-
-    /// The run's metrics and series.
-    pub fn finish(self) -> Run {
-        Run { metrics: self.acc.finish(self.first_slip_s), timeseries: self.series }
-    }
-}
-
 /// Checks a run's input: the model, the simulation for it, and the options. Returns
 /// the time series' decimation (0: none).
 pub(crate) fn checked(model: &Model, sim: &Simulation, options: Options) -> Result<u64, SimError> {
@@ -274,7 +183,7 @@ pub fn simulate_with<S: LinearSolver>(
     options: Options,
 ) -> Result<Run, SimError> {
     let every = checked(model, sim, options)?;
-    let d = discretise(model, sim.elements as usize);
+    let d = discretise(model, sim.elements_for(model) as usize);
     let nm = Newmark::new(sim.dt_s, model.integrator.beta, model.integrator.gamma);
     let torsion = Torsion::<S>::new(model, &d, nm)?;
     if model.bit.law == BitLaw::Rgd {

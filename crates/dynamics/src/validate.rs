@@ -1,6 +1,6 @@
 //! Rejecting impossible input before it reaches the integrator, with the field named.
 
-use crate::model::{AxialTop, BitLaw, DriveMode, Model, RgdStart, Simulation};
+use crate::model::{AxialTop, BitLaw, DriveMode, Elements, Model, RgdStart, Simulation, Window};
 
 /// An impossible value, named by its dotted path in the model or simulation
 /// (`sections.0.inner_diameter_m`, `dt_s`, ...).
@@ -126,41 +126,57 @@ impl Model {
 pub const MAX_ELEMENTS: u32 = 100_000;
 
 impl Simulation {
-    /// Checks positive dt and duration, a non-negative skip below the duration that
-    /// leaves at least one step in the metrics window, and at least one element.
+    /// Checks a positive dt; a fixed window with a positive duration and a non-negative
+    /// skip below it that leaves at least one step; or a search with a positive window,
+    /// tolerance and cap; and at least one element when a count is given.
     pub fn validate(&self) -> Result<(), InvalidInput> {
         positive(self.dt_s, "dt_s")?;
-        positive(self.duration_s, "duration_s")?;
-        non_negative(self.skip_s, "skip_s")?;
-        check(self.skip_s < self.duration_s, "skip_s", || {
-            format!("must be below duration_s ({}), got {}", self.duration_s, self.skip_s)
-        })?;
-        check(self.dt_s <= self.duration_s - self.skip_s, "dt_s", || {
-            format!(
-                "must not exceed the metrics window duration_s - skip_s ({}), got {}",
-                self.duration_s - self.skip_s,
-                self.dt_s
-            )
-        })?;
+        match self.window() {
+            Window::Fixed { skip_s, duration_s } => {
+                positive(duration_s, "duration_s")?;
+                non_negative(skip_s, "skip_s")?;
+                check(skip_s < duration_s, "skip_s", || {
+                    format!("must be below duration_s ({duration_s}), got {skip_s}")
+                })?;
+                check(self.dt_s <= duration_s - skip_s, "dt_s", || {
+                    format!(
+                        "must not exceed the metrics window duration_s - skip_s ({}), got {}",
+                        duration_s - skip_s,
+                        self.dt_s
+                    )
+                })?;
+            }
+            Window::Search(steady) => {
+                positive(steady.window_s, "steady.window_s")?;
+                positive(steady.tolerance, "steady.tolerance")?;
+                positive(steady.max_duration_s, "steady.max_duration_s")?;
+                check(steady.window_s <= steady.max_duration_s, "steady.window_s", || {
+                    format!(
+                        "must not exceed steady.max_duration_s ({}), got {}",
+                        steady.max_duration_s, steady.window_s
+                    )
+                })?;
+                check(self.dt_s <= steady.window_s, "dt_s", || {
+                    format!("must not exceed steady.window_s ({}), got {}", steady.window_s, self.dt_s)
+                })?;
+            }
+        }
         check(self.steps() <= 1 << 40, "dt_s", || {
             format!("gives {} steps; at most 2^40 are allowed", self.steps())
         })?;
-        check(self.elements >= 1, "elements", || "must be at least 1, got 0".into())?;
-        check(self.elements <= MAX_ELEMENTS, "elements", || {
-            format!("must be at most {MAX_ELEMENTS}, got {}", self.elements)
-        })?;
+        if let Elements::Count(n) = self.elements {
+            check(n >= 1, "elements", || "must be at least 1, got 0".into())?;
+            check(n <= MAX_ELEMENTS, "elements", || format!("must be at most {MAX_ELEMENTS}, got {n}"))?;
+        }
         Ok(())
     }
 
     /// Checks the simulation against a model: every section needs at least one element.
     pub fn validate_for(&self, model: &Model) -> Result<(), InvalidInput> {
         self.validate()?;
-        check(self.elements as usize >= model.sections.len(), "elements", || {
-            format!(
-                "must be at least the number of sections ({}), got {}",
-                model.sections.len(),
-                self.elements
-            )
+        let n = self.elements_for(model);
+        check(n as usize >= model.sections.len(), "elements", || {
+            format!("must be at least the number of sections ({}), got {n}", model.sections.len())
         })
     }
 }
@@ -236,8 +252,12 @@ mod tests {
             s.validate_for(&Model::default()).unwrap_err().path
         };
         assert_eq!(bad(|s| s.dt_s = 0.0), "dt_s");
-        assert_eq!(bad(|s| s.duration_s = -1.0), "duration_s");
-        assert_eq!(bad(|s| s.skip_s = 60.0), "skip_s");
-        assert_eq!(bad(|s| s.elements = 0), "elements");
+        assert_eq!(bad(|s| s.duration_s = Some(-1.0)), "duration_s");
+        assert_eq!(bad(|s| s.skip_s = Some(60.0)), "skip_s");
+        assert_eq!(bad(|s| s.duration_s = Some(10.0)), "skip_s");
+        assert_eq!(bad(|s| s.elements = Elements::Count(0)), "elements");
+        assert_eq!(bad(|s| s.steady.window_s = 0.0), "steady.window_s");
+        assert_eq!(bad(|s| s.steady.tolerance = -1.0), "steady.tolerance");
+        assert_eq!(bad(|s| s.steady.max_duration_s = 10.0), "steady.window_s");
     }
 }

@@ -73,7 +73,7 @@ fn models() -> Vec<Model> {
 
 #[test]
 fn every_lane_gives_the_bits_of_its_scalar_run() {
-    let sim = Simulation { duration_s: 6.0, dt_s: 1e-3, skip_s: 2.0, elements: 12 };
+    let sim = Simulation::fixed(6.0, 1e-3, 2.0, 12);
     let models = models();
     for options in [Options::default(), Options { timeseries_every: Some(7) }] {
         let scalar: Vec<_> = models.iter().map(|m| simulate(m, &sim, options)).collect();
@@ -99,7 +99,7 @@ fn few_elements_keep_the_bits_of_the_scalar_run() {
     let models: Vec<Model> =
         models().into_iter().take(5).chain(models().into_iter().skip(9).take(2)).collect();
     for elements in [1, 2, 3] {
-        let sim = Simulation { duration_s: 3.0, dt_s: 1e-3, skip_s: 1.0, elements };
+        let sim = Simulation::fixed(3.0, 1e-3, 1.0, elements);
         let scalar: Vec<_> = models.iter().map(|m| simulate(m, &sim, Options::default())).collect();
         assert!(scalar.iter().filter(|r| r.is_ok()).count() >= 5, "{elements} elements: the runs failed");
         for width in [2, 4, lane_width()] {

@@ -99,7 +99,7 @@ fn pendulum_model(rpm: f64) -> Model {
 /// Period, peak surface torque and first slip of the one-element run against the
 /// closed form, as relative errors.
 fn closed_form_errors(model: &Model) -> (f64, f64, f64) {
-    let sim = Simulation { duration_s: 100.0, dt_s: 1e-3, skip_s: 20.0, elements: 1 };
+    let sim = Simulation::fixed(100.0, 1e-3, 20.0, 1);
     let p = Pendulum::of(model);
     let m = simulate(model, &sim, Options::default()).unwrap().metrics;
     assert_eq!(m.regime, Regime::StickSlip, "{p:?}");
@@ -181,7 +181,7 @@ fn the_stick_slip_cycle_converges_at_second_order() {
     let errors: Vec<f64> = (0..5)
         .map(|h| {
             let dt = 1e-3 / 2f64.powi(h);
-            let sim = Simulation { duration_s: t_end, dt_s: dt, skip_s: 0.0, elements: 1 };
+            let sim = Simulation::fixed(t_end, dt, 0.0, 1);
             let steps = sim.steps();
             let run = simulate(&model, &sim, Options { timeseries_every: Some(steps) }).unwrap();
             let ts = run.timeseries.unwrap();
@@ -203,7 +203,7 @@ fn kinetic_above_static_threshold_converges() {
     let model: Model =
         serde_json::from_str(r#"{"table": {"speed_rpm": 40}, "wob": {"amplitude_n": 30000}}"#).unwrap();
     let run = |dt: f64| {
-        let sim = Simulation { duration_s: 60.0, dt_s: dt, skip_s: 20.0, elements: 20 };
+        let sim = Simulation::fixed(60.0, dt, 20.0, 20);
         simulate(&model, &sim, Options::default()).unwrap().metrics
     };
     let (a, b, c) = (run(5e-4), run(2.5e-4), run(5e-4 / 8.0));
@@ -299,7 +299,7 @@ fn axial_static_state_carries_the_load_through_every_element() {
     assert!(relative(st.element_force_n + st.contact_force_n, load) < 1e-12);
 
     model.wob.amplitude_n = 0.0;
-    let sim = Simulation { duration_s: 2.0, dt_s: 1e-3, skip_s: 1.0, elements: 12 };
+    let sim = Simulation::fixed(2.0, 1e-3, 1.0, 12);
     let run = simulate(&model, &sim, Options { timeseries_every: Some(1) }).unwrap();
     let ts = run.timeseries.unwrap();
     for &xb in &ts.bit_axial_displacement_m {
@@ -312,7 +312,7 @@ fn axial_static_state_carries_the_load_through_every_element() {
 #[test]
 fn sparse_solve_agrees_with_a_dense_solve_on_a_small_case() {
     let model = Model::default();
-    let sim = Simulation { duration_s: 10.0, dt_s: 1e-3, skip_s: 2.0, elements: 8 };
+    let sim = Simulation::fixed(10.0, 1e-3, 2.0, 8);
     let options = Options { timeseries_every: Some(7) };
     let sparse = simulate(&model, &sim, options).unwrap();
     let dense = simulate_with::<DenseCholesky>(&model, &sim, options).unwrap();
@@ -343,7 +343,7 @@ fn a_non_finite_run_fails_with_a_reason() {
     let mut model = Model::default();
     model.bit.contact_stiffness = Some(1e308);
     model.wob.static_n = 1e308;
-    let sim = Simulation { duration_s: 1.0, dt_s: 1e-3, skip_s: 0.5, elements: 4 };
+    let sim = Simulation::fixed(1.0, 1e-3, 0.5, 4);
     let err = simulate(&model, &sim, Options::default()).unwrap_err();
     let text = err.to_string();
     assert!(text.contains("non-finite") || text.contains("did not converge"), "{text}");
@@ -352,7 +352,7 @@ fn a_non_finite_run_fails_with_a_reason() {
 /// Table speeds so large that the drive overflows: a non-finite failure, not a panic.
 #[test]
 fn an_overflowing_drive_fails_without_panicking() {
-    let sim = Simulation { duration_s: 1.0, dt_s: 1e-3, skip_s: 0.5, elements: 4 };
+    let sim = Simulation::fixed(1.0, 1e-3, 0.5, 4);
     for rpm in [1e306, 1e307, 1e308, f64::MAX] {
         for axial in [true, false] {
             let mut model = Model::default();
@@ -380,7 +380,7 @@ fn invalid_input_names_the_field() {
 fn table_1_sticks_and_slips_at_low_table_speed() {
     let model: Model = serde_json::from_str("{}").unwrap();
     assert_eq!(model, Model::default());
-    let sim = Simulation { duration_s: 40.0, skip_s: 15.0, ..Simulation::default() };
+    let sim = Simulation::fixed(40.0, 1e-3, 15.0, 20);
     let at = |rpm: f64, axial: bool| {
         let mut m = model.clone();
         m.table.speed_rpm = rpm;
@@ -406,7 +406,7 @@ fn quasi_static_wob_follows_the_applied_force() {
     model.axial.enabled = false;
     model.axial.quasi_static_wob = true;
     model.wob.amplitude_n = 40000.0;
-    let sim = Simulation { duration_s: 4.0, dt_s: 1e-3, skip_s: 1.0, elements: 10 };
+    let sim = Simulation::fixed(4.0, 1e-3, 1.0, 10);
     let run = simulate(&model, &sim, Options { timeseries_every: Some(1) }).unwrap();
     let ts = run.timeseries.unwrap();
     let omega = model.table.speed_rad_s();
@@ -445,7 +445,7 @@ fn a_very_stiff_pi_drive_keeps_the_one_element_closed_form() {
 /// gives the imposed speed's period, peak surface torque and stick fraction within 1%.
 #[test]
 fn the_stiff_drive_reproduces_the_imposed_speed() {
-    let sim = Simulation { duration_s: 80.0, skip_s: 20.0, ..Simulation::default() };
+    let sim = Simulation::fixed(80.0, 1e-3, 20.0, 20);
     for rpm in [20.0, 30.0] {
         let mut imposed = Model::default();
         imposed.table.speed_rpm = rpm;
@@ -476,7 +476,7 @@ fn the_stiff_drive_reproduces_the_imposed_speed() {
 /// pipe torque tends to the limit.
 #[test]
 fn the_pi_drive_holds_its_identities_in_steady_rotation() {
-    let sim = Simulation { duration_s: 400.0, skip_s: 300.0, ..Simulation::default() };
+    let sim = Simulation::fixed(400.0, 1e-3, 300.0, 20);
     for tuning in [Tuning::Stiff, Tuning::SoftTorque] {
         let mut model = pi_drive(Model::default(), tuning);
         model.axial.enabled = false;
@@ -513,14 +513,14 @@ fn the_pi_drive_holds_its_identities_in_steady_rotation() {
     model.axial.enabled = false;
     model.table.speed_rpm = 10.0;
     model.top_drive.torque_limit_nm = 2000.0;
-    let sim = Simulation { duration_s: 120.0, skip_s: 60.0, ..Simulation::default() };
+    let sim = Simulation::fixed(120.0, 1e-3, 60.0, 20);
     let run = simulate(&model, &sim, Options { timeseries_every: Some(1) }).unwrap();
     let ts = run.timeseries.unwrap();
     assert!(ts.drive_torque_nm.iter().all(|t| t.abs() <= 2000.0), "the motor exceeded its limit");
     assert!(ts.stuck.iter().all(|s| *s), "the bit broke free");
     // Saturated, nothing but the string's Rayleigh damping calms the drive swinging on the
     // string (a time constant of about 100 s).
-    let sim = Simulation { duration_s: 1500.0, skip_s: 1400.0, ..Simulation::default() };
+    let sim = Simulation::fixed(1500.0, 1e-3, 1400.0, 20);
     let run = simulate(&model, &sim, Options { timeseries_every: Some(1000) }).unwrap();
     let (m, ts) = (run.metrics, run.timeseries.unwrap());
     assert_eq!(m.regime, Regime::Stuck, "{m:?}");
@@ -538,7 +538,7 @@ fn the_pi_drive_holds_its_identities_in_steady_rotation() {
 /// to 200 rpm soft torque's severity is below the stiff drive's.
 #[test]
 fn soft_torque_ends_the_stribeck_stick_slip_that_a_stiff_drive_keeps() {
-    let sim = Simulation { duration_s: 120.0, skip_s: 60.0, ..Simulation::default() };
+    let sim = Simulation::fixed(120.0, 1e-3, 60.0, 20);
     let run = |rpm: f64, tuning: Tuning| {
         let mut model = pi_drive(Model::default(), tuning);
         model.axial.enabled = false;
@@ -579,7 +579,7 @@ fn check_r1_steady_rgd_drilling_matches_its_closed_form() {
     let mut model = rgd(Model::default());
     model.axial.enabled = false;
     model.damping.torsional_ratio = 0.2;
-    let sim = Simulation { duration_s: 80.0, skip_s: 40.0, ..Simulation::default() };
+    let sim = Simulation::fixed(80.0, 1e-3, 40.0, 20);
     let m = simulate(&model, &sim, Options::default()).unwrap().metrics;
     assert_eq!(m.regime, Regime::Rotating, "{m:?}");
 
@@ -693,7 +693,7 @@ fn check_r2_regenerative_growth_matches_the_delay_equation() {
     assert!(relative(root.0, 4.8255) < 1e-4 && relative(root.1, 24.840) < 1e-4, "{root:?}");
     let feed = model.axial.feed_rate_m_h / 3600.0;
     let error = |dt: f64| {
-        let sim = Simulation { duration_s: 2.2, dt_s: dt, skip_s: 0.1, elements: 1 };
+        let sim = Simulation::fixed(2.2, dt, 0.1, 1);
         let run = simulate(&model, &sim, Options { timeseries_every: Some(1) }).unwrap();
         let ts = run.timeseries.unwrap();
         let x0 = ts.bit_axial_displacement_m[0] - 1e-9;
@@ -722,11 +722,11 @@ fn check_r2_regenerative_growth_matches_the_delay_equation() {
 fn check_r5_an_rgd_bit_at_rest_stays_at_rest_until_it_turns() {
     let mut model = rgd(Model::default());
     model.wob.amplitude_n = 0.0;
-    let sim = Simulation { duration_s: 5.0, skip_s: 1.0, ..Simulation::default() };
+    let sim = Simulation::fixed(5.0, 1e-3, 1.0, 20);
     let run = simulate(&model, &sim, Options { timeseries_every: Some(1) }).unwrap();
     let ts = run.timeseries.unwrap();
     let slip = ts.stuck.iter().position(|s| !s).expect("the bit turns within 5 s");
-    let (ff, _) = wall_friction(&model, discretise(&model, sim.elements as usize).string_mass_kg);
+    let (ff, _) = wall_friction(&model, discretise(&model, sim.elements_for(&model) as usize).string_mass_kg);
     let load = model.wob.static_n - ff;
     let (mut wob, mut x) = (0.0_f64, 0.0_f64);
     for k in 0..slip {

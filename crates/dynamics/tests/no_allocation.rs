@@ -43,7 +43,7 @@ unsafe impl GlobalAlloc for Counting {
 static GLOBAL: Counting = Counting;
 
 fn allocations(model: &Model, duration_s: f64, options: Options) -> usize {
-    let sim = Simulation { duration_s, dt_s: 1e-3, skip_s: 1.0, elements: 20 };
+    let sim = Simulation::fixed(duration_s, 1e-3, 1.0, 20);
     COUNTED.set(true);
     let before = ALLOCATIONS.load(Ordering::SeqCst);
     let run = simulate(model, &sim, options).unwrap();

@@ -501,10 +501,21 @@ pub fn plot_study(dir: &Path, options: &PlotOptions) -> Result<Drawn, PlotError>
     }
 
     let samples = runs.numbers(col::SAMPLE).unwrap_or_default();
+    // The window a sample's run measured (the whole series when it has none).
+    let (starts, ends) =
+        (runs.numbers(col::WINDOW_START).unwrap_or_default(), runs.numbers(col::WINDOW_END).unwrap_or_default());
+    let window_of = |row: Option<usize>| {
+        row.filter(|&r| r < starts.len().min(ends.len()) && starts[r].is_finite() && ends[r].is_finite())
+            .map_or((0.0, f64::INFINITY), |r| (starts[r], ends[r]))
+    };
+    let mut first_row = None;
     let mut traces = Vec::new();
     for (index, file) in results.series() {
         let ts = stickslip_study::read_columns(&file)?;
         let row = samples.iter().position(|&s| s == index as f64);
+        if traces.is_empty() {
+            first_row = row;
+        }
         let speed = row
             .and_then(|r| runs.numbers(col::TABLE_SPEED).map(|c| c[r]))
             .unwrap_or(plan.study.model.table.speed_rpm);
@@ -536,12 +547,8 @@ pub fn plot_study(dir: &Path, options: &PlotOptions) -> Result<Drawn, PlotError>
             table_speed_rpm: speed,
             t_s: ts.numbers(col::T).unwrap_or_default(),
             stuck: ts.numbers(col::STUCK).unwrap_or_default().iter().map(|&s| s == 1.0).collect(),
-            // The sample's own window (a grid over simulation.* changes it per point).
-            window: plan
-                .sample(index)
-                .map_or((plan.study.simulation.skip_s, plan.study.simulation.duration_s), |(_, sim)| {
-                    (sim.skip_s, sim.duration_s)
-                }),
+            // The sample's own window, as its run measured it.
+            window: window_of(row),
             panels: [col::BIT_SPEED, col::BIT_TORQUE, col::SURFACE_TORQUE, col::WOB]
                 .iter()
                 .map(|c| (c.to_string(), ts.numbers(c).unwrap_or_default()))
@@ -550,9 +557,10 @@ pub fn plot_study(dir: &Path, options: &PlotOptions) -> Result<Drawn, PlotError>
         figures.draw(&series, &format!("timeseries-{index}"))?;
     }
     if (2..=PALETTE_LEN).contains(&traces.len()) {
-        // Ten seconds from the start of the metrics window (or the whole run if shorter).
-        let sim = &plan.study.simulation;
-        let window = (sim.skip_s, (sim.skip_s + 10.0).min(sim.duration_s));
+        // Ten seconds from the start of the first sample's metrics window (or the whole
+        // window if shorter).
+        let first = window_of(first_row);
+        let window = (first.0, (first.0 + 10.0).min(first.1));
         let overlay = Overlay {
             title: format!(
                 "{name}: {} time series overlaid, t = {}-{} s",

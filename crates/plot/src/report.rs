@@ -116,17 +116,16 @@ pub fn write_report(dir: &Path) -> Result<PathBuf, PlotError> {
     let sim = &s.simulation;
     let _ = write!(
         out,
-        "<h2>The study</h2>\n<p>{} samples: {} grid point(s) &times; {} replicate(s). Each simulates {} s at dt = {} s \
-         on {} elements; the metrics cover {} s &lt; t &le; {} s. The model is the paper's Table 1 except for the \
+        "<h2>The study</h2>\n<p>{} samples: {} grid point(s) &times; {} replicate(s). Each simulates at most {} s at dt = {} s \
+         on {} elements; the metrics cover {}. The model is the paper's Table 1 except for the \
          overrides in <code>study.json</code>; <code>docs/model.md</code> in the repository states every equation.</p>\n<ul>\n",
         plan.samples(),
         plan.grid_points,
         plan.replicates,
-        sim.duration_s,
+        sim.max_duration_s(),
         sim.dt_s,
         sim.elements,
-        sim.skip_s,
-        sim.duration_s
+        escape(&sim.window_text())
     );
     for (param, values) in &plan.grid {
         let shown: Vec<String> = values.iter().take(8).map(|v| number(*v)).collect();

@@ -79,6 +79,8 @@ pub enum Kind {
     Real,
     /// Int64 (a count).
     Count,
+    /// Boolean (a flag, read as 1 or 0).
+    Flag,
 }
 
 /// One metric column of runs.parquet: its name (the field's name in
@@ -95,7 +97,7 @@ pub struct Metric {
 }
 
 /// Every metric column of runs.parquet, after `regime`, in table order.
-pub const METRICS: [Metric; 29] = [
+pub const METRICS: [Metric; 32] = [
     Metric { name: "stick_slip_period_s", kind: Kind::Real, get: |m| m.stick_slip_period_s },
     Metric { name: "stick_slip_cycles", kind: Kind::Count, get: |m| Some(m.stick_slip_cycles as f64) },
     Metric { name: "stick_fraction", kind: Kind::Real, get: |m| Some(m.stick_fraction) },
@@ -129,7 +131,17 @@ pub const METRICS: [Metric; 29] = [
     Metric { name: MSE_BIT, kind: Kind::Real, get: |m| m.mse_bit_pa },
     Metric { name: "mse_surface_pa", kind: Kind::Real, get: |m| m.mse_surface_pa },
     Metric { name: "axial_stick_fraction", kind: Kind::Real, get: |m| m.axial_stick_fraction },
+    Metric { name: STEADY, kind: Kind::Flag, get: |m| Some(f64::from(u8::from(m.steady))) },
+    Metric { name: WINDOW_START, kind: Kind::Real, get: |m| Some(m.window_start_s) },
+    Metric { name: WINDOW_END, kind: Kind::Real, get: |m| Some(m.window_end_s) },
 ];
+
+/// Whether the window measured is the run's steady state (docs/model.md section 6.1).
+pub const STEADY: &str = "steady";
+/// The start of the window measured, s (exclusive).
+pub const WINDOW_START: &str = "window_start_s";
+/// The end of the window measured, s.
+pub const WINDOW_END: &str = "window_end_s";
 
 /// The stick-slip period, s.
 pub const PERIOD: &str = "stick_slip_period_s";
@@ -299,6 +311,9 @@ mod tests {
             mse_surface_pa: None,
             axial_stick_fraction: None,
             first_slip_s: None,
+            steady: true,
+            window_start_s: 0.0,
+            window_end_s: 0.0,
         };
         let value = serde_json::to_value(&m).unwrap();
         let fields: Vec<&str> =

@@ -1,0 +1,223 @@
+//! Which steps a run measures, and when a run is done (docs/model.md section 6.1): the
+//! fixed window skip_s < t <= duration_s, or the steady-state search over consecutive
+//! blocks. The [`Recorder`] keeps a run's statistics, its decimated time series and its
+//! first breakaway; the three step loops (Hertz, RGD, lanes) record through it.
+
+use crate::metrics::{Accumulator, Metrics, RPM_PER_RAD_S, Run, Sample, TimeSeries};
+use crate::model::{Simulation, Steady, Window};
+
+/// Index of the first step of the metrics window: the smallest k with k dt > skip_s.
+pub(crate) fn first_window_step(skip_s: f64, dt_s: f64) -> u64 {
+    let mut k = (skip_s / dt_s).floor() as u64;
+    while k > 0 && (k - 1) as f64 * dt_s > skip_s {
+        k -= 1;
+    }
+    while k as f64 * dt_s <= skip_s {
+        k += 1;
+    }
+    k
+}
+
+/// Whether two windows' metrics agree within `tolerance` of each metric's scale
+/// (docs/model.md section 6.1): the same regime; the severity, stick fraction and bit
+/// speeds within `tolerance` of 1, 1 and the table speed; the peak torques, the peak
+/// WOB, the period and the rate of penetration relative to the larger of the two; the
+/// least WOB relative to the peak WOB.
+pub fn agree(a: &Metrics, b: &Metrics, tolerance: f64, table_speed_rpm: f64) -> bool {
+    let within = |x: f64, y: f64, scale: f64| (x - y).abs() <= tolerance * scale;
+    let relative = |x: f64, y: f64| within(x, y, x.abs().max(y.abs()));
+    let speed = table_speed_rpm.abs();
+    let period = match (a.stick_slip_period_s, b.stick_slip_period_s) {
+        (Some(x), Some(y)) => relative(x, y),
+        (None, None) => true,
+        _ => false,
+    };
+    a.regime == b.regime
+        && period
+        && within(a.severity, b.severity, 1.0)
+        && within(a.stick_fraction, b.stick_fraction, 1.0)
+        && within(a.max_bit_speed_rpm, b.max_bit_speed_rpm, speed)
+        && within(a.min_bit_speed_rpm, b.min_bit_speed_rpm, speed)
+        && within(a.mean_bit_speed_rpm, b.mean_bit_speed_rpm, speed)
+        && relative(a.peak_bit_torque_nm, b.peak_bit_torque_nm)
+        && relative(a.peak_surface_torque_nm, b.peak_surface_torque_nm)
+        && relative(a.peak_drive_torque_nm, b.peak_drive_torque_nm)
+        && relative(a.peak_wob_n, b.peak_wob_n)
+        && within(a.min_wob_n, b.min_wob_n, a.peak_wob_n.abs().max(b.peak_wob_n.abs()))
+        && relative(a.rop_m_per_h, b.rop_m_per_h)
+}
+
+/// The window's bookkeeping, by mode.
+enum Mode {
+    /// The fixed window from step `start` to `end`; its second half from step `half`,
+    /// whose statistics go to `second` (the first half's to `first`).
+    Fixed { start: u64, half: u64, end: u64, tolerance: f64, first: Accumulator, second: Accumulator },
+    /// The search: blocks of at least `min_steps`, each closed at a stick onset when the
+    /// bit sticks (or after `2 min_steps`); `previous` is the last closed block.
+    Search { steady: Steady, min_steps: u64, end: u64, block_steps: u64, previous: Option<Metrics> },
+}
+
+/// What a run keeps of its steps: the window's statistics, the decimated time series
+/// and the first breakaway; shared by the step loops.
+pub(crate) struct Recorder {
+    /// The fixed window, or the search's current block.
+    acc: Accumulator,
+    mode: Mode,
+    series: Option<TimeSeries>,
+    every: u64,
+    dt: f64,
+    omega: f64,
+    drilling: Option<(f64, f64)>,
+    first_slip_s: Option<f64>,
+    /// The search's result once it has one: the metrics and whether they are steady.
+    done: Option<(Metrics, bool)>,
+}
+
+impl Recorder {
+    /// Keeps every `every`-th step (0: none) of `sim`, and the statistics of its window;
+    /// `drilling` as for [`Accumulator::new`]. `start` is the state at t = 0.
+    pub fn new(
+        sim: &Simulation,
+        every: u64,
+        omega: f64,
+        drilling: Option<(f64, f64)>,
+        start: &Sample,
+    ) -> Recorder {
+        let end = sim.steps();
+        let mut series = (every > 0).then(|| TimeSeries::with_capacity((end / every.max(1) + 1) as usize));
+        if let Some(ts) = series.as_mut() {
+            ts.push(start);
+        }
+        let fresh = || Accumulator::new(omega, sim.dt_s, drilling);
+        let mode = match sim.window() {
+            Window::Fixed { skip_s, .. } => {
+                let start = first_window_step(skip_s, sim.dt_s);
+                let half = start + (end + 1 - start.min(end + 1)) / 2;
+                Mode::Fixed { start, half, end, tolerance: sim.steady.tolerance, first: fresh(), second: fresh() }
+            }
+            Window::Search(steady) => Mode::Search {
+                steady,
+                min_steps: ((steady.window_s / sim.dt_s).round() as u64).max(1),
+                end,
+                block_steps: 0,
+                previous: None,
+            },
+        };
+        Recorder {
+            acc: fresh(),
+            mode,
+            series,
+            every,
+            dt: sim.dt_s,
+            omega,
+            drilling,
+            first_slip_s: None,
+            done: None,
+        }
+    }
+
+    /// Records step `k` (at t = k dt): its sample, whether the bit was stuck the step
+    /// before, whether the drive was at its limit, and the breakaway fraction of a
+    /// breakaway step (the first one is interpolated within its step). Returns whether
+    /// the run is done: the search has found its steady window (the step is then not
+    /// part of it), or this was the last step.
+    #[inline(always)]
+    pub fn step(
+        &mut self,
+        k: u64,
+        sample: &Sample,
+        was_stuck: bool,
+        saturated: bool,
+        breakaway: Option<f64>,
+    ) -> bool {
+        if let Some(f) = breakaway
+            && self.first_slip_s.is_none()
+        {
+            self.first_slip_s = Some(sample.t_s - self.dt * (1.0 - f));
+        }
+        if self.every > 0
+            && k.is_multiple_of(self.every)
+            && let Some(ts) = self.series.as_mut()
+        {
+            ts.push(sample);
+        }
+        match &mut self.mode {
+            Mode::Fixed { start, half, end, first, second, .. } => {
+                if k >= *start {
+                    self.acc.add(sample, was_stuck, saturated);
+                    if k >= *half { second } else { first }.add(sample, was_stuck, saturated);
+                }
+                k >= *end
+            }
+            Mode::Search { min_steps, block_steps, .. } => {
+                let onset = sample.stuck && !was_stuck;
+                if *block_steps >= 2 * *min_steps
+                    || (*block_steps >= *min_steps && (self.acc.onsets() == 0 || onset))
+                {
+                    self.close_block();
+                    if self.done.is_some() {
+                        return true;
+                    }
+                }
+                let Mode::Search { block_steps, end, .. } = &mut self.mode else { unreachable!() };
+                *block_steps += 1;
+                let last = k >= *end;
+                self.acc.add(sample, was_stuck, saturated);
+                last
+            }
+        }
+    }
+
+    /// Closes the search's current block: done if it agrees with the one before, else
+    /// it becomes the one before and a new block begins.
+    #[cold]
+    fn close_block(&mut self) {
+        let Mode::Search { steady, block_steps, previous, .. } = &mut self.mode else { return };
+        let block = self.acc.finish(self.first_slip_s);
+        let speed_rpm = self.omega * RPM_PER_RAD_S;
+        if previous.as_ref().is_some_and(|p| agree(p, &block, steady.tolerance, speed_rpm)) {
+            self.done = Some((block, true));
+            return;
+        }
+        *previous = Some(block);
+        *block_steps = 0;
+        self.acc = Accumulator::new(self.omega, self.dt, self.drilling);
+    }
+
+    /// The run's metrics and series.
+    pub fn finish(self) -> Run {
+        let metrics = match (self.done, self.mode) {
+            (Some((metrics, steady)), _) => Metrics { steady, ..metrics },
+            (None, Mode::Fixed { first, second, tolerance, .. }) => {
+                let (a, b) = (first.finish(self.first_slip_s), second.finish(self.first_slip_s));
+                let steady = agree(&a, &b, tolerance, self.omega * RPM_PER_RAD_S);
+                Metrics { steady, ..self.acc.finish(self.first_slip_s) }
+            }
+            // The cap: the block as it stands if it is at least half a window long,
+            // else the last whole one; not steady either way.
+            (None, Mode::Search { min_steps, block_steps, previous, .. }) => {
+                let current = self.acc.finish(self.first_slip_s);
+                let metrics = match previous {
+                    Some(p) if 2 * block_steps < min_steps => p,
+                    _ => current,
+                };
+                Metrics { steady: false, ..metrics }
+            }
+        };
+        Run { metrics, timeseries: self.series }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_first_window_step_is_the_first_after_skip() {
+        for (skip, dt) in [(20.0, 1e-3), (0.0, 1e-3), (0.3, 0.1), (7.0, 0.7), (1e-9, 1e-3)] {
+            let k = first_window_step(skip, dt);
+            assert!(k as f64 * dt > skip && (k - 1) as f64 * dt <= skip, "{skip} {dt}: {k}");
+        }
+        assert_eq!(first_window_step(0.0, 1e-3), 1);
+    }
+}
