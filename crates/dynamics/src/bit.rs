@@ -344,10 +344,13 @@ impl RockTorque {
         if sticks {
             // The holding torque of a stick step carries the inertia of the deceleration;
             // the next step, stuck, gives the static one. Keep it within the threshold.
+            // That bounded torque is also the one reported: T* itself is the reaction
+            // that stops the bit within the step (Newmark's trapezoid needs it), not a
+            // torque the rock exerts (check 14).
             let torque_nm = t_star.clamp(-threshold, threshold);
             return Some(BitStep {
                 state: BitState { stuck: true, torque_nm, threshold_nm: threshold, kinetic_rest_nm: tk0 },
-                torque_nm: t_star,
+                torque_nm,
                 applied_torque_nm: t_star,
                 speed_rad_s: 0.0,
                 breakaway_fraction: None,
@@ -415,7 +418,8 @@ pub fn step_interval(prev: &BitState, v_free: f64, s: f64, forward: f64, backwar
         |stuck, torque_nm| BitState { stuck, torque_nm, threshold_nm: forward, kinetic_rest_nm: backward };
     let stick = || BitStep {
         state: state(true, t_star.clamp(-backward, forward)),
-        torque_nm: t_star,
+        // The holding torque within its bounds, as RockTorque::step reports it.
+        torque_nm: t_star.clamp(-backward, forward),
         applied_torque_nm: t_star,
         speed_rad_s: 0.0,
         breakaway_fraction: None,

@@ -220,4 +220,25 @@ mod tests {
         }
         assert_eq!(first_window_step(0.0, 1e-3), 1);
     }
+
+    fn metrics(severity: f64, torque: f64, period: Option<f64>) -> Metrics {
+        let mut acc = Accumulator::new(1.0, 1e-3, None);
+        acc.add(&Sample::at_rest(1.0), true, false);
+        Metrics { severity, peak_surface_torque_nm: torque, stick_slip_period_s: period, ..acc.finish(None) }
+    }
+
+    #[test]
+    fn blocks_agree_within_the_tolerance_of_each_scale() {
+        let a = metrics(0.5, 4000.0, Some(4.0));
+        assert!(agree(&a, &metrics(0.5 + 0.009, 4000.0 * 1.009, Some(4.0 * 1.009)), 0.01, 60.0));
+        // Severity on the scale 1, torque and period relative to the larger.
+        assert!(!agree(&a, &metrics(0.5 + 0.011, 4000.0, Some(4.0)), 0.01, 60.0));
+        assert!(!agree(&a, &metrics(0.5, 4000.0 * 1.011, Some(4.0)), 0.01, 60.0));
+        assert!(!agree(&a, &metrics(0.5, 4000.0, Some(4.0 * 1.011)), 0.01, 60.0));
+        // A period on one side only, another regime, a NaN: no agreement.
+        assert!(!agree(&a, &metrics(0.5, 4000.0, None), 0.01, 60.0));
+        assert!(!agree(&a, &Metrics { regime: crate::metrics::Regime::StickSlip, ..a.clone() }, 0.01, 60.0));
+        assert!(!agree(&a, &metrics(f64::NAN, 4000.0, Some(4.0)), 0.01, 60.0));
+        assert!(agree(&a, &a, 0.01, 60.0));
+    }
 }

@@ -2,7 +2,7 @@
 //! scalar run of the same model, whatever its neighbours do.
 
 use stickslip_dynamics::{
-    BitLaw, Model, Options, Run, SimError, Simulation, lane_width, simulate, simulate_batch,
+    BitLaw, Model, Options, Run, SimError, Simulation, Steady, lane_width, simulate, simulate_batch,
 };
 
 fn same(a: &Result<Run, SimError>, b: &Result<Run, SimError>) -> bool {
@@ -107,6 +107,28 @@ fn few_elements_keep_the_bits_of_the_scalar_run() {
             for (i, (a, b)) in lanes.iter().zip(&scalar).enumerate() {
                 assert!(same(a, b), "{elements} elements, width {width}, model {i}: lanes and scalar differ");
             }
+        }
+    }
+}
+
+/// Under the steady-state search each lane ends its run when its own blocks agree (or
+/// at the cap), so lanes of one batch finish at different steps: each still gives its
+/// scalar run's bits, and the search ends runs at different times.
+#[test]
+fn lanes_that_settle_at_different_times_keep_the_bits_of_the_scalar_run() {
+    let mut sim = Simulation::fixed(1.0, 1e-3, 0.0, 12);
+    (sim.duration_s, sim.skip_s) = (None, None);
+    sim.steady = Steady { window_s: 1.5, tolerance: 0.02, max_duration_s: 12.0 };
+    let models = models();
+    let scalar: Vec<_> = models.iter().map(|m| simulate(m, &sim, Options::default())).collect();
+    let ends: Vec<f64> =
+        scalar.iter().filter_map(|r| r.as_ref().ok()).map(|r| r.metrics.window_end_s).collect();
+    assert!(ends.iter().any(|&t| t < 11.9), "no run settled before the cap: {ends:?}");
+    assert!(ends.windows(2).any(|w| w[0] != w[1]), "every run ended at the same step: {ends:?}");
+    for width in [2, 4, lane_width()] {
+        let lanes = simulate_batch(&models, &sim, Options::default(), width);
+        for (i, (a, b)) in lanes.iter().zip(&scalar).enumerate() {
+            assert!(same(a, b), "width {width}, model {i}: lanes and scalar differ");
         }
     }
 }

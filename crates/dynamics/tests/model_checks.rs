@@ -737,3 +737,73 @@ fn check_r5_an_rgd_bit_at_rest_stays_at_rest_until_it_turns() {
     assert!(slip > 20, "the bit slipped at step {slip}");
     assert!(wob < 1e-9 && x < 1e-12, "the bit left its rest: WOB {wob:e}, displacement {x:e} m");
 }
+
+/// Check 14: the reported bit torque is the physical one. The stick/slip law bounds it
+/// by the largest torque a stuck bit can hold, max(T_min, f R Fc), plus nothing (no wall
+/// friction here): the torque of a stick step is the holding torque, not the reaction
+/// that stops the bit within the step (which Newmark's trapezoid needs, and which an
+/// undamped chain drives to twice the ceiling). The undamped 75 rpm run of
+/// results/paper (damping.torsional_ratio 0), at dt 1e-3 and 2.5e-4: every step's bit
+/// torque within max(T_min, f R Fc(t)) to 1e-12 relative.
+#[test]
+fn check_14_the_bit_torque_never_exceeds_what_the_law_allows() {
+    let mut model = Model::default();
+    model.damping.torsional_ratio = 0.0;
+    for dt in [1e-3, 2.5e-4] {
+        let sim = Simulation::fixed(60.0, dt, 20.0, 20);
+        let run = simulate(&model, &sim, Options { timeseries_every: Some(1) }).unwrap();
+        let ts = run.timeseries.unwrap();
+        let (mut worst, mut at) = (0.0_f64, 0.0);
+        for k in 0..ts.len() {
+            let ceiling = model.bit.static_torque_nm.max(model.bit.friction * model.bit.radius_m * ts.wob_n[k]);
+            let excess = ts.bit_torque_nm[k].abs() / ceiling - 1.0;
+            if excess > worst {
+                (worst, at) = (excess, ts.t_s[k]);
+            }
+        }
+        let peak = run.metrics.peak_bit_torque_nm;
+        eprintln!("check 14, dt {dt:e}: peak bit torque {peak:.1} N m; worst excess {worst:.2e} at t = {at} s");
+        assert!(worst <= 1e-12, "dt {dt:e}: the bit torque exceeds the law's ceiling by {worst:e} at t = {at} s");
+    }
+}
+
+/// Check 15: the metrics are the attractor's, not the start-up's (docs/model.md section
+/// 6.1). At 150 rpm with no WOB amplitude the string rotates, and its first torsional
+/// mode, rung by the start from rest, decays in about 12 s. With the simulation left to
+/// its defaults (the steady-state search, elements "auto") the run is steady, its peak
+/// surface torque within 1% of the one over 160-200 s (3738 N m at 320 elements) and
+/// its severity below 0.01; over the fixed window 20-60 s the start-up shows (4540 N m,
+/// severity 0.112 at 20 elements).
+#[test]
+fn check_15_a_rotating_run_is_measured_on_its_attractor() {
+    let mut model = Model::default();
+    model.table.speed_rpm = 150.0;
+    model.wob.amplitude_n = 0.0;
+    let searched = simulate(&model, &Simulation::default(), Options::default()).unwrap().metrics;
+    let elements = Simulation::default().elements_for(&model);
+    let late = simulate(&model, &Simulation::fixed(200.0, 1e-3, 160.0, elements), Options::default())
+        .unwrap()
+        .metrics;
+    let early = simulate(&model, &Simulation::fixed(60.0, 1e-3, 20.0, elements), Options::default())
+        .unwrap()
+        .metrics;
+    let e = relative(searched.peak_surface_torque_nm, late.peak_surface_torque_nm);
+    eprintln!(
+        "check 15: searched window {}-{} s (steady {}): peak surface torque {:.1} N m, severity {:.2e}; \
+         over 160-200 s {:.1} N m ({e:.1e}); over 20-60 s {:.1} N m, severity {:.3}",
+        searched.window_start_s,
+        searched.window_end_s,
+        searched.steady,
+        searched.peak_surface_torque_nm,
+        searched.severity,
+        late.peak_surface_torque_nm,
+        early.peak_surface_torque_nm,
+        early.severity
+    );
+    assert!(searched.steady && late.steady && !early.steady, "{searched:?}");
+    assert_eq!(searched.regime, Regime::Rotating);
+    assert!(e < 0.01, "peak surface torque {e:e} from its steady value (tolerance 0.01)");
+    assert!(relative(late.peak_surface_torque_nm, 3738.0) < 0.01, "{late:?}");
+    assert!(searched.severity < 0.01, "severity {} (tolerance 0.01)", searched.severity);
+    assert!(early.peak_surface_torque_nm > 1.1 * late.peak_surface_torque_nm, "{early:?}");
+}
