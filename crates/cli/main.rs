@@ -523,7 +523,9 @@ fn design(study: &Path, out: Option<&Path>, threads: Option<u32>) -> Result<(), 
             let cost = |steps: f64| steps * plan.replicates as f64 * per_step * 1e-9;
             most += cost(sim.steps() as f64);
             least += cost(match sim.window() {
-                stickslip_dynamics::Window::Search(s) => (3.0 * s.window_s / sim.dt_s).min(sim.steps() as f64),
+                stickslip_dynamics::Window::Search(s) => {
+                    (3.0 * s.window_s / sim.dt_s).min(sim.steps() as f64)
+                }
                 stickslip_dynamics::Window::Fixed { .. } => sim.steps() as f64,
             });
         }
@@ -557,8 +559,13 @@ fn duration(seconds: f64) -> String {
 fn validate(study: &Path) -> Result<(), Failure> {
     let plan = plan(study)?;
     let steps = plan.steps_per_sample();
+    // Under the steady-state search a run ends when it settles: the count is its cap.
+    let most = match plan.study.simulation.window() {
+        stickslip_dynamics::Window::Search(_) => "at most ",
+        stickslip_dynamics::Window::Fixed { .. } => "",
+    };
     println!(
-        "study `{}` is valid: {} samples ({} grid point(s) x {} replicate(s)), {} steps per sample, {} steps in all",
+        "study `{}` is valid: {} samples ({} grid point(s) x {} replicate(s)), {most}{} steps per sample, {most}{} steps in all",
         plan.study.name,
         plan.samples(),
         plan.grid_points,

@@ -8,7 +8,7 @@ fn validate_prints_the_samples_and_steps() {
     assert_ok(&out);
     let (_, stdout, _) = status(&out);
     assert!(
-        stdout.contains("1200 samples (75 grid point(s) x 16 replicate(s)), 60000 steps per sample"),
+        stdout.contains("1200 samples (75 grid point(s) x 16 replicate(s)), at most 300000 steps per sample"),
         "{stdout}"
     );
 }
@@ -76,7 +76,7 @@ fn inspect_describes_a_finished_study() {
     let out = stickslip(&["inspect", dir.to_str().unwrap()]);
     assert_ok(&out);
     let (_, stdout, _) = status(&out);
-    assert!(stdout.contains("runs.parquet: 18 rows x 39 columns"), "{stdout}");
+    assert!(stdout.contains("runs.parquet: 18 rows x 42 columns"), "{stdout}");
     assert!(stdout.contains("summary.parquet: 6 rows x 100 columns"), "{stdout}");
     // A file of the user's among the time series is neither read nor listed (issue 13).
     std::fs::write(dir.join("timeseries/notes.txt"), "mine").unwrap();

@@ -2,7 +2,7 @@
 
 use super::util::*;
 
-const METRICS: [&str; 30] = [
+const METRICS: [&str; 33] = [
     "regime",
     "stick_slip_period_s",
     "stick_slip_cycles",
@@ -33,6 +33,9 @@ const METRICS: [&str; 30] = [
     "mse_bit_pa",
     "mse_surface_pa",
     "axial_stick_fraction",
+    "steady",
+    "window_start_s",
+    "window_end_s",
 ];
 
 #[test]

@@ -36,5 +36,41 @@ fn command(c: &mut Criterion) {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
-criterion_group!(benches, command);
+/// The price of converged answers (issue 23): the main study, `studies/table-speed-map.json`
+/// (1200 samples), at its defaults (elements "auto", the steady-state search) against
+/// the same study at the paper's 20 lumped elements over a fixed 60 s window from 20 s,
+/// on two threads, side by side in one run. BENCHMARKS.md records the ratio.
+fn price(c: &mut Criterion) {
+    let dir = std::env::temp_dir().join(format!("stickslip-price-bench-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let root = concat!(env!("CARGO_MANIFEST_DIR"), "/studies/table-speed-map.json");
+    let mut study: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(root).unwrap()).unwrap();
+    study["output"] = serde_json::json!({});
+    let defaults = dir.join("defaults.json");
+    std::fs::write(&defaults, study.to_string()).unwrap();
+    study["simulation"] =
+        serde_json::json!({ "duration_s": 60, "dt_s": 0.001, "skip_s": 20, "elements": 20 });
+    let paper = dir.join("paper-20.json");
+    std::fs::write(&paper, study.to_string()).unwrap();
+    let out = dir.join("out");
+    let mut group = c.benchmark_group("main_map_price");
+    group.throughput(Throughput::Elements(1200));
+    group.sample_size(10);
+    for (name, file) in [("lumped_20_fixed_60s", &paper), ("defaults", &defaults)] {
+        group.bench_function(name, |b| {
+            b.iter(|| {
+                let status = Command::new(env!("CARGO_BIN_EXE_stickslip"))
+                    .args(["run", file.to_str().unwrap(), "--out", out.to_str().unwrap()])
+                    .args(["--threads", "2", "--no-plot", "--force", "--quiet"])
+                    .status()
+                    .unwrap();
+                assert!(status.success());
+            })
+        });
+    }
+    group.finish();
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+criterion_group!(benches, command, price);
 criterion_main!(benches);

@@ -11,9 +11,9 @@ use crate::model::{AxialTop, BitLaw, Model, RgdStart, Simulation};
 use crate::newmark::{Field, Newmark};
 use crate::rgd::{AxialBit, Branch, RgdLaw, Surface};
 use crate::simulate::{AppliedWob, FieldName, Run, SimError, wall_friction};
-use crate::window::Recorder;
 use crate::solver::LinearSolver;
 use crate::torsion::Torsion;
+use crate::window::Recorder;
 
 /// The displacement that a steady start gives the bit, m: the perturbation whose growth a
 /// stability study follows.

@@ -9,9 +9,9 @@ use crate::modal::Rayleigh;
 use crate::model::{Model, Simulation};
 use crate::newmark::{Field, Newmark};
 use crate::simulate::{AppliedWob, FieldName, Run, SimError, axial_static, wall_friction};
-use crate::window::Recorder;
 use crate::solver::LinearSolver;
 use crate::torsion::Torsion;
+use crate::window::Recorder;
 
 /// The axial field of `model` assembled and factored, at rest (`None`: not integrated).
 pub(crate) fn axial_field<S: LinearSolver>(

@@ -458,7 +458,13 @@ pub struct Simulation {
 
 impl Default for Simulation {
     fn default() -> Self {
-        Simulation { duration_s: None, dt_s: 1e-3, skip_s: None, elements: Elements::Auto, steady: Steady::default() }
+        Simulation {
+            duration_s: None,
+            dt_s: 1e-3,
+            skip_s: None,
+            elements: Elements::Auto,
+            steady: Steady::default(),
+        }
     }
 }
 
@@ -568,7 +574,8 @@ pub fn auto_elements(model: &Model) -> u32 {
         .map(|s| (s.shear_modulus_pa / s.density_kg_m3).sqrt())
         .fold(f64::INFINITY, f64::min);
     let per_wave = AUTO_ELEMENTS_PER_WAVELENGTH * length * f / speed;
-    let n = if per_wave.is_finite() { per_wave.ceil().min(crate::validate::MAX_ELEMENTS as f64) } else { 0.0 };
+    let n =
+        if per_wave.is_finite() { per_wave.ceil().min(crate::validate::MAX_ELEMENTS as f64) } else { 0.0 };
     (n as u32).max(AUTO_MIN_ELEMENTS).max(model.sections.len() as u32)
 }
 
@@ -621,7 +628,9 @@ impl<'de> Deserialize<'de> for Elements {
                 f.write_str("a whole number of elements or \"auto\"")
             }
             fn visit_u64<E: serde::de::Error>(self, v: u64) -> Result<Elements, E> {
-                u32::try_from(v).map(Elements::Count).map_err(|_| E::custom(format!("{v} elements is too many")))
+                u32::try_from(v)
+                    .map(Elements::Count)
+                    .map_err(|_| E::custom(format!("{v} elements is too many")))
             }
             fn visit_i64<E: serde::de::Error>(self, v: i64) -> Result<Elements, E> {
                 Err(E::custom(format!("expected a whole number of elements or \"auto\", got {v}")))
@@ -632,7 +641,9 @@ impl<'de> Deserialize<'de> for Elements {
             fn visit_str<E: serde::de::Error>(self, v: &str) -> Result<Elements, E> {
                 match v {
                     "auto" => Ok(Elements::Auto),
-                    _ => Err(E::custom(format!("expected a whole number of elements or \"auto\", got \"{v}\""))),
+                    _ => Err(E::custom(format!(
+                        "expected a whole number of elements or \"auto\", got \"{v}\""
+                    ))),
                 }
             }
         }

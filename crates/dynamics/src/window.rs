@@ -93,7 +93,14 @@ impl Recorder {
             Window::Fixed { skip_s, .. } => {
                 let start = first_window_step(skip_s, sim.dt_s);
                 let half = start + (end + 1 - start.min(end + 1)) / 2;
-                Mode::Fixed { start, half, end, tolerance: sim.steady.tolerance, first: fresh(), second: fresh() }
+                Mode::Fixed {
+                    start,
+                    half,
+                    end,
+                    tolerance: sim.steady.tolerance,
+                    first: fresh(),
+                    second: fresh(),
+                }
             }
             Window::Search(steady) => Mode::Search {
                 steady,

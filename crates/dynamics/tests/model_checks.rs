@@ -755,15 +755,21 @@ fn check_14_the_bit_torque_never_exceeds_what_the_law_allows() {
         let ts = run.timeseries.unwrap();
         let (mut worst, mut at) = (0.0_f64, 0.0);
         for k in 0..ts.len() {
-            let ceiling = model.bit.static_torque_nm.max(model.bit.friction * model.bit.radius_m * ts.wob_n[k]);
+            let ceiling =
+                model.bit.static_torque_nm.max(model.bit.friction * model.bit.radius_m * ts.wob_n[k]);
             let excess = ts.bit_torque_nm[k].abs() / ceiling - 1.0;
             if excess > worst {
                 (worst, at) = (excess, ts.t_s[k]);
             }
         }
         let peak = run.metrics.peak_bit_torque_nm;
-        eprintln!("check 14, dt {dt:e}: peak bit torque {peak:.1} N m; worst excess {worst:.2e} at t = {at} s");
-        assert!(worst <= 1e-12, "dt {dt:e}: the bit torque exceeds the law's ceiling by {worst:e} at t = {at} s");
+        eprintln!(
+            "check 14, dt {dt:e}: peak bit torque {peak:.1} N m; worst excess {worst:.2e} at t = {at} s"
+        );
+        assert!(
+            worst <= 1e-12,
+            "dt {dt:e}: the bit torque exceeds the law's ceiling by {worst:e} at t = {at} s"
+        );
     }
 }
 
@@ -784,9 +790,8 @@ fn check_15_a_rotating_run_is_measured_on_its_attractor() {
     let late = simulate(&model, &Simulation::fixed(200.0, 1e-3, 160.0, elements), Options::default())
         .unwrap()
         .metrics;
-    let early = simulate(&model, &Simulation::fixed(60.0, 1e-3, 20.0, elements), Options::default())
-        .unwrap()
-        .metrics;
+    let early =
+        simulate(&model, &Simulation::fixed(60.0, 1e-3, 20.0, elements), Options::default()).unwrap().metrics;
     let e = relative(searched.peak_surface_torque_nm, late.peak_surface_torque_nm);
     eprintln!(
         "check 15: searched window {}-{} s (steady {}): peak surface torque {:.1} N m, severity {:.2e}; \

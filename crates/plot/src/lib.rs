@@ -502,8 +502,10 @@ pub fn plot_study(dir: &Path, options: &PlotOptions) -> Result<Drawn, PlotError>
 
     let samples = runs.numbers(col::SAMPLE).unwrap_or_default();
     // The window a sample's run measured (the whole series when it has none).
-    let (starts, ends) =
-        (runs.numbers(col::WINDOW_START).unwrap_or_default(), runs.numbers(col::WINDOW_END).unwrap_or_default());
+    let (starts, ends) = (
+        runs.numbers(col::WINDOW_START).unwrap_or_default(),
+        runs.numbers(col::WINDOW_END).unwrap_or_default(),
+    );
     let window_of = |row: Option<usize>| {
         row.filter(|&r| r < starts.len().min(ends.len()) && starts[r].is_finite() && ends[r].is_finite())
             .map_or((0.0, f64::INFINITY), |r| (starts[r], ends[r]))

@@ -160,7 +160,7 @@ mod tests {
         let c = identity(r#"{"name": "x", "simulation": {"duration_s": 30}}"#);
         assert!(a.same_as(&b));
         assert!(!a.same_as(&c));
-        assert_eq!(a.differences(&c, 5), vec!["simulation.duration_s: 60.0 there, 30.0 in this study"]);
+        assert_eq!(a.differences(&c, 5), vec!["simulation.duration_s: null there, 30.0 in this study"]);
     }
 
     #[test]

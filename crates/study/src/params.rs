@@ -327,7 +327,7 @@ mod tests {
         let (m, s) = b.instantiate([(&f, 0.3), (&l, 2000.0), (&e, 8.0), (&km, 1e9)]).unwrap();
         assert_eq!(m.bit.friction, 0.3);
         assert_eq!(m.sections[0].length_m, 2000.0);
-        assert_eq!(s.elements, 8);
+        assert_eq!(s.elements, stickslip_dynamics::Elements::Count(8));
         assert_eq!(m.bit.contact_stiffness, Some(1e9));
         assert!(b.instantiate([(&e, 8.5)]).unwrap_err().contains("whole number"));
     }

@@ -314,7 +314,7 @@ mod tests {
         let numeric: Vec<String> = runs
             .columns()
             .iter()
-            .filter(|c| c.dtype().is_primitive_numeric())
+            .filter(|c| c.dtype().is_primitive_numeric() || c.dtype().is_bool())
             .map(|c| c.name().to_string())
             .filter(|n| !["sample", "grid_point", "replicate", "wall_time_s"].contains(&n.as_str()))
             .collect();

@@ -137,7 +137,9 @@ pub fn runs_frame(plan: &Plan, outcomes: &[Outcome]) -> PolarsResult<DataFrame> 
             Kind::Count => {
                 column(metric.name, values.map(|v| v.map(|v| v as i64)).collect::<Vec<Option<i64>>>())
             }
-            Kind::Flag => column(metric.name, values.map(|v| v.map(|v| v != 0.0)).collect::<Vec<Option<bool>>>()),
+            Kind::Flag => {
+                column(metric.name, values.map(|v| v.map(|v| v != 0.0)).collect::<Vec<Option<bool>>>())
+            }
         });
     }
     let status = outcomes.iter().map(|o| if o.ok() { columns::OK } else { columns::FAILED });
