@@ -79,6 +79,25 @@ enum Command {
         /// The study's output directory.
         dir: PathBuf,
     },
+    /// Numerical error bars for a finished study: rerun the first K replicates of every
+    /// grid point at L refinements (elements x2 each, and dt /2 with --dt), and write
+    /// DIR/convergence.parquet and the summary's <metric>_discretisation_error columns.
+    Converge {
+        /// The study's output directory.
+        dir: PathBuf,
+        /// Replicates per grid point to rerun (the first ones).
+        #[arg(long, default_value_t = 1)]
+        samples: u64,
+        /// Refinements beyond the study's own discretisation (2: three levels).
+        #[arg(long, default_value_t = 2)]
+        levels: u32,
+        /// Halve the time step with each refinement as well.
+        #[arg(long)]
+        dt: bool,
+        /// Threads (default: one per core).
+        #[arg(long)]
+        threads: Option<u32>,
+    },
     /// Combine the shard directories of a study into its tables.
     Merge {
         /// The shard directories (DIR/shard-K-of-N), all N of them.
@@ -452,6 +471,21 @@ fn report(dir: &Path, quiet: bool) -> Result<(), Failure> {
     Ok(())
 }
 
+fn converge(dir: &Path, c: &stickslip_study::Convergence, threads: Option<u32>) -> Result<(), Failure> {
+    let threads = threads.map_or_else(rayon_threads, |t| t as usize);
+    let warnings = stickslip_study::ResultsDir::converge(dir, c, threads)?;
+    eprintln!(
+        "reran {} replicate(s) per grid point at {} refinement(s){}; wrote {}/convergence.parquet and the summary's \
+         discretisation errors",
+        c.samples,
+        c.levels,
+        if c.dt { " of the mesh and the time step" } else { " of the mesh" },
+        dir.display()
+    );
+    warn(&warnings);
+    Ok(())
+}
+
 fn merge(dirs: &[PathBuf], out: Option<&Path>) -> Result<(), Failure> {
     let merged = stickslip_study::merge(dirs, out, Some(&provenance()))?;
     eprintln!(
@@ -655,6 +689,11 @@ fn main() -> ExitCode {
         Command::Plot { dir, metric } => plot(dir, metric.as_deref(), false),
         Command::Report { dir } => report(dir, false),
         Command::Merge { dirs, out } => merge(dirs, out.as_deref()),
+        Command::Converge { dir, samples, levels, dt, threads } => converge(
+            dir,
+            &stickslip_study::Convergence { samples: *samples, levels: *levels, dt: *dt },
+            *threads,
+        ),
         Command::Design { study, out, threads } => design(study, out.as_deref(), *threads),
         Command::Export { dir, format: ExportFormat::Csv, out } => export(dir, out.as_deref()),
         Command::Completions { shell } => {

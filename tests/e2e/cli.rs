@@ -8,7 +8,7 @@ fn validate_prints_the_samples_and_steps() {
     assert_ok(&out);
     let (_, stdout, _) = status(&out);
     assert!(
-        stdout.contains("1200 samples (75 grid point(s) x 16 replicate(s)), at most 300000 steps per sample"),
+        stdout.contains("1200 samples (75 grid point(s) x 16 replicate(s)), at most 200000 steps per sample"),
         "{stdout}"
     );
 }

@@ -1,5 +1,6 @@
 mod boundary;
 mod cli;
+mod converge;
 mod drilling;
 mod plot;
 mod run;

@@ -662,12 +662,12 @@ pub struct Steady {
     /// (docs/model.md section 6.1). Default 0.01.
     pub tolerance: f64,
     /// The longest a run may go on, s; a run still unsettled then is reported with
-    /// `steady = false`. Default 300.
+    /// `steady = false`. Default 200.
     pub max_duration_s: f64,
 }
 
 impl Default for Steady {
     fn default() -> Self {
-        Steady { window_s: 20.0, tolerance: 0.01, max_duration_s: 300.0 }
+        Steady { window_s: 20.0, tolerance: 0.01, max_duration_s: 200.0 }
     }
 }

@@ -545,6 +545,9 @@ impl Plan {
             }
         }
         let replicates = random.as_ref().map_or(1, |r| r.samples);
+        if let Some(c) = &study.convergence {
+            crate::convergence::check(c, &study, replicates)?;
+        }
         let boundary = match &study.boundary {
             None => None,
             Some(spec) => {

@@ -21,6 +21,7 @@
 
 mod boundary;
 pub mod columns;
+pub mod convergence;
 mod design;
 mod dist;
 mod error;
@@ -50,7 +51,7 @@ pub use provenance::{Provenance, describe as describe_provenance};
 pub use results::{Mode, ResultsDir, Table, location};
 pub use run::{Begin, BoundaryRuns, Progress, Ran, Report, RunConfig, Silent, run};
 pub use runner::{Outcome, SampleError, default_threads, run_sample};
-pub use spec::Study;
+pub use spec::{Convergence, Study};
 pub use tables::{
     Columns, Values, check_table_format, export_csv, read_columns, write_design, write_text, write_timeseries,
 };

@@ -114,6 +114,15 @@ pub fn merge(
     for (_, shard) in shards.values() {
         target.copy_series_from(shard)?;
     }
-    let warnings = target.write_final(&plan, runs, &identity, provenance.map(|p| p.finish(1)))?;
+    let refinement = match &plan.study.convergence {
+        Some(c) => Some(crate::convergence::refine(
+            &plan,
+            c,
+            &crate::runner::pool(crate::runner::default_threads())?,
+        )),
+        None => None,
+    };
+    let warnings =
+        target.write_final(&plan, runs, &identity, provenance.map(|p| p.finish(1)), refinement.as_ref())?;
     Ok(Merged { dir: out, samples: plan.samples(), warnings })
 }

@@ -4,6 +4,7 @@
 //!
 //! ```text
 //! DIR/runs.parquet, summary.parquet, sensitivity.parquet, study.json   the final tables
+//! DIR/convergence.parquet                                              numerical error bars
 //! DIR/timeseries/sample-<i>.parquet                                    the time series
 //! DIR/.journal/identity.json, part-<k>.parquet                         an unfinished run
 //! DIR/figures/, DIR/report.html, DIR/csv/                              drawn and exported
@@ -29,9 +30,10 @@ const SUMMARY: &str = "summary.parquet";
 const SENSITIVITY: &str = "sensitivity.parquet";
 const BOUNDARY: &str = "boundary.parquet";
 const BOUNDARY_SUMMARY: &str = "boundary_summary.parquet";
+const CONVERGENCE: &str = "convergence.parquet";
 const STUDY: &str = "study.json";
 /// The final files of a run, which it writes and may replace: the one list of them.
-const FINAL: [&str; 6] = [RUNS, SUMMARY, SENSITIVITY, BOUNDARY, BOUNDARY_SUMMARY, STUDY];
+const FINAL: [&str; 7] = [RUNS, SUMMARY, SENSITIVITY, BOUNDARY, BOUNDARY_SUMMARY, CONVERGENCE, STUDY];
 const SERIES: &str = "timeseries";
 const JOURNAL: &str = ".journal";
 const FIGURES: &str = "figures";
@@ -51,12 +53,21 @@ pub enum Table {
     Boundary,
     /// boundary_summary.parquet: the critical value per grid point (a boundary study only).
     BoundarySummary,
+    /// convergence.parquet: the numerical error bars (a study with `convergence`, or
+    /// after `stickslip converge`).
+    Convergence,
 }
 
 impl Table {
     /// Every table, in the order `export` writes them.
-    pub const ALL: [Table; 5] =
-        [Table::Runs, Table::Summary, Table::Sensitivity, Table::Boundary, Table::BoundarySummary];
+    pub const ALL: [Table; 6] = [
+        Table::Runs,
+        Table::Summary,
+        Table::Sensitivity,
+        Table::Boundary,
+        Table::BoundarySummary,
+        Table::Convergence,
+    ];
 
     /// Whether every finished study has this table.
     pub fn always(self) -> bool {
@@ -73,6 +84,7 @@ impl Table {
             Table::Sensitivity => "sensitivity",
             Table::Boundary => "boundary",
             Table::BoundarySummary => "boundary_summary",
+            Table::Convergence => "convergence",
         }
     }
 
@@ -83,6 +95,7 @@ impl Table {
             Table::Sensitivity => SENSITIVITY,
             Table::Boundary => BOUNDARY,
             Table::BoundarySummary => BOUNDARY_SUMMARY,
+            Table::Convergence => CONVERGENCE,
         }
     }
 }
@@ -297,6 +310,48 @@ impl ResultsDir {
         Ok((results, identity))
     }
 
+    /// Adds numerical error bars to the finished results in `dir` (`stickslip
+    /// converge`): reruns the samples `c` chooses at its refinements on `threads`
+    /// threads, holding the directory's lock, and writes convergence.parquet and the
+    /// summary with its `<metric>_discretisation_error` columns. The runs, the study and
+    /// its identity are left as they are. Returns the warnings.
+    pub fn converge(
+        dir: &Path,
+        c: &crate::spec::Convergence,
+        threads: usize,
+    ) -> Result<Vec<String>, StudyError> {
+        let (mut results, identity) = ResultsDir::open(dir)?;
+        results.lock = Some(DirLock::acquire(dir)?);
+        if results.journal_dir().exists() {
+            return Err(StudyError::Unfinished { dir: dir.to_path_buf() });
+        }
+        if identity.shard.is_some() {
+            return Err(StudyError::invalid(
+                "converge",
+                "this is one shard's directory: converge the merged study",
+            ));
+        }
+        let plan = results.plan()?;
+        let replicates = plan.replicates;
+        crate::convergence::check(c, &plan.study, replicates)?;
+        let refinement = crate::convergence::refine(&plan, c, &crate::runner::pool(threads)?);
+        let path = results.table_path(Table::Convergence);
+        let mut summary = results.read(Table::Summary)?;
+        // A summary converged before loses its old columns to the new ones.
+        for name in crate::columns::SUMMARISED {
+            let column = crate::convergence::error_column(name);
+            if summary.column(&column).is_ok() {
+                summary = summary.drop(&column).map_err(StudyError::table(&path))?;
+            }
+        }
+        let warnings = crate::convergence::add_to_summary(&mut summary, &refinement, &plan)
+            .map_err(StudyError::table(&path))?;
+        let mut table = crate::convergence::frame(&refinement).map_err(StudyError::table(&path))?;
+        tables::write_parquet(&mut table, &path)?;
+        tables::write_parquet(&mut summary, &results.table_path(Table::Summary))?;
+        Ok(warnings)
+    }
+
     /// The directory.
     pub fn path(&self) -> &Path {
         &self.dir
@@ -407,15 +462,16 @@ impl ResultsDir {
     }
 
     /// Writes the final tables of a complete set of runs: runs.parquet, summary.parquet
-    /// and sensitivity.parquet (not for a shard: `merge` makes them), study.json with
-    /// the identity and provenance; then removes the journal. Returns the summary's
-    /// warnings for the reader.
+    /// and sensitivity.parquet (not for a shard: `merge` makes them), convergence.parquet
+    /// with `refinement`, study.json with the identity and provenance; then removes the
+    /// journal. Returns the summary's warnings for the reader.
     pub(crate) fn write_final(
         &self,
         plan: &Plan,
         mut runs: DataFrame,
         identity: &Identity,
         provenance: Option<serde_json::Value>,
+        refinement: Option<&crate::convergence::Refinement>,
     ) -> Result<Vec<String>, StudyError> {
         debug_assert!(self.lock.is_some(), "only a claimed directory is written");
         let mut warnings = Vec::new();
@@ -434,6 +490,15 @@ impl ResultsDir {
             let (mut summary, found) = crate::summary::summary_frame(plan, scan.as_ref().unwrap_or(&runs))
                 .map_err(StudyError::table(&path))?;
             warnings = found;
+            if let Some(r) = refinement {
+                let path = self.table_path(Table::Convergence);
+                warnings.extend(
+                    crate::convergence::add_to_summary(&mut summary, r, plan)
+                        .map_err(StudyError::table(&path))?,
+                );
+                let mut table = crate::convergence::frame(r).map_err(StudyError::table(&path))?;
+                written.push(write(Table::Convergence, &mut table)?);
+            }
             written.push(write(Table::Summary, &mut summary)?);
             if let Some(mut sensitivity) = crate::sensitivity::sensitivity_frame(plan, &runs)
                 .map_err(StudyError::table(&self.table_path(Table::Sensitivity)))?

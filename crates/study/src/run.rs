@@ -255,7 +255,13 @@ fn commit(
         }
     });
     let provenance = config.provenance.as_ref().map(|p| p.finish(rounds.threads));
-    let warnings = results.write_final(plan, runs, identity, provenance)?;
+    // The numerical error bars: their samples rerun at every level (not journaled: they
+    // are recomputed on a resume, and a shard leaves them to the merge).
+    let refinement = match (&plan.study.convergence, config.shard) {
+        (Some(c), None) => Some(crate::convergence::refine(plan, c, &runner::pool(rounds.threads)?)),
+        _ => None,
+    };
+    let warnings = results.write_final(plan, runs, identity, provenance, refinement.as_ref())?;
     if tally.rows > 0 && tally.failed == tally.rows {
         let (sample, reason) = tally.first_failure.clone().expect("there are failures");
         return Err(StudyError::AllFailed { count: tally.rows, sample, reason });

@@ -113,6 +113,10 @@ pub struct Study {
     /// replicate, by a scan and bisection (instead of a grid over that axis).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub boundary: Option<Boundary>,
+    /// Numerical error bars: chosen samples rerun at successive refinements of the mesh
+    /// (and of the time step, if asked), written to convergence.parquet.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub convergence: Option<Convergence>,
     /// Where and what to write.
     #[serde(default)]
     pub output: Output,
@@ -193,6 +197,36 @@ pub struct Sensitivity {
     pub metrics: Vec<String>,
     /// Parameter path -> distribution (1 to 10 parameters).
     pub parameters: OrderedMap<Distribution>,
+}
+
+/// Numerical error bars (docs/study.md section 1): the first `samples` replicates of
+/// every grid point are rerun at `levels` refinements, each doubling the elements (and
+/// halving the time step when `dt` is true), and the metrics' observed order, Richardson
+/// estimate, the study's own run's estimated error and Roache's grid convergence index
+/// go to convergence.parquet.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct Convergence {
+    /// Replicates per grid point to rerun (the first ones). Default 1.
+    #[serde(default = "one")]
+    pub samples: u64,
+    /// Refinements beyond the study's own discretisation (2: three levels, what an
+    /// observed order and the grid convergence index need). Default 2, at most 4.
+    #[serde(default = "two")]
+    pub levels: u32,
+    /// Whether each refinement also halves `simulation.dt_s`. Default false.
+    #[serde(default)]
+    pub dt: bool,
+}
+
+impl Default for Convergence {
+    fn default() -> Self {
+        Convergence { samples: 1, levels: 2, dt: false }
+    }
+}
+
+fn two() -> u32 {
+    2
 }
 
 /// The boundary finder (docs/study.md section 1): along `axis`, run `scan` evenly spaced
