@@ -103,6 +103,10 @@ fn converge_adds_error_bars_to_a_finished_study() {
         "converge changed runs.parquet"
     );
     assert!(read(&out.join("summary.parquet")).column("peak_surface_torque_nm_discretisation_error").is_ok());
+    // The report says what the error bars found.
+    assert_ok(&stickslip(&["report", out.to_str().unwrap()]));
+    let page = std::fs::read_to_string(out.join("report.html")).unwrap();
+    assert!(page.contains("<h2>Numerical error bars</h2>"), "no section in the report");
     // A count beyond the replicates is refused, naming the option.
     let bad = stickslip(&["converge", out.to_str().unwrap(), "--samples", "3"]);
     let (code, _, stderr) = status(&bad);

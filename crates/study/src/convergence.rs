@@ -257,11 +257,29 @@ pub fn error_column(metric: &str) -> String {
 
 /// Adds `<metric>_discretisation_error` to `summary` (the largest |estimated relative
 /// error| of the grid point's rerun samples; null where none was computed), and returns
-/// the warnings: where that error, as an absolute one at the median, exceeds the
-/// half-width of the median's interval, and where a regime changed under refinement.
+/// the warnings of [`warnings`].
 pub fn add_to_summary(summary: &mut DataFrame, r: &Refinement, plan: &Plan) -> PolarsResult<Vec<String>> {
     let groups = summary.height();
-    let mut warnings = Vec::new();
+    for name in SUMMARISED {
+        let mut worst: Vec<Option<f64>> = vec![None; groups];
+        for s in &r.samples {
+            if let Some(e) = estimate(&s.values(name)).error
+                && let Some(w) = worst.get_mut(s.grid_point as usize)
+            {
+                *w = Some(w.map_or(e.abs(), |w: f64| w.max(e.abs())));
+            }
+        }
+        summary.with_column(Column::from(Series::new(error_column(name).into(), worst)))?;
+    }
+    warnings(summary, &frame(r)?, plan)
+}
+
+/// What a reader must know of a study's numerical error bars, from its summary and
+/// convergence.parquet: each sample whose regime changes under refinement, and each
+/// grid point and metric whose discretisation error, taken at the median, exceeds the
+/// half-width of the median's interval. `run`, `merge`, `converge` and the report all
+/// say these.
+pub fn warnings(summary: &DataFrame, convergence: &DataFrame, plan: &Plan) -> PolarsResult<Vec<String>> {
     let at = |g: u64| {
         let parts: Vec<String> = plan
             .grid
@@ -275,49 +293,65 @@ pub fn add_to_summary(summary: &mut DataFrame, r: &Refinement, plan: &Plan) -> P
             format!("grid point {g} ({})", parts.join(", "))
         }
     };
-    for s in r.samples.iter().filter(|s| s.regime_changed()) {
-        let regimes: Vec<&str> =
-            s.metrics.iter().map(|m| m.as_ref().map_or(columns::FAILED, |m| m.regime.as_str())).collect();
-        let elements: Vec<String> = s.settings.iter().map(|(e, _)| e.to_string()).collect();
-        warnings.push(format!(
-            "{}, sample {}: the regime changes under refinement ({} at {} elements): the study's \
-             discretisation does not decide it",
-            at(s.grid_point),
-            s.sample,
-            regimes.join(", "),
-            elements.join(", ")
-        ));
+    let mut out = Vec::new();
+    let numbers = |name: &str| -> PolarsResult<Vec<Option<f64>>> {
+        Ok(convergence.column(name)?.cast(&DataType::Float64)?.f64()?.to_vec())
+    };
+    let (gp, sample, level, elements) =
+        (numbers(columns::GRID_POINT)?, numbers(columns::SAMPLE)?, numbers(LEVEL)?, numbers(ELEMENTS)?);
+    let metric: Vec<Option<&str>> = convergence.column(columns::METRIC)?.str()?.iter().collect();
+    let regime: Vec<Option<&str>> = convergence.column(columns::REGIME)?.str()?.iter().collect();
+    let changed: Vec<Option<bool>> = convergence.column(REGIME_CHANGED)?.bool()?.iter().collect();
+    // One metric's rows carry every level of every sample.
+    let first = metric.first().copied().flatten();
+    let mut i = 0;
+    while i < metric.len() {
+        let mut j = i + 1;
+        while j < metric.len() && level[j] != Some(0.0) {
+            j += 1;
+        }
+        if metric[i] == first && changed[i] == Some(true) {
+            let regimes: Vec<&str> = (i..j).map(|k| regime[k].unwrap_or(columns::FAILED)).collect();
+            let counts: Vec<String> = (i..j).map(|k| format!("{}", elements[k].unwrap_or(0.0))).collect();
+            out.push(format!(
+                "{}, sample {}: the regime changes under refinement ({} at {} elements): the study's \
+                 discretisation does not decide it",
+                at(gp[i].unwrap_or(0.0) as u64),
+                sample[i].unwrap_or(0.0),
+                regimes.join(", "),
+                counts.join(", ")
+            ));
+        }
+        i = j;
     }
     for name in SUMMARISED {
-        let mut worst: Vec<Option<f64>> = vec![None; groups];
-        for s in &r.samples {
-            if let Some(e) = estimate(&s.values(name)).error
-                && let Some(w) = worst.get_mut(s.grid_point as usize)
-            {
-                *w = Some(w.map_or(e.abs(), |w: f64| w.max(e.abs())));
-            }
-        }
+        let Ok(error) = summary.column(&error_column(name)) else { continue };
+        let error = error.f64()?.to_vec();
         let median = summary.column(&columns::stat(name, "p50"))?.f64()?.to_vec();
         let lo = summary.column(&columns::stat(name, "p50_lo"))?.f64()?.to_vec();
         let hi = summary.column(&columns::stat(name, "p50_hi"))?.f64()?.to_vec();
-        for g in 0..groups {
-            if let (Some(e), Some(m), Some(l), Some(h)) = (worst[g], median[g], lo[g], hi[g])
-                && e * m.abs() > (h - l) / 2.0
+        for g in 0..summary.height() {
+            if let (Some(e), Some(m), Some(l), Some(h)) = (error[g], median[g], lo[g], hi[g])
                 && e > 1e-3
+                && e * m.abs() > (h - l) / 2.0
             {
-                warnings.push(format!(
+                out.push(format!(
                     "{}: {name}'s discretisation error ({:.2}%) exceeds the half-width of its median's \
-                     interval ({:.3} against {:.3}): refine the mesh (simulation.elements) before reading it",
+                     interval ({} against {}): refine the mesh (simulation.elements) before reading it",
                     at(g as u64),
                     100.0 * e,
-                    e * m.abs(),
-                    (h - l) / 2.0
+                    short(e * m.abs()),
+                    short((h - l) / 2.0)
                 ));
             }
         }
-        summary.with_column(Column::from(Series::new(error_column(name).into(), worst)))?;
     }
-    Ok(warnings)
+    Ok(out)
+}
+
+/// A number for a message: three decimals, or three significant digits when small.
+fn short(x: f64) -> String {
+    if x.abs() >= 0.01 { format!("{x:.3}") } else { format!("{x:.3e}") }
 }
 
 #[cfg(test)]

@@ -352,6 +352,16 @@ impl ResultsDir {
         Ok(warnings)
     }
 
+    /// The warnings of the study's numerical error bars (none without convergence.parquet).
+    pub fn discretisation_warnings(&self, plan: &Plan) -> Result<Vec<String>, StudyError> {
+        if !self.has(Table::Convergence) {
+            return Ok(Vec::new());
+        }
+        let (summary, convergence) = (self.read(Table::Summary)?, self.read(Table::Convergence)?);
+        crate::convergence::warnings(&summary, &convergence, plan)
+            .map_err(StudyError::table(&self.table_path(Table::Convergence)))
+    }
+
     /// The directory.
     pub fn path(&self) -> &Path {
         &self.dir
