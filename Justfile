@@ -28,3 +28,8 @@ bench:
 check:
     cargo fmt --all -- --check
     cargo clippy --release --all-targets -- -D warnings
+
+# Rerun every committed study into results/ (their READMEs quote these numbers).
+results:
+    cargo build --release
+    for s in studies/*.json; do [ "$s" = studies/ci-smoke.json ] || ./target/release/stickslip run "$s" --force --quiet; done

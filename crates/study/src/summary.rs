@@ -180,7 +180,7 @@ pub fn summary_frame(plan: &Plan, runs: &DataFrame) -> PolarsResult<(DataFrame, 
                     warnings.push(format!(
                         "grid point {g}{}: {missing} of {} stick-slip samples have no period (fewer than two \
                          stick onsets in the metrics window); their period statistics leave them out: \
-                         lengthen simulation.duration_s",
+                         lengthen the window (simulation.duration_s, or simulation.steady.window_s)",
                         if at.is_empty() { String::new() } else { format!(" ({})", at.join(", ")) },
                         stick_slip.len()
                     ));
