@@ -47,7 +47,9 @@ pub fn agree(a: &Metrics, b: &Metrics, tolerance: f64, table_speed_rpm: f64) -> 
         && relative(a.rop_m_per_h, b.rop_m_per_h)
 }
 
-/// The window's bookkeeping, by mode.
+/// The window's bookkeeping, by mode. (One per run, read at every step: its
+/// accumulators stay inline rather than behind a box.)
+#[allow(clippy::large_enum_variant)]
 enum Mode {
     /// The fixed window from step `start` to `end`; its second half from step `half`,
     /// whose statistics go to `second` (the first half's to `first`).
