@@ -178,6 +178,17 @@ fn gaussian(
     }
     if let (Some(a), Some(b)) = (min, max) {
         ordered(a, b, path)?;
+        // min = max is that one value, as for every distribution (where the support
+        // holds it: a lognormal's is above 0).
+        if a == b {
+            if log && a <= 0.0 {
+                return Err(StudyError::invalid(
+                    format!("{path}.min"),
+                    format!("a lognormal's values are > 0: min = max = {a} is none of them"),
+                ));
+            }
+            return Ok(Sampler::Uniform { min: a, max: a });
+        }
     }
     // The window in standard units; a lognormal's bound at or below 0 is no bound.
     let standard = |x: f64| {
@@ -375,5 +386,42 @@ mod tests {
             bad(Distribution::Normal { mean: 0.0, std: 1.0, min: Some(40.0), max: Some(50.0) })
                 .contains("too far in its tail")
         );
+    }
+
+    /// Issue 24, defect 6: min = max is the one value, for every distribution whose
+    /// support holds it (a uniform took it; a normal or lognormal was refused as "too far
+    /// in its tail").
+    #[test]
+    fn min_equal_to_max_is_that_value_for_every_distribution() {
+        let cases = [
+            Distribution::Uniform { min: 0.5, max: 0.5 },
+            Distribution::Normal { mean: 0.4, std: 0.05, min: Some(0.5), max: Some(0.5) },
+            Distribution::Normal { mean: 0.5, std: 0.05, min: Some(0.5), max: Some(0.5) },
+            Distribution::Lognormal {
+                median: Some(0.3),
+                sigma_ln: Some(0.1),
+                mean: None,
+                std: None,
+                min: Some(0.5),
+                max: Some(0.5),
+            },
+            Distribution::Triangular { min: 0.5, mode: 0.5, max: 0.5 },
+        ];
+        for d in cases {
+            let sampler = d.sampler("p").unwrap_or_else(|e| panic!("{d:?}: {e}"));
+            for u in [0.0, 0.3, 0.999] {
+                assert_eq!(sampler.quantile(u), 0.5, "{d:?} at {u}");
+            }
+        }
+        let bad = Distribution::Lognormal {
+            median: Some(1.0),
+            sigma_ln: Some(0.1),
+            mean: None,
+            std: None,
+            min: Some(-1.0),
+            max: Some(-1.0),
+        };
+        let e = bad.sampler("p").unwrap_err().to_string();
+        assert!(e.contains("p.min") && e.contains("> 0"), "{e}");
     }
 }

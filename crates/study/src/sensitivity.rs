@@ -27,12 +27,27 @@ pub struct Indices {
     pub st: Vec<f64>,
     /// (lo, hi) of each ST.
     pub st_ci: Vec<(f64, f64)>,
+    /// What the reader must know of these indices (A and B without variance, bootstrap
+    /// resamples without variance), if anything.
+    pub note: Option<String>,
 }
 
 /// The point estimates on rows `rows` of the (centred) outputs: S1 by Saltelli 2010,
 /// mean(f_B (f_ABi - f_A)) / V, ST by Jansen 1999, mean((f_A - f_ABi)^2) / (2 V), with V
-/// the variance (ddof 0) of f_A and f_B together. `None` without variance.
-fn estimate(a: &[f64], b: &[f64], ab: &[Vec<f64>], rows: &[usize]) -> Option<(Vec<f64>, Vec<f64>)> {
+/// the variance (ddof 0) of f_A and f_B together. `None` when A and B have no variance
+/// on those rows: every value of `raw` (A's and B's outputs as run, before centring) the
+/// same, tested exactly, so that round-off of the centring is never divided by.
+fn estimate(
+    raw: (&[f64], &[f64]),
+    a: &[f64],
+    b: &[f64],
+    ab: &[Vec<f64>],
+    rows: &[usize],
+) -> Option<(Vec<f64>, Vec<f64>)> {
+    let first = raw.0[rows[0]];
+    if rows.iter().all(|&j| raw.0[j] == first && raw.1[j] == first) {
+        return None;
+    }
     let n = rows.len() as f64;
     let mean = rows.iter().map(|&j| a[j] + b[j]).sum::<f64>() / (2.0 * n);
     let var = rows.iter().map(|&j| (a[j] - mean).powi(2) + (b[j] - mean).powi(2)).sum::<f64>() / (2.0 * n);
@@ -50,7 +65,9 @@ fn estimate(a: &[f64], b: &[f64], ab: &[Vec<f64>], rows: &[usize]) -> Option<(Ve
 
 /// Sobol' indices of outputs `a` (f_A), `b` (f_B) and `ab[i]` (f_ABi), N values each,
 /// with `bootstrap` resamples of the N rows drawn from `rng` for intervals at
-/// `confidence`. `None` when the outputs do not vary.
+/// `confidence`. `None` when no output varies. Where A and B have no variance (but some
+/// AB_i run differs) the indices are 0, as SALib gives, with a note; a bootstrap
+/// resample without variance in A and B counts as 0 too, and the note gives their share.
 pub fn analyze(
     a: &[f64],
     b: &[f64],
@@ -60,42 +77,68 @@ pub fn analyze(
     rng: &mut impl rand::Rng,
 ) -> Option<Indices> {
     let n = a.len();
+    let first = a[0];
+    if a.iter().chain(b).chain(ab.iter().flatten()).all(|&y| y == first) {
+        return None;
+    }
     // Centre by the mean of every output, as SALib does before estimating.
     let all =
         (a.iter().chain(b).sum::<f64>() + ab.iter().flatten().sum::<f64>()) / (n * (ab.len() + 2)) as f64;
     let centre = |v: &[f64]| v.iter().map(|x| x - all).collect::<Vec<f64>>();
-    let (a, b) = (centre(a), centre(b));
-    let ab: Vec<Vec<f64>> = ab.iter().map(|v| centre(v)).collect();
-    let rows: Vec<usize> = (0..n).collect();
-    let (s1, st) = estimate(&a, &b, &ab, &rows)?;
+    let (ca, cb) = (centre(a), centre(b));
+    let cab: Vec<Vec<f64>> = ab.iter().map(|v| centre(v)).collect();
     let d = ab.len();
+    let zeros = || (vec![0.0; d], vec![0.0; d]);
+    let rows: Vec<usize> = (0..n).collect();
+    let point = estimate((a, b), &ca, &cb, &cab, &rows);
+    let flat = point.is_none();
+    let (s1, st) = point.unwrap_or_else(zeros);
     let (mut s1_boot, mut st_boot) = (vec![Vec::new(); d], vec![Vec::new(); d]);
     let mut resample = vec![0usize; n];
+    let mut without = 0u64;
     for _ in 0..bootstrap {
         for r in resample.iter_mut() {
             *r = rng.random_range(0..n);
         }
-        // A resample without variance has no indices; it is left out.
-        if let Some((s, t)) = estimate(&a, &b, &ab, &resample) {
-            for i in 0..d {
-                s1_boot[i].push(s[i]);
-                st_boot[i].push(t[i]);
-            }
+        // A resample without variance in A and B has indices 0, as the estimate does.
+        let (s, t) = estimate((a, b), &ca, &cb, &cab, &resample).unwrap_or_else(|| {
+            without += 1;
+            zeros()
+        });
+        for i in 0..d {
+            s1_boot[i].push(s[i]);
+            st_boot[i].push(t[i]);
         }
     }
     let tail = (1.0 - confidence) / 2.0;
+    // + 0.0 writes a negative zero as 0.
     let interval = |mut v: Vec<f64>, at: f64| {
         v.sort_by(f64::total_cmp);
         match (quantile(&v, tail), quantile(&v, 1.0 - tail)) {
-            (Some(lo), Some(hi)) => (lo, hi),
-            _ => (at, at),
+            (Some(lo), Some(hi)) => (lo + 0.0, hi + 0.0),
+            _ => (at + 0.0, at + 0.0),
         }
     };
+    let mut notes = Vec::new();
+    if flat {
+        notes.push(
+            "A and B do not vary here (the variance the indices divide by is theirs), though some AB run \
+             does: the indices are 0, as SALib gives; a larger N may see the variation"
+                .to_string(),
+        );
+    } else if without > 0 {
+        notes.push(format!(
+            "{without} of {bootstrap} bootstrap resamples ({:.1}%) had no variance in A and B and count as 0 in \
+             the intervals",
+            100.0 * without as f64 / bootstrap as f64
+        ));
+    }
     Some(Indices {
         s1_ci: s1_boot.into_iter().zip(&s1).map(|(v, &x)| interval(v, x)).collect(),
         st_ci: st_boot.into_iter().zip(&st).map(|(v, &x)| interval(v, x)).collect(),
-        s1,
-        st,
+        s1: s1.iter().map(|x| x + 0.0).collect(),
+        st: st.iter().map(|x| x + 0.0).collect(),
+        note: (!notes.is_empty()).then(|| notes.join("; ")),
     })
 }
 
@@ -180,7 +223,10 @@ pub fn sensitivity_frame(plan: &Plan, runs: &DataFrame) -> PolarsResult<Option<D
                 for (column, v) in values.iter_mut().zip(row) {
                     column.push(v);
                 }
-                note.push(indices.as_ref().err().cloned());
+                note.push(match &indices {
+                    Ok(x) => x.note.clone(),
+                    Err(e) => Some(e.clone()),
+                });
             }
         }
     }
@@ -334,5 +380,41 @@ mod tests {
         let two = analyze(&fa, &fb, &fab, 100, 0.9, &mut stream(9, 2)).unwrap();
         assert_eq!(one, two);
         assert_ne!(one, analyze(&fa, &fb, &fab, 100, 0.9, &mut stream(10, 2)).unwrap());
+    }
+
+    /// Issue 24, defect 1: A and B without variance while an AB_i run differs. The
+    /// variance the indices divide by is A's and B's, so the indices are set to 0 (as
+    /// SALib does) with a note, not divided by round-off (they were about 1e34).
+    #[test]
+    fn a_and_b_without_variance_give_zero_indices_with_a_note() {
+        let n = 32;
+        let (a, b) = (vec![0.0; n], vec![0.0; n]);
+        let mut ab = vec![vec![0.0; n]; 4];
+        ab[2][5] = 1.0;
+        let x = analyze(&a, &b, &ab, 200, 0.95, &mut stream(11, 2)).unwrap();
+        assert!(x.s1.iter().chain(&x.st).all(|&v| v == 0.0), "{x:?}");
+        assert!(x.s1_ci.iter().chain(&x.st_ci).all(|&(lo, hi)| lo == 0.0 && hi == 0.0), "{x:?}");
+        let note = x.note.as_deref().unwrap_or("");
+        assert!(note.contains("A and B do not vary"), "{note}");
+    }
+
+    /// Issue 24, defect 2: one stick-slip row among N = 32 of A: a bootstrap resample
+    /// without that row has no variance. It counts, as the estimator defines it (0), and
+    /// the note gives the fraction; the interval then reaches 0 (before, such resamples
+    /// were dropped and the interval was [1.016, 1.049]).
+    #[test]
+    fn resamples_without_variance_count_and_are_told() {
+        let n = 32;
+        let (mut a, b) = (vec![0.0; n], vec![0.0; n]);
+        a[7] = 1.0;
+        let ab: Vec<Vec<f64>> = (0..4).map(|i| if i == 0 { vec![0.0; n] } else { a.clone() }).collect();
+        let x = analyze(&a, &b, &ab, 1000, 0.95, &mut stream(11, 2)).unwrap();
+        assert!(x.st[0] > 0.9, "{x:?}");
+        assert_eq!(x.st_ci[0].0, 0.0, "{x:?}");
+        let note = x.note.as_deref().unwrap_or("");
+        // (1 - 1/32)^32 = 36% of resamples miss row 7.
+        assert!(note.contains("bootstrap resamples") && note.contains("count as 0"), "{note}");
+        let share: f64 = note.split('(').nth(1).and_then(|t| t.split('%').next()).unwrap().parse().unwrap();
+        assert!((30.0..=43.0).contains(&share), "{note}");
     }
 }
