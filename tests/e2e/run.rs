@@ -460,6 +460,19 @@ fn a_sensitivity_study_writes_indices_that_the_runs_table_reproduces() {
         }
     }
 
+    // Issue 24, defect 4: the summary is of the independent rows, A and B (2N = 16 per
+    // grid point), not of all N (d + 2) = 32, whose AB rows repeat A's but for one value.
+    let summary = read(&one.join("summary.parquet"));
+    assert_eq!(floats(&summary, "samples"), [16.0, 16.0]);
+    let regime = strings(&runs, "regime");
+    for g in 0..2 {
+        let independent: Vec<usize> = (g * 32..(g + 1) * 32)
+            .filter(|&i| matches!(block[i].as_deref(), Some("A") | Some("B")))
+            .collect();
+        let k = independent.iter().filter(|&&i| regime[i].as_deref() == Some("stick_slip")).count();
+        assert_eq!(floats(&summary, "stick_slip_probability")[g], k as f64 / 16.0, "grid point {g}");
+    }
+
     let s = read(&one.join("sensitivity.parquet"));
     let names: Vec<String> = s.get_column_names().iter().map(|c| c.to_string()).collect();
     assert_eq!(

@@ -492,13 +492,11 @@ impl ResultsDir {
         let mut written = vec![write(Table::Runs, &mut runs)?];
         if identity.shard.is_none() {
             let path = self.table_path(Table::Summary);
-            // A boundary study's summary is its scan's: the grid with the boundary axis.
-            let scan = match &plan.boundary {
-                Some(_) => Some(tables::rows_below(&runs, plan.samples()).map_err(StudyError::table(&path))?),
-                None => None,
-            };
-            let (mut summary, found) = crate::summary::summary_frame(plan, scan.as_ref().unwrap_or(&runs))
-                .map_err(StudyError::table(&path))?;
+            // A boundary study's summary is its scan's (the grid with the boundary axis), a
+            // sensitivity study's that of its independent rows.
+            let rows = tables::summarised_rows(plan, &runs).map_err(StudyError::table(&path))?;
+            let (mut summary, found) =
+                crate::summary::summary_frame(plan, &rows).map_err(StudyError::table(&path))?;
             warnings = found;
             if let Some(r) = refinement {
                 let path = self.table_path(Table::Convergence);

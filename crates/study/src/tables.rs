@@ -314,6 +314,22 @@ pub(crate) fn rows_below(runs: &DataFrame, end: u64) -> PolarsResult<DataFrame> 
     runs.filter(&mask)
 }
 
+/// The rows a study's summary describes: every run, but a boundary study's scan runs
+/// only (samples below `plan.samples()`), and a sensitivity study's independent rows
+/// only (A and B: an AB_i row repeats A's row but for one parameter).
+pub(crate) fn summarised_rows(plan: &Plan, runs: &DataFrame) -> PolarsResult<DataFrame> {
+    if plan.boundary.is_some() {
+        return rows_below(runs, plan.samples());
+    }
+    if plan.random.as_ref().is_some_and(|r| r.saltelli.is_some()) {
+        let block = runs_strings(runs, columns::DESIGN_BLOCK)?;
+        let mask: BooleanChunked =
+            block.iter().map(|b| matches!(b.as_deref(), Some("A") | Some("B"))).collect();
+        return runs.filter(&mask);
+    }
+    Ok(runs.clone())
+}
+
 /// Reads the Parquet tables `paths` (of one schema) stacked in order, sorted by sample.
 pub(crate) fn read_stacked(paths: &[std::path::PathBuf], what: &Path) -> Result<DataFrame, StudyError> {
     let mut all: Option<DataFrame> = None;
