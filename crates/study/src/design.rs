@@ -202,6 +202,9 @@ pub struct RandomPlan {
     /// The Latin hypercube, drawn once: `samples` rows of unit-cube coordinates.
     lhs: Vec<f64>,
     sobol: Option<Sobol>,
+    /// The Sobol' design's random digital shift, one per coordinate, drawn from the
+    /// seed ([`digital_shift`]).
+    digital_shift: Vec<u32>,
     /// Saltelli's design, for a `sensitivity` study (then `samples` is N (d + 2)).
     pub saltelli: Option<Saltelli>,
 }
@@ -221,11 +224,17 @@ impl RandomPlan {
             Method::LatinHypercube => self.lhs[replicate as usize * d..(replicate as usize + 1) * d].to_vec(),
             Method::Sobol => {
                 let s = self.sobol.as_ref().expect("a Sobol' plan has its generator");
-                let half_cell = 0.5 / self.samples as f64;
-                (0..d).map(|j| s.coordinate(replicate, j) + half_cell).collect()
+                (0..d).map(|j| s.shifted(replicate, j, self.digital_shift[j])).collect()
             }
         }
     }
+}
+
+/// The random digital shift of a Sobol' design of `d` coordinates: one 32-bit word per
+/// coordinate, from a stream of `seed` no other design draws from.
+pub fn digital_shift(seed: u64, d: usize) -> Vec<u32> {
+    let mut rng = stream(seed, u64::MAX / 2);
+    (0..d).map(|_| rng.random::<u32>()).collect()
 }
 
 /// Latin hypercube of `n` points in `d` dimensions: in every dimension, exactly one
@@ -359,6 +368,7 @@ fn saltelli_plan(study: &Study, base: &Base, s: &crate::spec::Sensitivity) -> Re
         samples,
         lhs: Vec::new(),
         sobol: None,
+        digital_shift: Vec::new(),
         saltelli: Some(saltelli),
     })
 }
@@ -502,6 +512,8 @@ impl Plan {
                     Vec::new()
                 };
                 let sobol = (r.method == Method::Sobol).then(|| Sobol::new(params.len()));
+                let digital_shift =
+                    if r.method == Method::Sobol { digital_shift(r.seed, params.len()) } else { Vec::new() };
                 Some(RandomPlan {
                     params,
                     method: r.method,
@@ -509,6 +521,7 @@ impl Plan {
                     samples: r.samples,
                     lhs,
                     sobol,
+                    digital_shift,
                     saltelli: None,
                 })
             }
@@ -823,16 +836,49 @@ mod tests {
         assert_eq!(e, "random.samples: Sobol' needs a power of two, got 48; use 32 or 64");
     }
 
+    /// Issue 24, defect 5: the seed randomises a Sobol' design (a random digital shift),
+    /// so that two seeds give two independent randomised-QMC estimates; each shifted
+    /// design keeps one point in each of the N strata of every coordinate.
     #[test]
-    fn sobol_points_are_stratum_midpoints() {
+    fn the_seed_shifts_a_sobol_design_and_keeps_its_strata() {
+        let design = |seed: u64| {
+            let p = plan(&format!(
+                r#"{{"name": "x", "random": {{"samples": 64, "seed": {seed}, "method": "sobol",
+                    "parameters": {{"bit.friction": {{"dist": "uniform", "min": 0, "max": 1}},
+                                   "wob.amplitude_n": {{"dist": "uniform", "min": 0, "max": 1}}}}}}}}"#
+            ))
+            .unwrap();
+            (0..64).map(|i| p.values(i)).collect::<Vec<Vec<f64>>>()
+        };
+        let (one, two) = (design(1), design(2));
+        assert_ne!(one, two, "seeds 1 and 2 gave the same Sobol' design");
+        assert_eq!(one, design(1));
+        for pts in [&one, &two] {
+            for j in 0..2 {
+                let mut strata: Vec<u64> = pts.iter().map(|p| (p[j] * 64.0).floor() as u64).collect();
+                strata.sort_unstable();
+                assert_eq!(strata, (0..64).collect::<Vec<_>>(), "coordinate {j}");
+            }
+        }
+    }
+
+    /// The first points of the shifted sequence are Sobol's own, their digits XORed with
+    /// the seed's shift: recomputed here from the unshifted sequence.
+    #[test]
+    fn sobol_points_are_the_sequence_under_the_seeds_digital_shift() {
         let p = plan(
             r#"{"name": "x", "random": {"samples": 4, "seed": 1, "method": "sobol",
                 "parameters": {"bit.friction": {"dist": "uniform", "min": 0, "max": 1},
                                "wob.amplitude_n": {"dist": "uniform", "min": 0, "max": 1}}}}"#,
         )
         .unwrap();
-        let pts: Vec<Vec<f64>> = (0..4).map(|i| p.values(i)).collect();
-        assert_eq!(pts, vec![vec![0.125, 0.125], vec![0.625, 0.625], vec![0.875, 0.375], vec![0.375, 0.875]]);
+        let (s, shift) = (Sobol::new(2), digital_shift(1, 2));
+        for i in 0..4 {
+            let want: Vec<f64> = (0..2)
+                .map(|j| ((s.bits(i, j) ^ shift[j]) as f64 + 0.5) / crate::sobol::MAX_POINTS as f64)
+                .collect();
+            assert_eq!(p.values(i), want, "point {i}");
+        }
     }
 
     #[test]

@@ -82,6 +82,11 @@ impl Sobol {
 
     /// Coordinate `dim` of point `index` (Gray-code order), in [0, 1).
     pub fn coordinate(&self, index: u64, dim: usize) -> f64 {
+        self.bits(index, dim) as f64 / MAX_POINTS as f64
+    }
+
+    /// [`Sobol::coordinate`] as its 32 binary digits (the coordinate times 2^32).
+    pub fn bits(&self, index: u64, dim: usize) -> u32 {
         let gray = index ^ (index >> 1);
         let v = &self.directions[dim];
         let mut x = 0u32;
@@ -90,7 +95,15 @@ impl Sobol {
                 x ^= vk;
             }
         }
-        x as f64 / MAX_POINTS as f64
+        x
+    }
+
+    /// The coordinate under the random digital shift `shift` (its binary digits XORed
+    /// with the shift's), placed at the middle of its cell of width 2^-32: a randomised
+    /// quasi-Monte Carlo point that keeps the net's strata (Owen 2003, "Variance with
+    /// alternative scramblings of digital nets").
+    pub fn shifted(&self, index: u64, dim: usize, shift: u32) -> f64 {
+        ((self.bits(index, dim) ^ shift) as f64 + 0.5) / MAX_POINTS as f64
     }
 }
 
