@@ -55,8 +55,21 @@ enum Mode {
     /// whose statistics go to `second` (the first half's to `first`).
     Fixed { start: u64, half: u64, end: u64, tolerance: f64, first: Accumulator, second: Accumulator },
     /// The search: blocks of at least `min_steps`, each closed at a stick onset when the
-    /// bit sticks (or after `2 min_steps`); `previous` is the last closed block.
-    Search { steady: Steady, min_steps: u64, end: u64, block_steps: u64, previous: Option<Metrics> },
+    /// bit sticks (or after `2 min_steps`); `previous` is the last closed block. `late`
+    /// holds the second half of the longest run (from step `late_start`), and `quarters`
+    /// its two halves (the second from step `late_half`): the window of a run that
+    /// reaches the cap.
+    Search {
+        steady: Steady,
+        min_steps: u64,
+        end: u64,
+        block_steps: u64,
+        previous: Option<Metrics>,
+        late_start: u64,
+        late_half: u64,
+        late: Accumulator,
+        quarters: [Accumulator; 2],
+    },
 }
 
 /// What a run keeps of its steps: the window's statistics, the decimated time series
@@ -110,6 +123,10 @@ impl Recorder {
                 end,
                 block_steps: 0,
                 previous: None,
+                late_start: end / 2 + 1,
+                late_half: end / 2 + 1 + (end - end / 2) / 2,
+                late: fresh(),
+                quarters: [fresh(), fresh()],
             },
         };
         Recorder {
@@ -168,10 +185,18 @@ impl Recorder {
                         return true;
                     }
                 }
-                let Mode::Search { block_steps, end, .. } = &mut self.mode else { unreachable!() };
+                let Mode::Search { block_steps, end, late_start, late_half, late, quarters, .. } =
+                    &mut self.mode
+                else {
+                    unreachable!()
+                };
                 *block_steps += 1;
                 let last = k >= *end;
                 self.acc.add(sample, was_stuck, saturated);
+                if k >= *late_start {
+                    late.add(sample, was_stuck, saturated);
+                    quarters[usize::from(k >= *late_half)].add(sample, was_stuck, saturated);
+                }
                 last
             }
         }
@@ -202,15 +227,26 @@ impl Recorder {
                 let steady = agree(&a, &b, tolerance, self.omega * RPM_PER_RAD_S);
                 Metrics { steady, ..self.acc.finish(self.first_slip_s) }
             }
-            // The cap: the block as it stands if it is at least half a window long,
-            // else the last whole one; not steady either way.
-            (None, Mode::Search { min_steps, block_steps, previous, .. }) => {
+            // The cap. A last block of a whole window that agrees with the one before is
+            // the steady window, as it would have been one step later. Otherwise the run
+            // is measured over the second half of its time, which holds the most cycles of
+            // whatever it does; steady if that window's halves agree (a state that repeats
+            // over more than a block, such as cycles that alternate), not steady if not.
+            (None, Mode::Search { steady, min_steps, block_steps, previous, late, quarters, .. }) => {
+                let speed_rpm = self.omega * RPM_PER_RAD_S;
                 let current = self.acc.finish(self.first_slip_s);
-                let metrics = match previous {
-                    Some(p) if 2 * block_steps < min_steps => p,
-                    _ => current,
-                };
-                Metrics { steady: false, ..metrics }
+                match previous {
+                    Some(p)
+                        if block_steps >= min_steps && agree(&p, &current, steady.tolerance, speed_rpm) =>
+                    {
+                        Metrics { steady: true, ..current }
+                    }
+                    _ => {
+                        let halves = quarters.map(|q| q.finish(self.first_slip_s));
+                        let settled = agree(&halves[0], &halves[1], steady.tolerance, speed_rpm);
+                        Metrics { steady: settled, ..late.finish(self.first_slip_s) }
+                    }
+                }
             }
         };
         Run { metrics, timeseries: self.series }

@@ -812,3 +812,45 @@ fn check_15_a_rotating_run_is_measured_on_its_attractor() {
     assert!(searched.severity < 0.01, "severity {} (tolerance 0.01)", searched.severity);
     assert!(early.peak_surface_torque_nm > 1.1 * late.peak_surface_torque_nm, "{early:?}");
 }
+
+/// Check 17: a run whose stick-slip repeats over more than one block (here the gaps
+/// between stick onsets alternate, 4.05 s and 5.14 s) never has two consecutive blocks
+/// that agree; at the cap it is measured over the second half of its time, whose halves
+/// agree, so it is steady there. Sample 50 of the main map (35 rpm, no WOB amplitude,
+/// f = 0.445198, T_min = 5099.06 N m): its period within 1%, stick fraction within 0.01
+/// and mean bit speed within 2% of the fixed window 100-300 s at the same mesh (a window
+/// that does not end on a cycle's end carries part of one cycle: 22 cycles in 100 s).
+/// (Before, the cap reported the last 16.5 s block: period 4.777 s, stick fraction
+/// 0.424, mean bit speed 30.1 rpm.)
+#[test]
+fn check_17_a_state_that_repeats_over_more_than_a_block_is_measured_over_many_cycles() {
+    let mut model = Model::default();
+    model.table.speed_rpm = 35.0;
+    model.wob.amplitude_n = 0.0;
+    model.bit.friction = 0.4451984244071505;
+    model.bit.static_torque_nm = 5099.062217571691;
+    let searched = simulate(&model, &Simulation::default(), Options::default()).unwrap().metrics;
+    let elements = Simulation::default().elements_for(&model);
+    let long = simulate(&model, &Simulation::fixed(300.0, 1e-3, 100.0, elements), Options::default())
+        .unwrap()
+        .metrics;
+    eprintln!(
+        "check 17: window {}-{} s, steady {}: period {:?} s, stick fraction {:.4}, mean speed {:.3} rpm; \
+         over 100-300 s: {:?} s, {:.4}, {:.3} rpm",
+        searched.window_start_s,
+        searched.window_end_s,
+        searched.steady,
+        searched.stick_slip_period_s,
+        searched.stick_fraction,
+        searched.mean_bit_speed_rpm,
+        long.stick_slip_period_s,
+        long.stick_fraction,
+        long.mean_bit_speed_rpm
+    );
+    assert!(searched.steady, "{searched:?}");
+    assert_eq!((searched.window_start_s, searched.window_end_s), (100.0, 200.0));
+    let period = relative(searched.stick_slip_period_s.unwrap(), long.stick_slip_period_s.unwrap());
+    assert!(period < 0.01, "period {period:e} off the long window's");
+    assert!((searched.stick_fraction - long.stick_fraction).abs() < 0.01, "{searched:?}");
+    assert!(relative(searched.mean_bit_speed_rpm, long.mean_bit_speed_rpm) < 0.02, "{searched:?}");
+}

@@ -4,8 +4,8 @@
 //! For a metric with values f0 (the study's discretisation), f1 and f2 (elements x2 and
 //! x4, and dt /2 and /4 when asked) at refinement ratio r = 2, as in Roache's grid
 //! convergence study and ASME V&V 20:
-//! - the observed order p = ln(|f0 - f1| / |f1 - f2|) / ln r, when the differences shrink
-//!   monotonically ((f0 - f1)(f1 - f2) > 0 and |f1 - f2| < |f0 - f1|);
+//! - the observed order p = ln(|f0 - f1| / |f1 - f2|) / ln r, when the differences have one
+//!   sign and p lies in [0.5, 6] (outside it the levels do not converge at an order);
 //! - the Richardson estimate f_R = f2 + (f2 - f1) / (r^p - 1);
 //! - the base run's estimated relative error (f0 - f_R) / |f_R| (against the finest level
 //!   when there is no order: (f0 - f_last) / |f_last|);
@@ -28,6 +28,15 @@ use crate::tables::index_column;
 pub const MAX_LEVELS: u32 = 4;
 /// Roache's safety factor for a three-level study.
 pub const SAFETY_FACTOR: f64 = 1.25;
+/// The observed orders believed: outside [0.5, 6] the differences are not converging
+/// at an order (two differences of one period quantum give p near 0, and Richardson's
+/// 1 / (2^p - 1) then multiplies round-off by 1e11), and the levels are read as they are.
+pub const MIN_ORDER: f64 = 0.5;
+/// See [`MIN_ORDER`].
+pub const MAX_ORDER: f64 = 6.0;
+/// Where a grid point has no sampling interval to compare with (fewer than 6 samples),
+/// a discretisation error above this is warned of.
+pub const WARN_WITHOUT_INTERVAL: f64 = 0.02;
 
 /// Checks a `convergence` section against its study.
 pub(crate) fn check(c: &Convergence, study: &Study, replicates: u64) -> Result<(), StudyError> {
@@ -90,8 +99,8 @@ pub fn estimate(values: &[Option<f64>]) -> Estimate {
     if v.len() >= 3 {
         let (a, b, c) = (v[v.len() - 3], v[v.len() - 2], last);
         let (d1, d2) = (a - b, b - c);
-        if d1 * d2 > 0.0 && d2.abs() < d1.abs() {
-            let p = (d1 / d2).abs().ln() / std::f64::consts::LN_2;
+        let p = (d1 / d2).abs().ln() / std::f64::consts::LN_2;
+        if d1 * d2 > 0.0 && (MIN_ORDER..=MAX_ORDER).contains(&p) {
             let rp = 2f64.powf(p);
             let fr = c + (c - b) / (rp - 1.0);
             out.order = Some(p);
@@ -147,31 +156,47 @@ impl Rerun {
 }
 
 /// Reruns the first `c.samples` replicates of every grid point of `plan` at every level
-/// on `pool`.
+/// on `pool`. Level 0 is the study's own run; the refined levels measure the window
+/// level 0 measured (a fixed window from its `window_start_s` to its `window_end_s`), so
+/// that a difference between levels is the discretisation's and not the steady-state
+/// search choosing another window.
 pub fn refine(plan: &Plan, c: &Convergence, pool: &rayon::ThreadPool) -> Refinement {
     let levels = c.levels + 1;
     let samples: Vec<u64> = (0..plan.grid_points)
         .flat_map(|g| (0..c.samples.min(plan.replicates)).map(move |r| g * plan.replicates + r))
         .collect();
-    let jobs: Vec<(u64, u32)> = samples.iter().flat_map(|&s| (0..levels).map(move |l| (s, l))).collect();
-    let results: Vec<((u32, f64), Result<Metrics, String>)> = pool.install(|| {
-        jobs.par_iter()
-            .map(|&(sample, level)| match plan.sample(sample) {
-                Ok((model, sim)) => {
-                    let sim = refined(&sim, &model, level, c.dt);
-                    let settings = (sim.elements_for(&model), sim.dt_s);
-                    let run = simulate(&model, &sim, Options::default());
-                    (settings, run.map(|r| r.metrics).map_err(|e| e.to_string()))
+    type Level = ((u32, f64), Result<Metrics, String>);
+    let run = |sample: u64, level: u32, window: Option<(f64, f64)>| -> Level {
+        match plan.sample(sample) {
+            Ok((model, sim)) => {
+                let mut sim = refined(&sim, &model, level, c.dt);
+                if let Some((start, end)) = window {
+                    (sim.skip_s, sim.duration_s) = (Some(start), Some(end));
                 }
-                Err(e) => ((0, 0.0), Err(e)),
+                let settings = (sim.elements_for(&model), sim.dt_s);
+                let result = simulate(&model, &sim, Options::default());
+                (settings, result.map(|r| r.metrics).map_err(|e| e.to_string()))
+            }
+            Err(e) => ((0, 0.0), Err(e)),
+        }
+    };
+    let base: Vec<Level> = pool.install(|| samples.par_iter().map(|&s| run(s, 0, None)).collect());
+    let jobs: Vec<(usize, u32)> = (0..samples.len()).flat_map(|i| (1..levels).map(move |l| (i, l))).collect();
+    let finer: Vec<Level> = pool.install(|| {
+        jobs.par_iter()
+            .map(|&(i, level)| {
+                let window = base[i].1.as_ref().ok().map(|m| (m.window_start_s, m.window_end_s));
+                run(samples[i], level, window)
             })
             .collect()
     });
-    let mut it = results.into_iter();
+    let mut finer = finer.into_iter();
     let samples = samples
         .iter()
-        .map(|&sample| {
-            let (settings, metrics) = it.by_ref().take(levels as usize).unzip();
+        .zip(base)
+        .map(|(&sample, first)| {
+            let (settings, metrics) =
+                std::iter::once(first).chain(finer.by_ref().take(levels as usize - 1)).unzip();
             Rerun { sample, grid_point: sample / plan.replicates, settings, metrics }
         })
         .collect();
@@ -331,6 +356,17 @@ pub fn warnings(summary: &DataFrame, convergence: &DataFrame, plan: &Plan) -> Po
         let lo = summary.column(&columns::stat(name, "p50_lo"))?.f64()?.to_vec();
         let hi = summary.column(&columns::stat(name, "p50_hi"))?.f64()?.to_vec();
         for g in 0..summary.height() {
+            if let (Some(e), None) = (error[g], lo[g].zip(hi[g]))
+                && e > WARN_WITHOUT_INTERVAL
+            {
+                out.push(format!(
+                    "{}: {name}'s discretisation error is {:.2}% (too few samples for a sampling interval to \
+                     set it against): refine the mesh (simulation.elements) before reading it",
+                    at(g as u64),
+                    100.0 * e
+                ));
+                continue;
+            }
             if let (Some(e), Some(m), Some(l), Some(h)) = (error[g], median[g], lo[g], hi[g])
                 && e > 1e-3
                 && e * m.abs() > (h - l) / 2.0
@@ -381,5 +417,10 @@ mod tests {
         assert_eq!((two.order, two.error), (None, Some(1.0)));
         let flat = estimate(&[Some(2.0), Some(2.0), Some(2.0)]);
         assert_eq!(flat.error, Some(0.0));
+        // Two equal steps (one period quantum each, but for round-off): no order, and the
+        // error is read against the finest level (it was once Richardson's 2.5e7 s).
+        let quanta = estimate(&[Some(5.327000), Some(5.327333333333), Some(5.327666666666)]);
+        assert_eq!((quanta.order, quanta.richardson, quanta.gci), (None, None, None));
+        assert!((quanta.error.unwrap() + 1.25e-4).abs() < 1e-6, "{quanta:?}");
     }
 }
