@@ -252,8 +252,9 @@ fn a_pure_grid_and_a_pure_random_study_have_the_right_shape() {
     let runs = read(&out.join("runs.parquet"));
     let mut speeds = floats(&runs, "table.speed_rpm");
     speeds.sort_by(f64::total_cmp);
-    // Sobol' midpoints: one point in each eighth of [40, 120].
-    assert_eq!(speeds, (0..8).map(|k| 40.0 + 10.0 * (k as f64 + 0.5)).collect::<Vec<_>>());
+    // Sobol' points under the seed's digital shift: one point in each eighth of [40, 120].
+    let strata: Vec<u64> = speeds.iter().map(|s| ((s - 40.0) / 10.0).floor() as u64).collect();
+    assert_eq!(strata, (0..8).collect::<Vec<_>>(), "{speeds:?}");
     let summary = read(&out.join("summary.parquet"));
     assert_eq!(summary.height(), 1);
     assert_eq!(floats(&summary, "samples"), vec![8.0]);
