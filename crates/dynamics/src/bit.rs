@@ -344,13 +344,15 @@ impl RockTorque {
         if sticks {
             // The holding torque of a stick step carries the inertia of the deceleration;
             // the next step, stuck, gives the static one. Keep it within the threshold.
-            // That bounded torque is also the one reported: T* itself is the reaction
-            // that stops the bit within the step (Newmark's trapezoid needs it), not a
-            // torque the rock exerts (check 14).
+            // T* itself is the reaction that stops the bit within the step (Newmark's
+            // trapezoid needs it), not a torque the rock exerts: a bit that stays stuck
+            // reports that bounded holding torque, and one that comes to rest the rock's
+            // torque at the instant of rest, Tk(0) in its direction of slip (checks 14, 18).
             let torque_nm = t_star.clamp(-threshold, threshold);
+            let reported = if prev.stuck { torque_nm } else { tk0.copysign(prev.torque_nm) };
             return Some(BitStep {
                 state: BitState { stuck: true, torque_nm, threshold_nm: threshold, kinetic_rest_nm: tk0 },
-                torque_nm,
+                torque_nm: reported,
                 applied_torque_nm: t_star,
                 speed_rad_s: 0.0,
                 breakaway_fraction: None,
@@ -614,7 +616,10 @@ mod tests {
         assert!(slip.breakaway_fraction.is_none() && !slip.stuck());
         assert_eq!(slip.state.torque_nm, 3000.0);
         let restick = law.step(&forwards, 2.9, 1e-3, fc).unwrap();
-        assert!(restick.stuck() && (restick.torque_nm - 2900.0).abs() < 1e-9);
+        // T* = 2900 N m stops it within the step; the rock's torque at rest, Tk(0), is
+        // what is reported, the holding torque what the state keeps.
+        assert!(restick.stuck() && restick.applied_torque_nm == 2900.0 && restick.torque_nm == 3000.0);
+        assert!((restick.state.torque_nm - 2900.0).abs() < 1e-9);
         // Slipping backwards, the mirror image.
         let backwards = slipping(&law, fc, -1.0);
         let back = law.step(&backwards, -3.5, 1e-3, fc).unwrap();
@@ -633,8 +638,10 @@ mod tests {
         let law = RockTorque::of(&Model::default(), 0.0);
         let fc = 30000.0;
         let step = law.step(&slipping(&law, fc, 1.0), -3.5, 1e-3, fc).unwrap();
-        assert!(step.stuck() && step.speed_rad_s == 0.0 && step.torque_nm == -3500.0, "{step:?}");
+        assert!(step.stuck() && step.speed_rad_s == 0.0 && step.state.torque_nm == -3500.0, "{step:?}");
         assert_eq!(step.applied_torque_nm, -3500.0);
+        // Reported: the kinetic torque at the instant of rest, against the slip.
+        assert_eq!(step.torque_nm, 3000.0);
         // The state keeps the holding torque within the threshold.
         let hard = law.step(&slipping(&law, fc, 1.0), -9.0, 1e-3, fc).unwrap();
         assert!(hard.stuck() && hard.state.torque_nm == -5400.0, "{hard:?}");

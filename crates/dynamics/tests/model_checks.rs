@@ -854,3 +854,35 @@ fn check_17_a_state_that_repeats_over_more_than_a_block_is_measured_over_many_cy
     assert!((searched.stick_fraction - long.stick_fraction).abs() < 0.01, "{searched:?}");
     assert!(relative(searched.mean_bit_speed_rpm, long.mean_bit_speed_rpm) < 0.02, "{searched:?}");
 }
+
+/// Check 18: the torque reported at a stick step (slipping at the step before, stuck at
+/// its end) is the rock's torque at the instant the bit comes to rest, the kinetic
+/// torque at rest Tk(0), not the reaction T* that stops the bit within the step (which
+/// Newmark's trapezoid needs). Under the Stribeck law, where Tk(0) = mu_s r Fc is the
+/// static threshold itself, T* within +-Te was reported and set the peak bit torque,
+/// which then moved with the mesh (7434, 7586, 6362, 7815 N m at 40 to 320 elements,
+/// 40 rpm). Table 1 under the Stribeck law at 40 rpm, 40 elements, 20-60 s.
+#[test]
+fn check_18_a_stick_step_reports_the_torque_at_the_instant_of_rest() {
+    let mut model = Model::default();
+    model.bit.law = BitLaw::Stribeck;
+    model.table.speed_rpm = 40.0;
+    let sim = Simulation::fixed(60.0, 1e-3, 20.0, 40);
+    let run = simulate(&model, &sim, Options { timeseries_every: Some(1) }).unwrap();
+    let ts = run.timeseries.unwrap();
+    let r = model.bit.radius_m;
+    let mut sticks = 0;
+    for k in 1..ts.len() {
+        if ts.stuck[k] && !ts.stuck[k - 1] {
+            sticks += 1;
+            let tk0 = model.bit.static_friction * r * ts.wob_n[k];
+            assert!(
+                relative(ts.bit_torque_nm[k].abs(), tk0) < 1e-12,
+                "t = {}: {} N m against Tk(0) = {tk0}",
+                ts.t_s[k],
+                ts.bit_torque_nm[k]
+            );
+        }
+    }
+    assert!(sticks > 5, "{sticks} stick steps");
+}
