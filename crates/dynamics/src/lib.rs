@@ -72,15 +72,13 @@ pub use lanes::{lane_width, simulate_batch};
 pub use metrics::{Metrics, Regime, TimeSeries};
 pub use modal::natural_frequencies_rad_s;
 pub use model::{
-    AUTO_ELEMENTS_PER_WAVELENGTH, AUTO_MIN_ELEMENTS, Axial, AxialTop, Bit, BitLaw, Damping, DriveMode,
-    Elements, FIXED_DURATION_S, FIXED_SKIP_S, Integrator, Model, Rgd, RgdStart, Section, Simulation, Steady,
-    Table, TopDrive, TorqueArm, Tuning, Wall, Window, Wob, auto_elements,
+    Axial, AxialTop, Bit, BitLaw, Damping, DriveMode, Elements, Integrator, Model, Rgd, RgdStart, Section,
+    Simulation, Steady, Table, TopDrive, TorqueArm, Tuning, Wall, Window, Wob,
 };
 pub use simulate::{AxialStatic, FieldName, axial_static, wall_friction};
 pub use simulate::{Options, Run, SimError, simulate, simulate_with};
 pub use solver::{DenseCholesky, FactorError, LinearSolver, SparseCholesky};
 pub use validate::InvalidInput;
-pub use window::agree;
 
 /// The engine version written into every study's results.
 pub const VERSION: &str = env!("CARGO_PKG_VERSION");

@@ -119,10 +119,6 @@ pub fn estimate(values: &[Option<f64>]) -> Estimate {
 /// The runs of the refinement study: for every grid point, its first `samples`
 /// replicates at every level, with what they say.
 pub struct Refinement {
-    /// The levels: refinements beyond the study's own, plus one.
-    pub levels: u32,
-    /// Whether dt was halved with each refinement.
-    pub dt: bool,
     /// One entry per rerun sample, in sample order.
     pub samples: Vec<Rerun>,
 }
@@ -200,7 +196,7 @@ pub fn refine(plan: &Plan, c: &Convergence, pool: &rayon::ThreadPool) -> Refinem
             Rerun { sample, grid_point: sample / plan.replicates, settings, metrics }
         })
         .collect();
-    Refinement { levels, dt: c.dt, samples }
+    Refinement { samples }
 }
 
 /// convergence.parquet: one row per rerun sample, summarised metric and level.
@@ -280,10 +276,15 @@ pub fn error_column(metric: &str) -> String {
     format!("{metric}_discretisation_error")
 }
 
-/// Adds `<metric>_discretisation_error` to `summary` (the largest |estimated relative
-/// error| of the grid point's rerun samples; null where none was computed), and returns
-/// the warnings of [`warnings`].
-pub fn add_to_summary(summary: &mut DataFrame, r: &Refinement, plan: &Plan) -> PolarsResult<Vec<String>> {
+/// The tables of a refinement study: adds (or replaces) `<metric>_discretisation_error`
+/// in `summary` (the largest |estimated relative error| of the grid point's rerun
+/// samples; null where none was computed), and returns convergence.parquet's frame with
+/// the [`warnings`] read from the two. `run`, `merge` and `converge` write through it.
+pub fn tables(
+    summary: &mut DataFrame,
+    r: &Refinement,
+    plan: &Plan,
+) -> PolarsResult<(DataFrame, Vec<String>)> {
     let groups = summary.height();
     for name in SUMMARISED {
         let mut worst: Vec<Option<f64>> = vec![None; groups];
@@ -296,7 +297,9 @@ pub fn add_to_summary(summary: &mut DataFrame, r: &Refinement, plan: &Plan) -> P
         }
         summary.with_column(Column::from(Series::new(error_column(name).into(), worst)))?;
     }
-    warnings(summary, &frame(r)?, plan)
+    let table = frame(r)?;
+    let said = warnings(summary, &table, plan)?;
+    Ok((table, said))
 }
 
 /// What a reader must know of a study's numerical error bars, from its summary and

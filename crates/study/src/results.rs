@@ -322,6 +322,7 @@ impl ResultsDir {
     ) -> Result<Vec<String>, StudyError> {
         let (mut results, identity) = ResultsDir::open(dir)?;
         results.lock = Some(DirLock::acquire(dir)?);
+        // Asked again under the lock: a run may have begun since `open` looked.
         if results.journal_dir().exists() {
             return Err(StudyError::Unfinished { dir: dir.to_path_buf() });
         }
@@ -337,16 +338,9 @@ impl ResultsDir {
         let refinement = crate::convergence::refine(&plan, c, &crate::runner::pool(threads)?);
         let path = results.table_path(Table::Convergence);
         let mut summary = results.read(Table::Summary)?;
-        // A summary converged before loses its old columns to the new ones.
-        for name in crate::columns::SUMMARISED {
-            let column = crate::convergence::error_column(name);
-            if summary.column(&column).is_ok() {
-                summary = summary.drop(&column).map_err(StudyError::table(&path))?;
-            }
-        }
-        let warnings = crate::convergence::add_to_summary(&mut summary, &refinement, &plan)
-            .map_err(StudyError::table(&path))?;
-        let mut table = crate::convergence::frame(&refinement).map_err(StudyError::table(&path))?;
+        // A summary converged before has its columns replaced by the new ones.
+        let (mut table, warnings) =
+            crate::convergence::tables(&mut summary, &refinement, &plan).map_err(StudyError::table(&path))?;
         tables::write_parquet(&mut table, &path)?;
         tables::write_parquet(&mut summary, &results.table_path(Table::Summary))?;
         Ok(warnings)
@@ -500,11 +494,9 @@ impl ResultsDir {
             warnings = found;
             if let Some(r) = refinement {
                 let path = self.table_path(Table::Convergence);
-                warnings.extend(
-                    crate::convergence::add_to_summary(&mut summary, r, plan)
-                        .map_err(StudyError::table(&path))?,
-                );
-                let mut table = crate::convergence::frame(r).map_err(StudyError::table(&path))?;
+                let (mut table, said) =
+                    crate::convergence::tables(&mut summary, r, plan).map_err(StudyError::table(&path))?;
+                warnings.extend(said);
                 written.push(write(Table::Convergence, &mut table)?);
             }
             written.push(write(Table::Summary, &mut summary)?);

@@ -11,7 +11,7 @@ use polars::prelude::*;
 use stickslip_dynamics::TimeSeries;
 
 use crate::columns::{self, Kind};
-use crate::design::Plan;
+use crate::design::{Block, Plan};
 use crate::error::StudyError;
 use crate::params::Param;
 use crate::results::{ResultsDir, Table};
@@ -323,8 +323,10 @@ pub(crate) fn summarised_rows(plan: &Plan, runs: &DataFrame) -> PolarsResult<Dat
     }
     if plan.random.as_ref().is_some_and(|r| r.saltelli.is_some()) {
         let block = runs_strings(runs, columns::DESIGN_BLOCK)?;
-        let mask: BooleanChunked =
-            block.iter().map(|b| matches!(b.as_deref(), Some("A") | Some("B"))).collect();
+        let mask: BooleanChunked = block
+            .iter()
+            .map(|b| [Block::A.as_str(), Block::B.as_str()].contains(&b.as_deref().unwrap_or("")))
+            .collect();
         return runs.filter(&mask);
     }
     Ok(runs.clone())
