@@ -224,22 +224,17 @@ pub fn write_report(dir: &Path) -> Result<PathBuf, PlotError> {
     // Numerical error bars.
     if results.has(Table::Convergence) {
         let warnings = results.discretisation_warnings(&plan)?;
-        let c = s.convergence.clone().unwrap_or_default();
         let _ = write!(
             out,
             "<h2>Numerical error bars</h2>\n<p><code>convergence.parquet</code> holds replicates rerun at refinements \
              of the discretisation; the summary's <code>_discretisation_error</code> columns give the largest \
              estimated relative error of the study's own runs per grid point{}.</p>\n",
-            if s.convergence.is_some() {
-                format!(
-                    " ({} replicate(s) per grid point, {} refinement(s){})",
-                    c.samples,
-                    c.levels,
-                    if c.dt { " of mesh and time step" } else { " of the mesh" }
-                )
-            } else {
-                String::new()
-            }
+            s.convergence.as_ref().map_or(String::new(), |c| format!(
+                " ({} replicate(s) per grid point, {} refinement(s){})",
+                c.samples,
+                c.levels,
+                if c.dt { " of mesh and time step" } else { " of the mesh" }
+            ))
         );
         if warnings.is_empty() {
             out.push_str("<p>No discretisation error exceeds its sampling interval, and no regime changes under refinement.</p>\n");

@@ -201,10 +201,9 @@ pub struct RandomPlan {
     pub samples: u64,
     /// The Latin hypercube, drawn once: `samples` rows of unit-cube coordinates.
     lhs: Vec<f64>,
-    sobol: Option<Sobol>,
-    /// The Sobol' design's random digital shift, one per coordinate, drawn from the
-    /// seed ([`digital_shift`]).
-    digital_shift: Vec<u32>,
+    /// A Sobol' design's generator and its random digital shift, one word per
+    /// coordinate, drawn from the seed ([`digital_shift`]).
+    sobol: Option<(Sobol, Vec<u32>)>,
     /// Saltelli's design, for a `sensitivity` study (then `samples` is N (d + 2)).
     pub saltelli: Option<Saltelli>,
 }
@@ -223,8 +222,8 @@ impl RandomPlan {
             }
             Method::LatinHypercube => self.lhs[replicate as usize * d..(replicate as usize + 1) * d].to_vec(),
             Method::Sobol => {
-                let s = self.sobol.as_ref().expect("a Sobol' plan has its generator");
-                (0..d).map(|j| s.shifted(replicate, j, self.digital_shift[j])).collect()
+                let (s, shift) = self.sobol.as_ref().expect("a Sobol' plan has its generator");
+                (0..d).map(|j| s.shifted(replicate, j, shift[j])).collect()
             }
         }
     }
@@ -368,7 +367,6 @@ fn saltelli_plan(study: &Study, base: &Base, s: &crate::spec::Sensitivity) -> Re
         samples,
         lhs: Vec::new(),
         sobol: None,
-        digital_shift: Vec::new(),
         saltelli: Some(saltelli),
     })
 }
@@ -511,9 +509,8 @@ impl Plan {
                 } else {
                     Vec::new()
                 };
-                let sobol = (r.method == Method::Sobol).then(|| Sobol::new(params.len()));
-                let digital_shift =
-                    if r.method == Method::Sobol { digital_shift(r.seed, params.len()) } else { Vec::new() };
+                let sobol = (r.method == Method::Sobol)
+                    .then(|| (Sobol::new(params.len()), digital_shift(r.seed, params.len())));
                 Some(RandomPlan {
                     params,
                     method: r.method,
@@ -521,7 +518,6 @@ impl Plan {
                     samples: r.samples,
                     lhs,
                     sobol,
-                    digital_shift,
                     saltelli: None,
                 })
             }
