@@ -1,6 +1,7 @@
 mod boundary;
 mod cli;
 mod converge;
+mod designs;
 mod drilling;
 mod plot;
 mod run;

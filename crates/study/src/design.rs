@@ -2,20 +2,13 @@
 //! product crossed with the random design. Sample index = grid_point * replicates +
 //! replicate; a sample's values depend only on the study and its index.
 
-use rand::rngs::Xoshiro256PlusPlus;
-use rand::seq::SliceRandom;
-use rand::{RngExt, SeedableRng};
 use stickslip_dynamics::{Model, Simulation};
 
 use crate::boundary::{BoundaryPlan, Node};
-use crate::dist::Sampler;
 use crate::error::StudyError;
 use crate::params::{Base, Param};
-use crate::sobol::{self, Sobol};
-use crate::spec::{Axis, Method, Study};
-
-/// Most values of a Latin hypercube (samples times parameters), which is drawn whole.
-pub const MAX_HYPERCUBE_VALUES: u64 = 1 << 25;
+use crate::random::RandomPlan;
+use crate::spec::{Axis, Study};
 
 /// A grid of up to this many points is checked point by point before it runs; a
 /// larger one value by value (docs/study.md, limits).
@@ -26,20 +19,6 @@ pub const MAX_SERIES_POINTS: u64 = 20_000_000;
 
 /// Most values one grid axis may have.
 pub const MAX_AXIS_VALUES: u64 = 1_000_000;
-
-/// SplitMix64's finaliser: a bijective mix of 64 bits.
-fn splitmix(mut z: u64) -> u64 {
-    z = z.wrapping_add(0x9E37_79B9_7F4A_7C15);
-    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-    z ^ (z >> 31)
-}
-
-/// The generator of stream `stream` of `seed`: independent of every other stream and of
-/// the order in which streams are used.
-pub fn stream(seed: u64, stream: u64) -> Xoshiro256PlusPlus {
-    Xoshiro256PlusPlus::seed_from_u64(splitmix(seed ^ splitmix(stream)))
-}
 
 /// The values of one grid axis, checked (`path` is where the axis was written).
 pub fn axis_values(axis: &Axis, path: &str) -> Result<Vec<f64>, StudyError> {
@@ -105,272 +84,6 @@ pub fn axis_values(axis: &Axis, path: &str) -> Result<Vec<f64>, StudyError> {
     Ok(values)
 }
 
-/// Where a run sits in Saltelli's design: base matrix A, B, or AB_i (A with column i
-/// taken from B).
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Block {
-    /// A row of A.
-    A,
-    /// A row of B.
-    B,
-    /// A row of AB_i.
-    Ab(usize),
-}
-
-impl Block {
-    /// The name in runs.parquet's `design_block`: "A", "B" or "AB".
-    pub fn as_str(self) -> &'static str {
-        match self {
-            Block::A => "A",
-            Block::B => "B",
-            Block::Ab(_) => "AB",
-        }
-    }
-}
-
-/// Saltelli's design of a `sensitivity` study: base matrices A and B of N rows from one
-/// Sobol' sequence of dimension 2d (A its first d coordinates, B its last d), shifted
-/// modulo 1 by a seeded uniform vector (Cranley-Patterson), and AB_i for each
-/// parameter. Replicate r of a grid point is row r / (d + 2) of block r % (d + 2), in
-/// the order A, AB_0, ..., AB_(d-1), B: SALib's order, so a model output read in sample
-/// order is what SALib's `sobol.analyze` takes.
-#[derive(Clone, Debug)]
-pub struct Saltelli {
-    /// N, rows of each base matrix.
-    pub rows: u64,
-    /// Bootstrap resamples for the intervals.
-    pub bootstrap: u64,
-    /// Confidence of the intervals.
-    pub confidence: f64,
-    /// Metrics analysed.
-    pub metrics: Vec<String>,
-    /// The study's seed (the shift's stream and the bootstrap's).
-    pub seed: u64,
-    shift: Vec<f64>,
-    sobol: Sobol,
-}
-
-/// The stream of the design's random shift (never a Monte Carlo replicate's or a Latin
-/// hypercube dimension's).
-const SHIFT_STREAM: u64 = u64::MAX / 2;
-
-impl Saltelli {
-    /// Parameters of the design.
-    pub fn dimensions(&self) -> usize {
-        self.shift.len() / 2
-    }
-
-    /// (block, row) of replicate `r`.
-    pub fn position(&self, r: u64) -> (Block, u64) {
-        let per_row = self.dimensions() as u64 + 2;
-        let (row, k) = (r / per_row, (r % per_row) as usize);
-        let block = match k {
-            0 => Block::A,
-            k if k == self.dimensions() + 1 => Block::B,
-            k => Block::Ab(k - 1),
-        };
-        (block, row)
-    }
-
-    /// The unit-cube point of replicate `r`.
-    pub fn point(&self, r: u64) -> Vec<f64> {
-        let d = self.dimensions();
-        let (block, row) = self.position(r);
-        let coordinate = |j: usize| (self.sobol.coordinate(row, j) + self.shift[j]).fract();
-        (0..d)
-            .map(|i| match block {
-                Block::A => coordinate(i),
-                Block::B => coordinate(d + i),
-                Block::Ab(c) if c == i => coordinate(d + i),
-                Block::Ab(_) => coordinate(i),
-            })
-            .collect()
-    }
-}
-
-/// The random part of a plan.
-#[derive(Clone, Debug)]
-pub struct RandomPlan {
-    /// Parameters and their distributions, in file order.
-    pub params: Vec<(Param, Sampler)>,
-    /// Design method.
-    pub method: Method,
-    /// The study's seed.
-    pub seed: u64,
-    /// Points of the design.
-    pub samples: u64,
-    /// The Latin hypercube, drawn once: `samples` rows of unit-cube coordinates.
-    lhs: Vec<f64>,
-    /// A Sobol' design's generator and its random digital shift, one word per
-    /// coordinate, drawn from the seed ([`digital_shift`]).
-    sobol: Option<(Sobol, Vec<u32>)>,
-    /// Saltelli's design, for a `sensitivity` study (then `samples` is N (d + 2)).
-    pub saltelli: Option<Saltelli>,
-}
-
-impl RandomPlan {
-    /// Unit-cube point of `replicate`: one coordinate per parameter.
-    pub fn unit_point(&self, replicate: u64) -> Vec<f64> {
-        if let Some(saltelli) = &self.saltelli {
-            return saltelli.point(replicate);
-        }
-        let d = self.params.len();
-        match self.method {
-            Method::MonteCarlo => {
-                let mut rng = stream(self.seed, replicate);
-                (0..d).map(|_| rng.random::<f64>()).collect()
-            }
-            Method::LatinHypercube => self.lhs[replicate as usize * d..(replicate as usize + 1) * d].to_vec(),
-            Method::Sobol => {
-                let (s, shift) = self.sobol.as_ref().expect("a Sobol' plan has its generator");
-                (0..d).map(|j| s.shifted(replicate, j, shift[j])).collect()
-            }
-        }
-    }
-}
-
-/// The random digital shift of a Sobol' design of `d` coordinates: one 32-bit word per
-/// coordinate, from a stream of `seed` no other design draws from.
-pub fn digital_shift(seed: u64, d: usize) -> Vec<u32> {
-    let mut rng = stream(seed, u64::MAX / 2);
-    (0..d).map(|_| rng.random::<u32>()).collect()
-}
-
-/// Latin hypercube of `n` points in `d` dimensions: in every dimension, exactly one
-/// point in each of the n strata [k/n, (k+1)/n), at a uniform position within it.
-pub fn latin_hypercube(n: u64, d: usize, seed: u64) -> Vec<f64> {
-    let n_us = n as usize;
-    let mut out = vec![0.0; n_us * d];
-    for j in 0..d {
-        // Streams from u64::MAX downwards: never those of Monte Carlo replicates.
-        let mut rng = stream(seed, u64::MAX - j as u64);
-        let mut strata: Vec<u64> = (0..n).collect();
-        strata.shuffle(&mut rng);
-        for (r, &k) in strata.iter().enumerate() {
-            out[r * d + j] = (k as f64 + rng.random::<f64>()) / n as f64;
-        }
-    }
-    out
-}
-
-/// The drawn parameters of `parameters` (written under `at`), checked: each resolves,
-/// is not an integer field and is not also a grid axis.
-fn drawn(
-    study: &Study,
-    base: &Base,
-    parameters: &crate::spec::OrderedMap<crate::spec::Distribution>,
-    at: &str,
-) -> Result<Vec<(Param, Sampler)>, StudyError> {
-    let mut params = Vec::new();
-    for (path, dist) in parameters.iter() {
-        let here = format!("{at}.{path}");
-        if study.grid.iter().any(|(g, _)| g == path) {
-            return Err(StudyError::invalid(
-                here,
-                format!("`{path}` is also a grid axis; vary it in one place only"),
-            ));
-        }
-        let param = base.resolve(path, at)?;
-        if param.integer {
-            return Err(StudyError::invalid(
-                here,
-                format!(
-                    "`{path}` is an integer field and cannot be drawn from a distribution; put it in `grid`"
-                ),
-            ));
-        }
-        params.push((param, dist.sampler(&here)?));
-    }
-    Ok(params)
-}
-
-/// Most parameters a sensitivity study takes: the Sobol' sequence has 2d dimensions.
-pub const MAX_SENSITIVITY_PARAMETERS: usize = sobol::MAX_DIMENSIONS / 2;
-
-/// Most bootstrap resamples.
-pub const MAX_BOOTSTRAP: u64 = 1_000_000;
-
-/// The checked Saltelli design of a `sensitivity` section, as a random plan.
-fn saltelli_plan(study: &Study, base: &Base, s: &crate::spec::Sensitivity) -> Result<RandomPlan, StudyError> {
-    if s.samples < 2 || !s.samples.is_power_of_two() || s.samples > sobol::MAX_POINTS {
-        let below = if s.samples < 2 { 2 } else { 1u64 << (63 - s.samples.leading_zeros()) };
-        return Err(StudyError::invalid(
-            "sensitivity.samples",
-            format!(
-                "the base matrices need a power of two from 2 to 2^32 rows, got {}; use {} or {}",
-                s.samples,
-                below,
-                below * 2
-            ),
-        ));
-    }
-    if s.bootstrap == 0 || s.bootstrap > MAX_BOOTSTRAP {
-        return Err(StudyError::invalid(
-            "sensitivity.bootstrap",
-            format!("must be between 1 and {MAX_BOOTSTRAP}, got {}", s.bootstrap),
-        ));
-    }
-    if !(s.confidence > 0.0 && s.confidence < 1.0) {
-        return Err(StudyError::invalid(
-            "sensitivity.confidence",
-            format!("must lie strictly between 0 and 1, got {}", s.confidence),
-        ));
-    }
-    let d = s.parameters.len();
-    if d == 0 || d > MAX_SENSITIVITY_PARAMETERS {
-        return Err(StudyError::invalid(
-            "sensitivity.parameters",
-            format!("give 1 to {MAX_SENSITIVITY_PARAMETERS} parameters, got {d}"),
-        ));
-    }
-    if s.metrics.is_empty() {
-        return Err(StudyError::invalid("sensitivity.metrics", "give at least one metric to analyse"));
-    }
-    for (i, m) in s.metrics.iter().enumerate() {
-        if !crate::columns::sensitivity_metrics().any(|name| name == m) {
-            let hint = crate::spec::nearest(m, crate::columns::sensitivity_metrics())
-                .map_or(String::new(), |n| format!("did you mean `{n}`? "));
-            return Err(StudyError::invalid(
-                format!("sensitivity.metrics.{i}"),
-                format!(
-                    "`{m}` is not a metric; {hint}(allowed: {})",
-                    crate::columns::sensitivity_metrics().collect::<Vec<_>>().join(", ")
-                ),
-            ));
-        }
-        if s.metrics[..i].contains(m) {
-            return Err(StudyError::invalid(
-                format!("sensitivity.metrics.{i}"),
-                format!("`{m}` is given twice"),
-            ));
-        }
-    }
-    let params = drawn(study, base, &s.parameters, "sensitivity.parameters")?;
-    let samples = s.samples.checked_mul(d as u64 + 2).ok_or_else(|| {
-        StudyError::invalid("sensitivity.samples", "the design has more runs than can be counted")
-    })?;
-    let mut rng = stream(s.seed, SHIFT_STREAM);
-    let shift = (0..2 * d).map(|_| rng.random::<f64>()).collect();
-    let saltelli = Saltelli {
-        rows: s.samples,
-        bootstrap: s.bootstrap,
-        confidence: s.confidence,
-        metrics: s.metrics.clone(),
-        seed: s.seed,
-        shift,
-        sobol: Sobol::new(2 * d),
-    };
-    Ok(RandomPlan {
-        params,
-        method: Method::Sobol,
-        seed: s.seed,
-        samples,
-        lhs: Vec::new(),
-        sobol: None,
-        saltelli: Some(saltelli),
-    })
-}
-
 /// A study expanded and checked: everything needed to build any sample from its index.
 #[derive(Clone, Debug)]
 pub struct Plan {
@@ -400,7 +113,14 @@ fn prefixed(prefix: &str, e: stickslip_dynamics::InvalidInput) -> StudyError {
 
 impl Plan {
     /// Checks the whole study and expands it. Every error names the field by its path.
-    pub fn new(study: Study) -> Result<Plan, StudyError> {
+    pub fn new(mut study: Study) -> Result<Plan, StudyError> {
+        // A drawn design's method is written out, default or not, as it was before an
+        // imported design (which has none) made it optional: results keep their identity.
+        if let Some(r) = study.random.as_mut()
+            && r.import.is_none()
+        {
+            r.method = Some(r.method());
+        }
         // The name is a directory under results/: one plain component, nothing that
         // leads elsewhere (`../../x` once wrote outside results/).
         let name = &study.name;
@@ -449,97 +169,19 @@ impl Plan {
             grid.push((param, values));
         }
 
-        let random = match &study.random {
-            None => None,
-            Some(r) => {
-                if r.samples == 0 {
-                    return Err(StudyError::invalid("random.samples", "must be at least 1, got 0"));
-                }
-                if r.method == Method::Sobol && !r.samples.is_power_of_two() {
-                    let below = 1u64 << (63 - r.samples.leading_zeros());
-                    return Err(StudyError::invalid(
-                        "random.samples",
-                        format!(
-                            "Sobol' needs a power of two, got {}; use {} or {}",
-                            r.samples,
-                            below,
-                            below * 2
-                        ),
-                    ));
-                }
-                // The Latin hypercube is drawn whole, before any sample runs.
-                if r.method == Method::LatinHypercube
-                    && r.samples.saturating_mul(r.parameters.len().max(1) as u64) > MAX_HYPERCUBE_VALUES
-                {
-                    return Err(StudyError::invalid(
-                        "random.samples",
-                        format!(
-                            "a Latin hypercube of {} samples in {} dimensions holds more than {MAX_HYPERCUBE_VALUES} \
-                             values (its memory is drawn at once); use monte_carlo or sobol",
-                            r.samples,
-                            r.parameters.len()
-                        ),
-                    ));
-                }
-                if r.method == Method::Sobol && r.samples > sobol::MAX_POINTS {
-                    return Err(StudyError::invalid(
-                        "random.samples",
-                        format!("Sobol' allows at most {} points", sobol::MAX_POINTS),
-                    ));
-                }
-                if r.parameters.is_empty() {
-                    return Err(StudyError::invalid(
-                        "random.parameters",
-                        "give at least one parameter to draw",
-                    ));
-                }
-                if r.method == Method::Sobol && r.parameters.len() > sobol::MAX_DIMENSIONS {
-                    return Err(StudyError::invalid(
-                        "random.parameters",
-                        format!(
-                            "Sobol' supports at most {} parameters, got {}",
-                            sobol::MAX_DIMENSIONS,
-                            r.parameters.len()
-                        ),
-                    ));
-                }
-                let params = drawn(&study, &base, &r.parameters, "random.parameters")?;
-                let lhs = if r.method == Method::LatinHypercube {
-                    latin_hypercube(r.samples, params.len(), r.seed)
-                } else {
-                    Vec::new()
-                };
-                let sobol = (r.method == Method::Sobol)
-                    .then(|| (Sobol::new(params.len()), digital_shift(r.seed, params.len())));
-                Some(RandomPlan {
-                    params,
-                    method: r.method,
-                    seed: r.seed,
-                    samples: r.samples,
-                    lhs,
-                    sobol,
-                    saltelli: None,
-                })
-            }
-        };
-        let random = match (&study.sensitivity, random) {
-            (None, random) => random,
-            (Some(_), Some(_)) => {
-                return Err(StudyError::invalid(
-                    "sensitivity",
-                    "a study has either `random` or `sensitivity`, not both (the sensitivity design is itself random)",
-                ));
-            }
-            (Some(sens), None) => Some(saltelli_plan(&study, &base, sens)?),
-        };
+        let random = RandomPlan::new(&study, &base)?;
         // One field varied in two places (or spelled two ways) would be set twice, and its
         // column would report values that were not simulated.
         let all: Vec<(&str, &Param)> = grid
             .iter()
             .map(|(p, _)| ("grid", p))
             .chain(random.iter().flat_map(|r| {
-                let at = if r.saltelli.is_some() { "sensitivity.parameters" } else { "random.parameters" };
-                r.params.iter().map(move |(p, _)| (at, p))
+                let at = match &r.design {
+                    crate::random::Design::Saltelli(_) => "sensitivity.parameters",
+                    crate::random::Design::Imported(_) => "random.import.columns",
+                    _ => "random.parameters",
+                };
+                r.params.iter().map(move |p| (at, p))
             }))
             .collect();
         for (i, (at, p)) in all.iter().enumerate() {
@@ -678,7 +320,7 @@ impl Plan {
     /// The varied parameters, grid first then random, in file order.
     pub fn params(&self) -> Vec<&Param> {
         let grid = self.grid.iter().map(|(p, _)| p);
-        let random = self.random.iter().flat_map(|r| r.params.iter().map(|(p, _)| p));
+        let random = self.random.iter().flat_map(|r| r.params.iter());
         grid.chain(random).collect()
     }
 
@@ -740,8 +382,7 @@ impl Plan {
             *values.last_mut().expect("the boundary axis is a grid axis") = b.value(&node);
         }
         if let Some(random) = &self.random {
-            let u = random.unit_point(r);
-            values.extend(random.params.iter().zip(u).map(|((_, s), u)| s.quantile(u)));
+            values.extend(random.values(r));
         }
         values
     }
@@ -761,6 +402,8 @@ impl Plan {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::random::{digital_shift, latin_hypercube};
+    use crate::sobol::Sobol;
 
     fn plan(text: &str) -> Result<Plan, StudyError> {
         Plan::new(Study::from_json(text).unwrap())

@@ -82,9 +82,12 @@ impl Identity {
         // A Sobol' design is randomised by its seed since issue 24 (a random digital
         // shift): results of the unshifted sequence are another study's.
         let sobol = match &study.random {
-            Some(r) if r.method == crate::spec::Method::Sobol => "\nsobol: random digital shift",
+            Some(r) if r.import.is_none() && r.method() == crate::spec::Method::Sobol => {
+                "\nsobol: random digital shift"
+            }
             _ => "",
         };
+
         let study = serde_json::to_value(&study).expect("the study serialises");
         let hash = format!("{:016x}", fnv1a(format!("{study}{order}{sobol}").as_bytes()));
         Identity { hash, study, shard, engine: None }

@@ -70,6 +70,13 @@ fn walk(value: &Value, schema: &Value, root: &Value, path: &str) -> Result<(), S
                 return Err(StudyError::invalid(at(name), why));
             }
         }
+        // A drawn design needs its seed; an imported one draws nothing.
+        if path == "random" && !object.contains_key("seed") && !object.contains_key("import") {
+            return Err(StudyError::invalid(
+                at("seed"),
+                "required when `random` is present (a study is reproducible or it is nothing)",
+            ));
+        }
     } else if let Some(values) = schema.get("additionalProperties").filter(|v| v.is_object()) {
         // A map keyed by parameter path.
         for (key, item) in object {

@@ -22,6 +22,8 @@
 mod boundary;
 pub mod columns;
 pub mod convergence;
+mod copula;
+mod datafile;
 mod design;
 mod dist;
 mod error;
@@ -33,6 +35,7 @@ mod lock;
 mod merge;
 mod params;
 mod provenance;
+mod random;
 mod results;
 mod run;
 mod runner;
@@ -67,7 +70,9 @@ pub fn load(path: &Path) -> Result<Study, StudyError> {
     if let Some(study) = results::study_of_results(&text) {
         return study;
     }
-    Study::from_json(&text)
+    let mut study = Study::from_json(&text)?;
+    random::read_import(&mut study, path.parent().unwrap_or(Path::new("")))?;
+    Ok(study)
 }
 
 /// The JSON Schema of the study file, generated from the same types that parse it.

@@ -12,7 +12,8 @@ use polars::prelude::*;
 use rand::RngExt;
 
 use crate::columns::{self, STICK_SLIP};
-use crate::design::{Block, Plan, stream};
+use crate::design::Plan;
+use crate::random::{Block, stream};
 use crate::summary::quantile;
 use crate::tables::{index_column, param_column, runs_numbers, runs_strings};
 
@@ -151,7 +152,7 @@ fn bootstrap_stream(seed: u64, g: u64) -> rand::rngs::Xoshiro256PlusPlus {
 /// complete and sorted by sample.
 pub fn sensitivity_frame(plan: &Plan, runs: &DataFrame) -> PolarsResult<Option<DataFrame>> {
     let Some(random) = &plan.random else { return Ok(None) };
-    let Some(saltelli) = &random.saltelli else { return Ok(None) };
+    let Some(saltelli) = random.saltelli() else { return Ok(None) };
     let (d, n, per_point) = (saltelli.dimensions(), saltelli.rows as usize, plan.replicates as usize);
     let regime = runs_strings(runs, columns::REGIME)?;
     let status = runs_strings(runs, columns::STATUS)?;
@@ -200,7 +201,7 @@ pub fn sensitivity_frame(plan: &Plan, runs: &DataFrame) -> PolarsResult<Option<D
                     .ok_or_else(|| format!("{name} does not vary at this grid point: no indices"))
             };
             let grid = plan.grid_values(g);
-            for (i, (param, _)) in random.params.iter().enumerate() {
+            for (i, param) in random.params.iter().enumerate() {
                 grid_point.push(g);
                 for (k, v) in grid.iter().enumerate() {
                     grid_values[k].push(*v);

@@ -161,20 +161,66 @@ pub struct StepAxis {
     pub step: f64,
 }
 
-/// The random design.
+/// The random design: drawn (`samples`, `seed`, `method`, `parameters`, and optionally
+/// `correlation`), or imported (`import`, in place of all of those but the seed).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Random {
-    /// Number of points of the design (replicates per grid point).
-    pub samples: u64,
-    /// Seed of every random stream of the study. Required: a study is reproducible or
-    /// it is nothing.
-    pub seed: u64,
+    /// Number of points of the design (replicates per grid point). Required unless the
+    /// design is imported.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub samples: Option<u64>,
+    /// Seed of every random stream of the study. Required for a drawn design: a study is
+    /// reproducible or it is nothing.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub seed: Option<u64>,
     /// `monte_carlo` (default), `latin_hypercube` or `sobol` (samples a power of two).
-    #[serde(default)]
-    pub method: Method,
-    /// Parameter path -> distribution.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub method: Option<Method>,
+    /// Parameter path -> distribution. Required unless the design is imported.
+    #[serde(default, skip_serializing_if = "OrderedMap::is_empty")]
     pub parameters: OrderedMap<Distribution>,
+    /// Spearman rank correlations between drawn parameters, as
+    /// `[parameter, parameter, correlation]` triples, imposed by a Gaussian copula (a
+    /// Latin hypercube keeps its strata: Iman-Conover). Pairs not named are independent.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub correlation: Vec<(String, String, f64)>,
+    /// Your own design: the path, relative to the study file, of a CSV or Parquet file
+    /// with one column per parameter path and one row per replicate; or the table itself
+    /// (`{"columns": [...], "rows": [[...], ...]}`), which is how a run records it.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub import: Option<Import>,
+}
+
+impl Random {
+    /// The design method (Monte Carlo when not given).
+    pub fn method(&self) -> Method {
+        self.method.unwrap_or_default()
+    }
+}
+
+/// An imported design: a file not yet read, or its values.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(untagged)]
+pub enum Import {
+    /// The path of a CSV or Parquet file, relative to the study file.
+    File(String),
+    /// The values, one row per replicate.
+    Table(ImportedTable),
+}
+
+/// The values of an imported design.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct ImportedTable {
+    /// The file the values were read from, as the study file gave it (none for a table
+    /// written into the study).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub file: Option<String>,
+    /// Parameter paths, one per column.
+    pub columns: Vec<String>,
+    /// The values, one row per replicate, one value per column.
+    pub rows: Vec<Vec<f64>>,
 }
 
 /// Sobol' sensitivity indices by Saltelli's design (docs/study.md section 1).
@@ -197,6 +243,10 @@ pub struct Sensitivity {
     pub metrics: Vec<String>,
     /// Parameter path -> distribution (1 to 10 parameters).
     pub parameters: OrderedMap<Distribution>,
+    /// Not allowed: Sobol' indices assume independent inputs (a correlated design
+    /// belongs in `random.correlation`). Present only to say so.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub correlation: Vec<(String, String, f64)>,
 }
 
 /// Numerical error bars (docs/study.md section 1): the first `samples` replicates of
@@ -482,7 +532,7 @@ mod tests {
         let s = Study::from_json(text).unwrap();
         assert_eq!(s.grid.0[0].0, "table.speed_rpm");
         assert_eq!(s.grid.0[1].1, Axis::List(vec![0.0, 7500.0, 15000.0]));
-        assert_eq!(s.random.as_ref().unwrap().method, Method::LatinHypercube);
+        assert_eq!(s.random.as_ref().unwrap().method, Some(Method::LatinHypercube));
         assert_eq!(s.output.timeseries.unwrap().every, 10);
     }
 

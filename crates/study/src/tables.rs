@@ -11,9 +11,10 @@ use polars::prelude::*;
 use stickslip_dynamics::TimeSeries;
 
 use crate::columns::{self, Kind};
-use crate::design::{Block, Plan};
+use crate::design::Plan;
 use crate::error::StudyError;
 use crate::params::Param;
+use crate::random::Block;
 use crate::results::{ResultsDir, Table};
 use crate::runner::Outcome;
 
@@ -80,14 +81,14 @@ fn sample_columns(plan: &Plan, samples: &[u64], values: &[&[f64]]) -> Vec<Column
         columns.push(column(columns::STAGE, stage));
     }
     // A sensitivity study says where each run sits in Saltelli's design.
-    if let Some(saltelli) = plan.random.as_ref().and_then(|r| r.saltelli.as_ref()) {
+    if let Some(saltelli) = plan.random.as_ref().and_then(|r| r.saltelli()) {
         let at: Vec<_> = split.iter().map(|&(_, r)| saltelli.position(r)).collect();
         columns.push(column(columns::DESIGN_BLOCK, at.iter().map(|(b, _)| b.as_str()).collect::<Vec<_>>()));
         columns.push(column(
             columns::DESIGN_COLUMN,
             at.iter()
                 .map(|(b, _)| match b {
-                    crate::design::Block::Ab(i) => Some(*i as i64),
+                    Block::Ab(i) => Some(*i as i64),
                     _ => None,
                 })
                 .collect::<Vec<Option<i64>>>(),
@@ -321,7 +322,7 @@ pub(crate) fn summarised_rows(plan: &Plan, runs: &DataFrame) -> PolarsResult<Dat
     if plan.boundary.is_some() {
         return rows_below(runs, plan.samples());
     }
-    if plan.random.as_ref().is_some_and(|r| r.saltelli.is_some()) {
+    if plan.random.as_ref().is_some_and(|r| r.saltelli().is_some()) {
         let block = runs_strings(runs, columns::DESIGN_BLOCK)?;
         let mask: BooleanChunked = block
             .iter()
