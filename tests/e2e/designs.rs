@@ -144,3 +144,89 @@ fn a_correlated_design_runs_with_its_rank_correlation() {
     strata.sort_unstable();
     assert_eq!(strata, (0..256).collect::<Vec<_>>());
 }
+
+/// Studies that grow: a finished Monte Carlo, Sobol' or sensitivity study rerun into its
+/// directory with a larger `samples` runs only the new samples (the kept rows carry their
+/// old wall times) and its tables equal a fresh run's at the larger size, bit for bit but
+/// `wall_time_s`; its kept time series are those of the fresh run.
+#[test]
+fn a_study_grown_in_place_equals_a_fresh_run_at_the_larger_size() {
+    let dir = scratch("grow");
+    let random = |method: &str, samples: u64| {
+        format!(
+            r#"{{ "name": "g", {SIM}, "grid": {{ "table.speed_rpm": [60, 90] }},
+                 "output": {{ "timeseries": {{ "samples": [1, 7], "every": 50 }} }},
+                 "random": {{ "samples": {samples}, "seed": 4, "method": "{method}",
+                   "parameters": {{ "bit.friction": {{ "dist": "uniform", "min": 0.4, "max": 0.65 }},
+                                   "wob.amplitude_n": {{ "dist": "uniform", "min": 0, "max": 15000 }} }} }} }}"#
+        )
+    };
+    let sensitivity = |_: &str, samples: u64| {
+        format!(
+            r#"{{ "name": "g", {SIM}, "grid": {{ "table.speed_rpm": [70] }},
+                 "sensitivity": {{ "samples": {samples}, "seed": 4, "bootstrap": 200,
+                   "metrics": ["stick_slip", "max_bit_speed_rpm"],
+                   "parameters": {{ "bit.friction": {{ "dist": "uniform", "min": 0.4, "max": 0.65 }},
+                                   "wob.amplitude_n": {{ "dist": "uniform", "min": 0, "max": 15000 }} }} }} }}"#
+        )
+    };
+    type Make = dyn Fn(&str, u64) -> String;
+    let cases: [(&str, &Make, u64, u64, &[&str]); 3] = [
+        ("monte_carlo", &random, 5, 12, &["runs", "summary"]),
+        ("sobol", &random, 4, 16, &["runs", "summary"]),
+        ("saltelli", &sensitivity, 4, 16, &["runs", "summary", "sensitivity"]),
+    ];
+    for (method, make, small, large, tables) in cases {
+        let grown = dir.join(format!("{method}-grown"));
+        let fresh = dir.join(format!("{method}-fresh"));
+        run_ok(&study_file(&dir, &format!("{method}-small.json"), &make(method, small)), &grown, &[]);
+        let before = read(&grown.join("runs.parquet"));
+        let small_sensitivity = (method == "saltelli").then(|| read(&grown.join("sensitivity.parquet")));
+        let big = study_file(&dir, &format!("{method}-large.json"), &make(method, large));
+        run_ok(&big, &grown, &[]);
+        run_ok(&big, &fresh, &[]);
+        for table in tables {
+            let read_table = |d: &std::path::Path| {
+                let df = read(&d.join(format!("{table}.parquet")));
+                if *table == "runs" { df.drop("wall_time_s").unwrap() } else { df }
+            };
+            assert!(read_table(&grown).equals_missing(&read_table(&fresh)), "{method}: {table}.parquet differs");
+        }
+        // sensitivity.parquet at N gives the indices at N/4: those of the study of N/4.
+        if let Some(small) = small_sensitivity {
+            let big = read(&grown.join("sensitivity.parquet"));
+            for (at_quarter, at_small) in [("S1_N4", "S1"), ("ST_N4", "ST")] {
+                let bits = |df: &DataFrame, c: &str| floats(df, c).iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+                assert_eq!(bits(&big, at_quarter), bits(&small, at_small), "{at_quarter}");
+            }
+        }
+        // The kept runs were not run again: their wall times are the finished study's.
+        let after = read(&grown.join("runs.parquet"));
+        let per_point = floats(&before, "replicate").iter().fold(0.0f64, |m, &r| m.max(r)) as u64 + 1;
+        let grown_per_point = floats(&after, "replicate").iter().fold(0.0f64, |m, &r| m.max(r)) as u64 + 1;
+        let (old_wall, new_wall) = (floats(&before, "wall_time_s"), floats(&after, "wall_time_s"));
+        let kept_series = [1u64, 7];
+        for (i, w) in old_wall.iter().enumerate() {
+            let i = i as u64;
+            let j = (i / per_point) * grown_per_point + i % per_point;
+            if method != "saltelli" && kept_series.contains(&j) {
+                continue;
+            }
+            assert_eq!(new_wall[j as usize], *w, "{method}: sample {i} (now {j}) ran again");
+        }
+        if method != "saltelli" {
+            for s in kept_series {
+                let series = |d: &std::path::Path| read(&d.join(format!("timeseries/sample-{s}.parquet")));
+                assert!(series(&grown).equals_missing(&series(&fresh)), "{method}: series {s}");
+            }
+        }
+    }
+    // A Latin hypercube does not grow, and says so.
+    let lhs = |n: u64| study_file(&dir, &format!("lhs-{n}.json"), &random("latin_hypercube", n));
+    let out = dir.join("lhs");
+    run_ok(&lhs(4), &out, &[]);
+    let (code, _, stderr) =
+        status(&stickslip(&["run", lhs(8).to_str().unwrap(), "--out", out.to_str().unwrap(), "--quiet"]));
+    assert_ne!(code, 0);
+    assert!(stderr.contains("a Latin hypercube does not grow"), "{stderr}");
+}

@@ -489,6 +489,10 @@ fn a_sensitivity_study_writes_indices_that_the_runs_table_reproduces() {
             "ST",
             "ST_lo",
             "ST_hi",
+            "S1_N4",
+            "ST_N4",
+            "S1_N2",
+            "ST_N2",
             "n",
             "missing",
             "note"

@@ -168,7 +168,7 @@ fn sensitivity_figure(table: &Columns, plan: &Plan, name: &str, x: Option<&str>)
     let parameter = table.strings(col::PARAMETER).unwrap_or(&[]);
     let grid_point = table.numbers(col::GRID_POINT).unwrap_or_default();
     let number = |c: &str| table.numbers(c).unwrap_or_else(|| vec![f64::NAN; table.rows]);
-    let columns: Vec<Vec<f64>> = col::INDICES.iter().map(|c| number(c)).collect();
+    let columns: Vec<Vec<f64>> = col::INDICES.iter().chain(&col::SETTLING).map(|c| number(c)).collect();
     // The grid points on the x axis: every value of `x`, the other axes at their first.
     let points: Vec<(u64, f64)> = (0..plan.grid_points)
         .filter_map(|g| {
@@ -218,8 +218,8 @@ fn sensitivity_figure(table: &Columns, plan: &Plan, name: &str, x: Option<&str>)
                     };
                     sensitivity::Parameter {
                         path: p.clone(),
-                        s1: sensitivity::Index { mid: pick(0), lo: pick(1), hi: pick(2) },
-                        st: sensitivity::Index { mid: pick(3), lo: pick(4), hi: pick(5) },
+                        s1: sensitivity::Index { mid: pick(0), lo: pick(1), hi: pick(2), fewer: [pick(6), pick(8)] },
+                        st: sensitivity::Index { mid: pick(3), lo: pick(4), hi: pick(5), fewer: [pick(7), pick(9)] },
                     }
                 })
                 .collect(),

@@ -16,6 +16,9 @@ pub struct Index {
     pub lo: Vec<f64>,
     /// Upper bounds.
     pub hi: Vec<f64>,
+    /// The point estimates from the first N/4 and N/2 base rows: where they sit on
+    /// `mid`, the index has settled.
+    pub fewer: [Vec<f64>; 2],
 }
 
 /// One parameter's S1 and ST.
@@ -86,7 +89,7 @@ impl Figure for Sensitivity {
             let (x0, x1) = match (xs.first(), xs.last()) {
                 _ if categorical => (-0.6, xs.len() as f64 - 0.4),
                 (Some(&a), Some(&b)) if b > a => {
-                    let pad = 0.04 * (b - a);
+                    let pad = 0.06 * (b - a);
                     (a - pad, b + pad)
                 }
                 (Some(&a), _) => (a - 1.0, a + 1.0),
@@ -163,6 +166,35 @@ impl Figure for Sensitivity {
                                 }),
                         )
                         .map_err(err)?;
+                    // The estimates at N/4 and N/2, a thin trail that leads to the estimate
+                    // at N from outside it (S1's from the left, ST's from the right): flat
+                    // where the index has settled.
+                    let step = if categorical { 0.06 } else { 0.012 * (x1 - x0) };
+                    let step = if which == "S1" { -step } else { step };
+                    for i in 0..index.mid.len() {
+                        let trail: Vec<(f64, f64)> =
+                            [(2.0, index.fewer[0][i]), (1.0, index.fewer[1][i]), (0.0, index.mid[i])]
+                                .iter()
+                                .filter(|(_, y)| (y0..=y1).contains(y))
+                                .map(|&(k, y)| (at(i) + k * step, y))
+                                .collect();
+                        chart.draw_series(LineSeries::new(trail.clone(), colour.stroke_width(1))).map_err(err)?;
+                        chart
+                            .draw_series(
+                                trail.iter().take(trail.len().saturating_sub(1)).map(|&q| {
+                                    Circle::new(q, 3, ShapeStyle::from(&WHITE).filled())
+                                }),
+                            )
+                            .map_err(err)?;
+                        chart
+                            .draw_series(
+                                trail
+                                    .iter()
+                                    .take(trail.len().saturating_sub(1))
+                                    .map(|&q| Circle::new(q, 3, colour.stroke_width(1))),
+                            )
+                            .map_err(err)?;
+                    }
                     let name = format!("{which} {}", label(&p.path));
                     if which == "S1" {
                         if !categorical {
@@ -199,6 +231,15 @@ impl Figure for Sensitivity {
                         .map_err(err)?;
                 }
             }
+            let rows = 2 * panel.parameters.len() as i32;
+            let y = 40 + 24 * rows;
+            side.draw(&PathElement::new(vec![(16, y), (40, y)], BLACK.stroke_width(1))).map_err(err)?;
+            side.draw(&Circle::new((16, y), 3, WHITE.filled())).map_err(err)?;
+            side.draw(&Circle::new((16, y), 3, BLACK.stroke_width(1))).map_err(err)?;
+            side.draw(&Circle::new((28, y), 3, WHITE.filled())).map_err(err)?;
+            side.draw(&Circle::new((28, y), 3, BLACK.stroke_width(1))).map_err(err)?;
+            side.draw_text("from N/4, N/2 base rows", &(FONT, 14).into_text_style(&side), (44, y - 8))
+                .map_err(err)?;
         }
         Ok(())
     }

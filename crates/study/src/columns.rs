@@ -217,6 +217,9 @@ pub const METRIC: &str = "metric";
 pub const PARAMETER: &str = "parameter";
 /// sensitivity.parquet: the indices and their intervals, in table order.
 pub const INDICES: [&str; 6] = ["S1", "S1_lo", "S1_hi", "ST", "ST_lo", "ST_hi"];
+/// sensitivity.parquet: the point estimates of S1 and ST from the first N/4 and N/2
+/// base rows (what a study of that size gives), to show whether the indices have settled.
+pub const SETTLING: [&str; 4] = ["S1_N4", "ST_N4", "S1_N2", "ST_N2"];
 /// sensitivity.parquet: the base rows the indices used.
 pub const BASE_ROWS: &str = "n";
 /// sensitivity.parquet: the base rows left out (a run without a value).

@@ -57,6 +57,14 @@ impl Journal {
         Ok(())
     }
 
+    /// Appends rows of runs.parquet (a grown study's kept runs) as one part.
+    pub(crate) fn append_rows(&mut self, rows: &mut DataFrame) -> Result<(), StudyError> {
+        let path = self.dir.join(format!("part-{:06}.parquet", self.next_part));
+        tables::write_parquet(rows, &path)?;
+        self.next_part += 1;
+        Ok(())
+    }
+
     /// Every journaled row in `dir`, sorted by sample (`None` without a part).
     pub(crate) fn read(dir: &Path) -> Result<Option<DataFrame>, StudyError> {
         let parts = parts(dir)?;

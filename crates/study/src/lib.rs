@@ -27,6 +27,7 @@ mod datafile;
 mod design;
 mod dist;
 mod error;
+mod grow;
 mod identity;
 mod inspect;
 mod journal;

@@ -273,10 +273,33 @@ impl ResultsDir {
             results.notes = notes;
             Start::Resume(done)
         } else if let Some(found) = &finished {
-            if !found.same_as(&wanted) {
-                return Err(other(found, Held::Finished));
+            if found.same_as(&wanted) {
+                Start::Complete
+            } else {
+                match crate::grow::Growth::of(found, &wanted, plan) {
+                    Ok(Some(growth)) => {
+                        let runs = results.read(Table::Runs)?;
+                        let mut journal = results.journal(&wanted)?;
+                        let kept = growth.seed(plan, runs, &mut journal).map_err(StudyError::table(dir))?;
+                        results.notes.push(format!(
+                            "the study grows from {} to {} replicates per grid point: {} runs of the finished \
+                             results are kept, the others run now",
+                            growth.from,
+                            growth.to,
+                            kept.len()
+                        ));
+                        Start::Resume(kept)
+                    }
+                    Ok(None) => return Err(other(found, Held::Finished)),
+                    Err(why) => {
+                        let mut e = other(found, Held::Finished);
+                        if let StudyError::OtherStudy { differences, .. } = &mut e {
+                            *differences = vec![why];
+                        }
+                        return Err(e);
+                    }
+                }
             }
-            Start::Complete
         } else {
             Start::Fresh
         };

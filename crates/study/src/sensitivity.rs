@@ -64,6 +64,35 @@ fn estimate(
     Some((s1, st))
 }
 
+/// The outputs centred by the mean of them all, as SALib does before estimating; `None`
+/// when no output varies.
+#[allow(clippy::type_complexity)]
+fn centred(a: &[f64], b: &[f64], ab: &[Vec<f64>]) -> Option<(Vec<f64>, Vec<f64>, Vec<Vec<f64>>)> {
+    let first = a[0];
+    if a.iter().chain(b).chain(ab.iter().flatten()).all(|&y| y == first) {
+        return None;
+    }
+    let all =
+        (a.iter().chain(b).sum::<f64>() + ab.iter().flatten().sum::<f64>()) / (a.len() * (ab.len() + 2)) as f64;
+    let centre = |v: &[f64]| v.iter().map(|x| x - all).collect::<Vec<f64>>();
+    Some((centre(a), centre(b), ab.iter().map(|v| centre(v)).collect()))
+}
+
+/// The point estimates (S1, ST) that a study of the first `m` base rows gives (the
+/// design is nested: they are its rows), to show whether the indices have settled.
+/// `None` for fewer than 2 rows or where no output of them varies.
+pub fn first_rows(a: &[f64], b: &[f64], ab: &[Vec<f64>], m: usize) -> Option<(Vec<f64>, Vec<f64>)> {
+    if m < 2 {
+        return None;
+    }
+    let ab: Vec<Vec<f64>> = ab.iter().map(|v| v[..m].to_vec()).collect();
+    let (ca, cb, cab) = centred(&a[..m], &b[..m], &ab)?;
+    let rows: Vec<usize> = (0..m).collect();
+    let (s1, st) = estimate((&a[..m], &b[..m]), &ca, &cb, &cab, &rows)
+        .unwrap_or_else(|| (vec![0.0; ab.len()], vec![0.0; ab.len()]));
+    Some((s1.iter().map(|x| x + 0.0).collect(), st.iter().map(|x| x + 0.0).collect()))
+}
+
 /// Sobol' indices of outputs `a` (f_A), `b` (f_B) and `ab[i]` (f_ABi), N values each,
 /// with `bootstrap` resamples of the N rows drawn from `rng` for intervals at
 /// `confidence`. `None` when no output varies. Where A and B have no variance (but some
@@ -78,16 +107,7 @@ pub fn analyze(
     rng: &mut impl rand::Rng,
 ) -> Option<Indices> {
     let n = a.len();
-    let first = a[0];
-    if a.iter().chain(b).chain(ab.iter().flatten()).all(|&y| y == first) {
-        return None;
-    }
-    // Centre by the mean of every output, as SALib does before estimating.
-    let all =
-        (a.iter().chain(b).sum::<f64>() + ab.iter().flatten().sum::<f64>()) / (n * (ab.len() + 2)) as f64;
-    let centre = |v: &[f64]| v.iter().map(|x| x - all).collect::<Vec<f64>>();
-    let (ca, cb) = (centre(a), centre(b));
-    let cab: Vec<Vec<f64>> = ab.iter().map(|v| centre(v)).collect();
+    let (ca, cb, cab) = centred(a, b, ab)?;
     let d = ab.len();
     let zeros = || (vec![0.0; d], vec![0.0; d]);
     let rows: Vec<usize> = (0..n).collect();
@@ -162,6 +182,7 @@ pub fn sensitivity_frame(plan: &Plan, runs: &DataFrame) -> PolarsResult<Option<D
     let mut grid_values: Vec<Vec<f64>> = vec![Vec::new(); plan.grid.len()];
     let (mut metric, mut parameter, mut note) = (Vec::new(), Vec::new(), Vec::new());
     let mut values: [Vec<Option<f64>>; 6] = Default::default();
+    let mut settling: [Vec<Option<f64>>; 4] = Default::default();
     let (mut rows, mut missing) = (Vec::new(), Vec::new());
     for name in &saltelli.metrics {
         let column: Vec<Option<f64>> = if name == STICK_SLIP {
@@ -200,8 +221,17 @@ pub fn sensitivity_frame(plan: &Plan, runs: &DataFrame) -> PolarsResult<Option<D
                 analyze(&a, &b, &ab, saltelli.bootstrap, saltelli.confidence, &mut rng)
                     .ok_or_else(|| format!("{name} does not vary at this grid point: no indices"))
             };
+            // The indices at N/4 and N/2 base rows (S1 then ST of each).
+            let fewer: Vec<Option<(Vec<f64>, Vec<f64>)>> = [n / 4, n / 2]
+                .iter()
+                .map(|&m| if absent > 0 { None } else { first_rows(&a, &b, &ab, m) })
+                .collect();
             let grid = plan.grid_values(g);
             for (i, param) in random.params.iter().enumerate() {
+                for (k, at) in fewer.iter().enumerate() {
+                    settling[2 * k].push(at.as_ref().map(|(s1, _)| s1[i]));
+                    settling[2 * k + 1].push(at.as_ref().map(|(_, st)| st[i]));
+                }
                 grid_point.push(g);
                 for (k, v) in grid.iter().enumerate() {
                     grid_values[k].push(*v);
@@ -239,6 +269,9 @@ pub fn sensitivity_frame(plan: &Plan, runs: &DataFrame) -> PolarsResult<Option<D
     out.push(Column::new(columns::METRIC.into(), metric));
     out.push(Column::new(columns::PARAMETER.into(), parameter));
     for (name, v) in columns::INDICES.iter().zip(values) {
+        out.push(Column::new((*name).into(), v));
+    }
+    for (name, v) in columns::SETTLING.iter().zip(settling) {
         out.push(Column::new((*name).into(), v));
     }
     out.push(index_column(columns::BASE_ROWS, rows));
