@@ -204,3 +204,38 @@ fn a_boundary_study_killed_part_way_resumes_to_the_tables_of_an_uninterrupted_ru
         assert!(a[k].equals_missing(&b[k]), "{name} differs after the resume");
     }
 }
+
+/// Issue 24, defect 3: a window of stick-slip (84.75 to 88.5 rpm on a 0.25 rpm grid)
+/// inside a scan interval (80 to 90 rpm) whose ends both rotate. The finder reported a
+/// critical speed of 78.98 rpm and no second transition; with its default probes it
+/// finds the window and the critical speed at its top, in fewer than a quarter of the
+/// runs of a grid at the tolerance, and lists the stretches it did not explore.
+#[test]
+fn the_finder_sees_a_window_inside_a_scan_interval_and_says_where_it_did_not_look() {
+    let dir = scratch("window");
+    let study = study_file(
+        &dir,
+        "window.json",
+        r#"{"name":"window","model":{"bit":{"law":"stribeck"},"wob":{"static_n":40000,"amplitude_n":5000}},
+            "simulation":{"duration_s":20,"dt_s":0.001,"skip_s":8,"elements":8},
+            "boundary":{"axis":"table.speed_rpm","from":30,"to":150,"scan":13,"tolerance":0.25}}"#,
+    );
+    let out = dir.join("out");
+    run_ok(&study, &out, &[]);
+    let found = read(&out.join("boundary.parquet"));
+    let (lower, upper) = (floats(&found, "lower"), floats(&found, "upper"));
+    assert_eq!(found.height(), 3, "{lower:?} {upper:?}");
+    for ((lo, hi), edge) in lower.iter().zip(&upper).zip([(78.75, 79.0), (84.5, 84.75), (88.5, 88.75)]) {
+        // Each bracket overlaps the dense grid's change and is within the tolerance.
+        assert!(*lo <= edge.1 && *hi >= edge.0 && hi - lo <= 0.25, "[{lo}, {hi}] against {edge:?}");
+    }
+    let summary = read(&out.join("boundary_summary.parquet"));
+    let critical = floats(&summary, "critical_mean")[0];
+    assert!((88.5..=88.75).contains(&critical), "critical {critical}");
+    assert_eq!(floats(&summary, "multiple_transitions"), vec![1.0]);
+    let runs = read(&out.join("runs.parquet")).height();
+    assert!(runs * 4 <= 481, "{runs} runs against a grid's 481");
+    assert!(floats(&summary, "suspected_windows")[0] >= 1.0);
+    let listed = strings(&summary, "suspected")[0].clone().unwrap();
+    assert!(listed.starts_with("replicate 0: ") && listed.contains("(beside a change)"), "{listed}");
+}

@@ -190,13 +190,17 @@ fn a_study_grown_in_place_equals_a_fresh_run_at_the_larger_size() {
                 let df = read(&d.join(format!("{table}.parquet")));
                 if *table == "runs" { df.drop("wall_time_s").unwrap() } else { df }
             };
-            assert!(read_table(&grown).equals_missing(&read_table(&fresh)), "{method}: {table}.parquet differs");
+            assert!(
+                read_table(&grown).equals_missing(&read_table(&fresh)),
+                "{method}: {table}.parquet differs"
+            );
         }
         // sensitivity.parquet at N gives the indices at N/4: those of the study of N/4.
         if let Some(small) = small_sensitivity {
             let big = read(&grown.join("sensitivity.parquet"));
             for (at_quarter, at_small) in [("S1_N4", "S1"), ("ST_N4", "ST")] {
-                let bits = |df: &DataFrame, c: &str| floats(df, c).iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+                let bits =
+                    |df: &DataFrame, c: &str| floats(df, c).iter().map(|x| x.to_bits()).collect::<Vec<_>>();
                 assert_eq!(bits(&big, at_quarter), bits(&small, at_small), "{at_quarter}");
             }
         }

@@ -218,8 +218,18 @@ fn sensitivity_figure(table: &Columns, plan: &Plan, name: &str, x: Option<&str>)
                     };
                     sensitivity::Parameter {
                         path: p.clone(),
-                        s1: sensitivity::Index { mid: pick(0), lo: pick(1), hi: pick(2), fewer: [pick(6), pick(8)] },
-                        st: sensitivity::Index { mid: pick(3), lo: pick(4), hi: pick(5), fewer: [pick(7), pick(9)] },
+                        s1: sensitivity::Index {
+                            mid: pick(0),
+                            lo: pick(1),
+                            hi: pick(2),
+                            fewer: [pick(6), pick(8)],
+                        },
+                        st: sensitivity::Index {
+                            mid: pick(3),
+                            lo: pick(4),
+                            hi: pick(5),
+                            fewer: [pick(7), pick(9)],
+                        },
                     }
                 })
                 .collect(),

@@ -178,12 +178,15 @@ impl Figure for Sensitivity {
                                 .filter(|(_, y)| (y0..=y1).contains(y))
                                 .map(|&(k, y)| (at(i) + k * step, y))
                                 .collect();
-                        chart.draw_series(LineSeries::new(trail.clone(), colour.stroke_width(1))).map_err(err)?;
+                        chart
+                            .draw_series(LineSeries::new(trail.clone(), colour.stroke_width(1)))
+                            .map_err(err)?;
                         chart
                             .draw_series(
-                                trail.iter().take(trail.len().saturating_sub(1)).map(|&q| {
-                                    Circle::new(q, 3, ShapeStyle::from(&WHITE).filled())
-                                }),
+                                trail
+                                    .iter()
+                                    .take(trail.len().saturating_sub(1))
+                                    .map(|&q| Circle::new(q, 3, ShapeStyle::from(&WHITE).filled())),
                             )
                             .map_err(err)?;
                         chart

@@ -42,6 +42,8 @@ pub struct BoundaryPlan {
     pub lines: u64,
     /// Replicates per grid point.
     pub replicates: u64,
+    /// Depths of the tree probed in scan intervals whose ends agree (0: none).
+    pub probes: u32,
 }
 
 /// Where a bisection run sits.
@@ -111,7 +113,24 @@ impl BoundaryPlan {
                 "the bisections have more runs than can be counted: a wider tolerance".into(),
             ));
         }
-        Ok(BoundaryPlan { scan, tolerance: spec.tolerance, depth, scan_samples, lines, replicates })
+        if spec.probes > depth {
+            return Err(bad(
+                "probes",
+                format!(
+                    "at most the bisection depth {depth} (spacing {spacing} halved to the tolerance), got {}",
+                    spec.probes
+                ),
+            ));
+        }
+        Ok(BoundaryPlan {
+            scan,
+            tolerance: spec.tolerance,
+            depth,
+            scan_samples,
+            lines,
+            replicates,
+            probes: spec.probes,
+        })
     }
 
     fn tree(&self) -> u64 {
@@ -161,6 +180,25 @@ impl BoundaryPlan {
         }
     }
 
+    /// How many depths are probed in a scan interval that changes regime: two more than
+    /// `probes` (none without probes), at most the bisection depth.
+    pub fn near(&self) -> u32 {
+        if self.probes == 0 { 0 } else { (self.probes + 2).min(self.depth) }
+    }
+
+    /// The value of the boundary axis at `at` units of spacing / 2^depth from `from`
+    /// (exact at scan points and nodes).
+    pub fn place(&self, at: u64) -> f64 {
+        let unit = 1u64 << self.depth;
+        let (k, rest) = (at / unit, at % unit);
+        if rest == 0 {
+            return self.scan[k as usize];
+        }
+        let depth = self.depth - rest.trailing_zeros();
+        let position = rest >> (self.depth - depth + 1);
+        self.value(&Node { grid_point: 0, replicate: 0, interval: k, depth, position })
+    }
+
     /// The value of the boundary axis at a node.
     pub fn value(&self, node: &Node) -> f64 {
         let (a, b) = (self.scan[node.interval as usize], self.scan[node.interval as usize + 1]);
@@ -198,56 +236,103 @@ pub struct Transition {
 /// The regimes known so far, by sample (`failed` for a failed run).
 pub type Known = HashMap<u64, String>;
 
-/// What one bracket's bisection has found so far: the runs it has asked for, the
-/// bracket, and whether it needs another run.
-struct Walk {
-    runs: Vec<u64>,
-    transition: Transition,
-    next: Option<u64>,
+/// A known point of a line: its place on the axis in units of the finest bracket
+/// (scan point k is at k 2^depth), and its regime (`failed` for a failed run).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Point {
+    /// Place, in units of spacing / 2^depth from `from`.
+    pub at: u64,
+    /// The regime of its run.
+    pub regime: String,
 }
 
-fn walk(
+/// What one scan interval of a line has found so far: the runs it has asked for, the
+/// ones it needs next, and its known points in order (both ends included).
+struct Interval {
+    runs: Vec<u64>,
+    next: Vec<u64>,
+    points: Vec<Point>,
+}
+
+/// Refines scan interval `k` of line (`grid_point`, `replicate`) over its tree of
+/// nodes: a part whose ends differ (neither failed) is halved until it is one finest
+/// bracket wide (a bisection: where the midpoint takes a third regime both halves go
+/// on); a part whose ends agree is halved while its midpoint lies at most `probes`
+/// depths down (the probes, which see windows of another regime at least
+/// spacing / 2^probes wide), and at most [`BoundaryPlan::near`] depths down once the
+/// interval is known to change regime (windows cluster beside a change); a part with a
+/// failed end is left alone.
+fn refine(
     b: &BoundaryPlan,
     grid_point: u64,
     replicate: u64,
     k: u64,
-    from: &str,
-    to: &str,
+    ends: [&str; 2],
     known: &Known,
-) -> Walk {
-    let (mut lower, mut upper) = (b.scan[k as usize], b.scan[k as usize + 1]);
-    let mut to = to.to_string();
-    let mut runs = Vec::new();
-    let mut position = 0;
-    let mut converged = true;
-    let mut next = None;
-    for depth in 1..=b.depth {
-        let node = Node { grid_point, replicate, interval: k, depth, position };
+) -> Interval {
+    let first = probe(b, grid_point, replicate, k, ends, known, b.probes);
+    let changes = first.points.windows(2).any(|w| {
+        w[0].regime != w[1].regime && w[0].regime != columns::FAILED && w[1].regime != columns::FAILED
+    });
+    if first.next.is_empty() && changes && b.near() > b.probes {
+        probe(b, grid_point, replicate, k, ends, known, b.near())
+    } else {
+        first
+    }
+}
+
+/// [`refine`] with probes `probes` depths down.
+fn probe(
+    b: &BoundaryPlan,
+    grid_point: u64,
+    replicate: u64,
+    k: u64,
+    ends: [&str; 2],
+    known: &Known,
+    probes: u32,
+) -> Interval {
+    let mut out = Interval { runs: Vec::new(), next: Vec::new(), points: Vec::new() };
+    let unit = 1u64 << b.depth;
+    let base = k * unit;
+    out.points.push(Point { at: base, regime: ends[0].to_string() });
+    // Depth first, left to right, so that the points come out in order.
+    fn visit(
+        b: &BoundaryPlan,
+        node: Node,
+        ends: (&str, &str),
+        known: &Known,
+        probes: u32,
+        out: &mut Interval,
+        base: u64,
+    ) {
+        let failed = ends.0 == columns::FAILED || ends.1 == columns::FAILED;
+        let split = !failed && (ends.0 != ends.1 || node.depth <= probes);
+        if !split {
+            return;
+        }
         let i = b.index(&node);
-        runs.push(i);
-        match known.get(&i).map(String::as_str) {
-            None => {
-                next = Some(i);
-                break;
-            }
-            Some(columns::FAILED) => {
-                converged = false;
-                break;
-            }
-            Some(regime) if regime == from => {
-                lower = b.value(&node);
-                position = 2 * position + 1;
-            }
-            Some(regime) => {
-                upper = b.value(&node);
-                to = regime.to_string();
-                position *= 2;
-            }
+        out.runs.push(i);
+        let Some(mid) = known.get(&i) else {
+            out.next.push(i);
+            return;
+        };
+        let left = Node { depth: node.depth + 1, position: 2 * node.position, ..node };
+        let right = Node { depth: node.depth + 1, position: 2 * node.position + 1, ..node };
+        if node.depth < b.depth {
+            visit(b, left, (ends.0, mid), known, probes, out, base);
+        }
+        let at = base + (2 * node.position + 1) * (1u64 << (b.depth - node.depth));
+        out.points.push(Point { at, regime: mid.clone() });
+        if node.depth < b.depth {
+            visit(b, right, (mid, ends.1), known, probes, out, base);
         }
     }
-    let transition =
-        Transition { grid_point, replicate, from: from.to_string(), to, lower, upper, converged };
-    Walk { runs, transition, next }
+    let root = Node { grid_point, replicate, interval: k, depth: 1, position: 0 };
+    if b.depth > 0 {
+        visit(b, root, (ends[0], ends[1]), known, probes, &mut out, base);
+    }
+    out.points.push(Point { at: base + unit, regime: ends[1].to_string() });
+    out
 }
 
 /// What a line's runs say: its scan regimes, its transitions, and the runs it still
@@ -261,6 +346,8 @@ pub struct Line {
     pub next: Vec<u64>,
     /// Its transitions, in increasing order of the axis (complete once `next` is empty).
     pub transitions: Vec<Transition>,
+    /// Its known points in order, scan and nodes (once the scan is known).
+    pub points: Vec<Point>,
 }
 
 /// The state of line (`grid_point`, `replicate`) given the regimes `known`.
@@ -272,19 +359,36 @@ pub fn line(b: &BoundaryPlan, grid_point: u64, replicate: u64, known: &Known) ->
         (0..b.scan.len() as u64).map(|k| b.scan_index(grid_point, replicate, k)).collect();
     let mut next: Vec<u64> = runs.iter().copied().filter(|i| !known.contains_key(i)).collect();
     let mut transitions = Vec::new();
+    let mut points: Vec<Point> = Vec::new();
     if next.is_empty() {
         for k in 0..b.intervals() {
             let (Some(lo), Some(hi)) = (&scan[k as usize], &scan[k as usize + 1]) else { continue };
-            if lo == hi || lo == columns::FAILED || hi == columns::FAILED {
-                continue;
+            let part = refine(b, grid_point, replicate, k, [lo, hi], known);
+            runs.extend(&part.runs);
+            next.extend(&part.next);
+            // Transitions: neighbours among the interval's runs that did not fail, with
+            // different regimes; converged when they are one finest bracket apart (a
+            // failed run between them stopped the bisection).
+            let ok: Vec<&Point> = part.points.iter().filter(|p| p.regime != columns::FAILED).collect();
+            for w in ok.windows(2) {
+                if w[0].regime != w[1].regime {
+                    transitions.push(Transition {
+                        grid_point,
+                        replicate,
+                        from: w[0].regime.clone(),
+                        to: w[1].regime.clone(),
+                        lower: b.place(w[0].at),
+                        upper: b.place(w[1].at),
+                        converged: w[1].at - w[0].at == 1,
+                    });
+                }
             }
-            let w = walk(b, grid_point, replicate, k, lo, hi, known);
-            runs.extend(&w.runs);
-            next.extend(w.next);
-            transitions.push(w.transition);
+            // The interval's end is the next one's start.
+            let skip = usize::from(points.last().is_some_and(|p: &Point| p.at == part.points[0].at));
+            points.extend(part.points.into_iter().skip(skip));
         }
     }
-    Line { scan, runs, next, transitions }
+    Line { scan, runs, next, transitions, points }
 }
 
 /// The runs the lines of `lines` still need, given `known`.
@@ -320,6 +424,82 @@ pub fn known(runs: &DataFrame) -> PolarsResult<Known> {
         .zip(regime)
         .map(|(s, r)| (s, r.unwrap_or_else(|| columns::FAILED.to_string())))
         .collect())
+}
+
+/// A stretch of a line where a window of another regime may hide unseen.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Suspected {
+    /// The line's replicate.
+    pub replicate: u64,
+    /// Where the stretch begins and ends (runs of one regime at both).
+    pub lower: f64,
+    /// Its upper end.
+    pub upper: f64,
+    /// Why: beside a change of this line, or the line in which such a window was seen.
+    pub why: String,
+}
+
+/// The stretches of line `l` (of `lines`, with `neighbours` its neighbouring lines)
+/// where a window may hide: parts between two runs of one regime, wider than the
+/// finest bracket, (1) within one scan spacing of a change of the line (near a change
+/// the regime may flicker; contiguous parts are merged), or (2) where a window of
+/// another regime inside this one, found on a neighbouring line, overlaps them.
+fn suspected(b: &BoundaryPlan, l: &Line, replicate: u64, neighbours: &[(&Line, String)]) -> Vec<Suspected> {
+    let spacing = 1u64 << b.depth;
+    let ok = |p: &Point| p.regime != columns::FAILED;
+    let changes: Vec<(u64, u64)> = l
+        .points
+        .windows(2)
+        .filter(|w| ok(&w[0]) && ok(&w[1]) && w[0].regime != w[1].regime)
+        .map(|w| (w[0].at, w[1].at))
+        .collect();
+    // Within one scan spacing of a change of this line.
+    let beside_change = |p: u64, q: u64| changes.iter().any(|&(lo, hi)| p < hi + spacing && q + spacing > lo);
+    let mut out: Vec<Suspected> = Vec::new();
+    for w in l.points.windows(2) {
+        let (p, q) = (&w[0], &w[1]);
+        if !(ok(p) && ok(q) && p.regime == q.regime && q.at - p.at > 1) {
+            continue;
+        }
+        let why = if beside_change(p.at, q.at) {
+            Some("beside a change".to_string())
+        } else {
+            neighbours
+                .iter()
+                .find(|(n, _)| windows(n, &p.regime).any(|(a, z)| a < q.at && z > p.at))
+                .map(|(_, name)| format!("seen in {name}"))
+        };
+        if let Some(why) = why {
+            out.push(Suspected { replicate, lower: b.place(p.at), upper: b.place(q.at), why });
+        }
+    }
+    // Stretches that touch, for one reason, are one.
+    let mut merged: Vec<Suspected> = Vec::new();
+    for s in out {
+        match merged.last_mut() {
+            Some(m) if m.upper == s.lower && m.why == s.why => m.upper = s.upper,
+            _ => merged.push(s),
+        }
+    }
+    merged
+}
+
+/// The windows of line `l` inside `regime`: stretches of other regimes with a run of
+/// `regime` on both sides, as the places of those two runs (failed runs are passed over).
+fn windows<'a>(l: &'a Line, regime: &'a str) -> impl Iterator<Item = (u64, u64)> + 'a {
+    let mut last: Option<u64> = None;
+    let mut inside = false;
+    l.points.iter().filter(|p| p.regime != columns::FAILED).filter_map(move |p| {
+        if p.regime == regime {
+            let window = last.filter(|_| inside).map(|a| (a, p.at));
+            last = Some(p.at);
+            inside = false;
+            window
+        } else {
+            inside |= last.is_some();
+            None
+        }
+    })
 }
 
 /// The study's own grid: the plan's grid without the boundary axis (its last).
@@ -369,6 +549,34 @@ pub fn frames(plan: &Plan, b: &BoundaryPlan, runs: &DataFrame) -> PolarsResult<(
         found.iter().map(|(_, t)| t.converged).collect::<Vec<_>>(),
     ));
     let boundary = DataFrame::new(found.len(), out)?;
+
+    // Suspected windows, per grid point: each line against the other replicates of its
+    // grid point and against its own replicate at the neighbouring grid points.
+    let own = own_grid(plan);
+    let position = |g: u64| plan.grid_indices(g * b.scan.len() as u64)[..own.len()].to_vec();
+    let positions: Vec<Vec<u64>> = (0..grid_points).map(position).collect();
+    let near = |g: u64, h: u64| {
+        let (x, y) = (&positions[g as usize], &positions[h as usize]);
+        x.iter().zip(y).map(|(a, b)| a.abs_diff(*b)).sum::<u64>() == 1
+    };
+    let suspects: Vec<Vec<Suspected>> = (0..grid_points)
+        .map(|g| {
+            (0..b.replicates)
+                .flat_map(|r| {
+                    let mut neighbours: Vec<(&Line, String)> = (0..b.replicates)
+                        .filter(|&s| s != r)
+                        .map(|s| (&lines[(g * b.replicates + s) as usize], format!("replicate {s}")))
+                        .collect();
+                    neighbours.extend(
+                        (0..grid_points)
+                            .filter(|&h| near(g, h))
+                            .map(|h| (&lines[(h * b.replicates + r) as usize], format!("grid point {h}"))),
+                    );
+                    suspected(b, &lines[(g * b.replicates + r) as usize], r, &neighbours)
+                })
+                .collect()
+        })
+        .collect();
 
     // boundary_summary.parquet: per grid point, the speed above which stick-slip stops.
     let mut stats = Vec::new();
@@ -431,6 +639,19 @@ pub fn frames(plan: &Plan, b: &BoundaryPlan, runs: &DataFrame) -> PolarsResult<(
     {
         out.push(index_column(name, counts.iter().map(|c| c[k])));
     }
+    out.push(index_column(columns::SUSPECTED_WINDOWS, suspects.iter().map(|s| s.len() as u64)));
+    let listed: Vec<Option<String>> = suspects
+        .iter()
+        .map(|s| {
+            (!s.is_empty()).then(|| {
+                s.iter()
+                    .map(|x| format!("replicate {}: {} to {} ({})", x.replicate, x.lower, x.upper, x.why))
+                    .collect::<Vec<_>>()
+                    .join("; ")
+            })
+        })
+        .collect();
+    out.push(Column::new(columns::SUSPECTED.into(), listed));
     Ok((boundary, DataFrame::new(grid_points as usize, out)?))
 }
 
@@ -439,8 +660,90 @@ mod tests {
     use super::*;
 
     fn plan(scan: u64, tolerance: f64) -> BoundaryPlan {
-        let spec = spec::Boundary { axis: "table.speed_rpm".into(), from: 30.0, to: 150.0, scan, tolerance };
+        probed(scan, tolerance, 0)
+    }
+
+    fn probed(scan: u64, tolerance: f64, probes: u32) -> BoundaryPlan {
+        let spec =
+            spec::Boundary { axis: "table.speed_rpm".into(), from: 30.0, to: 150.0, scan, tolerance, probes };
         BoundaryPlan::new(&spec, 3, 4).unwrap()
+    }
+
+    /// Runs line 5 (grid point 1, replicate 1) of `b` to the end with `regime` of the
+    /// axis's value.
+    fn settle(b: &BoundaryPlan, regime: impl Fn(f64) -> &'static str) -> (Line, Known) {
+        let mut known = Known::new();
+        let value =
+            |i: u64| if i < b.scan_samples { b.scan[((i / 4) % 13) as usize] } else { b.value(&b.node(i)) };
+        loop {
+            let next = wanted(b, std::iter::once(5), &known);
+            if next.is_empty() {
+                break;
+            }
+            for i in next {
+                known.insert(i, regime(value(i)).to_string());
+            }
+        }
+        (line(b, 1, 1, &known), known)
+    }
+
+    /// Issue 24, defect 3: a window of stick-slip (84.75 to 88.5 rpm) inside rotation,
+    /// in a scan interval whose ends (80, 90) both rotate. Without probes the finder
+    /// saw one transition and a critical speed of 78.98; the probes find the window, and
+    /// the critical speed is the window's top.
+    #[test]
+    fn probes_find_a_window_inside_a_scan_interval() {
+        let regime = |x: f64| if x < 78.95 || (84.7..88.55).contains(&x) { "stick_slip" } else { "rotating" };
+        let (blind, _) = settle(&plan(13, 0.25), regime);
+        assert_eq!(blind.transitions.len(), 1, "without probes the window is invisible");
+        let b = probed(13, 0.25, 2);
+        assert_eq!((b.probes, b.near(), b.depth), (2, 4, 6));
+        let (seen, _) = settle(&b, regime);
+        let brackets: Vec<(f64, f64)> = seen.transitions.iter().map(|t| (t.lower, t.upper)).collect();
+        assert_eq!(seen.transitions.len(), 3, "{brackets:?}");
+        for (t, edge) in seen.transitions.iter().zip([78.95, 84.7, 88.55]) {
+            assert!(t.lower < edge && edge <= t.upper && t.upper - t.lower <= 0.25, "{t:?}");
+            assert!(t.converged);
+        }
+        // Far fewer runs than a grid at the tolerance (481 per line).
+        assert!(seen.runs.len() < 481 / 4, "{} runs", seen.runs.len());
+    }
+
+    /// The suspected windows: beside a change (within one scan spacing, merged) and where
+    /// a neighbouring line has a window that this one's runs do not see.
+    #[test]
+    fn unexplored_stretches_beside_a_change_and_windows_seen_next_door_are_suspected() {
+        let b = probed(13, 0.25, 2);
+        let (plain, _) = settle(&b, |x| if x < 78.95 { "stick_slip" } else { "rotating" });
+        let (window, _) =
+            settle(&b, |x| if x < 78.95 || (121.0..122.6).contains(&x) { "stick_slip" } else { "rotating" });
+        let found = suspected(&b, &plain, 1, &[(&window, "replicate 0".to_string())]);
+        let beside: Vec<(f64, f64)> =
+            found.iter().filter(|s| s.why == "beside a change").map(|s| (s.lower, s.upper)).collect();
+        // Within one spacing (10 rpm) of the bracket near 79: from 67.5 (a probe) up to
+        // the bracket, and from it to 90; nothing further away.
+        assert!(beside.iter().all(|&(lo, hi)| lo >= 67.5 && hi <= 90.0), "{beside:?}");
+        assert!(beside.iter().any(|&(lo, hi)| lo < 78.95 && hi > 75.0), "{beside:?}");
+        let seen: Vec<&Suspected> = found.iter().filter(|s| s.why == "seen in replicate 0").collect();
+        assert_eq!(seen.len(), 1, "{found:?}");
+        assert!(seen[0].lower <= 121.0 && seen[0].upper >= 122.6, "{:?}", seen[0]);
+        // The line with the window suspects nothing of the plain one.
+        let other = suspected(&b, &window, 0, &[(&plain, "replicate 1".to_string())]);
+        assert!(other.iter().all(|s| s.why == "beside a change"), "{other:?}");
+    }
+
+    #[test]
+    fn probes_deeper_than_the_bisection_are_refused() {
+        let spec = spec::Boundary {
+            axis: "table.speed_rpm".into(),
+            from: 30.0,
+            to: 150.0,
+            scan: 13,
+            tolerance: 0.25,
+            probes: 7,
+        };
+        let e = BoundaryPlan::new(&spec, 1, 1).unwrap_err().to_string();
+        assert!(e.starts_with("boundary.probes: at most the bisection depth 6"), "{e}");
     }
 
     #[test]
@@ -468,20 +771,7 @@ mod tests {
     #[test]
     fn bisection_brackets_the_transition_within_the_tolerance() {
         let b = plan(13, 0.25);
-        let regime = |x: f64| if x < 71.3 { "stick_slip" } else { "rotating" };
-        let mut known = Known::new();
-        let value =
-            |i: u64| if i < b.scan_samples { b.scan[((i / 4) % 13) as usize] } else { b.value(&b.node(i)) };
-        loop {
-            let next = wanted(&b, std::iter::once(5), &known);
-            if next.is_empty() {
-                break;
-            }
-            for i in next {
-                known.insert(i, regime(value(i)).to_string());
-            }
-        }
-        let l = line(&b, 1, 1, &known);
+        let (l, _) = settle(&b, |x| if x < 71.3 { "stick_slip" } else { "rotating" });
         assert_eq!(l.transitions.len(), 1);
         let t = &l.transitions[0];
         assert!(t.lower < 71.3 && 71.3 <= t.upper && t.upper - t.lower <= 0.25, "{t:?}");

@@ -71,6 +71,12 @@ pub const NEVER_STICK_SLIP: &str = "never_stick_slip";
 pub const STICK_SLIP_ABOVE: &str = "stick_slip_above";
 /// boundary_summary.parquet: brackets whose bisection a failed run stopped.
 pub const UNCONVERGED: &str = "unconverged";
+/// boundary_summary.parquet: stretches of the grid point's lines where a window of
+/// another regime may hide unseen.
+pub const SUSPECTED_WINDOWS: &str = "suspected_windows";
+/// boundary_summary.parquet: those stretches, `replicate r: lower to upper (why)`,
+/// joined by `; ` (null where there is none).
+pub const SUSPECTED: &str = "suspected";
 
 /// How a metric is stored.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

@@ -36,7 +36,8 @@ impl Growth {
             return Ok(None);
         }
         let section = if plan.study.sensitivity.is_some() { "sensitivity" } else { "random" };
-        let samples = |v: &serde_json::Value| v.get(section).and_then(|s| s.get("samples")).and_then(|n| n.as_u64());
+        let samples =
+            |v: &serde_json::Value| v.get(section).and_then(|s| s.get("samples")).and_then(|n| n.as_u64());
         let (Some(old), Some(new)) = (samples(&found.study), samples(&wanted.study)) else {
             return Ok(None);
         };
@@ -45,7 +46,9 @@ impl Growth {
         if old >= new || grown != wanted.study {
             return Ok(None);
         }
-        let cannot = |why: &str| Err(format!("{section}.samples: {old} there, {new} here, but {why}; --force recomputes"));
+        let cannot = |why: &str| {
+            Err(format!("{section}.samples: {old} there, {new} here, but {why}; --force recomputes"))
+        };
         if plan.boundary.is_some() {
             return cannot("a boundary study does not grow (its bisections follow its lines)");
         }
@@ -78,7 +81,8 @@ impl Growth {
         mut runs: DataFrame,
         journal: &mut Journal,
     ) -> PolarsResult<BTreeSet<u64>> {
-        let new: Vec<u64> = read_indices(&runs, columns::SAMPLE)?.into_iter().map(|i| self.index(i)).collect();
+        let new: Vec<u64> =
+            read_indices(&runs, columns::SAMPLE)?.into_iter().map(|i| self.index(i)).collect();
         let keep: Vec<bool> = new.iter().map(|i| plan.timeseries.binary_search(i).is_err()).collect();
         runs.with_column(index_column(columns::SAMPLE, new.iter().copied()))?;
         let mut kept = runs.filter(&BooleanChunked::from_slice("keep".into(), &keep))?;

@@ -72,8 +72,8 @@ fn centred(a: &[f64], b: &[f64], ab: &[Vec<f64>]) -> Option<(Vec<f64>, Vec<f64>,
     if a.iter().chain(b).chain(ab.iter().flatten()).all(|&y| y == first) {
         return None;
     }
-    let all =
-        (a.iter().chain(b).sum::<f64>() + ab.iter().flatten().sum::<f64>()) / (a.len() * (ab.len() + 2)) as f64;
+    let all = (a.iter().chain(b).sum::<f64>() + ab.iter().flatten().sum::<f64>())
+        / (a.len() * (ab.len() + 2)) as f64;
     let centre = |v: &[f64]| v.iter().map(|x| x - all).collect::<Vec<f64>>();
     Some((centre(a), centre(b), ab.iter().map(|v| centre(v)).collect()))
 }

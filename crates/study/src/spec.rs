@@ -296,10 +296,19 @@ pub struct Boundary {
     pub scan: u64,
     /// The widest bracket a transition is reported with, in the parameter's unit.
     pub tolerance: f64,
+    /// Depths probed inside scan intervals whose ends agree, so that windows of another
+    /// regime down to spacing / 2^probes wide are found: 0 (none) up to the bisection
+    /// depth. Default 2 (three probes in each such interval).
+    #[serde(default = "default_probes")]
+    pub probes: u32,
 }
 
 fn default_scan() -> u64 {
     13
+}
+
+fn default_probes() -> u32 {
+    2
 }
 
 fn default_bootstrap() -> u64 {
