@@ -442,7 +442,7 @@ pub struct Suspected {
 /// The stretches of line `l` (of `lines`, with `neighbours` its neighbouring lines)
 /// where a window may hide: parts between two runs of one regime, wider than the
 /// finest bracket, (1) within one scan spacing of a change of the line (near a change
-/// the regime may flicker; contiguous parts are merged), or (2) where a window of
+/// the regime may flicker; parts that touch or lie one bracket apart are merged), or (2) where a window of
 /// another regime inside this one, found on a neighbouring line, overlaps them.
 fn suspected(b: &BoundaryPlan, l: &Line, replicate: u64, neighbours: &[(&Line, String)]) -> Vec<Suspected> {
     let spacing = 1u64 << b.depth;
@@ -455,33 +455,48 @@ fn suspected(b: &BoundaryPlan, l: &Line, replicate: u64, neighbours: &[(&Line, S
         .collect();
     // Within one scan spacing of a change of this line.
     let beside_change = |p: u64, q: u64| changes.iter().any(|&(lo, hi)| p < hi + spacing && q + spacing > lo);
+    // Stretches for one reason with only resolved parts (one bracket wide, or with a
+    // failed end) between them are one: a change that flickers, or one window seen
+    // across several probe cells.
     let mut out: Vec<Suspected> = Vec::new();
+    let mut open_since = true;
     for w in l.points.windows(2) {
         let (p, q) = (&w[0], &w[1]);
         if !(ok(p) && ok(q) && p.regime == q.regime && q.at - p.at > 1) {
             continue;
         }
-        let why = if beside_change(p.at, q.at) {
-            Some("beside a change".to_string())
+        let (beside, seen): (bool, Vec<&str>) = if beside_change(p.at, q.at) {
+            (true, Vec::new())
         } else {
-            neighbours
+            let seen = neighbours
                 .iter()
-                .find(|(n, _)| windows(n, &p.regime).any(|(a, z)| a < q.at && z > p.at))
-                .map(|(_, name)| format!("seen in {name}"))
+                .filter(|(n, _)| windows(n, &p.regime).any(|(a, z)| a < q.at && z > p.at))
+                .map(|(_, name)| name.as_str())
+                .collect();
+            (false, seen)
         };
-        if let Some(why) = why {
-            out.push(Suspected { replicate, lower: b.place(p.at), upper: b.place(q.at), why });
+        if !beside && seen.is_empty() {
+            open_since = true;
+            continue;
         }
-    }
-    // Stretches that touch, for one reason, are one.
-    let mut merged: Vec<Suspected> = Vec::new();
-    for s in out {
-        match merged.last_mut() {
-            Some(m) if m.upper == s.lower && m.why == s.why => m.upper = s.upper,
-            _ => merged.push(s),
+        let kind = |s: &Suspected| s.why == "beside a change";
+        match out.last_mut() {
+            Some(last) if !open_since && kind(last) == beside => {
+                last.upper = b.place(q.at);
+                for name in seen {
+                    if !last.why.contains(name) {
+                        last.why.push_str(&format!(", {name}"));
+                    }
+                }
+            }
+            _ => {
+                let why = if beside { "beside a change".to_string() } else { format!("seen in {}", seen.join(", ")) };
+                out.push(Suspected { replicate, lower: b.place(p.at), upper: b.place(q.at), why });
+            }
         }
+        open_since = false;
     }
-    merged
+    out
 }
 
 /// The windows of line `l` inside `regime`: stretches of other regimes with a run of
@@ -724,7 +739,7 @@ mod tests {
         // the bracket, and from it to 90; nothing further away.
         assert!(beside.iter().all(|&(lo, hi)| lo >= 67.5 && hi <= 90.0), "{beside:?}");
         assert!(beside.iter().any(|&(lo, hi)| lo < 78.95 && hi > 75.0), "{beside:?}");
-        let seen: Vec<&Suspected> = found.iter().filter(|s| s.why == "seen in replicate 0").collect();
+        let seen: Vec<&Suspected> = found.iter().filter(|s| s.why.starts_with("seen in replicate 0")).collect();
         assert_eq!(seen.len(), 1, "{found:?}");
         assert!(seen[0].lower <= 121.0 && seen[0].upper >= 122.6, "{:?}", seen[0]);
         // The line with the window suspects nothing of the plain one.
