@@ -964,3 +964,87 @@ fn submit_runs_the_shards_and_the_merge_on_a_real_slurm_cluster() {
         );
     }
 }
+
+/// LONG with more replicates, so that a run is still going when it is interfered with.
+fn longer() -> String {
+    LONG.replace(r#""samples": 16"#, r#""samples": 60"#).replace("[0, 799]", "[0]")
+}
+
+/// Each sample of `dir`'s runs.parquet once, all of them, and the summary counts the
+/// replicates of every grid point.
+fn each_sample_once(dir: &Path, samples: u64, replicates: f64) {
+    let runs = read(&dir.join("runs.parquet"));
+    let got: Vec<u64> = floats(&runs, "sample").iter().map(|&s| s as u64).collect();
+    assert_eq!(got, (0..samples).collect::<Vec<_>>(), "{} rows for {samples} samples", got.len());
+    let counts = floats(&read(&dir.join("summary.parquet")), "samples");
+    assert!(counts.iter().all(|&n| n == replicates), "samples per grid point: {counts:?}");
+}
+
+/// Issue 28, defect 1: a journal part copied under another part's name gave 997 rows
+/// for 800 samples on --resume; now each sample is kept once, and the tables are an
+/// uninterrupted run's.
+#[test]
+fn a_journal_part_copied_under_another_name_adds_no_row() {
+    let dir = scratch("copied-part");
+    let study = study_file(&dir, "long.json", LONG);
+    let out = dir.join("out");
+    killed_with_parts(&study, &out);
+    let part = parts(&out)[0].clone();
+    std::fs::copy(&part, out.join(".journal/part-000900.parquet")).unwrap();
+    run_ok(&study, &out, &["--resume"]);
+    each_sample_once(&out, 800, 16.0);
+    let whole = dir.join("whole");
+    run_ok(&study, &whole, &[]);
+    for table in ["runs.parquet", "summary.parquet"] {
+        assert!(without_wall_time(&out, table).equals_missing(&without_wall_time(&whole, table)), "{table}");
+    }
+}
+
+/// Issue 28, defect 1: the directory removed under a running study and a second run
+/// started in its place; the first kept journaling into the new directory and
+/// runs.parquet ended with duplicate rows. The first now sees that its lock is not the
+/// one at the path and stops; the second's tables hold each sample once.
+#[test]
+fn a_run_whose_directory_is_replaced_under_it_stops() {
+    let dir = scratch("replaced");
+    let study = study_file(&dir, "longer.json", &longer());
+    let out = dir.join("out");
+    let mut first =
+        command(&["run", study.to_str().unwrap(), "--out", out.to_str().unwrap(), "--threads", "1"])
+            .env("STICKSLIP_JOURNAL_INTERVAL_S", "0.02")
+            .stderr(std::process::Stdio::piped())
+            .spawn()
+            .unwrap();
+    wait_for_parts(&mut first, &out, 1);
+    std::fs::remove_dir_all(&out).unwrap();
+    run_ok(&study, &out, &["--threads", "1"]);
+    let ended = first.wait_with_output().unwrap();
+    let (code, _, stderr) = status(&ended);
+    assert_ne!(code, 0, "the first run went on: {stderr}");
+    assert!(stderr.contains("was removed, or its lock file deleted, while this run held it"), "{stderr}");
+    each_sample_once(&out, 3000, 60.0);
+}
+
+/// Issue 28, defect 1: the lock file deleted during a run, then --resume in parallel
+/// (2088 rows for 2000 samples): the first run stops at its next write, the resumed
+/// one finishes, each sample once.
+#[test]
+fn a_run_whose_lock_is_deleted_stops_and_a_parallel_resume_finishes_alone() {
+    let dir = scratch("unlocked");
+    let study = study_file(&dir, "longer.json", &longer());
+    let out = dir.join("out");
+    let mut first =
+        command(&["run", study.to_str().unwrap(), "--out", out.to_str().unwrap(), "--threads", "1"])
+            .env("STICKSLIP_JOURNAL_INTERVAL_S", "0.02")
+            .stderr(std::process::Stdio::piped())
+            .spawn()
+            .unwrap();
+    wait_for_parts(&mut first, &out, 1);
+    std::fs::remove_file(out.join(".stickslip.lock")).unwrap();
+    run_ok(&study, &out, &["--resume", "--threads", "1"]);
+    let ended = first.wait_with_output().unwrap();
+    let (code, _, stderr) = status(&ended);
+    assert_ne!(code, 0, "the first run went on: {stderr}");
+    assert!(stderr.contains("its lock file deleted"), "{stderr}");
+    each_sample_once(&out, 3000, 60.0);
+}

@@ -490,7 +490,11 @@ fn suspected(b: &BoundaryPlan, l: &Line, replicate: u64, neighbours: &[(&Line, S
                 }
             }
             _ => {
-                let why = if beside { "beside a change".to_string() } else { format!("seen in {}", seen.join(", ")) };
+                let why = if beside {
+                    "beside a change".to_string()
+                } else {
+                    format!("seen in {}", seen.join(", "))
+                };
                 out.push(Suspected { replicate, lower: b.place(p.at), upper: b.place(q.at), why });
             }
         }
@@ -739,7 +743,8 @@ mod tests {
         // the bracket, and from it to 90; nothing further away.
         assert!(beside.iter().all(|&(lo, hi)| lo >= 67.5 && hi <= 90.0), "{beside:?}");
         assert!(beside.iter().any(|&(lo, hi)| lo < 78.95 && hi > 75.0), "{beside:?}");
-        let seen: Vec<&Suspected> = found.iter().filter(|s| s.why.starts_with("seen in replicate 0")).collect();
+        let seen: Vec<&Suspected> =
+            found.iter().filter(|s| s.why.starts_with("seen in replicate 0")).collect();
         assert_eq!(seen.len(), 1, "{found:?}");
         assert!(seen[0].lower <= 121.0 && seen[0].upper >= 122.6, "{:?}", seen[0]);
         // The line with the window suspects nothing of the plain one.

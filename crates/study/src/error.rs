@@ -130,6 +130,17 @@ pub enum StudyError {
         /// The holder's pid, as its lock file says.
         pid: Option<String>,
     },
+    /// The directory (or its lock file) was removed under a running run: another run
+    /// may be writing there now.
+    #[error(
+        "output.dir: {} was removed, or its lock file deleted, while this run held it; this run stopped \
+         and writes nothing more there (another run may own it now)",
+        .dir.display()
+    )]
+    Replaced {
+        /// The directory.
+        dir: PathBuf,
+    },
     /// The directory holds final tables that stickslip did not write.
     #[error("output.dir: {} holds {} that stickslip did not write", .dir.display(), .files.join(", "))]
     Foreign {
@@ -291,6 +302,7 @@ impl StudyError {
                 | StudyError::Cancelled { .. }
                 | StudyError::JournalFailed { .. }
                 | StudyError::AllFailed { .. }
+                | StudyError::Replaced { .. }
         )
     }
 }

@@ -14,6 +14,7 @@ use crate::columns;
 use crate::design::Plan;
 use crate::error::StudyError;
 use crate::identity::Identity;
+use crate::lock::LockProbe;
 use crate::runner::Outcome;
 use crate::tables;
 
@@ -23,12 +24,22 @@ const IDENTITY: &str = "identity.json";
 pub(crate) struct Journal {
     dir: PathBuf,
     next_part: usize,
+    /// The run's lock, checked before every write: a run whose directory was replaced
+    /// under it stops.
+    probe: Option<LockProbe>,
 }
 
 impl Journal {
     /// Opens the journal in `dir` (creating it) for `identity`, removing the temporary
     /// files of a write that a crash cut short.
-    pub(crate) fn open(dir: &Path, identity: &Identity) -> Result<Journal, StudyError> {
+    pub(crate) fn open(
+        dir: &Path,
+        identity: &Identity,
+        probe: Option<LockProbe>,
+    ) -> Result<Journal, StudyError> {
+        if let Some(p) = &probe {
+            p.check()?;
+        }
         std::fs::create_dir_all(dir).map_err(StudyError::io(dir))?;
         tables::write_json(&dir.join(IDENTITY), identity)?;
         if let Ok(entries) = std::fs::read_dir(dir) {
@@ -39,7 +50,22 @@ impl Journal {
             }
         }
         let next_part = parts(dir)?.iter().filter_map(|p| part_number(p)).max().map_or(0, |n| n + 1);
-        Ok(Journal { dir: dir.to_path_buf(), next_part })
+        Ok(Journal { dir: dir.to_path_buf(), next_part, probe })
+    }
+
+    /// Fails if the run's directory was replaced under it (its lock file is no longer
+    /// the one it holds).
+    pub(crate) fn check(&self) -> Result<(), StudyError> {
+        self.probe.as_ref().map_or(Ok(()), LockProbe::check)
+    }
+
+    /// `result`, or the directory's replacement where that is why a write failed (the
+    /// directory removed between the check and the write).
+    pub(crate) fn guard<T>(&self, result: Result<T, StudyError>) -> Result<T, StudyError> {
+        match result {
+            Err(e) => Err(self.check().err().unwrap_or(e)),
+            ok => ok,
+        }
     }
 
     /// The identity of the journal in `dir`, if there is one.
@@ -50,17 +76,19 @@ impl Journal {
 
     /// Appends the rows of `outcomes` as one part.
     pub(crate) fn append(&mut self, plan: &Plan, outcomes: &[Outcome]) -> Result<(), StudyError> {
+        self.check()?;
         let path = self.dir.join(format!("part-{:06}.parquet", self.next_part));
         let mut df = tables::runs_frame(plan, outcomes).map_err(StudyError::table(&path))?;
-        tables::write_parquet(&mut df, &path)?;
+        self.guard(tables::write_parquet(&mut df, &path))?;
         self.next_part += 1;
         Ok(())
     }
 
     /// Appends rows of runs.parquet (a grown study's kept runs) as one part.
     pub(crate) fn append_rows(&mut self, rows: &mut DataFrame) -> Result<(), StudyError> {
+        self.check()?;
         let path = self.dir.join(format!("part-{:06}.parquet", self.next_part));
-        tables::write_parquet(rows, &path)?;
+        self.guard(tables::write_parquet(rows, &path))?;
         self.next_part += 1;
         Ok(())
     }
@@ -187,11 +215,12 @@ impl<'a> Writer<'a> {
     pub(crate) fn take(&mut self, mut outcome: Outcome) -> Result<(), StudyError> {
         let start = Instant::now();
         if let Some(ts) = outcome.timeseries.take() {
+            self.journal.check()?;
             let path = (self.series)(outcome.sample);
             if let Some(dir) = path.parent() {
-                std::fs::create_dir_all(dir).map_err(StudyError::io(dir))?;
+                self.journal.guard(std::fs::create_dir_all(dir).map_err(StudyError::io(dir)))?;
             }
-            tables::write_timeseries(&ts, &path)?;
+            self.journal.guard(tables::write_timeseries(&ts, &path))?;
         }
         self.buffer.push(outcome);
         self.busy_s += start.elapsed().as_secs_f64();

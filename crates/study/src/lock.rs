@@ -14,6 +14,34 @@ const LOCK: &str = ".stickslip.lock";
 #[derive(Debug)]
 pub(crate) struct DirLock {
     _file: std::fs::File,
+    probe: LockProbe,
+}
+
+/// Whether the lock file a run holds is still the one at its path: a directory removed
+/// (and made again by another run), or a lock file deleted, under a running run leaves
+/// it holding a lock on a file that is no longer there, so that it must stop writing.
+#[derive(Clone, Debug)]
+pub(crate) struct LockProbe {
+    path: std::path::PathBuf,
+    /// (device, inode) of the file the lock is on.
+    file: (u64, u64),
+}
+
+impl LockProbe {
+    /// Whether the lock file at the path is still the one held.
+    pub(crate) fn holds(&self) -> bool {
+        use std::os::unix::fs::MetadataExt;
+        std::fs::metadata(&self.path).is_ok_and(|m| (m.dev(), m.ino()) == self.file)
+    }
+
+    /// [`LockProbe::holds`], as an error naming the directory.
+    pub(crate) fn check(&self) -> Result<(), StudyError> {
+        if self.holds() {
+            return Ok(());
+        }
+        let dir = self.path.parent().unwrap_or(Path::new(".")).to_path_buf();
+        Err(StudyError::Replaced { dir })
+    }
 }
 
 impl DirLock {
@@ -45,6 +73,14 @@ impl DirLock {
         file.seek(std::io::SeekFrom::Start(0)).map_err(refuse)?;
         write!(file, "{}", std::process::id()).map_err(refuse)?;
         file.flush().map_err(refuse)?;
-        Ok(DirLock { _file: file })
+        use std::os::unix::fs::MetadataExt;
+        let held = file.metadata().map_err(refuse)?;
+        let probe = LockProbe { path, file: (held.dev(), held.ino()) };
+        Ok(DirLock { _file: file, probe })
+    }
+
+    /// The probe of this lock.
+    pub(crate) fn probe(&self) -> LockProbe {
+        self.probe.clone()
     }
 }

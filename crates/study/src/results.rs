@@ -318,6 +318,12 @@ impl ResultsDir {
         Ok((results, start))
     }
 
+    /// Fails if this claimed directory was replaced under the run, or its lock file
+    /// deleted.
+    pub(crate) fn check_held(&self) -> Result<(), StudyError> {
+        self.lock.as_ref().map_or(Ok(()), |l| l.probe().check())
+    }
+
     /// Opens the finished results in `dir` to read them (no lock): refuses a directory
     /// without a study.json of stickslip's, or with an unfinished run's journal.
     pub fn open(dir: &Path) -> Result<(ResultsDir, Identity), StudyError> {
@@ -480,7 +486,7 @@ impl ResultsDir {
                 }
             }
         }
-        Journal::open(&self.journal_dir(), identity)
+        Journal::open(&self.journal_dir(), identity, self.lock.as_ref().map(DirLock::probe))
     }
 
     /// Every journaled row, sorted by sample (`None` without a journal part).
@@ -501,8 +507,10 @@ impl ResultsDir {
         refinement: Option<&crate::convergence::Refinement>,
     ) -> Result<Vec<String>, StudyError> {
         debug_assert!(self.lock.is_some(), "only a claimed directory is written");
+        self.check_held()?;
         let mut warnings = Vec::new();
         let write = |table: Table, df: &mut DataFrame| -> Result<Table, StudyError> {
+            self.check_held()?;
             tables::write_parquet(df, &self.table_path(table))?;
             Ok(table)
         };
@@ -539,6 +547,7 @@ impl ResultsDir {
         let mut resolved = crate::resolved(plan, &self.dir);
         resolved.identity = Some(serde_json::to_value(identity).expect("the identity serialises"));
         resolved.provenance = provenance;
+        self.check_held()?;
         tables::write_json(&path, &resolved)?;
         // Committed: what an earlier run left that these tables do not replace goes now.
         self.remove_leftovers(plan, identity, &written)?;

@@ -236,6 +236,7 @@ fn commit(
         None if samples == 0 => tables::runs_frame(plan, &[]).map_err(StudyError::table(dir))?,
         None => results.read(Table::Runs)?,
     };
+    let (runs, dropped) = once_each(plan, config.shard, runs).map_err(StudyError::table(dir))?;
     let tally = tables::Tally::of(&runs).map_err(StudyError::table(dir))?;
     if config.fail_fast
         && let Some((sample, reason)) = &tally.first_failure
@@ -261,7 +262,13 @@ fn commit(
         (Some(c), None) => Some(crate::convergence::refine(plan, c, &runner::pool(rounds.threads)?)),
         _ => None,
     };
-    let warnings = results.write_final(plan, runs, identity, provenance, refinement.as_ref())?;
+    let mut warnings = results.write_final(plan, runs, identity, provenance, refinement.as_ref())?;
+    if dropped > 0 {
+        warnings.insert(
+            0,
+            format!("{dropped} journal rows repeated a sample or named none of this run's: each sample is kept once"),
+        );
+    }
     if tally.rows > 0 && tally.failed == tally.rows {
         let (sample, reason) = tally.first_failure.clone().expect("there are failures");
         return Err(StudyError::AllFailed { count: tally.rows, sample, reason });
@@ -361,6 +368,38 @@ fn still_wanted(plan: &Plan, shard: Option<Shard>, runs: Option<&DataFrame>) -> 
     Ok(Todo::List(crate::boundary::wanted(b, lines, &known)))
 }
 
+/// The rows of `runs` (sorted by sample) that belong in the final tables: each sample
+/// of the run once (the first row of a repeated one: a journal part copied under
+/// another name, two runs journaling into one directory), none that the run does not
+/// have. Returns them and how many rows were left out.
+fn once_each(
+    plan: &Plan,
+    shard: Option<Shard>,
+    runs: DataFrame,
+) -> polars::prelude::PolarsResult<(DataFrame, u64)> {
+    use polars::prelude::{BooleanChunked, NewChunkedArray};
+    let samples = tables::read_indices(&runs, crate::columns::SAMPLE)?;
+    let asked: Option<std::collections::HashSet<u64>> = match &plan.boundary {
+        None => None,
+        Some(b) => {
+            let known = crate::boundary::known(&runs)?;
+            let lines = (0..b.lines).filter(|&l| shard.is_none_or(|s| s.holds(l)));
+            Some(crate::boundary::asked(b, lines, &known).into_iter().collect())
+        }
+    };
+    let belongs = |i: u64| match &asked {
+        None => i < plan.samples() && plan.in_shard(shard, i),
+        Some(asked) => asked.contains(&i),
+    };
+    let keep: Vec<bool> =
+        samples.iter().enumerate().map(|(k, &i)| (k == 0 || samples[k - 1] != i) && belongs(i)).collect();
+    let dropped = keep.iter().filter(|k| !**k).count() as u64;
+    if dropped == 0 {
+        return Ok((runs, 0));
+    }
+    Ok((runs.filter(&BooleanChunked::from_slice("keep".into(), &keep))?, dropped))
+}
+
 /// The rows a complete run has: the `samples` known up front, or every run a boundary
 /// study's lines asked for.
 fn expected_runs(
@@ -403,6 +442,8 @@ fn run_journaled(
         let stopped = runner::run_on_pool(pool, plan, todo, fail_fast, cancel, sender, &tick);
         match handle.join().expect("the writer thread does not panic") {
             Ok(busy_s) => Ok((busy_s, stopped)),
+            // Nothing of this run is to be resumed there: say only that.
+            Err(e @ StudyError::Replaced { .. }) => Err(e),
             // The pool stopped at the writer's failure: say how soon.
             Err(e) => Err(StudyError::JournalFailed {
                 ran: computed.into_inner(),
