@@ -1048,3 +1048,42 @@ fn a_run_whose_lock_is_deleted_stops_and_a_parallel_resume_finishes_alone() {
     assert!(stderr.contains("its lock file deleted"), "{stderr}");
     each_sample_once(&out, 3000, 60.0);
 }
+
+/// Issue 28, defect 4: the identity sorted `random.parameters`, but the journal and the
+/// design follow the file's order: a killed run resumed with two parameters swapped
+/// failed for good ("unable to vstack"). The order is part of the identity now: the
+/// resume is refused as another study, saying the order differs, and --force starts over.
+#[test]
+fn parameters_in_another_order_are_another_study_and_nothing_wedges() {
+    let dir = scratch("order");
+    let two = |first: &str, second: &str| {
+        LONG.replace(
+            r#""parameters": { "bit.friction": { "dist": "uniform", "min": 0.4, "max": 0.6 } }"#,
+            &format!(r#""parameters": {{ {first}, {second} }}"#),
+        )
+    };
+    let friction = r#""bit.friction": { "dist": "uniform", "min": 0.4, "max": 0.6 }"#;
+    let torque = r#""bit.static_torque_nm": { "dist": "uniform", "min": 5000, "max": 6000 }"#;
+    let study = study_file(&dir, "a.json", &two(friction, torque));
+    let swapped = study_file(&dir, "b.json", &two(torque, friction));
+    let out = dir.join("out");
+    killed_with_parts(&study, &out);
+    let resume = |s: &Path| {
+        status(&stickslip(&[
+            "run",
+            s.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+            "--resume",
+            "--quiet",
+        ]))
+    };
+    let (code, _, stderr) = resume(&swapped);
+    assert_eq!(code, 2, "{stderr}");
+    assert!(stderr.contains("in another order"), "{stderr}");
+    // Still resumable in its own order, and --force starts the other over.
+    let (code, _, stderr) = resume(&study);
+    assert_eq!(code, 0, "{stderr}");
+    run_ok(&swapped, &out, &["--force"]);
+    each_sample_once(&out, 800, 16.0);
+}

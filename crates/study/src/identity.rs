@@ -63,6 +63,11 @@ pub struct Identity {
     /// that began them.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub engine: Option<String>,
+    /// The written order of the grid's axes and of the drawn parameters where it is not
+    /// sorted (a JSON value sorts keys, so `study` cannot show it), `section: a, b`: hashed,
+    /// and named when it is all that differs.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub order: Vec<String>,
 }
 
 impl Identity {
@@ -71,14 +76,33 @@ impl Identity {
         let mut study = plan.study.clone();
         study.output.dir = None;
         study.description = String::new();
-        // The grid's order is part of the study (its first axis varies slowest), but a
-        // JSON value sorts an object's keys: an order other than sorted is hashed too.
-        // (A sorted grid hashes as before this was added.)
-        let order: Vec<&str> = study.grid.iter().map(|(k, _)| k).collect();
-        let mut sorted = order.clone();
-        sorted.sort_unstable();
-        let order =
-            if order == sorted { String::new() } else { format!("\ngrid order: {}", order.join(", ")) };
+        // The grid's order is part of the study (its first axis varies slowest), and so
+        // is the parameters' (the design's columns and the tables' follow it, issue 28),
+        // but a JSON value sorts an object's keys: an order other than sorted is hashed
+        // too. (Sorted ones hash as before this was added.)
+        let sections = [
+            ("grid", study.grid.iter().map(|(k, _)| k).collect::<Vec<&str>>()),
+            (
+                "random.parameters",
+                study.random.iter().flat_map(|r| r.parameters.iter().map(|(k, _)| k)).collect(),
+            ),
+            (
+                "sensitivity.parameters",
+                study.sensitivity.iter().flat_map(|s| s.parameters.iter().map(|(k, _)| k)).collect(),
+            ),
+        ];
+        let mut listed = Vec::new();
+        let mut hashed = String::new();
+        for (section, order) in sections {
+            let mut sorted = order.clone();
+            sorted.sort_unstable();
+            if order != sorted {
+                listed.push(format!("{section}: {}", order.join(", ")));
+                // The grid's words are those it was first hashed with.
+                let name = if section == "grid" { "grid order" } else { section };
+                hashed.push_str(&format!("\n{name}: {}", order.join(", ")));
+            }
+        }
         // A Sobol' design is randomised by its seed since issue 24 (a random digital
         // shift): results of the unshifted sequence are another study's.
         let sobol = match &study.random {
@@ -89,8 +113,8 @@ impl Identity {
         };
 
         let study = serde_json::to_value(&study).expect("the study serialises");
-        let hash = format!("{:016x}", fnv1a(format!("{study}{order}{sobol}").as_bytes()));
-        Identity { hash, study, shard, engine: None }
+        let hash = format!("{:016x}", fnv1a(format!("{study}{hashed}{sobol}").as_bytes()));
+        Identity { hash, study, shard, engine: None, order: listed }
     }
 
     /// The identity with the engine that computes the results.
@@ -120,7 +144,27 @@ impl Identity {
         }
         diff(&self.study, &other.study, String::new(), &mut out, limit);
         if out.is_empty() && self.hash != other.hash {
-            out.push("grid: the same axes in another order (the first varies slowest)".to_string());
+            let section = |line: &String| line.split(": ").next().unwrap_or_default().to_string();
+            let mut named: Vec<String> = self.order.iter().chain(&other.order).map(section).collect();
+            named.sort();
+            named.dedup();
+            for s in &named {
+                let find = |o: &[String]| {
+                    o.iter()
+                        .find(|l| &section(l) == s)
+                        .map_or("sorted".to_string(), |l| l[s.len() + 2..].to_string())
+                };
+                if find(&self.order) != find(&other.order) {
+                    out.push(format!(
+                        "{s}: the same in another order ({} there, {} in this study)",
+                        find(&self.order),
+                        find(&other.order)
+                    ));
+                }
+            }
+            if out.is_empty() {
+                out.push("grid: the same axes in another order (the first varies slowest)".to_string());
+            }
         }
         out.truncate(limit);
         out
