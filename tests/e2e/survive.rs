@@ -783,7 +783,12 @@ fn damaged_journal_parts_are_named_and_recomputed_and_parts_without_identity_are
         stickslip(&["run", study.to_str().unwrap(), "--out", out.to_str().unwrap(), "--resume", "--no-plot"]);
     assert_ok(&resumed);
     let stderr = status(&resumed).2;
-    assert!(stderr.contains(&format!("warning: journal part {name} cannot be read")), "{stderr}");
+    // A truncated part no longer matches the checksum its name records.
+    assert!(
+        stderr.contains(&format!("warning: journal part {name} does not match its checksum")),
+        "{stderr}"
+    );
+    assert!(stderr.contains(&format!("set aside as {name}.damaged")), "{stderr}");
     assert!(
         without_wall_time(&out, "runs.parquet").equals_missing(&without_wall_time(&whole, "runs.parquet"))
     );
@@ -1086,4 +1091,56 @@ fn parameters_in_another_order_are_another_study_and_nothing_wedges() {
     assert_eq!(code, 0, "{stderr}");
     run_ok(&swapped, &out, &["--force"]);
     each_sample_once(&out, 800, 16.0);
+}
+
+/// Issue 28, defect 2: a single bit flipped in a journal part left more than half of the
+/// flipped parts readable with altered values. Every part is checked against the
+/// checksum the journal recorded for it: a flip anywhere in it is named, set aside and
+/// recomputed, and the tables are an uninterrupted run's.
+#[test]
+fn a_bit_flipped_in_a_journal_part_is_caught_and_recomputed() {
+    let dir = scratch("flipped");
+    let study = study_file(&dir, "long.json", LONG);
+    let whole = dir.join("whole");
+    run_ok(&study, &whole, &[]);
+    let base = dir.join("base");
+    killed_with_parts(&study, &base);
+    let size = std::fs::metadata(&parts(&base)[0]).unwrap().len() as usize;
+    // Flips at eight places through the part: header, pages, statistics, footer.
+    for k in 0..8 {
+        let out = dir.join(format!("flip-{k}"));
+        std::fs::create_dir_all(out.join(".journal")).unwrap();
+        for e in std::fs::read_dir(base.join(".journal")).unwrap().flatten() {
+            std::fs::copy(e.path(), out.join(".journal").join(e.file_name())).unwrap();
+        }
+        for e in std::fs::read_dir(&base).unwrap().flatten() {
+            if e.path().is_file() {
+                std::fs::copy(e.path(), out.join(e.file_name())).unwrap();
+            }
+        }
+        let part = parts(&out)[0].clone();
+        let mut bytes = std::fs::read(&part).unwrap();
+        let at = (size - 1) * k / 7;
+        bytes[at] ^= 1 << (k % 8);
+        std::fs::write(&part, &bytes).unwrap();
+        let name = part.file_name().unwrap().to_string_lossy().into_owned();
+        let resumed = stickslip(&[
+            "run",
+            study.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+            "--resume",
+            "--no-plot",
+            "--quiet",
+        ]);
+        let (code, _, stderr) = status(&resumed);
+        assert_eq!(code, 0, "flip at byte {at}: {stderr}");
+        assert!(stderr.contains(&format!("journal part {name}")), "flip at byte {at} not named: {stderr}");
+        for table in ["runs.parquet", "summary.parquet"] {
+            assert!(
+                without_wall_time(&out, table).equals_missing(&without_wall_time(&whole, table)),
+                "flip at byte {at} of {size}: {table} differs"
+            );
+        }
+    }
 }

@@ -141,6 +141,14 @@ pub enum StudyError {
         /// The directory.
         dir: PathBuf,
     },
+    /// A journal part's bytes are not those it was written with.
+    #[error("journal part {name} {why}; it is set aside as {name}.damaged: --resume recomputes its samples")]
+    DamagedPart {
+        /// The part's file name.
+        name: String,
+        /// What is wrong with it.
+        why: String,
+    },
     /// The directory holds final tables that stickslip did not write.
     #[error("output.dir: {} holds {} that stickslip did not write", .dir.display(), .files.join(", "))]
     Foreign {
@@ -303,6 +311,7 @@ impl StudyError {
                 | StudyError::JournalFailed { .. }
                 | StudyError::AllFailed { .. }
                 | StudyError::Replaced { .. }
+                | StudyError::DamagedPart { .. }
         )
     }
 }

@@ -1,8 +1,10 @@
 //! The journal of an unfinished run, `DIR/.journal/`: `identity.json` (whose results
-//! these are) and Parquet parts `part-<k>.parquet` with the rows of runs.parquet for
-//! the samples done so far. Parts are written whole under a temporary name and renamed,
-//! so a crash at any moment leaves only whole parts; the rows of all of them are the
-//! samples that `--resume` need not run again.
+//! these are) and Parquet parts `part-<k>-<checksum>.parquet` with the rows of
+//! runs.parquet for the samples done so far. Parts are written whole under a temporary
+//! name and renamed, so a crash at any moment leaves only whole parts; the name carries
+//! the FNV-1a hash of the part's bytes, recorded in the same rename, so that a part
+//! altered on disk (a flipped bit) is told from a sound one before its rows are trusted.
+//! The rows of the sound parts are the samples that `--resume` need not run again.
 
 use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};
@@ -13,7 +15,7 @@ use polars::prelude::DataFrame;
 use crate::columns;
 use crate::design::Plan;
 use crate::error::StudyError;
-use crate::identity::Identity;
+use crate::identity::{Identity, fnv1a};
 use crate::lock::LockProbe;
 use crate::runner::Outcome;
 use crate::tables;
@@ -76,28 +78,33 @@ impl Journal {
 
     /// Appends the rows of `outcomes` as one part.
     pub(crate) fn append(&mut self, plan: &Plan, outcomes: &[Outcome]) -> Result<(), StudyError> {
-        self.check()?;
-        let path = self.dir.join(format!("part-{:06}.parquet", self.next_part));
-        let mut df = tables::runs_frame(plan, outcomes).map_err(StudyError::table(&path))?;
-        self.guard(tables::write_parquet(&mut df, &path))?;
-        self.next_part += 1;
-        Ok(())
+        let mut df = tables::runs_frame(plan, outcomes).map_err(StudyError::table(&self.dir))?;
+        self.append_rows(&mut df)
     }
 
     /// Appends rows of runs.parquet (a grown study's kept runs) as one part.
     pub(crate) fn append_rows(&mut self, rows: &mut DataFrame) -> Result<(), StudyError> {
         self.check()?;
-        let path = self.dir.join(format!("part-{:06}.parquet", self.next_part));
-        self.guard(tables::write_parquet(rows, &path))?;
+        let bytes = tables::parquet_bytes(rows, &self.dir)?;
+        let path = self.dir.join(format!("part-{:06}-{:016x}.parquet", self.next_part, fnv1a(&bytes)));
+        self.guard(tables::write_bytes(&bytes, &path))?;
         self.next_part += 1;
         Ok(())
     }
 
-    /// Every journaled row in `dir`, sorted by sample (`None` without a part).
+    /// Every journaled row in `dir`, sorted by sample (`None` without a part). A part
+    /// whose bytes are not those its name records is set aside as `.damaged` and named
+    /// in the error: `--resume` recomputes its samples.
     pub(crate) fn read(dir: &Path) -> Result<Option<DataFrame>, StudyError> {
         let parts = parts(dir)?;
         if parts.is_empty() {
             return Ok(None);
+        }
+        for part in &parts {
+            if let Err(why) = verify(part) {
+                let name = set_aside(part)?;
+                return Err(StudyError::DamagedPart { name, why });
+            }
         }
         tables::read_stacked(&parts, dir).map(Some)
     }
@@ -114,15 +121,16 @@ impl Journal {
     pub(crate) fn recover(dir: &Path) -> Result<(BTreeSet<u64>, Vec<String>), StudyError> {
         let (mut done, mut notes) = (BTreeSet::new(), Vec::new());
         for part in parts(dir)? {
-            match tables::read_parquet(&part) {
-                Ok(rows) => done
-                    .extend(tables::read_indices(&rows, columns::SAMPLE).map_err(StudyError::table(&part))?),
-                Err(e) => {
-                    let aside = part.with_extension("parquet.damaged");
-                    std::fs::rename(&part, &aside).map_err(StudyError::io(&part))?;
-                    let name = part.file_name().unwrap_or_default().to_string_lossy().into_owned();
+            let read = verify(&part).and_then(|()| {
+                let rows = tables::read_parquet(&part).map_err(|e| format!("cannot be read ({e})"))?;
+                tables::read_indices(&rows, columns::SAMPLE).map_err(|e| format!("cannot be read ({e})"))
+            });
+            match read {
+                Ok(samples) => done.extend(samples),
+                Err(why) => {
+                    let name = set_aside(&part)?;
                     notes.push(format!(
-                        "journal part {name} cannot be read ({e}); set aside as {name}.damaged, its samples run again"
+                        "journal part {name} {why}; set aside as {name}.damaged, its samples run again"
                     ));
                 }
             }
@@ -176,8 +184,30 @@ fn parts(dir: &Path) -> Result<Vec<PathBuf>, StudyError> {
     Ok(parts)
 }
 
+/// The number of part `part-<k>-<checksum>.parquet`.
 fn part_number(path: &Path) -> Option<usize> {
-    path.file_stem()?.to_str()?.strip_prefix("part-")?.parse().ok()
+    let rest = path.file_stem()?.to_str()?.strip_prefix("part-")?;
+    rest.split('-').next()?.parse().ok()
+}
+
+/// Whether the part's bytes are those its name records.
+fn verify(part: &Path) -> Result<(), String> {
+    let stem = part.file_stem().and_then(|s| s.to_str()).unwrap_or_default();
+    let Some(recorded) = stem.split('-').nth(2).and_then(|h| u64::from_str_radix(h, 16).ok()) else {
+        return Err("has no checksum in its name".to_string());
+    };
+    let bytes = std::fs::read(part).map_err(|e| format!("cannot be read ({e})"))?;
+    if fnv1a(&bytes) != recorded {
+        return Err("does not match its checksum (altered on disk)".to_string());
+    }
+    Ok(())
+}
+
+/// Renames a damaged part to `<name>.damaged`; returns its name.
+fn set_aside(part: &Path) -> Result<String, StudyError> {
+    let aside = part.with_extension("parquet.damaged");
+    std::fs::rename(part, &aside).map_err(StudyError::io(part))?;
+    Ok(part.file_name().unwrap_or_default().to_string_lossy().into_owned())
 }
 
 /// The journal's writer, on its own thread: writes each outcome's time series as it

@@ -221,9 +221,20 @@ pub(crate) fn write_json(path: &Path, value: &impl serde::Serialize) -> Result<(
 /// is reported with the system's own error: polars' writer can turn it into a Thrift
 /// transport error, depending on where in the file it falls.
 pub fn write_parquet(df: &mut DataFrame, path: &Path) -> Result<(), StudyError> {
+    let bytes = parquet_bytes(df, path)?;
+    write_bytes(&bytes, path)
+}
+
+/// The Parquet file of `df` (to be written to `path`), in memory.
+pub(crate) fn parquet_bytes(df: &mut DataFrame, path: &Path) -> Result<Vec<u8>, StudyError> {
     let mut bytes = Vec::new();
     write_compatible(df, &mut bytes).map_err(StudyError::table(path))?;
-    write_atomically(path, |out| out.write_all(&bytes).map_err(StudyError::io(path)))
+    Ok(bytes)
+}
+
+/// Writes `bytes` to `path` atomically.
+pub(crate) fn write_bytes(bytes: &[u8], path: &Path) -> Result<(), StudyError> {
+    write_atomically(path, |out| out.write_all(bytes).map_err(StudyError::io(path)))
 }
 
 /// Parquet at polars' oldest compatibility level: strings as large UTF-8, not the
