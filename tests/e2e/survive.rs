@@ -1093,6 +1093,19 @@ fn parameters_in_another_order_are_another_study_and_nothing_wedges() {
     each_sample_once(&out, 800, 16.0);
 }
 
+/// Copies the directory `from` to `to`, files and subdirectories.
+fn copy_tree(from: &Path, to: &Path) {
+    std::fs::create_dir_all(to).unwrap();
+    for e in std::fs::read_dir(from).unwrap().flatten() {
+        let target = to.join(e.file_name());
+        if e.path().is_dir() {
+            copy_tree(&e.path(), &target);
+        } else {
+            std::fs::copy(e.path(), &target).unwrap();
+        }
+    }
+}
+
 /// Issue 28, defect 2: a single bit flipped in a journal part left more than half of the
 /// flipped parts readable with altered values. Every part is checked against the
 /// checksum the journal recorded for it: a flip anywhere in it is named, set aside and
@@ -1109,15 +1122,7 @@ fn a_bit_flipped_in_a_journal_part_is_caught_and_recomputed() {
     // Flips at eight places through the part: header, pages, statistics, footer.
     for k in 0..8 {
         let out = dir.join(format!("flip-{k}"));
-        std::fs::create_dir_all(out.join(".journal")).unwrap();
-        for e in std::fs::read_dir(base.join(".journal")).unwrap().flatten() {
-            std::fs::copy(e.path(), out.join(".journal").join(e.file_name())).unwrap();
-        }
-        for e in std::fs::read_dir(&base).unwrap().flatten() {
-            if e.path().is_file() {
-                std::fs::copy(e.path(), out.join(e.file_name())).unwrap();
-            }
-        }
+        copy_tree(&base, &out);
         let part = parts(&out)[0].clone();
         let mut bytes = std::fs::read(&part).unwrap();
         let at = (size - 1) * k / 7;
@@ -1143,4 +1148,39 @@ fn a_bit_flipped_in_a_journal_part_is_caught_and_recomputed() {
             );
         }
     }
+}
+
+/// Issue 28, defect 3: `--force` with a changed study, killed after its first samples'
+/// time series were written, had put the new series in place beside the old tables
+/// (study.json said 20 s, timeseries/sample-0 ended at 16 s). The new series wait in the
+/// journal until the commit: killed part way, every old file is there, and `--resume`
+/// of the new study finishes with its own series.
+#[test]
+fn force_with_a_changed_study_keeps_every_old_series_until_the_commit() {
+    let dir = scratch("force-series");
+    let study = study_file(&dir, "long.json", LONG);
+    let out = dir.join("out");
+    run_ok(&study, &out, &[]);
+    let files = ["runs.parquet", "summary.parquet", "study.json", "timeseries/sample-0.parquet"];
+    let before: Vec<Vec<u8>> = files.iter().map(|f| std::fs::read(out.join(f)).unwrap()).collect();
+    let changed =
+        study_file(&dir, "changed.json", &LONG.replace(r#""duration_s": 20"#, r#""duration_s": 16"#));
+    let mut child =
+        command(&["run", changed.to_str().unwrap(), "--out", out.to_str().unwrap(), "--force", "--quiet"])
+            .env("STICKSLIP_JOURNAL_INTERVAL_S", "0.02")
+            .spawn()
+            .unwrap();
+    wait_for_parts(&mut child, &out, 1);
+    child.kill().unwrap();
+    child.wait().unwrap();
+    for (f, bytes) in files.iter().zip(&before) {
+        assert!(&std::fs::read(out.join(f)).unwrap() == bytes, "{f} changed before the commit");
+    }
+    run_ok(&changed, &out, &["--resume"]);
+    let fresh = dir.join("fresh");
+    run_ok(&changed, &fresh, &[]);
+    for s in ["timeseries/sample-0.parquet", "timeseries/sample-799.parquet"] {
+        assert!(read(&out.join(s)).equals_missing(&read(&fresh.join(s))), "{s}");
+    }
+    assert!(!out.join(".journal").exists() && !out.join(".journal.removed").exists());
 }

@@ -5,6 +5,7 @@
 //! the FNV-1a hash of the part's bytes, recorded in the same rename, so that a part
 //! altered on disk (a flipped bit) is told from a sound one before its rows are trusted.
 //! The rows of the sound parts are the samples that `--resume` need not run again.
+//! `series/` holds the run's new time series until the commit moves them into place.
 
 use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};
@@ -21,6 +22,14 @@ use crate::runner::Outcome;
 use crate::tables;
 
 const IDENTITY: &str = "identity.json";
+
+/// The run's new time series, until the commit moves them into place.
+const STAGED_SERIES: &str = "series";
+
+/// Where the journal in `dir` keeps the run's new time series.
+pub(crate) fn staged_series(dir: &Path) -> PathBuf {
+    dir.join(STAGED_SERIES)
+}
 
 /// A run's journal, open to append parts to.
 pub(crate) struct Journal {
@@ -165,6 +174,16 @@ fn empty(dir: &Path) -> Result<(), StudyError> {
         if name.starts_with(IDENTITY) || (name.starts_with("part-") && name.contains(".parquet")) {
             std::fs::remove_file(e.path()).map_err(StudyError::io(&e.path()))?;
         }
+    }
+    // Staged series that no commit took (a --force that was given up).
+    let staged = staged_series(dir);
+    if let Ok(entries) = std::fs::read_dir(&staged) {
+        for e in entries.flatten() {
+            if e.file_name().to_string_lossy().starts_with("sample-") {
+                std::fs::remove_file(e.path()).map_err(StudyError::io(&e.path()))?;
+            }
+        }
+        let _ = std::fs::remove_dir(&staged);
     }
     let _ = std::fs::remove_dir(dir);
     Ok(())

@@ -458,6 +458,28 @@ impl ResultsDir {
         self.dir.join(SERIES).join(format!("sample-{i}.parquet"))
     }
 
+    /// Where a run keeps sample i's new time series until its commit: in the journal,
+    /// so that the old results' series stay as they are until the new tables replace
+    /// them (issue 28).
+    pub(crate) fn staged_series_path(&self, i: u64) -> PathBuf {
+        crate::journal::staged_series(&self.journal_dir()).join(format!("sample-{i}.parquet"))
+    }
+
+    /// Moves the staged time series into place (each file in one rename), before
+    /// study.json commits them.
+    fn commit_series(&self) -> Result<(), StudyError> {
+        let staged = crate::journal::staged_series(&self.journal_dir());
+        let Ok(entries) = std::fs::read_dir(&staged) else { return Ok(()) };
+        let target = self.dir.join(SERIES);
+        for e in entries.flatten() {
+            let Some(i) = series_sample(&e.file_name().to_string_lossy()) else { continue };
+            self.check_held()?;
+            std::fs::create_dir_all(&target).map_err(StudyError::io(&target))?;
+            std::fs::rename(e.path(), self.series_path(i)).map_err(StudyError::io(&e.path()))?;
+        }
+        Ok(())
+    }
+
     /// Where the figures go.
     pub fn figures_dir(&self) -> PathBuf {
         self.dir.join(FIGURES)
@@ -477,12 +499,13 @@ impl ResultsDir {
     /// crash cut short (temporary files of ours).
     pub(crate) fn journal(&self, identity: &Identity) -> Result<Journal, StudyError> {
         debug_assert!(self.lock.is_some(), "only a claimed directory is written");
-        let series = self.dir.join(SERIES);
-        if let Ok(entries) = std::fs::read_dir(&series) {
-            for e in entries.flatten() {
-                let name = e.file_name().to_string_lossy().into_owned();
-                if name.ends_with(".tmp") && is_series_file(&name) {
-                    let _ = std::fs::remove_file(e.path());
+        for series in [self.dir.join(SERIES), crate::journal::staged_series(&self.journal_dir())] {
+            if let Ok(entries) = std::fs::read_dir(&series) {
+                for e in entries.flatten() {
+                    let name = e.file_name().to_string_lossy().into_owned();
+                    if name.ends_with(".tmp") && is_series_file(&name) {
+                        let _ = std::fs::remove_file(e.path());
+                    }
                 }
             }
         }
@@ -547,6 +570,7 @@ impl ResultsDir {
         let mut resolved = crate::resolved(plan, &self.dir);
         resolved.identity = Some(serde_json::to_value(identity).expect("the identity serialises"));
         resolved.provenance = provenance;
+        self.commit_series()?;
         self.check_held()?;
         tables::write_json(&path, &resolved)?;
         // Committed: what an earlier run left that these tables do not replace goes now.

@@ -200,7 +200,7 @@ fn run_rounds(
             progress.more(todo.len());
         }
         let journal = results.journal(identity)?;
-        let writer = Writer::new(plan, journal, |i| results.series_path(i), config.journal_interval);
+        let writer = Writer::new(plan, journal, |i| results.staged_series_path(i), config.journal_interval);
         let cancel = config.cancel.as_deref();
         let (busy_s, stopped) = run_journaled(pool, plan, &todo, config.fail_fast, cancel, writer, progress)?;
         journal_time_s += busy_s;
