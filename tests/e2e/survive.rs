@@ -1184,3 +1184,54 @@ fn force_with_a_changed_study_keeps_every_old_series_until_the_commit() {
     }
     assert!(!out.join(".journal").exists() && !out.join(".journal.removed").exists());
 }
+
+/// Issue 28, defect 7: the SIGTERM path read the whole journal to count what was safe
+/// (36 MB to 1.74 GB resident on a 1.7M-row journal). It counts from the parts' footers
+/// now: a study stopped after some 10^5 samples peaks where a running one does (the
+/// old path took 125 MB at 95,000 rows).
+#[test]
+fn a_signal_counts_the_journal_in_flat_memory() {
+    let dir = scratch("signal-memory");
+    let study = study_file(
+        &dir,
+        "huge.json",
+        r#"{"name": "huge", "simulation": {"duration_s": 1, "skip_s": 0.5, "elements": 2},
+            "random": {"samples": 1099511627776, "seed": 1,
+              "parameters": {"bit.friction": {"dist": "uniform", "min": 0.4, "max": 0.6}}}}"#,
+    );
+    let out = dir.join("out");
+    let child = command(&["run", study.to_str().unwrap(), "--out", out.to_str().unwrap(), "--threads", "2"])
+        .env("STICKSLIP_JOURNAL_INTERVAL_S", "0.5")
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    wait_for_rows(&out, 80_000);
+    signal(child.id(), "TERM");
+    // wait4 for the child's own peak resident memory (std's wait does not give it).
+    let mut status = 0;
+    let mut usage: libc::rusage = unsafe { std::mem::zeroed() };
+    let pid = unsafe { libc::wait4(child.id() as i32, &mut status, 0, &mut usage) };
+    assert_eq!(pid, child.id() as i32);
+    assert!(libc::WIFEXITED(status) && libc::WEXITSTATUS(status) == 143, "status {status}");
+    let rows: u64 = parts(&out).iter().map(|p| read(p).height() as u64).sum();
+    assert!(rows >= 80_000, "{rows} rows");
+    assert!(usage.ru_maxrss < 60_000, "{} kB at the peak with {rows} rows journaled", usage.ru_maxrss);
+}
+
+/// Waits until the journal in `out` holds at least `rows` rows.
+fn wait_for_rows(out: &Path, rows: u64) {
+    use polars::prelude::SerReader;
+    let started = Instant::now();
+    loop {
+        let have: u64 = parts(out)
+            .iter()
+            .filter_map(|p| std::fs::File::open(p).ok())
+            .map(|f| polars::prelude::ParquetReader::new(f).num_rows().unwrap_or(0) as u64)
+            .sum();
+        if have >= rows {
+            return;
+        }
+        assert!(started.elapsed() < Duration::from_secs(120), "{have} rows after two minutes");
+        std::thread::sleep(Duration::from_millis(200));
+    }
+}

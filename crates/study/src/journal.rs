@@ -118,6 +118,16 @@ impl Journal {
         tables::read_stacked(&parts, dir).map(Some)
     }
 
+    /// The rows journaled in `dir`, counted from the parts' footers (no row is read:
+    /// a signal's report stays in flat memory whatever the journal holds).
+    pub(crate) fn count(dir: &Path) -> Result<u64, StudyError> {
+        let mut rows = 0u64;
+        for part in parts(dir)? {
+            rows += tables::parquet_rows(&part)?;
+        }
+        Ok(rows)
+    }
+
     /// Whether `dir` holds journal parts.
     pub(crate) fn has_parts(dir: &Path) -> bool {
         parts(dir).is_ok_and(|p| !p.is_empty())
@@ -130,8 +140,10 @@ impl Journal {
     pub(crate) fn recover(dir: &Path) -> Result<(BTreeSet<u64>, Vec<String>), StudyError> {
         let (mut done, mut notes) = (BTreeSet::new(), Vec::new());
         for part in parts(dir)? {
+            // Only the sample column: a resume holds the indices, not the rows.
             let read = verify(&part).and_then(|()| {
-                let rows = tables::read_parquet(&part).map_err(|e| format!("cannot be read ({e})"))?;
+                let rows = tables::read_parquet_columns(&part, &[columns::SAMPLE])
+                    .map_err(|e| format!("cannot be read ({e})"))?;
                 tables::read_indices(&rows, columns::SAMPLE).map_err(|e| format!("cannot be read ({e})"))
             });
             match read {

@@ -512,6 +512,11 @@ impl ResultsDir {
         Journal::open(&self.journal_dir(), identity, self.lock.as_ref().map(DirLock::probe))
     }
 
+    /// How many rows the journal holds, without reading them.
+    pub(crate) fn journaled_rows(&self) -> Result<u64, StudyError> {
+        Journal::count(&self.journal_dir())
+    }
+
     /// Every journaled row, sorted by sample (`None` without a journal part).
     pub(crate) fn journaled(&self) -> Result<Option<DataFrame>, StudyError> {
         Journal::read(&self.journal_dir())

@@ -211,7 +211,7 @@ fn run_rounds(
         todo = still_wanted(plan, config.shard, results.journaled()?.as_ref())?;
     }
     if config.cancel.as_ref().is_some_and(|c| c.load(std::sync::atomic::Ordering::SeqCst)) {
-        let done = results.journaled()?.map_or(0, |runs| runs.height() as u64);
+        let done = results.journaled_rows()?;
         return Err(StudyError::Cancelled { done, total: samples.max(done), dir: dir.to_path_buf() });
     }
     // The writer works beside the samples, so its time is part of this wall time too.

@@ -360,6 +360,21 @@ pub(crate) fn read_stacked(paths: &[std::path::PathBuf], what: &Path) -> Result<
     all.sort([columns::SAMPLE], SortMultipleOptions::default()).map_err(StudyError::table(what))
 }
 
+/// The rows of a Parquet file, from its footer.
+pub(crate) fn parquet_rows(path: &Path) -> Result<u64, StudyError> {
+    let file = File::open(path).map_err(StudyError::io(path))?;
+    Ok(ParquetReader::new(file).num_rows().map_err(StudyError::table(path))? as u64)
+}
+
+/// Reads the columns `names` of a Parquet table.
+pub(crate) fn read_parquet_columns(path: &Path, names: &[&str]) -> Result<DataFrame, StudyError> {
+    let file = File::open(path).map_err(StudyError::io(path))?;
+    ParquetReader::new(file)
+        .with_columns(Some(names.iter().map(|n| n.to_string()).collect()))
+        .finish()
+        .map_err(StudyError::table(path))
+}
+
 /// Reads a Parquet table.
 pub fn read_parquet(path: &Path) -> Result<DataFrame, StudyError> {
     let file = File::open(path).map_err(StudyError::io(path))?;
