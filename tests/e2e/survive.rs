@@ -1200,6 +1200,8 @@ fn a_signal_counts_the_journal_in_flat_memory() {
               "parameters": {"bit.friction": {"dist": "uniform", "min": 0.4, "max": 0.6}}}}"#,
     );
     let out = dir.join("out");
+    // Reaped by wait4 below, which std's Child cannot see.
+    #[allow(clippy::zombie_processes)]
     let child = command(&["run", study.to_str().unwrap(), "--out", out.to_str().unwrap(), "--threads", "2"])
         .env("STICKSLIP_JOURNAL_INTERVAL_S", "0.5")
         .stderr(std::process::Stdio::null())
