@@ -464,9 +464,10 @@ fn plot(dir: &Path, metric: Option<&str>, quiet: bool) -> Result<(), Failure> {
 }
 
 fn report(dir: &Path, quiet: bool) -> Result<(), Failure> {
-    let path = stickslip_plot::write_report(dir)?;
-    if !quiet {
-        eprintln!("wrote {}", path.display());
+    match stickslip_plot::write_report(dir)? {
+        Ok(path) if !quiet => eprintln!("wrote {}", path.display()),
+        Ok(_) => {}
+        Err(why) => warn(&[why]),
     }
     Ok(())
 }

@@ -43,11 +43,11 @@ fn the_smoke_study_draws_every_figure_at_its_size() {
         .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
         .collect();
     names.sort();
-    // Ten figures' files and the manifest of what stickslip drew.
-    assert_eq!(names.len(), 11, "{names:?}");
-    assert_eq!(names[0], ".stickslip-figures");
+    // Ten figures' files, the manifest of what stickslip drew and the drawings' lock.
+    assert_eq!(names.len(), 12, "{names:?}");
+    assert_eq!(names[..2], [".stickslip-figures", ".stickslip-figures.lock"]);
     // Drawn under temporary names and renamed: none is left behind.
-    assert!(names.iter().all(|n| !n.contains(".tmp.")), "{names:?}");
+    assert!(names.iter().all(|n| !n.contains("stickslip-tmp")), "{names:?}");
     // The overlay names each sample by its parameters and draws the bit angle (Fig. 3).
     let overlay = std::fs::read_to_string(figures.join("overlay.svg")).unwrap();
     for text in
@@ -261,4 +261,60 @@ fn a_users_own_figure_is_never_overwritten_nor_published() {
         "the report publishes the user's files"
     );
     assert!(report.contains("<figcaption>overlay</figcaption>"), "the report lacks our figures");
+}
+
+/// Issue 28, defect 5: two drawings at once (a `plot` beside another, or beside a run's
+/// own drawing) shared a temporary name and one failed ("No such file or directory").
+/// A drawing takes the figures' lock and draws under names of its own: both finish,
+/// and the next one finds every figure its own.
+#[test]
+fn two_drawings_at_once_both_finish() {
+    let dir = scratch("two-plots");
+    assert_ok(&stickslip(&["run", "studies/ci-smoke.json", "--out", dir.to_str().unwrap(), "--quiet"]));
+    for _ in 0..3 {
+        let spawn = || {
+            command(&["plot", dir.to_str().unwrap()]).stderr(std::process::Stdio::piped()).spawn().unwrap()
+        };
+        let (a, b) = (spawn(), spawn());
+        for child in [a, b] {
+            let out = child.wait_with_output().unwrap();
+            let (code, _, stderr) = status(&out);
+            assert_eq!(code, 0, "{stderr}");
+            assert!(!stderr.contains("not a figure stickslip drew"), "{stderr}");
+        }
+    }
+    let out = stickslip(&["plot", dir.to_str().unwrap()]);
+    assert_ok(&out);
+    assert!(!status(&out).2.contains("not a figure"), "{}", status(&out).2);
+}
+
+/// Issue 28, defect 6: a user's report.html in the output directory was overwritten, as
+/// were files of theirs that had the names of our temporary files. Neither is now.
+#[test]
+fn a_users_report_and_files_with_our_old_temporary_names_are_kept() {
+    let dir = scratch("own-report");
+    let figures = dir.join("figures");
+    std::fs::create_dir_all(&figures).unwrap();
+    let theirs = [
+        (dir.join("report.html"), "<html>my report</html>"),
+        (figures.join("map.tmp.png"), "my picture"),
+        (figures.join(".stickslip-figures.part.tmp"), "my notes"),
+        (dir.join("study.json.tmp"), "my draft"),
+    ];
+    for (path, text) in &theirs {
+        std::fs::write(path, text).unwrap();
+    }
+    let out = stickslip(&["run", "studies/ci-smoke.json", "--out", dir.to_str().unwrap()]);
+    assert_ok(&out);
+    let stderr = status(&out).2;
+    assert!(stderr.contains("report.html is not a report stickslip wrote"), "{stderr}");
+    for (path, text) in &theirs {
+        assert_eq!(std::fs::read_to_string(path).unwrap(), *text, "{} was overwritten", path.display());
+    }
+    assert!(figures.join("map.png").exists(), "the figures were not drawn");
+    // Removed, the user's report gives way to ours, which a later report replaces.
+    std::fs::remove_file(dir.join("report.html")).unwrap();
+    assert_ok(&stickslip(&["report", dir.to_str().unwrap()]));
+    assert_ok(&stickslip(&["report", dir.to_str().unwrap()]));
+    assert!(std::fs::read_to_string(dir.join("report.html")).unwrap().contains("stickslip report"));
 }

@@ -1187,8 +1187,8 @@ fn force_with_a_changed_study_keeps_every_old_series_until_the_commit() {
 
 /// Issue 28, defect 7: the SIGTERM path read the whole journal to count what was safe
 /// (36 MB to 1.74 GB resident on a 1.7M-row journal). It counts from the parts' footers
-/// now: a study stopped after some 10^5 samples peaks where a running one does (the
-/// old path took 125 MB at 95,000 rows).
+/// now: a study stopped after some 10^5 samples peaks where it ran (the old path took
+/// 125 MB at 95,000 rows, against some 30 MB running).
 #[test]
 fn a_signal_counts_the_journal_in_flat_memory() {
     let dir = scratch("signal-memory");
@@ -1208,6 +1208,14 @@ fn a_signal_counts_the_journal_in_flat_memory() {
         .spawn()
         .unwrap();
     wait_for_rows(&out, 80_000);
+    // The peak so far: what the signal's path adds is measured against it (a loaded
+    // machine makes the writer lag and the running peak vary).
+    let status = std::fs::read_to_string(format!("/proc/{}/status", child.id())).unwrap();
+    let before_kb: i64 = status
+        .lines()
+        .find_map(|l| l.strip_prefix("VmHWM:"))
+        .and_then(|v| v.trim().trim_end_matches("kB").trim().parse().ok())
+        .expect("VmHWM in /proc/PID/status");
     signal(child.id(), "TERM");
     // wait4 for the child's own peak resident memory (std's wait does not give it).
     let mut status = 0;
@@ -1217,7 +1225,11 @@ fn a_signal_counts_the_journal_in_flat_memory() {
     assert!(libc::WIFEXITED(status) && libc::WEXITSTATUS(status) == 143, "status {status}");
     let rows: u64 = parts(&out).iter().map(|p| read(p).height() as u64).sum();
     assert!(rows >= 80_000, "{rows} rows");
-    assert!(usage.ru_maxrss < 60_000, "{} kB at the peak with {rows} rows journaled", usage.ru_maxrss);
+    let added = usage.ru_maxrss - before_kb;
+    assert!(
+        added < 15_000,
+        "the signal added {added} kB to a peak of {before_kb} kB with {rows} rows journaled"
+    );
 }
 
 /// Waits until the journal in `out` holds at least `rows` rows.

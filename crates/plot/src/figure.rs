@@ -84,38 +84,38 @@ pub fn err<E: std::fmt::Display>(e: E) -> String {
     e.to_string()
 }
 
-/// Draws `figure` into `stem.png` and `stem.svg`; returns the two paths. Each is drawn
-/// under a temporary name (`stem.tmp.png`: the backend takes the format from the
-/// extension) and renamed into place, so a kill never leaves a half-written figure.
-pub fn render(figure: &impl Figure, stem: &Path) -> Result<Vec<PathBuf>, PlotError> {
+/// Draws `figure` for `stem.png` and `stem.svg` into two new temporary files beside
+/// them (`stem.png.<pid>-<k>.stickslip-tmp.png`: the backend takes the format from the
+/// extension, and no existing file is ever written over); returns (temporary, final)
+/// pairs for the caller to rename into place once it has recorded them.
+pub fn render(figure: &impl Figure, stem: &Path) -> Result<Vec<(PathBuf, PathBuf)>, PlotError> {
     register_fonts();
     let png = stem.with_extension("png");
     let svg = stem.with_extension("svg");
-    let temporary = |ext: &str| {
-        let name = stem.file_name().map_or_else(String::new, |n| n.to_string_lossy().into_owned());
-        stem.with_file_name(format!("{name}.tmp.{ext}"))
-    };
-    let (png_tmp, svg_tmp) = (temporary("png"), temporary("svg"));
+    let (_, png_tmp) = stickslip_study::temporary(&png, ".png")?;
+    let (_, svg_tmp) = stickslip_study::temporary(&svg, ".svg")?;
     let fail = |path: &Path| {
         let path = path.display().to_string();
         move |message: String| PlotError::Draw { path: path.clone(), message }
     };
-    {
-        let root = BitMapBackend::new(&png_tmp, figure.size()).into_drawing_area();
-        root.fill(&WHITE).map_err(err).map_err(fail(&png))?;
-        figure.draw(&root).map_err(fail(&png))?;
-        root.present().map_err(err).map_err(fail(&png))?;
-    }
-    {
+    let drawn = (|| {
+        {
+            let root = BitMapBackend::new(&png_tmp, figure.size()).into_drawing_area();
+            root.fill(&WHITE).map_err(err).map_err(fail(&png))?;
+            figure.draw(&root).map_err(fail(&png))?;
+            root.present().map_err(err).map_err(fail(&png))?;
+        }
         let root = SVGBackend::new(&svg_tmp, figure.size()).into_drawing_area();
         root.fill(&WHITE).map_err(err).map_err(fail(&svg))?;
         figure.draw(&root).map_err(fail(&svg))?;
-        root.present().map_err(err).map_err(fail(&svg))?;
+        root.present().map_err(err).map_err(fail(&svg))
+    })();
+    if let Err(e) = drawn {
+        let _ = std::fs::remove_file(&png_tmp);
+        let _ = std::fs::remove_file(&svg_tmp);
+        return Err(e);
     }
-    for (from, to) in [(&png_tmp, &png), (&svg_tmp, &svg)] {
-        std::fs::rename(from, to).map_err(|e| fail(to)(e.to_string()))?;
-    }
-    Ok(vec![png, svg])
+    Ok(vec![(png_tmp, png), (svg_tmp, svg)])
 }
 
 /// An axis title from a parameter path or column name, with its unit from the suffix:

@@ -96,9 +96,12 @@ rows.sort(function(a,b){var x=a.cells[i],y=b.cells[i],p=parseFloat(x.dataset.v),
 var c=(!isNaN(p)&&!isNaN(q))?p-q:x.textContent.localeCompare(y.textContent);return up?c:-c;});\
 rows.forEach(function(r){body.appendChild(r);});});});});";
 
-/// Writes `dir/report.html` for the finished study in `dir`; returns its path.
-pub fn write_report(dir: &Path) -> Result<PathBuf, PlotError> {
+/// Writes `dir/report.html` for the finished study in `dir`; returns its path, or why
+/// it was not written (a report.html there that stickslip did not write, which stays).
+pub fn write_report(dir: &Path) -> Result<Result<PathBuf, String>, PlotError> {
     let (results, _) = ResultsDir::open(dir)?;
+    // Held until the report is written: no drawing changes the figures meanwhile.
+    let mut figures = crate::figures::FigureDir::open(results.figures_dir())?;
     let study_json = results.study_json()?;
     let plan = results.plan()?;
     let summary = results.columns(Table::Summary)?;
@@ -148,7 +151,7 @@ pub fn write_report(dir: &Path) -> Result<PathBuf, PlotError> {
 
     // Figures, inlined.
     // Only the figures stickslip drew: a file of the user's is not ours to publish.
-    let mut svgs: Vec<PathBuf> = crate::figures::FigureDir::open(results.figures_dir())?.svgs();
+    let mut svgs: Vec<PathBuf> = figures.svgs();
     svgs.sort_by_key(|p| figure_rank(&p.file_name().unwrap_or_default().to_string_lossy()));
     if !svgs.is_empty() {
         out.push_str("<h2>Figures</h2>\n");
@@ -273,9 +276,10 @@ pub fn write_report(dir: &Path) -> Result<PathBuf, PlotError> {
     }
     let _ = write!(out, "<script>{SCRIPT}</script>\n</body></html>\n");
 
-    let path = results.report_path();
-    stickslip_study::write_text(&path, &out)?;
-    Ok(path)
+    Ok(match figures.write_report(&out)? {
+        Some(path) => Ok(path),
+        None => Err(figures.skipped.join("; ")),
+    })
 }
 
 #[cfg(test)]

@@ -53,13 +53,7 @@ impl Journal {
         }
         std::fs::create_dir_all(dir).map_err(StudyError::io(dir))?;
         tables::write_json(&dir.join(IDENTITY), identity)?;
-        if let Ok(entries) = std::fs::read_dir(dir) {
-            for e in entries.flatten() {
-                if e.file_name().to_string_lossy().ends_with(".tmp") {
-                    let _ = std::fs::remove_file(e.path());
-                }
-            }
-        }
+        tables::remove_temporaries(dir, |name| name == IDENTITY || name.starts_with("part-"));
         let next_part = parts(dir)?.iter().filter_map(|p| part_number(p)).max().map_or(0, |n| n + 1);
         Ok(Journal { dir: dir.to_path_buf(), next_part, probe })
     }

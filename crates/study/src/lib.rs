@@ -57,7 +57,8 @@ pub use run::{Begin, BoundaryRuns, Progress, Ran, Report, RunConfig, Silent, run
 pub use runner::{Outcome, SampleError, default_threads, run_sample};
 pub use spec::{Convergence, Study};
 pub use tables::{
-    Columns, Values, check_table_format, export_csv, read_columns, write_design, write_text, write_timeseries,
+    Columns, Values, check_table_format, export_csv, is_temporary_of, read_columns, temporary, write_design,
+    write_text, write_timeseries,
 };
 
 use std::path::Path;

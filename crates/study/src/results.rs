@@ -177,11 +177,10 @@ fn read_identity(path: &Path) -> Option<Identity> {
     serde_json::from_value(value).ok()
 }
 
-/// Whether `name` is a time series file a run writes (`sample-<i>.parquet`, or its
-/// temporary `.tmp`).
+/// Whether `name` is a time series file a run writes (`sample-<i>.parquet`, or a
+/// temporary of one).
 fn is_series_file(name: &str) -> bool {
-    let stem = name.strip_suffix(".tmp").unwrap_or(name);
-    series_sample(stem).is_some()
+    series_sample(name).is_some() || tables::is_temporary_of(name, |n| series_sample(n).is_some())
 }
 
 /// The sample of a time series file's name, `sample-<i>.parquet`.
@@ -500,15 +499,9 @@ impl ResultsDir {
     pub(crate) fn journal(&self, identity: &Identity) -> Result<Journal, StudyError> {
         debug_assert!(self.lock.is_some(), "only a claimed directory is written");
         for series in [self.dir.join(SERIES), crate::journal::staged_series(&self.journal_dir())] {
-            if let Ok(entries) = std::fs::read_dir(&series) {
-                for e in entries.flatten() {
-                    let name = e.file_name().to_string_lossy().into_owned();
-                    if name.ends_with(".tmp") && is_series_file(&name) {
-                        let _ = std::fs::remove_file(e.path());
-                    }
-                }
-            }
+            tables::remove_temporaries(&series, |name| series_sample(name).is_some());
         }
+        tables::remove_temporaries(&self.dir, |name| FINAL.contains(&name));
         Journal::open(&self.journal_dir(), identity, self.lock.as_ref().map(DirLock::probe))
     }
 
@@ -666,7 +659,10 @@ mod tests {
     #[test]
     fn only_our_series_files_are_recognised() {
         assert!(is_series_file("sample-12.parquet"));
-        assert!(is_series_file("sample-0.parquet.tmp"));
+        assert!(is_series_file("sample-0.parquet.123-4.stickslip-tmp"));
+        // A user's file of that shape, not ours.
+        assert!(!is_series_file("sample-0.parquet.tmp"));
+        assert!(!is_series_file("sample-0.parquet.x-4.stickslip-tmp"));
         assert!(!is_series_file("sample-.parquet"));
         assert!(!is_series_file("notes.txt"));
         assert!(!is_series_file("sample-1-old.parquet"));

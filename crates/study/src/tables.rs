@@ -194,15 +194,54 @@ pub(crate) fn write_atomically(
     path: &Path,
     write: impl FnOnce(&mut BufWriter<File>) -> Result<(), StudyError>,
 ) -> Result<(), StudyError> {
-    let tmp =
-        path.with_extension(format!("{}.tmp", path.extension().and_then(|e| e.to_str()).unwrap_or("part")));
-    let file = File::create(&tmp).map_err(StudyError::io(&tmp))?;
+    let (file, tmp) = temporary(path, "")?;
     let mut out = BufWriter::new(file);
     write(&mut out)?;
     out.flush().map_err(StudyError::io(&tmp))?;
     out.get_ref().sync_all().map_err(StudyError::io(&tmp))?;
     drop(out);
     std::fs::rename(&tmp, path).map_err(StudyError::io(path))
+}
+
+/// The end of every temporary file's name: `<name>.<pid>-<k>.stickslip-tmp<suffix>`.
+const TEMPORARY: &str = ".stickslip-tmp";
+
+/// A new temporary file beside `path`, for it (`suffix` ends its name, `.png` for a
+/// writer that goes by the extension): a name no file has, created exclusively, so that
+/// no file, a user's included, is ever overwritten by one (issue 28).
+pub fn temporary(path: &Path, suffix: &str) -> Result<(File, std::path::PathBuf), StudyError> {
+    static COUNT: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
+    let name = path.file_name().map_or_else(String::new, |n| n.to_string_lossy().into_owned());
+    loop {
+        let k = COUNT.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+        let tmp = path.with_file_name(format!("{name}.{}-{k}{TEMPORARY}{suffix}", std::process::id()));
+        match std::fs::OpenOptions::new().write(true).create_new(true).open(&tmp) {
+            Ok(file) => return Ok((file, tmp)),
+            Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => continue,
+            Err(e) => return Err(StudyError::io(&tmp)(e)),
+        }
+    }
+}
+
+/// Whether `name` is a temporary file of ours for the file `of` (a kill's leftover).
+pub fn is_temporary_of(name: &str, of: impl Fn(&str) -> bool) -> bool {
+    let Some(at) = name.find(TEMPORARY) else { return false };
+    let Some((target, tag)) = name[..at].rsplit_once('.') else { return false };
+    let ours = tag.split_once('-').is_some_and(|(pid, k)| {
+        !pid.is_empty() && !k.is_empty() && pid.chars().chain(k.chars()).all(|c| c.is_ascii_digit())
+    });
+    ours && of(target)
+}
+
+/// Removes the temporary files of ours in `dir` for files that `of` accepts.
+pub(crate) fn remove_temporaries(dir: &Path, of: impl Fn(&str) -> bool) {
+    if let Ok(entries) = std::fs::read_dir(dir) {
+        for e in entries.flatten() {
+            if is_temporary_of(&e.file_name().to_string_lossy(), &of) {
+                let _ = std::fs::remove_file(e.path());
+            }
+        }
+    }
 }
 
 /// Writes `text` to `path` atomically (through a temporary file renamed into place).
