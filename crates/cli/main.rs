@@ -340,6 +340,27 @@ impl stickslip_study::Progress for Watch<'_> {
     }
 }
 
+/// The exact command that continues this run: its own arguments, every flag kept
+/// (`--threads`, `--no-plot`, `--journal-interval-s`, ...), `--force` and `--resume`
+/// dropped, `--resume` added, each quoted for a POSIX shell where it needs it.
+fn resume_command() -> String {
+    let args = std::env::args().skip(1).filter(|a| a != "--force" && a != "--resume");
+    let words: Vec<String> =
+        std::iter::once("stickslip".to_string()).chain(args).chain(["--resume".to_string()]).collect();
+    words.iter().map(|w| shell_quoted(w)).collect::<Vec<_>>().join(" ")
+}
+
+/// `word` as a POSIX shell reads it back: as it is when it holds only safe characters,
+/// else in single quotes (a quote inside as '\'').
+fn shell_quoted(word: &str) -> String {
+    let safe = |c: char| c.is_ascii_alphanumeric() || "-_./=:,+@%".contains(c);
+    if !word.is_empty() && word.chars().all(safe) {
+        word.to_string()
+    } else {
+        format!("'{}'", word.replace('\'', "'\\''"))
+    }
+}
+
 fn run(args: RunArgs) -> Result<(), Failure> {
     let expanding = std::time::Instant::now();
     let plan = plan(args.study)?;
@@ -369,17 +390,7 @@ fn run(args: RunArgs) -> Result<(), Failure> {
     let ran = match ran {
         Err(StudyError::Cancelled { done, total, dir }) => {
             let (name, status) = signals.caught();
-            // The exact command that continues: this one, with --resume and its own
-            // directory (a shard's is inside the study's).
-            let mut resume = format!("stickslip run {}", args.study.display());
-            let out = args
-                .out
-                .map_or_else(|| stickslip_study::location(&plan.study, None, None), Path::to_path_buf);
-            resume += &format!(" --out {}", out.display());
-            if let Some(s) = args.shard {
-                resume += &format!(" --shard {s}");
-            }
-            resume += " --resume";
+            let resume = resume_command();
             return Err(Failure::Signal(
                 format!(
                     "stopped by {name}: {done} of {total} samples are safe in the journal of {}; continue with\n  {resume}",
@@ -401,6 +412,24 @@ fn run(args: RunArgs) -> Result<(), Failure> {
         }
         Ran::Finished(report) => report,
     };
+    // A signal during the final writes: they are whole now (the commit ran to its end);
+    // say so and exit as the signal asks, drawing nothing more.
+    let stopped = || {
+        signals.any.load(std::sync::atomic::Ordering::SeqCst).then(|| {
+            let (name, status) = signals.caught();
+            Failure::Signal(
+                format!(
+                    "stopped by {name}: the study's tables in {} are complete; its figures and report may not \
+                     be (`stickslip plot {0}` and `stickslip report {0}` draw them)",
+                    report.out_dir.display()
+                ),
+                status,
+            )
+        })
+    };
+    if let Some(f) = stopped() {
+        return Err(f);
+    }
     if !args.quiet {
         eprintln!(
             "done: {} samples in {:.1} s ({:.1} samples/s); wrote {}/runs.parquet{}, study.json",
@@ -444,9 +473,12 @@ fn run(args: RunArgs) -> Result<(), Failure> {
     // A shard's figures come from the merged study.
     if !args.no_plot && shard.is_none() {
         plot(&report.out_dir, None, args.quiet)?;
+        if let Some(f) = stopped() {
+            return Err(f);
+        }
         self::report(&report.out_dir, args.quiet)?;
     }
-    Ok(())
+    stopped().map_or(Ok(()), Err)
 }
 
 fn plot(dir: &Path, metric: Option<&str>, quiet: bool) -> Result<(), Failure> {

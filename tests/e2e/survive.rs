@@ -1249,3 +1249,50 @@ fn wait_for_rows(out: &Path, rows: u64) {
         std::thread::sleep(Duration::from_millis(200));
     }
 }
+
+/// Issue 28, messages: the command printed after a signal resumes exactly this run,
+/// quoted for the shell (a path with spaces pasted back had failed, and `--threads`,
+/// `--no-plot` and `--journal-interval-s` were dropped); `inspect` of a directory whose
+/// run is alive says it is running, with its pid, not "finish it with --resume".
+#[test]
+fn the_resume_command_is_exact_and_a_running_directory_says_so() {
+    let dir = scratch("quoted").join("sp ace");
+    std::fs::create_dir_all(&dir).unwrap();
+    let study = study_file(&dir, "my study.json", &longer());
+    let out = dir.join("out dir");
+    let mut child = command(&[
+        "run",
+        study.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--threads",
+        "1",
+        "--no-plot",
+        "--journal-interval-s",
+        "0.05",
+    ])
+    .stderr(std::process::Stdio::piped())
+    .spawn()
+    .unwrap();
+    wait_for_parts(&mut child, &out, 1);
+    let (code, _, stderr) = status(&stickslip(&["inspect", out.to_str().unwrap()]));
+    assert_eq!(code, 2, "{stderr}");
+    assert!(
+        stderr.contains(&format!("is being written by a running run of stickslip (pid {})", child.id())),
+        "{stderr}"
+    );
+    signal(child.id(), "TERM");
+    let ended = child.wait_with_output().unwrap();
+    let stderr = String::from_utf8_lossy(&ended.stderr).into_owned();
+    assert_eq!(ended.status.code(), Some(143), "{stderr}");
+    let line =
+        stderr.lines().find(|l| l.trim_start().starts_with("stickslip run ")).expect("a resume command");
+    for flag in ["--threads 1", "--no-plot", "--journal-interval-s 0.05", "'", "--resume"] {
+        assert!(line.contains(flag), "`{flag}` missing from: {line}");
+    }
+    // Pasted into a shell (with the binary for `stickslip`), it finishes the run.
+    let pasted = line.trim_start().replacen("stickslip", env!("CARGO_BIN_EXE_stickslip"), 1);
+    let resumed = Command::new("sh").arg("-c").arg(&pasted).current_dir(root()).output().unwrap();
+    assert_ok(&resumed);
+    each_sample_once(&out, 3000, 60.0);
+}

@@ -195,6 +195,18 @@ pub enum StudyError {
         /// The directory.
         dir: PathBuf,
     },
+    /// Finished results were asked for where a run is going on.
+    #[error(
+        "{} is being written by a running run of stickslip (pid {}): its results are there once it finishes",
+        .dir.display(),
+        .pid.as_deref().unwrap_or("unknown")
+    )]
+    Running {
+        /// The directory.
+        dir: PathBuf,
+        /// The holder's pid, as its lock file says.
+        pid: Option<String>,
+    },
     /// Finished results were asked for where a run is unfinished.
     #[error("{} holds an unfinished run (its journal is there)", .dir.display())]
     Unfinished {
@@ -226,8 +238,8 @@ pub enum StudyError {
         /// The operating system's reason.
         source: std::io::Error,
     },
-    /// polars could not build or write a table.
-    #[error("writing {path}: {source}")]
+    /// polars could not build, read or write a table.
+    #[error("{path}: {source}")]
     Table {
         /// The table's file.
         path: String,

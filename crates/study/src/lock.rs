@@ -44,6 +44,20 @@ impl LockProbe {
     }
 }
 
+/// Whether a running process holds the lock on `dir`, and its pid as the lock file
+/// says; `None` when none does. (Asking takes the lock for an instant when it is free.)
+pub(crate) fn holder(dir: &Path) -> Option<Option<String>> {
+    let path = dir.join(LOCK);
+    let file = std::fs::OpenOptions::new().read(true).write(true).open(&path).ok()?;
+    match file.try_lock() {
+        Err(std::fs::TryLockError::WouldBlock) => {
+            let pid = std::fs::read_to_string(&path).unwrap_or_default().trim().to_string();
+            Some((!pid.is_empty()).then_some(pid))
+        }
+        _ => None,
+    }
+}
+
 impl DirLock {
     /// Locks `dir` (creating it), or says which process holds it.
     pub(crate) fn acquire(dir: &Path) -> Result<DirLock, StudyError> {

@@ -328,6 +328,9 @@ impl ResultsDir {
     pub fn open(dir: &Path) -> Result<(ResultsDir, Identity), StudyError> {
         let results = ResultsDir { dir: dir.to_path_buf(), lock: None, notes: Vec::new() };
         if results.journal_dir().exists() {
+            if let Some(pid) = crate::lock::holder(dir) {
+                return Err(StudyError::Running { dir: dir.to_path_buf(), pid });
+            }
             return Err(StudyError::Unfinished { dir: dir.to_path_buf() });
         }
         let path = results.study_path();
