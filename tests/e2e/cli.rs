@@ -108,7 +108,7 @@ fn the_catalogue_of_bad_input_is_refused_with_the_field_named() {
     let cases: Vec<(String, Vec<&str>)> = vec![
         ("{\"name\": \"x\",\n \"grid\": {,}}".into(), vec!["malformed JSON at line 2, column"]),
         (r#"{"name": "x", "model": {"bit": {"frction": 0.4}}}"#.into(), vec!["model.bit.frction", "did you mean `friction`", "allowed:"]),
-        (r#"{"name": "x", "simulation": {"duration_s": "sixty"}}"#.into(), vec!["simulation.duration_s", "invalid type", "expected f64"]),
+        (r#"{"name": "x", "simulation": {"duration_s": "sixty"}}"#.into(), vec!["simulation.duration_s", "must be a number, got the text \"sixty\""]),
         (r#"{"model": {}}"#.into(), vec!["name: required field is missing"]),
         (r#"{"name": "x", "model": {"sections": [{"inner_diameter_m": 0.3}]}}"#.into(), vec!["model.sections.0.inner_diameter_m: must be below outer_diameter_m (0.1397), got 0.3"]),
         (r#"{"name": "x", "model": {"sections": [{"length_m": 0}]}}"#.into(), vec!["model.sections.0.length_m: must be > 0, got 0"]),

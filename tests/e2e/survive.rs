@@ -1203,7 +1203,7 @@ fn a_signal_counts_the_journal_in_flat_memory() {
     // Reaped by wait4 below, which std's Child cannot see.
     #[allow(clippy::zombie_processes)]
     let child = command(&["run", study.to_str().unwrap(), "--out", out.to_str().unwrap(), "--threads", "2"])
-        .env("STICKSLIP_JOURNAL_INTERVAL_S", "0.5")
+        .env("STICKSLIP_JOURNAL_INTERVAL_S", "0.05")
         .stderr(std::process::Stdio::null())
         .spawn()
         .unwrap();

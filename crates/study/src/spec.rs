@@ -436,7 +436,57 @@ fn explain(path: &str, message: &str) -> (String, String) {
                 .to_string(),
         );
     }
-    (path.to_string(), message.to_string())
+    (path.to_string(), plain(message))
+}
+
+/// serde's "invalid type: X, expected Y" in the study file's words, the value cut to
+/// 60 characters (a 100,000-character value was echoed whole).
+fn plain(message: &str) -> String {
+    let Some(rest) =
+        message.strip_prefix("invalid type: ").or_else(|| message.strip_prefix("invalid value: "))
+    else {
+        return cut(message, 200);
+    };
+    let Some((got, want)) = rest.rsplit_once(", expected ") else { return cut(message, 200) };
+    let want = match want {
+        "u64" | "u32" | "usize" => "a whole number, 0 or more".to_string(),
+        "f64" | "f32" => "a number".to_string(),
+        "a boolean" => "true or false".to_string(),
+        "a sequence" => "a list".to_string(),
+        "internally tagged enum Distribution" => "a distribution: an object with `dist` and its parameters \
+            (uniform {min, max}, normal {mean, std}, lognormal {median, sigma_ln}, triangular {min, mode, max})"
+            .to_string(),
+        w if w.starts_with("struct ") => "an object of its fields (`stickslip schema` lists them)".to_string(),
+        w if w.starts_with("untagged enum ") || w.starts_with("enum ") => {
+            "one of the forms `stickslip schema` gives".to_string()
+        }
+        w => w.to_string(),
+    };
+    let got = if let Some(v) = got.strip_prefix("string ") {
+        format!("the text {}", cut(v, 60))
+    } else if let Some(v) = got.strip_prefix("floating point ").or_else(|| got.strip_prefix("integer ")) {
+        format!("the number {}", v.trim_matches('`'))
+    } else if let Some(v) = got.strip_prefix("boolean ") {
+        v.trim_matches('`').to_string()
+    } else {
+        match got {
+            "map" => "an object".to_string(),
+            "sequence" => "a list".to_string(),
+            "null" => "null".to_string(),
+            g => cut(g, 60),
+        }
+    };
+    format!("must be {want}, got {got}")
+}
+
+/// `text` cut to `most` characters, with how much was left out.
+fn cut(text: &str, most: usize) -> String {
+    let n = text.chars().count();
+    if n <= most {
+        return text.to_string();
+    }
+    let kept: String = text.chars().take(most).collect();
+    format!("{kept}... ({} characters more)", n - most)
 }
 
 /// Turns serde_path_to_error's `sections[0].x` into our `sections.0.x`.
@@ -561,6 +611,29 @@ mod tests {
     fn malformed_json_gives_line_and_column() {
         let (_, message) = invalid("{\n  \"name\": \"x\",\n  \"grid\": {\n}");
         assert!(message.contains("line 4"), "{message}");
+    }
+
+    /// Issue 28: serde's words ("expected internally tagged enum Distribution",
+    /// "expected u64", "expected struct Simulation") are said in the study file's, and a
+    /// long bad value is cut.
+    #[test]
+    fn type_errors_are_said_in_the_files_words_and_long_values_cut() {
+        let (path, message) =
+            invalid(r#"{"name": "x", "random": {"samples": -2, "seed": 1, "parameters": {}}}"#);
+        assert_eq!(
+            (path.as_str(), message.as_str()),
+            ("random.samples", "must be a whole number, 0 or more, got the number -2")
+        );
+        let (_, message) = invalid(r#"{"name": "x", "simulation": 3}"#);
+        assert_eq!(
+            message,
+            "must be an object of its fields (`stickslip schema` lists them), got the number 3"
+        );
+        let long = "y".repeat(100_000);
+        let (_, message) =
+            invalid(&format!(r#"{{"name": "x", "model": {{"bit": {{"friction": "{long}"}}}}}}"#));
+        assert!(message.len() < 200 && message.ends_with("characters more)"), "{}", &message[..100]);
+        assert!(!message.contains("expected"), "{message}");
     }
 
     #[test]
