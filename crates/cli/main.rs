@@ -361,6 +361,21 @@ fn shell_quoted(word: &str) -> String {
     }
 }
 
+/// An error about the output directory named by the flag that gave it, `--out`, when
+/// it was given (the library names the study file's `output.dir`).
+fn given_out(f: Failure, given: bool) -> Failure {
+    const FIELD: &str = "output.dir: ";
+    match f {
+        Failure::Invalid(m) if given && m.starts_with(FIELD) => {
+            Failure::Invalid(format!("--out: {}", &m[FIELD.len()..]))
+        }
+        Failure::Other(e) if given && e.to_string().starts_with(FIELD) => {
+            Failure::Other(anyhow::anyhow!("--out: {}", &e.to_string()[FIELD.len()..]))
+        }
+        f => f,
+    }
+}
+
 fn run(args: RunArgs) -> Result<(), Failure> {
     let expanding = std::time::Instant::now();
     let plan = plan(args.study)?;
@@ -401,7 +416,7 @@ fn run(args: RunArgs) -> Result<(), Failure> {
         }
         other => other,
     };
-    let report = match ran? {
+    let report = match ran.map_err(|e| given_out(Failure::from(e), args.out.is_some()))? {
         Ran::AlreadyComplete(dir) => {
             eprintln!(
                 "study `{}` is complete: {} holds its results; nothing to do (--force recomputes them)",

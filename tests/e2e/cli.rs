@@ -206,7 +206,7 @@ fn a_missing_or_unreadable_study_file_and_an_unwritable_output_are_invalid_input
     let (code, _, stderr) =
         status(&stickslip(&["run", "studies/ci-smoke.json", "--out", file.join("out").to_str().unwrap()]));
     assert_eq!(code, 2, "{stderr}");
-    assert!(stderr.contains("output.dir: cannot write to"), "{stderr}");
+    assert!(stderr.contains("--out: cannot write to"), "{stderr}");
 }
 
 #[test]

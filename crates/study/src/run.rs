@@ -414,6 +414,9 @@ fn expected_runs(
     Ok(crate::boundary::asked(b, lines, &known).len() as u64)
 }
 
+/// Outcomes the pool may hand the writer ahead of it.
+const WRITER_BACKLOG: usize = 1024;
+
 /// Runs `todo` on `pool` with `writer` on a thread of its own, journaling every
 /// outcome; returns the writer's busy time, s, and whether fail-fast stopped the run.
 fn run_journaled(
@@ -425,7 +428,9 @@ fn run_journaled(
     mut writer: Writer,
     progress: &dyn Progress,
 ) -> Result<(f64, bool), StudyError> {
-    let (sender, receiver) = mpsc::channel::<Outcome>();
+    // Bounded: when the writer lags (a loaded machine), the pool waits for it instead
+    // of heaping up outcomes.
+    let (sender, receiver) = mpsc::sync_channel::<Outcome>(WRITER_BACKLOG);
     std::thread::scope(|scope| {
         let handle = scope.spawn(move || -> Result<f64, StudyError> {
             for outcome in receiver {

@@ -3,7 +3,7 @@
 //! independent: no lock and no shared allocation on the hot path.
 
 use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::mpsc::Sender;
+use std::sync::mpsc::SyncSender;
 use std::time::Instant;
 
 use rayon::prelude::*;
@@ -181,7 +181,7 @@ pub(crate) fn run_on_pool(
     todo: &crate::run::Todo,
     fail_fast: bool,
     cancel: Option<&AtomicBool>,
-    sink: Sender<Outcome>,
+    sink: SyncSender<Outcome>,
     progress: &(dyn Fn() + Sync),
 ) -> bool {
     let stop = AtomicBool::new(false);
@@ -190,7 +190,7 @@ pub(crate) fn run_on_pool(
     // Samples go in batches of the lane width: consecutive ones, which share a factor
     // when they differ only in loads and bit (the replicates of a grid point).
     let width = lane_width() as u64;
-    let batch = |sink: &mut Sender<Outcome>, indices: &[u64]| -> Result<(), ()> {
+    let batch = |sink: &mut SyncSender<Outcome>, indices: &[u64]| -> Result<(), ()> {
         if stop.load(Ordering::Relaxed) || cancel.is_some_and(|c| c.load(Ordering::Relaxed)) {
             stop.store(true, Ordering::Relaxed);
             return Err(());
