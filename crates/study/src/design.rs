@@ -14,8 +14,14 @@ use crate::spec::{Axis, Study};
 /// larger one value by value (docs/study.md, limits).
 pub const MAX_CHECKED_POINTS: u64 = 100_000;
 
-/// Most points a kept time series may have.
-pub const MAX_SERIES_POINTS: u64 = 20_000_000;
+/// The memory a thread may give the kept time series it holds at once, bytes: a series
+/// is held whole until it is written, and a thread runs up to [`MOST_LANES`] samples at
+/// once (issue 28: 4 series of 5 x 10^6 points on one thread took 3.0 GB).
+pub const SERIES_MEMORY_PER_THREAD: u64 = 512 << 20;
+
+/// The widest SIMD lane batch of any CPU (8 doubles of AVX-512): how many series a
+/// thread may hold at once.
+const MOST_LANES: u64 = 8;
 
 /// Most values one grid axis may have.
 pub const MAX_AXIS_VALUES: u64 = 1_000_000;
@@ -244,13 +250,27 @@ impl Plan {
                     return Err(StudyError::invalid("output.timeseries.every", "must be at least 1, got 0"));
                 }
                 let points = study.simulation.steps() / t.every + 1;
-                if !t.samples.is_empty() && points > MAX_SERIES_POINTS {
+                let mut kept = t.samples.clone();
+                kept.sort_unstable();
+                kept.dedup();
+                // Each point holds every column of the series, 8 bytes each.
+                let per_point = crate::columns::SERIES.len() as u64 * 8;
+                let at_once = (kept.len() as u64).min(MOST_LANES);
+                let held = points.saturating_mul(per_point).saturating_mul(at_once);
+                if held > SERIES_MEMORY_PER_THREAD {
+                    let fits = SERIES_MEMORY_PER_THREAD / (per_point * at_once.max(1));
+                    let mb = |b: u64| b as f64 / (1u64 << 20) as f64;
                     return Err(StudyError::invalid(
                         "output.timeseries.every",
                         format!(
-                            "keeps {points} points of each time series; at most {MAX_SERIES_POINTS} are allowed \
-                             (a series is held in memory): keep every {}-th step or fewer",
-                            study.simulation.steps() / MAX_SERIES_POINTS + 1
+                            "keeps {} series of {points} points ({:.0} MB each, held whole until written); a thread \
+                             may hold {at_once} at once (its SIMD lanes), {:.0} MB, more than the {:.0} MB a thread \
+                             may give them: set `every` to {} or more, or keep fewer series",
+                            kept.len(),
+                            mb(points * per_point),
+                            mb(held),
+                            mb(SERIES_MEMORY_PER_THREAD),
+                            study.simulation.steps() / fits.max(1) + 1
                         ),
                     ));
                 }
@@ -260,10 +280,7 @@ impl Plan {
                         format!("sample {bad} does not exist: the study has samples 0 to {}", total - 1),
                     ));
                 }
-                let mut s = t.samples.clone();
-                s.sort_unstable();
-                s.dedup();
-                (s, t.every)
+                (kept, t.every)
             }
         };
 
