@@ -657,12 +657,7 @@ fn a_study_of_2_to_the_40_samples_runs_in_flat_memory() {
     .unwrap();
     wait_for_parts(&mut child, &out, 1);
     std::thread::sleep(Duration::from_secs(3));
-    let status = std::fs::read_to_string(format!("/proc/{}/status", child.id())).unwrap();
-    let peak_kb: u64 = status
-        .lines()
-        .find_map(|l| l.strip_prefix("VmHWM:"))
-        .and_then(|v| v.trim().trim_end_matches("kB").trim().parse().ok())
-        .expect("VmHWM in /proc/PID/status");
+    let peak_kb = peak_kb(child.id());
     signal(child.id(), "TERM");
     assert_eq!(child.wait().unwrap().code(), Some(143));
     assert!(peak_kb < 150_000, "the run held {peak_kb} kB at its peak");
@@ -1210,12 +1205,7 @@ fn a_signal_counts_the_journal_in_flat_memory() {
     wait_for_rows(&out, 80_000);
     // The peak so far: what the signal's path adds is measured against it (a loaded
     // machine makes the writer lag and the running peak vary).
-    let status = std::fs::read_to_string(format!("/proc/{}/status", child.id())).unwrap();
-    let before_kb: i64 = status
-        .lines()
-        .find_map(|l| l.strip_prefix("VmHWM:"))
-        .and_then(|v| v.trim().trim_end_matches("kB").trim().parse().ok())
-        .expect("VmHWM in /proc/PID/status");
+    let before_kb = peak_kb(child.id()) as i64;
     signal(child.id(), "TERM");
     // wait4 for the child's own peak resident memory (std's wait does not give it).
     let mut status = 0;
@@ -1230,6 +1220,16 @@ fn a_signal_counts_the_journal_in_flat_memory() {
         added < 15_000,
         "the signal added {added} kB to a peak of {before_kb} kB with {rows} rows journaled"
     );
+}
+
+/// The peak resident memory of process `pid` so far, kB (VmHWM).
+fn peak_kb(pid: u32) -> u64 {
+    let status = std::fs::read_to_string(format!("/proc/{pid}/status")).unwrap();
+    status
+        .lines()
+        .find_map(|l| l.strip_prefix("VmHWM:"))
+        .and_then(|v| v.trim().trim_end_matches("kB").trim().parse().ok())
+        .expect("VmHWM in /proc/PID/status")
 }
 
 /// Waits until the journal in `out` holds at least `rows` rows.

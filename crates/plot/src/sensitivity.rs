@@ -181,22 +181,13 @@ impl Figure for Sensitivity {
                         chart
                             .draw_series(LineSeries::new(trail.clone(), colour.stroke_width(1)))
                             .map_err(err)?;
-                        chart
-                            .draw_series(
-                                trail
-                                    .iter()
-                                    .take(trail.len().saturating_sub(1))
-                                    .map(|&q| Circle::new(q, 3, ShapeStyle::from(&WHITE).filled())),
-                            )
-                            .map_err(err)?;
-                        chart
-                            .draw_series(
-                                trail
-                                    .iter()
-                                    .take(trail.len().saturating_sub(1))
-                                    .map(|&q| Circle::new(q, 3, colour.stroke_width(1))),
-                            )
-                            .map_err(err)?;
+                        // Hollow circles: a white disc under a ring of the colour.
+                        let hollow = trail.len().saturating_sub(1);
+                        for style in [WHITE.filled(), colour.stroke_width(1)] {
+                            chart
+                                .draw_series(trail.iter().take(hollow).map(|&q| Circle::new(q, 3, style)))
+                                .map_err(err)?;
+                        }
                     }
                     let name = format!("{which} {}", label(&p.path));
                     if which == "S1" {
