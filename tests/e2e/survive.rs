@@ -1171,6 +1171,11 @@ fn force_with_a_changed_study_keeps_every_old_series_until_the_commit() {
     for (f, bytes) in files.iter().zip(&before) {
         assert!(&std::fs::read(out.join(f)).unwrap() == bytes, "{f} changed before the commit");
     }
+    // The old results are intact, and readable: inspect does not refuse them for the
+    // journal beside them (it did).
+    let (code, stdout, stderr) = status(&stickslip(&["inspect", out.to_str().unwrap()]));
+    assert_eq!(code, 0, "{stderr}");
+    assert!(stdout.contains("runs.parquet: 800 rows"), "{stdout}");
     run_ok(&changed, &out, &["--resume"]);
     let fresh = dir.join("fresh");
     run_ok(&changed, &fresh, &[]);

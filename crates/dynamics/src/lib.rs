@@ -78,7 +78,7 @@ pub use model::{
 pub use simulate::{AxialStatic, FieldName, axial_static, wall_friction};
 pub use simulate::{Options, Run, SimError, simulate, simulate_with};
 pub use solver::{DenseCholesky, FactorError, LinearSolver, SparseCholesky};
-pub use validate::InvalidInput;
+pub use validate::{InvalidInput, short_numbers};
 
 /// The engine version written into every study's results.
 pub const VERSION: &str = env!("CARGO_PKG_VERSION");

@@ -14,7 +14,32 @@ pub struct InvalidInput {
 }
 
 fn check(ok: bool, path: impl Into<String>, message: impl FnOnce() -> String) -> Result<(), InvalidInput> {
-    if ok { Ok(()) } else { Err(InvalidInput { path: path.into(), message: message() }) }
+    if ok { Ok(()) } else { Err(InvalidInput { path: path.into(), message: short_numbers(&message()) }) }
+}
+
+/// `message` with every number of more than 24 characters written in its shortest
+/// exponent form (Rust writes -5e-324 with some 330 digits).
+pub fn short_numbers(message: &str) -> String {
+    let mut out = String::with_capacity(message.len());
+    let mut rest = message;
+    while let Some(start) = rest.find(|c: char| c.is_ascii_digit()) {
+        // A sign just before the digits belongs to the number.
+        let start = if start > 0 && rest[..start].ends_with('-') { start - 1 } else { start };
+        let len = rest[start..]
+            .char_indices()
+            .skip(1)
+            .find(|&(_, c)| !(c.is_ascii_digit() || c == '.'))
+            .map_or(rest.len() - start, |(i, _)| i);
+        let word = &rest[start..start + len];
+        out.push_str(&rest[..start]);
+        match word.parse::<f64>() {
+            Ok(x) if word.len() > 24 => out.push_str(&format!("{x:e}")),
+            _ => out.push_str(word),
+        }
+        rest = &rest[start + len..];
+    }
+    out.push_str(rest);
+    out
 }
 
 fn positive(value: f64, path: impl Into<String>) -> Result<(), InvalidInput> {
@@ -259,5 +284,28 @@ mod tests {
         assert_eq!(bad(|s| s.steady.window_s = 0.0), "steady.window_s");
         assert_eq!(bad(|s| s.steady.tolerance = -1.0), "steady.tolerance");
         assert_eq!(bad(|s| s.steady.max_duration_s = 10.0), "steady.window_s");
+    }
+}
+
+#[cfg(test)]
+mod short_number_tests {
+    use super::*;
+
+    /// Issue 28: -5e-324 was printed with some 330 digits.
+    #[test]
+    fn long_numbers_are_written_short_and_others_left_alone() {
+        let long = format!("must be >= 0, got {}", -5e-324f64);
+        assert!(long.len() > 300);
+        assert_eq!(short_numbers(&long), "must be >= 0, got -5e-324");
+        assert_eq!(short_numbers(&format!("got {}", 1e300f64)), "got 1e300");
+        let plain = "sections.0: must be between 2 and 2^24, got 1.5 (30000 N, -3)";
+        assert_eq!(short_numbers(plain), plain);
+        let e = Model {
+            bit: crate::model::Bit { friction: -5e-324, ..Default::default() },
+            ..Default::default()
+        }
+        .validate()
+        .unwrap_err();
+        assert_eq!(e.to_string(), "bit.friction: must be >= 0, got -5e-324");
     }
 }

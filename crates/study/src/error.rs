@@ -297,7 +297,7 @@ pub enum StudyError {
 impl StudyError {
     /// An invalid-input error at `path`.
     pub fn invalid(path: impl Into<String>, message: impl Into<String>) -> StudyError {
-        StudyError::Invalid { path: path.into(), message: message.into() }
+        StudyError::Invalid { path: path.into(), message: stickslip_dynamics::short_numbers(&message.into()) }
     }
 
     /// Maps an I/O error on `path` (`.map_err(StudyError::io(&path))`).

@@ -26,6 +26,20 @@ const IDENTITY: &str = "identity.json";
 /// The run's new time series, until the commit moves them into place.
 const STAGED_SERIES: &str = "series";
 
+/// Written when a run begins to put its final tables in place: until then the tables
+/// beside the journal are a finished run's (a `--force` over them), untouched.
+const COMMITTING: &str = "committing";
+
+/// Marks the journal in `dir` as committing (before the first final table is renamed).
+pub(crate) fn mark_committing(dir: &Path) -> Result<(), StudyError> {
+    tables::write_text(&dir.join(COMMITTING), "")
+}
+
+/// Whether the run of the journal in `dir` began to commit.
+pub(crate) fn committing(dir: &Path) -> bool {
+    dir.join(COMMITTING).exists()
+}
+
 /// Where the journal in `dir` keeps the run's new time series.
 pub(crate) fn staged_series(dir: &Path) -> PathBuf {
     dir.join(STAGED_SERIES)
@@ -177,7 +191,10 @@ fn empty(dir: &Path) -> Result<(), StudyError> {
     };
     for e in entries.flatten() {
         let name = e.file_name().to_string_lossy().into_owned();
-        if name.starts_with(IDENTITY) || (name.starts_with("part-") && name.contains(".parquet")) {
+        if name.starts_with(IDENTITY)
+            || name.starts_with(COMMITTING)
+            || (name.starts_with("part-") && name.contains(".parquet"))
+        {
             std::fs::remove_file(e.path()).map_err(StudyError::io(&e.path()))?;
         }
     }

@@ -331,7 +331,13 @@ impl ResultsDir {
             if let Some(pid) = crate::lock::holder(dir) {
                 return Err(StudyError::Running { dir: dir.to_path_buf(), pid });
             }
-            return Err(StudyError::Unfinished { dir: dir.to_path_buf() });
+            // An interrupted run that never began to commit (a killed --force) left the
+            // finished results beside it as they were: those can be read.
+            let intact = !crate::journal::committing(&results.journal_dir())
+                && read_identity(&results.study_path()).is_some();
+            if !intact {
+                return Err(StudyError::Unfinished { dir: dir.to_path_buf() });
+            }
         }
         let path = results.study_path();
         if let Err(source) = std::fs::metadata(&path) {
@@ -532,6 +538,11 @@ impl ResultsDir {
     ) -> Result<Vec<String>, StudyError> {
         debug_assert!(self.lock.is_some(), "only a claimed directory is written");
         self.check_held()?;
+        // From here the final tables change: a reader must not take them for the old
+        // run's until study.json commits them.
+        if self.journal_dir().exists() {
+            crate::journal::mark_committing(&self.journal_dir())?;
+        }
         let mut warnings = Vec::new();
         let write = |table: Table, df: &mut DataFrame| -> Result<Table, StudyError> {
             self.check_held()?;
