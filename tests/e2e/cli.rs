@@ -181,16 +181,25 @@ fn names_directories_and_stray_text_are_refused() {
         ),
         (
             r#"{"name": "x", "simulation": {"duration_s": 1e9, "dt_s": 0.001}, "output": {"timeseries": {"samples": [0]}}}"#,
-            vec!["output.timeseries.every: keeps 1 series of 1000000000001 points", "more than the 512 MB"],
+            vec![
+                "output.timeseries.every: keeps 1 series, the longest of 1000000000001 points",
+                "more than the 512 MB",
+            ],
         ),
         // Issue 28: 64 series of 19,999,999 points were accepted (12 GB a thread); a
-        // thread holds up to 8 at once, and those must fit 512 MB.
+        // thread holds up to 8 at once, and those must fit 512 MB, each at its own time
+        // step (a grid over it counts).
+        (
+            r#"{"name": "x", "grid": {"simulation.dt_s": [1e-3, 1e-6]}, "simulation": {"duration_s": 60, "skip_s": 10},
+                "output": {"timeseries": {"samples": [1]}}}"#,
+            vec!["keeps 1 series, the longest of 60000001 points"],
+        ),
         (
             r#"{"name": "x", "simulation": {"duration_s": 1000, "skip_s": 10, "dt_s": 0.001},
                 "random": {"samples": 64, "seed": 1, "parameters": {"bit.friction": {"dist": "uniform", "min": 0.4, "max": 0.6}}},
                 "output": {"timeseries": {"samples": [0, 1, 2, 3, 4, 5, 6, 7, 8], "every": 1}}}"#,
             vec![
-                "keeps 9 series of 1000001 points (114 MB each",
+                "keeps 9 series, the longest of 1000001 points (114 MB",
                 "may hold 8 at once (its SIMD lanes), 916 MB",
                 "set `every` to 2 or more",
             ],

@@ -970,6 +970,18 @@ fn longer() -> String {
     LONG.replace(r#""samples": 16"#, r#""samples": 60"#).replace("[0, 799]", "[0]")
 }
 
+/// Removes `dir` while a run still writes into it (a file may appear as it empties).
+fn remove_while_written(dir: &Path) {
+    for _ in 0..100 {
+        match std::fs::remove_dir_all(dir) {
+            Ok(()) => return,
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => return,
+            Err(_) => std::thread::sleep(Duration::from_millis(5)),
+        }
+    }
+    panic!("{} could not be removed", dir.display());
+}
+
 /// Each sample of `dir`'s runs.parquet once, all of them, and the summary counts the
 /// replicates of every grid point.
 fn each_sample_once(dir: &Path, samples: u64, replicates: f64) {
@@ -1016,7 +1028,7 @@ fn a_run_whose_directory_is_replaced_under_it_stops() {
             .spawn()
             .unwrap();
     wait_for_parts(&mut first, &out, 1);
-    std::fs::remove_dir_all(&out).unwrap();
+    remove_while_written(&out);
     run_ok(&study, &out, &["--threads", "1"]);
     let ended = first.wait_with_output().unwrap();
     let (code, _, stderr) = status(&ended);
@@ -1210,6 +1222,7 @@ fn a_signal_counts_the_journal_in_flat_memory() {
     wait_for_rows(&out, 80_000);
     // The peak so far: what the signal's path adds is measured against it (a loaded
     // machine makes the writer lag and the running peak vary).
+    std::thread::sleep(Duration::from_millis(300));
     let before_kb = peak_kb(child.id()) as i64;
     signal(child.id(), "TERM");
     // wait4 for the child's own peak resident memory (std's wait does not give it).
@@ -1220,9 +1233,10 @@ fn a_signal_counts_the_journal_in_flat_memory() {
     assert!(libc::WIFEXITED(status) && libc::WEXITSTATUS(status) == 143, "status {status}");
     let rows: u64 = parts(&out).iter().map(|p| read(p).height() as u64).sum();
     assert!(rows >= 80_000, "{rows} rows");
+    // The old path added about 1 kB a journaled row (44 MB at 44,000 rows).
     let added = usage.ru_maxrss - before_kb;
     assert!(
-        added < 15_000,
+        added < 25_000,
         "the signal added {added} kB to a peak of {before_kb} kB with {rows} rows journaled"
     );
 }

@@ -17,201 +17,10 @@ use polars::prelude::*;
 
 use crate::columns::{self, STATISTICS, STICK_SLIP, stat};
 use crate::design::Plan;
-use crate::error::StudyError;
-use crate::spec;
 use crate::summary::Stats;
 use crate::tables::{index_column, param_column, read_indices, runs_strings};
 
-/// The most bisection depths (a bracket 2^-40 of the scan spacing is far below any
-/// physical tolerance).
-const MAX_DEPTH: u32 = 40;
-
-/// The boundary finder of a plan.
-#[derive(Clone, Debug, PartialEq)]
-pub struct BoundaryPlan {
-    /// The scan points, `from` to `to` inclusive.
-    pub scan: Vec<f64>,
-    /// The widest bracket reported.
-    pub tolerance: f64,
-    /// Bisections per bracket: the smallest d with spacing / 2^d <= tolerance.
-    pub depth: u32,
-    /// Samples of the scan (the plan's samples).
-    pub scan_samples: u64,
-    /// Lines: grid points of the study's own grid (without the boundary axis) times
-    /// replicates.
-    pub lines: u64,
-    /// Replicates per grid point.
-    pub replicates: u64,
-    /// Depths of the tree probed in scan intervals whose ends agree (0: none).
-    pub probes: u32,
-}
-
-/// Where a bisection run sits.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub struct Node {
-    /// The line's grid point of the study's own grid.
-    pub grid_point: u64,
-    /// The line's replicate.
-    pub replicate: u64,
-    /// The scan interval, between scan points k and k + 1.
-    pub interval: u64,
-    /// Depth, from 1.
-    pub depth: u32,
-    /// Position at that depth, from 0 to 2^(depth - 1) - 1.
-    pub position: u64,
-}
-
-impl BoundaryPlan {
-    /// Checks the `boundary` section; `grid_points` and `replicates` are those of the
-    /// study's own grid and random design.
-    pub fn new(spec: &spec::Boundary, grid_points: u64, replicates: u64) -> Result<BoundaryPlan, StudyError> {
-        let bad = |field: &str, message: String| StudyError::invalid(format!("boundary.{field}"), message);
-        if !spec.from.is_finite() || !spec.to.is_finite() || spec.to <= spec.from {
-            return Err(bad(
-                "to",
-                format!("must be a finite number above from ({}), got {}", spec.from, spec.to),
-            ));
-        }
-        if spec.scan < 2 {
-            return Err(bad("scan", format!("must be at least 2 (from and to), got {}", spec.scan)));
-        }
-        if spec.scan > 1_000_000 {
-            return Err(bad("scan", format!("at most 1000000 points, got {}", spec.scan)));
-        }
-        if !(spec.tolerance.is_finite() && spec.tolerance > 0.0) {
-            return Err(bad("tolerance", format!("must be a positive number, got {}", spec.tolerance)));
-        }
-        let n = spec.scan - 1;
-        let scan: Vec<f64> =
-            (0..spec.scan).map(|k| spec.from + (spec.to - spec.from) * k as f64 / n as f64).collect();
-        let spacing = (spec.to - spec.from) / n as f64;
-        let mut depth = 0;
-        while spacing / 2f64.powi(depth as i32) > spec.tolerance {
-            depth += 1;
-            if depth > MAX_DEPTH {
-                return Err(bad(
-                    "tolerance",
-                    format!(
-                        "{} is below 2^-{MAX_DEPTH} of the scan spacing {spacing}: give a wider one",
-                        spec.tolerance
-                    ),
-                ));
-            }
-        }
-        let lines = grid_points
-            .checked_mul(replicates)
-            .ok_or_else(|| bad("scan", "the study has more lines than can be counted".into()))?;
-        let scan_samples = lines
-            .checked_mul(spec.scan)
-            .ok_or_else(|| bad("scan", "the scan has more runs than can be counted".into()))?;
-        let tree = (1u64 << depth) - 1;
-        let space =
-            lines.checked_mul(n).and_then(|v| v.checked_mul(tree)).and_then(|v| v.checked_add(scan_samples));
-        if space.is_none() {
-            return Err(bad(
-                "tolerance",
-                "the bisections have more runs than can be counted: a wider tolerance".into(),
-            ));
-        }
-        if spec.probes > depth {
-            return Err(bad(
-                "probes",
-                format!(
-                    "at most the bisection depth {depth} (spacing {spacing} halved to the tolerance), got {}",
-                    spec.probes
-                ),
-            ));
-        }
-        Ok(BoundaryPlan {
-            scan,
-            tolerance: spec.tolerance,
-            depth,
-            scan_samples,
-            lines,
-            replicates,
-            probes: spec.probes,
-        })
-    }
-
-    fn tree(&self) -> u64 {
-        (1u64 << self.depth) - 1
-    }
-
-    fn intervals(&self) -> u64 {
-        self.scan.len() as u64 - 1
-    }
-
-    /// The line of sample `i` (scan or bisection): grid point * replicates + replicate.
-    pub fn line(&self, i: u64) -> u64 {
-        if i < self.scan_samples {
-            let scan = self.scan.len() as u64;
-            let (g, r) = (i / self.replicates, i % self.replicates);
-            (g / scan) * self.replicates + r
-        } else {
-            let node = self.node(i);
-            node.grid_point * self.replicates + node.replicate
-        }
-    }
-
-    /// The sample index of a scan run.
-    pub fn scan_index(&self, grid_point: u64, replicate: u64, k: u64) -> u64 {
-        (grid_point * self.scan.len() as u64 + k) * self.replicates + replicate
-    }
-
-    /// The sample index of a bisection node.
-    pub fn index(&self, node: &Node) -> u64 {
-        let line = node.grid_point * self.replicates + node.replicate;
-        let heap = (1u64 << (node.depth - 1)) - 1 + node.position;
-        self.scan_samples + (line * self.intervals() + node.interval) * self.tree() + heap
-    }
-
-    /// The node of bisection sample `i` (i >= the scan's samples).
-    pub fn node(&self, i: u64) -> Node {
-        let rest = i - self.scan_samples;
-        let (cell, heap) = (rest / self.tree(), rest % self.tree());
-        let (line, interval) = (cell / self.intervals(), cell % self.intervals());
-        let depth = 64 - (heap + 1).leading_zeros();
-        Node {
-            grid_point: line / self.replicates,
-            replicate: line % self.replicates,
-            interval,
-            depth,
-            position: heap + 1 - (1u64 << (depth - 1)),
-        }
-    }
-
-    /// How many depths are probed in a scan interval that changes regime: two more than
-    /// `probes` (none without probes), at most the bisection depth.
-    pub fn near(&self) -> u32 {
-        if self.probes == 0 { 0 } else { (self.probes + 2).min(self.depth) }
-    }
-
-    /// The value of the boundary axis at `at` units of spacing / 2^depth from `from`
-    /// (exact at scan points and nodes).
-    pub fn place(&self, at: u64) -> f64 {
-        let unit = 1u64 << self.depth;
-        let (k, rest) = (at / unit, at % unit);
-        if rest == 0 {
-            return self.scan[k as usize];
-        }
-        let depth = self.depth - rest.trailing_zeros();
-        let position = rest >> (self.depth - depth + 1);
-        self.value(&Node { grid_point: 0, replicate: 0, interval: k, depth, position })
-    }
-
-    /// The value of the boundary axis at a node.
-    pub fn value(&self, node: &Node) -> f64 {
-        let (a, b) = (self.scan[node.interval as usize], self.scan[node.interval as usize + 1]);
-        a + (b - a) * (2 * node.position + 1) as f64 / (1u64 << node.depth) as f64
-    }
-
-    /// The runs a grid at the same tolerance would take: (to - from) / tolerance + 1
-    /// points per line.
-    pub fn grid_equivalent(&self, lines: u64) -> u64 {
-        let span = self.scan[self.scan.len() - 1] - self.scan[0];
-        ((span / self.tolerance).ceil() as u64 + 1).saturating_mul(lines)
-    }
-}
+use crate::boundary_plan::{BoundaryPlan, Node};
 
 /// One transition found on a line.
 #[derive(Clone, Debug, PartialEq)]
@@ -387,6 +196,29 @@ pub fn line(b: &BoundaryPlan, grid_point: u64, replicate: u64, known: &Known) ->
             let skip = usize::from(points.last().is_some_and(|p: &Point| p.at == part.points[0].at));
             points.extend(part.points.into_iter().skip(skip));
         }
+        // Failed scan runs between two of different regimes: a change there that no
+        // bisection could refine, reported across them, unconverged.
+        let unit = 1u64 << b.depth;
+        let ok: Vec<(usize, &str)> = scan
+            .iter()
+            .enumerate()
+            .filter_map(|(k, s)| s.as_deref().filter(|r| *r != columns::FAILED).map(|r| (k, r)))
+            .collect();
+        for w in ok.windows(2) {
+            let ((i, a), (j, z)) = (w[0], w[1]);
+            if j > i + 1 && a != z {
+                transitions.push(Transition {
+                    grid_point,
+                    replicate,
+                    from: a.to_string(),
+                    to: z.to_string(),
+                    lower: b.place(i as u64 * unit),
+                    upper: b.place(j as u64 * unit),
+                    converged: false,
+                });
+            }
+        }
+        transitions.sort_by(|x, y| x.lower.total_cmp(&y.lower));
     }
     Line { scan, runs, next, transitions, points }
 }
@@ -611,7 +443,12 @@ pub fn frames(plan: &Plan, b: &BoundaryPlan, runs: &DataFrame) -> PolarsResult<(
             }
             if l.transitions.is_empty() {
                 let all = l.scan.iter().all(|s| s.as_deref() == Some(STICK_SLIP));
-                let none = l.scan.iter().all(|s| s.as_deref() != Some(STICK_SLIP));
+                // A failed scan run says nothing of the regime: a line never in stick-slip
+                // ran everywhere (a line whose runs all failed is in neither count).
+                let none = l
+                    .scan
+                    .iter()
+                    .all(|s| s.as_deref().is_some_and(|r| r != STICK_SLIP && r != columns::FAILED));
                 c[1] += u64::from(all);
                 c[2] += u64::from(none);
             } else if top_stick_slip {
@@ -677,6 +514,7 @@ pub fn frames(plan: &Plan, b: &BoundaryPlan, runs: &DataFrame) -> PolarsResult<(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::spec;
 
     fn plan(scan: u64, tolerance: f64) -> BoundaryPlan {
         probed(scan, tolerance, 0)
@@ -752,18 +590,25 @@ mod tests {
         assert!(other.iter().all(|s| s.why == "beside a change"), "{other:?}");
     }
 
+    /// Probes deeper than the bisection probe to its depth; the default is no error
+    /// where the bisection is shallow (a fine scan, or a wide tolerance).
     #[test]
-    fn probes_deeper_than_the_bisection_are_refused() {
-        let spec = spec::Boundary {
-            axis: "table.speed_rpm".into(),
-            from: 30.0,
-            to: 150.0,
-            scan: 13,
-            tolerance: 0.25,
-            probes: 7,
+    fn probes_deeper_than_the_bisection_probe_to_its_depth() {
+        let at = |scan: u64, tolerance: f64, probes: u32| {
+            let spec = spec::Boundary {
+                axis: "table.speed_rpm".into(),
+                from: 30.0,
+                to: 150.0,
+                scan,
+                tolerance,
+                probes,
+            };
+            let b = BoundaryPlan::new(&spec, 1, 1).unwrap();
+            (b.depth, b.probes)
         };
-        let e = BoundaryPlan::new(&spec, 1, 1).unwrap_err().to_string();
-        assert!(e.starts_with("boundary.probes: at most the bisection depth 6"), "{e}");
+        assert_eq!(at(13, 0.25, 7), (6, 6));
+        assert_eq!(at(61, 1.0, 2), (1, 1));
+        assert_eq!(at(121, 1.0, 2), (0, 0));
     }
 
     #[test]

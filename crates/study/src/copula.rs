@@ -113,10 +113,10 @@ impl Copula {
             target[j * d + i] = r;
         }
         let lower = cholesky(&target, d).map_err(|column| {
-            // The pairs that reach the column where the factorisation broke down, the
-            // strongest first: the ones that cannot hold together.
+            // The pairs among the parameters up to the one where the factorisation broke
+            // down (those whose correlations cannot hold together), the strongest first.
             let mut culprits: Vec<&(usize, usize, usize)> =
-                given.iter().filter(|&&(p, q, _)| q == column || p == column).collect();
+                given.iter().filter(|&&(_, q, _)| q <= column).collect();
             culprits.sort_by(|x, y| pairs[y.2].2.abs().total_cmp(&pairs[x.2].2.abs()));
             let named: Vec<String> = culprits
                 .iter()
@@ -125,8 +125,8 @@ impl Copula {
             StudyError::invalid(
                 at,
                 format!(
-                    "these correlations cannot hold together (the matrix is not positive definite at `{}`): {}; \
-                     weaken one of them",
+                    "these correlations cannot hold together (the matrix is not positive definite once `{}` \
+                     joins): {}; weaken one of them",
                     names[column],
                     named.join(", ")
                 ),

@@ -94,7 +94,11 @@ fn csv(text: &str) -> Result<Numbers, String> {
 }
 
 fn parquet(path: &Path) -> Result<Numbers, String> {
-    let table = read_columns(path).map_err(|e| e.to_string())?;
+    let table = read_columns(path).map_err(|e| {
+        format!(
+            "cannot be read as a table of numbers ({e}); give its columns as 32- or 64-bit integers or floats"
+        )
+    })?;
     let columns = header(table.names.clone())?;
     let mut by_column = Vec::new();
     for name in &columns {

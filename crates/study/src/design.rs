@@ -4,7 +4,7 @@
 
 use stickslip_dynamics::{Model, Simulation};
 
-use crate::boundary::{BoundaryPlan, Node};
+use crate::boundary_plan::{BoundaryPlan, Node};
 use crate::error::StudyError;
 use crate::params::{Base, Param};
 use crate::random::RandomPlan;
@@ -249,31 +249,9 @@ impl Plan {
                 if t.every == 0 {
                     return Err(StudyError::invalid("output.timeseries.every", "must be at least 1, got 0"));
                 }
-                let points = study.simulation.steps() / t.every + 1;
                 let mut kept = t.samples.clone();
                 kept.sort_unstable();
                 kept.dedup();
-                // Each point holds every column of the series, 8 bytes each.
-                let per_point = crate::columns::SERIES.len() as u64 * 8;
-                let at_once = (kept.len() as u64).min(MOST_LANES);
-                let held = points.saturating_mul(per_point).saturating_mul(at_once);
-                if held > SERIES_MEMORY_PER_THREAD {
-                    let fits = SERIES_MEMORY_PER_THREAD / (per_point * at_once.max(1));
-                    let mb = |b: u64| b as f64 / (1u64 << 20) as f64;
-                    return Err(StudyError::invalid(
-                        "output.timeseries.every",
-                        format!(
-                            "keeps {} series of {points} points ({:.0} MB each, held whole until written); a thread \
-                             may hold {at_once} at once (its SIMD lanes), {:.0} MB, more than the {:.0} MB a thread \
-                             may give them: set `every` to {} or more, or keep fewer series",
-                            kept.len(),
-                            mb(points * per_point),
-                            mb(held),
-                            mb(SERIES_MEMORY_PER_THREAD),
-                            study.simulation.steps() / fits.max(1) + 1
-                        ),
-                    ));
-                }
                 if let Some(bad) = t.samples.iter().find(|&&i| i >= total) {
                     return Err(StudyError::invalid(
                         "output.timeseries.samples",
@@ -285,6 +263,7 @@ impl Plan {
         };
 
         let plan = Plan { study, base, grid, random, grid_points, replicates, timeseries, every, boundary };
+        plan.check_series_memory()?;
         // Every grid point must be a valid model (random draws that are not are failed
         // rows). A grid of up to MAX_CHECKED_POINTS points is checked point by point;
         // a larger one value by value: every value of each axis with the other axes at
@@ -320,6 +299,42 @@ impl Plan {
             }
         }
         Ok(plan)
+    }
+
+    /// Refuses kept time series that a thread could not hold: each is held whole until
+    /// it is written, and a thread runs up to [`MOST_LANES`] samples at once, so the
+    /// longest kept series (each sample's own steps: a grid or an import may change its
+    /// time step or duration) must fit [`SERIES_MEMORY_PER_THREAD`] together.
+    fn check_series_memory(&self) -> Result<(), StudyError> {
+        // Each point holds every column of the series, 8 bytes each.
+        let per_point = crate::columns::SERIES.len() as u64 * 8;
+        let mut points: Vec<u64> = self
+            .timeseries
+            .iter()
+            .map(|&i| self.sample(i).map_or(0, |(_, sim)| sim.steps() / self.every + 1))
+            .collect();
+        points.sort_unstable_by(|a, b| b.cmp(a));
+        let at_once = points.len().min(MOST_LANES as usize);
+        let held = points[..at_once].iter().fold(0u64, |s, &p| s.saturating_add(p.saturating_mul(per_point)));
+        if held <= SERIES_MEMORY_PER_THREAD {
+            return Ok(());
+        }
+        let mb = |b: u64| b as f64 / (1u64 << 20) as f64;
+        let fits = SERIES_MEMORY_PER_THREAD / (per_point * at_once as u64);
+        Err(StudyError::invalid(
+            "output.timeseries.every",
+            format!(
+                "keeps {} series, the longest of {} points ({:.0} MB, held whole until written); a thread may hold \
+                 {at_once} at once (its SIMD lanes), {:.0} MB, more than the {:.0} MB a thread may give them: \
+                 set `every` to {} or more, or keep fewer series",
+                points.len(),
+                points[0],
+                mb(points[0] * per_point),
+                mb(held),
+                mb(SERIES_MEMORY_PER_THREAD),
+                (points[0] * self.every) / fits.max(1) + 1
+            ),
+        ))
     }
 
     /// Number of samples known before any runs: every sample, or a boundary study's
@@ -387,7 +402,7 @@ impl Plan {
     }
 
     /// Whether sample `index` belongs to `shard` (every sample without one).
-    pub fn in_shard(&self, shard: Option<crate::identity::Shard>, index: u64) -> bool {
+    pub fn in_shard(&self, shard: Option<crate::shard::Shard>, index: u64) -> bool {
         shard.is_none_or(|s| s.holds(self.line(index)))
     }
 

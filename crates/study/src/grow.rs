@@ -32,9 +32,6 @@ impl Growth {
     /// design that grows. `Ok(None)`: the two differ otherwise; `Err`: they differ only
     /// in `samples`, but this study cannot grow, and why.
     pub(crate) fn of(found: &Identity, wanted: &Identity, plan: &Plan) -> Result<Option<Growth>, String> {
-        if found.shard.is_some() || wanted.shard.is_some() {
-            return Ok(None);
-        }
         let section = if plan.study.sensitivity.is_some() { "sensitivity" } else { "random" };
         let samples =
             |v: &serde_json::Value| v.get(section).and_then(|s| s.get("samples")).and_then(|n| n.as_u64());
@@ -43,12 +40,18 @@ impl Growth {
         };
         let mut grown = found.study.clone();
         grown[section]["samples"] = new.into();
-        if old >= new || grown != wanted.study {
+        if old == new || grown != wanted.study {
             return Ok(None);
         }
         let cannot = |why: &str| {
             Err(format!("{section}.samples: {old} there, {new} here, but {why}; --force recomputes"))
         };
+        if old > new {
+            return cannot("a finished study does not shrink (its other samples would be thrown away)");
+        }
+        if found.shard.is_some() || wanted.shard.is_some() {
+            return cannot("a shard does not grow (grow the merged study)");
+        }
         if plan.boundary.is_some() {
             return cannot("a boundary study does not grow (its bisections follow its lines)");
         }
@@ -120,8 +123,8 @@ mod tests {
         // The grown study's values at the new index are the old ones.
         let (_, before) = identity(&random("sobol", 4));
         assert_eq!(before.values(7), plan.values(19));
-        // Smaller, or another change besides: another study.
-        assert_eq!(Growth::of(&large, &small, &before), Ok(None));
+        // Smaller: refused with the reason; another change besides: another study.
+        assert!(Growth::of(&large, &small, &before).unwrap_err().contains("does not shrink"));
         let (other, _) = identity(&random("monte_carlo", 4));
         assert_eq!(Growth::of(&other, &large, &plan), Ok(None));
         let (lhs_small, _) = identity(&random("latin_hypercube", 4));

@@ -6,46 +6,8 @@ use serde::{Deserialize, Serialize};
 use serde_json::Value;
 
 use crate::design::Plan;
-use crate::error::StudyError;
-
-/// One of N deterministic parts of a study's samples: those with index % count == index.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
-pub struct Shard {
-    /// K, from 0.
-    pub index: u64,
-    /// N.
-    pub count: u64,
-}
-
-impl Shard {
-    /// Parses `K/N` (0 <= K < N).
-    pub fn parse(text: &str) -> Result<Shard, StudyError> {
-        let bad = || StudyError::BadShard(text.to_string());
-        let (k, n) = text.split_once('/').ok_or_else(bad)?;
-        let (index, count) =
-            (k.trim().parse::<u64>().map_err(|_| bad())?, n.trim().parse::<u64>().map_err(|_| bad())?);
-        if count == 0 || index >= count {
-            return Err(bad());
-        }
-        Ok(Shard { index, count })
-    }
-
-    /// Whether sample `i` belongs to this shard.
-    pub fn holds(&self, i: u64) -> bool {
-        i % self.count == self.index
-    }
-}
-
-/// FNV-1a, 64 bits: a hash whose value is fixed by its definition, so results written
-/// by one build are recognised by the next.
-pub fn fnv1a(bytes: &[u8]) -> u64 {
-    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
-    for &b in bytes {
-        h ^= b as u64;
-        h = h.wrapping_mul(0x0000_0100_0000_01b3);
-    }
-    h
-}
+use crate::hash::fnv1a;
+use crate::shard::Shard;
 
 /// The identity of a run's results.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]

@@ -20,6 +20,7 @@
 #![warn(missing_docs)]
 
 mod boundary;
+mod boundary_plan;
 pub mod columns;
 pub mod convergence;
 mod copula;
@@ -27,7 +28,9 @@ mod datafile;
 mod design;
 mod dist;
 mod error;
+mod export;
 mod grow;
+mod hash;
 mod identity;
 mod inspect;
 mod journal;
@@ -41,24 +44,28 @@ mod results;
 mod run;
 mod runner;
 mod sensitivity;
+mod shard;
 mod sobol;
 mod spec;
 mod summary;
 mod tables;
+mod todo;
 
 pub use design::Plan;
 pub use error::{Held, MergeError, StudyError};
-pub use identity::{Shard, fnv1a};
+pub use export::export_csv;
+pub use hash::fnv1a;
 pub use inspect::describe;
 pub use merge::{Merged, merge};
 pub use provenance::{Provenance, describe as describe_provenance};
 pub use results::{Mode, ResultsDir, Table, location};
 pub use run::{Begin, BoundaryRuns, Progress, Ran, Report, RunConfig, Silent, run};
 pub use runner::{Outcome, SampleError, default_threads, run_sample};
+pub use shard::Shard;
 pub use spec::{Convergence, Study};
 pub use tables::{
-    Columns, Values, check_table_format, export_csv, is_temporary_of, read_columns, temporary, write_design,
-    write_text, write_timeseries,
+    Columns, Values, check_table_format, is_temporary_of, read_columns, temporary, write_design, write_text,
+    write_timeseries,
 };
 
 use std::path::Path;

@@ -302,6 +302,7 @@ fn imported(
     };
     for (field, given) in [
         ("samples", r.samples.is_some()),
+        ("seed", r.seed.is_some()),
         ("method", r.method.is_some()),
         ("parameters", !r.parameters.is_empty()),
         ("correlation", !r.correlation.is_empty()),
@@ -361,7 +362,7 @@ fn imported(
             } else if p.boolean && *x != 0.0 && *x != 1.0 {
                 Some("is a boolean field's: give 0 (false) or 1 (true)")
             } else if p.integer && (x.fract() != 0.0 || *x < 0.0) {
-                Some("is an integer field's: give a whole number")
+                Some("is an integer field's: give a whole number, 0 or more")
             } else {
                 None
             };
@@ -681,7 +682,7 @@ mod tests {
                 r#"{"import": {"columns": ["bit.friction", "simulation.elements"], "rows": [[0.4, 40], [0.5, 4.5]]}}"#
             ),
             "random.import.rows.1: row 1, column `simulation.elements` of the imported table: 4.5 is an integer \
-             field's: give a whole number"
+             field's: give a whole number, 0 or more"
         );
         assert!(
             e(r#"{"import": {"columns": ["bit.frixion"], "rows": [[0.4]]}}"#)

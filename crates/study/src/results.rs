@@ -19,9 +19,10 @@ use polars::prelude::DataFrame;
 
 use crate::design::Plan;
 use crate::error::{Held, StudyError};
-use crate::identity::{Identity, Shard};
+use crate::identity::Identity;
 use crate::journal::Journal;
 use crate::lock::DirLock;
+use crate::shard::Shard;
 use crate::spec::Study;
 use crate::tables;
 

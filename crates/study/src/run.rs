@@ -13,11 +13,13 @@ use std::time::{Duration, Instant};
 
 use crate::design::Plan;
 use crate::error::StudyError;
-use crate::identity::{Identity, Shard};
+use crate::identity::Identity;
 use crate::journal::Writer;
 use crate::results::{Mode, ResultsDir, Start, Table, location};
 use crate::runner::{self, Outcome};
+use crate::shard::Shard;
 use crate::tables;
+use crate::todo::Todo;
 
 /// How to run a study.
 #[derive(Clone, Debug)]
@@ -287,38 +289,6 @@ fn commit(
         warnings,
         threads: rounds.threads,
     })
-}
-
-/// The samples of a round: every sample of the run not done yet (a range, never held
-/// in memory), or a list (a boundary study's bisections).
-pub(crate) enum Todo {
-    /// Samples 0..end of the shard, but those done.
-    Range {
-        /// One past the last sample.
-        end: u64,
-        /// The shard, if any.
-        shard: Option<Shard>,
-        /// Samples already journaled.
-        done: BTreeSet<u64>,
-        /// How many that leaves.
-        count: u64,
-    },
-    /// These samples.
-    List(Vec<u64>),
-}
-
-impl Todo {
-    /// The samples to run.
-    pub(crate) fn len(&self) -> u64 {
-        match self {
-            Todo::Range { count, .. } => *count,
-            Todo::List(list) => list.len() as u64,
-        }
-    }
-
-    fn is_empty(&self) -> bool {
-        self.len() == 0
-    }
 }
 
 /// How many of samples 0..end lie in `shard`.

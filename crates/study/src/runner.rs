@@ -178,7 +178,7 @@ pub(crate) fn pool(threads: usize) -> Result<rayon::ThreadPool, StudyError> {
 pub(crate) fn run_on_pool(
     pool: &rayon::ThreadPool,
     plan: &Plan,
-    todo: &crate::run::Todo,
+    todo: &crate::todo::Todo,
     fail_fast: bool,
     cancel: Option<&AtomicBool>,
     sink: SyncSender<Outcome>,
@@ -209,10 +209,10 @@ pub(crate) fn run_on_pool(
         Ok(())
     };
     let _ = pool.install(|| match todo {
-        crate::run::Todo::List(list) => {
+        crate::todo::Todo::List(list) => {
             list.par_chunks(width as usize).try_for_each_with(sink, |s, indices| batch(s, indices))
         }
-        crate::run::Todo::Range { end, shard, done, .. } => (0..end.div_ceil(width))
+        crate::todo::Todo::Range { end, shard, done, .. } => (0..end.div_ceil(width))
             .into_par_iter()
             .map(|c| {
                 (c * width..((c + 1) * width).min(*end))

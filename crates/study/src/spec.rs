@@ -297,8 +297,8 @@ pub struct Boundary {
     /// The widest bracket a transition is reported with, in the parameter's unit.
     pub tolerance: f64,
     /// Depths probed inside scan intervals whose ends agree, so that windows of another
-    /// regime down to spacing / 2^probes wide are found: 0 (none) up to the bisection
-    /// depth. Default 2 (three probes in each such interval).
+    /// regime down to spacing / 2^probes wide are found: 0 (none); more than the
+    /// bisection depth probes to the depth. Default 2 (three probes in each such interval).
     #[serde(default = "default_probes")]
     pub probes: u32,
 }

@@ -15,7 +15,6 @@ use crate::design::Plan;
 use crate::error::StudyError;
 use crate::params::Param;
 use crate::random::Block;
-use crate::results::{ResultsDir, Table};
 use crate::runner::Outcome;
 
 fn column<T>(name: &str, values: Vec<T>) -> Column
@@ -332,30 +331,6 @@ pub fn write_table(df: &mut DataFrame, path: &Path) -> Result<(), StudyError> {
 pub fn write_timeseries(ts: &TimeSeries, path: &Path) -> Result<(), StudyError> {
     let mut df = timeseries_frame(ts).map_err(StudyError::table(path))?;
     write_table(&mut df, path)
-}
-
-/// Writes every table of the finished study in `results` as CSV into `out`: runs.csv,
-/// summary.csv, sensitivity.csv where there is one, and timeseries/sample-<i>.csv.
-/// Only files of those names are written. Returns them.
-pub fn export_csv(results: &ResultsDir, out: &Path) -> Result<Vec<std::path::PathBuf>, StudyError> {
-    let mut written = Vec::new();
-    let mut export = |mut df: DataFrame, to: std::path::PathBuf| -> Result<(), StudyError> {
-        if let Some(parent) = to.parent() {
-            std::fs::create_dir_all(parent).map_err(StudyError::io(parent))?;
-        }
-        write_csv(&mut df, &to)?;
-        written.push(to);
-        Ok(())
-    };
-    for table in Table::ALL {
-        if table.always() || results.has(table) {
-            export(results.read(table)?, out.join(format!("{}.csv", table.stem())))?;
-        }
-    }
-    for (i, file) in results.series() {
-        export(read_parquet(&file)?, out.join("timeseries").join(format!("sample-{i}.csv")))?;
-    }
-    Ok(written)
 }
 
 /// The rows of `runs` whose sample is below `end` (a boundary study's scan).
