@@ -1315,3 +1315,38 @@ fn the_resume_command_is_exact_and_a_running_directory_says_so() {
     assert_ok(&resumed);
     each_sample_once(&out, 3000, 60.0);
 }
+
+/// Issue 28: a finished study on a read-only mount was refused with exit 2 "cannot
+/// write" instead of being found complete. (Root writes anywhere, so the lock file is
+/// made unwritable here by being a directory.)
+#[test]
+fn a_finished_study_that_cannot_be_written_is_complete() {
+    let dir = scratch("read-only");
+    let out = dir.join("out");
+    assert_ok(&stickslip(&[
+        "run",
+        "studies/ci-smoke.json",
+        "--out",
+        out.to_str().unwrap(),
+        "--quiet",
+        "--no-plot",
+    ]));
+    let lock = out.join(".stickslip.lock");
+    let _ = std::fs::remove_file(&lock);
+    std::fs::create_dir(&lock).unwrap();
+    let (code, _, stderr) =
+        status(&stickslip(&["run", "studies/ci-smoke.json", "--out", out.to_str().unwrap(), "--no-plot"]));
+    assert_eq!(code, 0, "{stderr}");
+    assert!(stderr.contains("is complete"), "{stderr}");
+    // Anything that must write there is still refused.
+    let (code, _, stderr) = status(&stickslip(&[
+        "run",
+        "studies/ci-smoke.json",
+        "--out",
+        out.to_str().unwrap(),
+        "--force",
+        "--no-plot",
+    ]));
+    assert_eq!(code, 2, "{stderr}");
+    assert!(stderr.contains("cannot write"), "{stderr}");
+}

@@ -79,9 +79,41 @@ pub fn time_panel<'a, DB: DrawingBackend + 'a>(
     Ok(chart)
 }
 
-/// Turns a plotters error into our message.
+/// Turns a plotters error into our message: without its wrappers' words, and the
+/// reason itself where the bitmap backend gives only its Debug form
+/// (`ImageError(IoError(Os { code: 2, kind: NotFound, message: "No such file" }))`).
 pub fn err<E: std::fmt::Display>(e: E) -> String {
-    e.to_string()
+    plain(&e.to_string())
+}
+
+fn plain(text: &str) -> String {
+    let mut t = text;
+    for prefix in ["backend error: ", "Drawing backend error: "] {
+        t = t.strip_prefix(prefix).unwrap_or(t);
+    }
+    for key in ["message: \"", "error: \""] {
+        if let Some(at) = t.find(key) {
+            let rest = &t[at + key.len()..];
+            if let Some(end) = rest.find('"') {
+                return rest[..end].to_string();
+            }
+        }
+    }
+    t.to_string()
+}
+
+#[cfg(test)]
+mod plain_tests {
+    /// Issue 28: drawing errors printed Rust's Debug form.
+    #[test]
+    fn backend_errors_are_said_plainly() {
+        let debug = "backend error: Drawing backend error: ImageError(IoError(Os { code: 2, kind: NotFound, \
+                     message: \"No such file or directory\" }))";
+        assert_eq!(super::plain(debug), "No such file or directory");
+        let custom = "backend error: Drawing backend error: ImageError(IoError(Custom { kind: Other, error: \"disk full\" }))";
+        assert_eq!(super::plain(custom), "disk full");
+        assert_eq!(super::plain("Bad layout"), "Bad layout");
+    }
 }
 
 /// Draws `figure` for `stem.png` and `stem.svg` into two new temporary files beside

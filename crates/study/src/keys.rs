@@ -94,7 +94,11 @@ fn known(given: &str, names: &[&str], path: &str, kind: &str) -> Result<(), Stud
     let hint =
         nearest(given, names.iter().copied()).map_or(String::new(), |n| format!("; did you mean `{n}`?"));
     let allowed = names.iter().map(|n| format!("`{n}`")).collect::<Vec<_>>().join(", ");
-    Err(StudyError::invalid(path, format!("unknown {kind} `{given}`{hint} (allowed: {allowed})")))
+    let given = crate::spec::cut(given, 60);
+    Err(StudyError::invalid(
+        crate::spec::cut(path, 200),
+        format!("unknown {kind} `{given}`{hint} (allowed: {allowed})"),
+    ))
 }
 
 /// A value of a `oneOf`: a string among the branches' constants, or an object whose tag
@@ -184,6 +188,19 @@ mod tests {
         );
         let e = error(r#"{"name": "x", "random": {"samples": 2, "parameters": {}}}"#);
         assert!(e.starts_with("random.seed: required when `random` is present"), "{e}");
+    }
+
+    /// Issue 28: a 100,000-character bad name or value was echoed whole.
+    #[test]
+    fn long_bad_names_and_values_are_cut() {
+        let long = "y".repeat(100_000);
+        for text in [
+            format!(r#"{{"name": "x", "model": {{"bit": {{"law": "{long}"}}}}}}"#),
+            format!(r#"{{"name": "x", "model": {{"bit": {{"{long}": 1}}}}}}"#),
+        ] {
+            let e = error(&text);
+            assert!(e.len() < 600 && e.contains("characters more"), "{}", &e[..200]);
+        }
     }
 
     #[test]

@@ -218,9 +218,21 @@ impl ResultsDir {
         mode: Mode,
         engine: Option<String>,
     ) -> Result<(ResultsDir, Start), StudyError> {
-        let lock = DirLock::acquire(dir)?;
-        let mut results = ResultsDir { dir: dir.to_path_buf(), lock: Some(lock), notes: Vec::new() };
         let wanted = Identity::of(plan, shard).built_by(engine);
+        let lock = match DirLock::acquire(dir) {
+            Ok(lock) => lock,
+            // A directory that cannot be written (a read-only mount) that holds this
+            // study's finished results, and no journal: they are complete, nothing to do.
+            Err(e @ StudyError::NotWritable { .. }) => {
+                let results = ResultsDir { dir: dir.to_path_buf(), lock: None, notes: Vec::new() };
+                let complete = mode == Mode::New
+                    && !results.journal_dir().exists()
+                    && read_identity(&results.study_path()).is_some_and(|found| found.same_as(&wanted));
+                return if complete { Ok((results, Start::Complete)) } else { Err(e) };
+            }
+            Err(e) => return Err(e),
+        };
+        let mut results = ResultsDir { dir: dir.to_path_buf(), lock: Some(lock), notes: Vec::new() };
         let in_journal = Journal::identity(&results.journal_dir());
         // Parts whose identity is gone cannot be told apart from another study's: they
         // are kept until the user says otherwise.

@@ -480,7 +480,7 @@ fn plain(message: &str) -> String {
 }
 
 /// `text` cut to `most` characters, with how much was left out.
-fn cut(text: &str, most: usize) -> String {
+pub(crate) fn cut(text: &str, most: usize) -> String {
     let n = text.chars().count();
     if n <= most {
         return text.to_string();
