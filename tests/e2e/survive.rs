@@ -20,6 +20,17 @@ fn without_wall_time(dir: &std::path::Path, table: &str) -> polars::prelude::Dat
     if table == "runs.parquet" { df.drop("wall_time_s").unwrap() } else { df }
 }
 
+/// Asserts that runs.parquet (but `wall_time_s`) and summary.parquet of `a` and `b` are
+/// equal; `what` says which case failed.
+fn assert_same_tables(a: &Path, b: &Path, what: &str) {
+    for table in ["runs.parquet", "summary.parquet"] {
+        assert!(
+            without_wall_time(a, table).equals_missing(&without_wall_time(b, table)),
+            "{what}: {table} differs"
+        );
+    }
+}
+
 #[test]
 fn a_run_killed_part_way_resumes_to_the_tables_of_an_uninterrupted_run() {
     let dir = scratch("kill");
@@ -72,12 +83,7 @@ fn a_run_killed_part_way_resumes_to_the_tables_of_an_uninterrupted_run() {
 
     let whole = dir.join("whole");
     assert_ok(&stickslip(&["run", study.to_str().unwrap(), "--out", whole.to_str().unwrap(), "--quiet"]));
-    for table in ["runs.parquet", "summary.parquet"] {
-        assert!(
-            without_wall_time(&killed, table).equals_missing(&without_wall_time(&whole, table)),
-            "{table} differs"
-        );
-    }
+    assert_same_tables(&killed, &whole, "");
     for sample in [0, 799] {
         let name = format!("timeseries/sample-{sample}.parquet");
         assert!(read(&killed.join(&name)).equals_missing(&read(&whole.join(&name))), "{name} differs");
@@ -621,12 +627,7 @@ fn sigterm_and_sigint_journal_what_ran_and_print_the_command_that_resumes() {
         let args: Vec<&str> = resume.split_whitespace().skip(1).collect();
         assert_eq!(args.last(), Some(&"--resume"), "{resume}");
         assert_ok(&stickslip(&args));
-        for table in ["runs.parquet", "summary.parquet"] {
-            assert!(
-                without_wall_time(&out, table).equals_missing(&without_wall_time(&whole, table)),
-                "SIG{name}: {table} differs after the resume"
-            );
-        }
+        assert_same_tables(&out, &whole, &format!("SIG{name}, after the resume"));
     }
 }
 
@@ -957,12 +958,7 @@ fn submit_runs_the_shards_and_the_merge_on_a_real_slurm_cluster() {
     }
     let whole = dir.join("whole");
     assert_ok(&stickslip(&["run", study.to_str().unwrap(), "--out", whole.to_str().unwrap(), "--quiet"]));
-    for table in ["runs.parquet", "summary.parquet"] {
-        assert!(
-            without_wall_time(&out, table).equals_missing(&without_wall_time(&whole, table)),
-            "{table} differs"
-        );
-    }
+    assert_same_tables(&out, &whole, "");
 }
 
 /// LONG with more replicates, so that a run is still going when it is interfered with.
@@ -1007,9 +1003,7 @@ fn a_journal_part_copied_under_another_name_adds_no_row() {
     each_sample_once(&out, 800, 16.0);
     let whole = dir.join("whole");
     run_ok(&study, &whole, &[]);
-    for table in ["runs.parquet", "summary.parquet"] {
-        assert!(without_wall_time(&out, table).equals_missing(&without_wall_time(&whole, table)), "{table}");
-    }
+    assert_same_tables(&out, &whole, "");
 }
 
 /// Issue 28, defect 1: the directory removed under a running study and a second run
@@ -1148,12 +1142,7 @@ fn a_bit_flipped_in_a_journal_part_is_caught_and_recomputed() {
         let (code, _, stderr) = status(&resumed);
         assert_eq!(code, 0, "flip at byte {at}: {stderr}");
         assert!(stderr.contains(&format!("journal part {name}")), "flip at byte {at} not named: {stderr}");
-        for table in ["runs.parquet", "summary.parquet"] {
-            assert!(
-                without_wall_time(&out, table).equals_missing(&without_wall_time(&whole, table)),
-                "flip at byte {at} of {size}: {table} differs"
-            );
-        }
+        assert_same_tables(&out, &whole, &format!("flip at byte {at} of {size}"));
     }
 }
 

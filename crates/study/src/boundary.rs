@@ -55,6 +55,16 @@ pub struct Point {
     pub regime: String,
 }
 
+/// The changes among `points` (in order): neighbours that both ran, with different
+/// regimes, as their places.
+fn changes(points: &[Point]) -> impl Iterator<Item = (u64, u64)> + '_ {
+    let ran = |p: &Point| p.regime != columns::FAILED;
+    points
+        .windows(2)
+        .filter(move |w| ran(&w[0]) && ran(&w[1]) && w[0].regime != w[1].regime)
+        .map(|w| (w[0].at, w[1].at))
+}
+
 /// What one scan interval of a line has found so far: the runs it has asked for, the
 /// ones it needs next, and its known points in order (both ends included).
 struct Interval {
@@ -80,10 +90,7 @@ fn refine(
     known: &Known,
 ) -> Interval {
     let first = probe(b, grid_point, replicate, k, ends, known, b.probes);
-    let changes = first.points.windows(2).any(|w| {
-        w[0].regime != w[1].regime && w[0].regime != columns::FAILED && w[1].regime != columns::FAILED
-    });
-    if first.next.is_empty() && changes && b.near() > b.probes {
+    if first.next.is_empty() && changes(&first.points).next().is_some() && b.near() > b.probes {
         probe(b, grid_point, replicate, k, ends, known, b.near())
     } else {
         first
@@ -274,17 +281,13 @@ pub struct Suspected {
 /// The stretches of line `l` (of `lines`, with `neighbours` its neighbouring lines)
 /// where a window may hide: parts between two runs of one regime, wider than the
 /// finest bracket, (1) within one scan spacing of a change of the line (near a change
-/// the regime may flicker; parts that touch or lie one bracket apart are merged), or (2) where a window of
-/// another regime inside this one, found on a neighbouring line, overlaps them.
+/// the regime may flicker), or (2) where a window of another regime inside this one,
+/// found on a neighbouring line, overlaps them. Stretches for one reason with only
+/// resolved parts between them are merged.
 fn suspected(b: &BoundaryPlan, l: &Line, replicate: u64, neighbours: &[(&Line, String)]) -> Vec<Suspected> {
     let spacing = 1u64 << b.depth;
     let ok = |p: &Point| p.regime != columns::FAILED;
-    let changes: Vec<(u64, u64)> = l
-        .points
-        .windows(2)
-        .filter(|w| ok(&w[0]) && ok(&w[1]) && w[0].regime != w[1].regime)
-        .map(|w| (w[0].at, w[1].at))
-        .collect();
+    let changes: Vec<(u64, u64)> = changes(&l.points).collect();
     // Within one scan spacing of a change of this line.
     let beside_change = |p: u64, q: u64| changes.iter().any(|&(lo, hi)| p < hi + spacing && q + spacing > lo);
     // Stretches for one reason with only resolved parts (one bracket wide, or with a

@@ -16,7 +16,7 @@ use crate::identity::Identity;
 use crate::journal::Journal;
 use crate::random::Design;
 use crate::spec::Study;
-use crate::tables::{index_column, read_indices};
+use crate::tables::{index_column, keep_rows, read_indices};
 
 /// A finished study that `plan` grows.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -88,7 +88,7 @@ impl Growth {
             read_indices(&runs, columns::SAMPLE)?.into_iter().map(|i| self.index(i)).collect();
         let keep: Vec<bool> = new.iter().map(|i| plan.timeseries.binary_search(i).is_err()).collect();
         runs.with_column(index_column(columns::SAMPLE, new.iter().copied()))?;
-        let mut kept = runs.filter(&BooleanChunked::from_slice("keep".into(), &keep))?;
+        let mut kept = keep_rows(&runs, &keep)?;
         if kept.height() > 0 {
             journal.append_rows(&mut kept).map_err(|e| PolarsError::ComputeError(e.to_string().into()))?;
         }

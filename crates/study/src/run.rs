@@ -347,7 +347,6 @@ fn once_each(
     shard: Option<Shard>,
     runs: DataFrame,
 ) -> polars::prelude::PolarsResult<(DataFrame, u64)> {
-    use polars::prelude::{BooleanChunked, NewChunkedArray};
     let samples = tables::read_indices(&runs, crate::columns::SAMPLE)?;
     let asked: Option<std::collections::HashSet<u64>> = match &plan.boundary {
         None => None,
@@ -367,7 +366,7 @@ fn once_each(
     if dropped == 0 {
         return Ok((runs, 0));
     }
-    Ok((runs.filter(&BooleanChunked::from_slice("keep".into(), &keep))?, dropped))
+    Ok((tables::keep_rows(&runs, &keep)?, dropped))
 }
 
 /// The rows a complete run has: the `samples` known up front, or every run a boundary

@@ -333,6 +333,11 @@ pub fn write_timeseries(ts: &TimeSeries, path: &Path) -> Result<(), StudyError> 
     write_table(&mut df, path)
 }
 
+/// The rows of `df` where `keep` is true.
+pub(crate) fn keep_rows(df: &DataFrame, keep: &[bool]) -> PolarsResult<DataFrame> {
+    df.filter(&BooleanChunked::from_slice("keep".into(), keep))
+}
+
 /// The rows of `runs` whose sample is below `end` (a boundary study's scan).
 pub(crate) fn rows_below(runs: &DataFrame, end: u64) -> PolarsResult<DataFrame> {
     let sample = read_indices(runs, columns::SAMPLE)?;
