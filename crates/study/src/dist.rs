@@ -224,6 +224,48 @@ fn gaussian(
 }
 
 impl Sampler {
+    /// The probability density at `x` (0 outside the support; a point mass, min = max,
+    /// has density 1 at its value, so that it cancels from every ratio of densities).
+    pub fn density(&self, x: f64) -> f64 {
+        match *self {
+            Sampler::Uniform { min, max } if min == max => f64::from(x == min),
+            Sampler::Uniform { min, max } => {
+                if (min..=max).contains(&x) {
+                    1.0 / (max - min)
+                } else {
+                    0.0
+                }
+            }
+            Sampler::Gaussian { mu, sigma, width, bounds, log, .. } => {
+                if !(bounds.0..=bounds.1).contains(&x) || (log && x <= 0.0) {
+                    return 0.0;
+                }
+                let (z, jacobian) = if log { ((x.ln() - mu) / sigma, 1.0 / x) } else { ((x - mu) / sigma, 1.0) };
+                (-0.5 * z * z).exp() / (2.0 * std::f64::consts::PI).sqrt() / sigma * jacobian / width
+            }
+            Sampler::Triangular { min, mode, max } => {
+                if min == max {
+                    return f64::from(x == min);
+                }
+                if !(min..=max).contains(&x) {
+                    0.0
+                } else if x < mode {
+                    2.0 * (x - min) / ((max - min) * (mode - min))
+                } else if x > mode {
+                    2.0 * (max - x) / ((max - min) * (max - mode))
+                } else {
+                    2.0 / (max - min)
+                }
+            }
+        }
+    }
+
+    /// A scale of the distribution: half the width of its central 68.3% (the standard
+    /// deviation of a normal), never 0 but for a point mass.
+    pub fn scale(&self) -> f64 {
+        0.5 * (self.quantile(0.841_344_746) - self.quantile(0.158_655_254))
+    }
+
     /// The value at unit-cube coordinate `u` in [0, 1).
     pub fn quantile(&self, u: f64) -> f64 {
         match *self {
@@ -271,6 +313,34 @@ mod tests {
         }
         assert!((normal_quantile(0.975) - 1.959963984540054).abs() < 1e-13);
         assert!(normal_quantile(0.5).abs() < 1e-15);
+    }
+
+    /// The densities integrate to 1 over their support and vanish outside it, and the
+    /// lognormal's carries its Jacobian 1/x (checked by the trapezoid rule).
+    #[test]
+    fn densities_integrate_to_one() {
+        let cases = [
+            Distribution::Uniform { min: 0.3, max: 0.7 },
+            Distribution::Normal { mean: 0.5, std: 0.05, min: Some(0.45), max: Some(0.7) },
+            Distribution::Lognormal {
+                median: Some(5400.0),
+                sigma_ln: Some(0.1),
+                mean: None,
+                std: None,
+                min: None,
+                max: Some(6000.0),
+            },
+            Distribution::Triangular { min: 1.0, mode: 2.0, max: 4.0 },
+        ];
+        for d in cases {
+            let s = d.sampler("p").unwrap();
+            let (lo, hi) = (s.quantile(0.0) - 1.0, s.quantile(1.0 - 1e-15) + 1.0);
+            let n = 400_000;
+            let h = (hi - lo) / n as f64;
+            let total: f64 = (0..=n).map(|i| s.density(lo + i as f64 * h) * h).sum();
+            assert!((total - 1.0).abs() < 2e-3, "{d:?}: {total}");
+            assert_eq!(s.density(lo - 1.0), 0.0);
+        }
     }
 
     #[test]

@@ -19,6 +19,7 @@
 
 #![warn(missing_docs)]
 
+mod abc;
 mod boundary;
 mod boundary_plan;
 pub mod columns;

@@ -117,6 +117,10 @@ pub struct Study {
     /// (and of the time step, if asked), written to convergence.parquet.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub convergence: Option<Convergence>,
+    /// Bayesian calibration on a log (docs/study.md section 1.5): ABC-SMC with model
+    /// selection, instead of a grid, a random design, a sensitivity or a boundary.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub calibration: Option<Calibration>,
     /// Where and what to write.
     #[serde(default)]
     pub output: Output,
@@ -190,6 +194,11 @@ pub struct Random {
     /// (`{"columns": [...], "rows": [[...], ...]}`), which is how a run records it.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub import: Option<Import>,
+    /// A finished calibration's results directory (relative to the study file): the
+    /// replicates are `samples` draws, with the seed, from its posterior's weighted
+    /// particles, each with its model. Read into `import` when the study is loaded.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub posterior: Option<String>,
 }
 
 impl Random {
@@ -221,6 +230,101 @@ pub struct ImportedTable {
     pub columns: Vec<String>,
     /// The values, one row per replicate, one value per column.
     pub rows: Vec<Vec<f64>>,
+}
+
+/// A Bayesian calibration of the model on a log (docs/study.md section 1.5).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct Calibration {
+    /// The log: the path, relative to the study file, of a CSV or Parquet file with
+    /// `t_s` and one or more of the engine's series columns (`surface_torque_nm`,
+    /// `bit_speed_rpm`, `bit_torque_nm`, `wob_n`, `drive_speed_rpm`,
+    /// `drive_torque_nm`); or the table itself, which is how a run records it.
+    pub data: Import,
+    /// The columns of the log compared with the simulation.
+    pub observed: Vec<String>,
+    /// Measurement noise (a standard deviation, in the column's unit) per observed
+    /// column: added to the simulated column before its statistics are taken.
+    #[serde(default, skip_serializing_if = "OrderedMap::is_empty")]
+    pub noise: OrderedMap<f64>,
+    /// Parameter path -> prior distribution.
+    pub parameters: OrderedMap<Distribution>,
+    /// Choice field -> its alternatives (`{"bit.law": ["threshold", "stribeck"]}`,
+    /// equally likely), or alternative -> prior probability
+    /// (`{"bit.law": {"threshold": 0.7, "stribeck": 0.3}}`). Every combination is a model.
+    #[serde(default, skip_serializing_if = "OrderedMap::is_empty")]
+    pub models: OrderedMap<Alternatives>,
+    /// Particles of each generation (at least 10).
+    pub particles: u64,
+    /// Seed of every draw of the calibration. Required.
+    pub seed: u64,
+    /// Most generations (the first, from the prior, included). Default 8.
+    #[serde(default = "default_generations")]
+    pub generations: u32,
+    /// Stop once a generation's tolerance is at or below this distance. Default none.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub tolerance: Option<f64>,
+    /// The next tolerance is this weighted quantile of the last generation's
+    /// distances, in (0, 1). Default 0.5.
+    #[serde(default = "default_quantile")]
+    pub quantile: f64,
+    /// Stop after a generation that accepted fewer than this share of its runs.
+    /// Default 0.02.
+    #[serde(default = "default_min_acceptance")]
+    pub min_acceptance: f64,
+    /// Most simulations in all; a generation cut short by it is not used. Default 20000.
+    #[serde(default = "default_max_runs")]
+    pub max_runs: u64,
+    /// Probability that a particle keeps its model when perturbed, in (0, 1]. Default 0.7.
+    #[serde(default = "default_model_stay")]
+    pub model_stay: f64,
+    /// Posterior draws simulated for the posterior predictive check. Default 20.
+    #[serde(default = "default_predictive")]
+    pub predictive: u64,
+}
+
+/// The alternatives of a choice field in `calibration.models`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(untagged)]
+pub enum Alternatives {
+    /// Names, equally likely.
+    Names(Vec<String>),
+    /// Name -> prior probability (they need not sum to 1: they are normalised).
+    Weighted(OrderedMap<f64>),
+}
+
+impl Alternatives {
+    /// The names and their prior probabilities, unnormalised.
+    pub fn names(&self) -> Vec<(String, f64)> {
+        match self {
+            Alternatives::Names(names) => names.iter().map(|n| (n.clone(), 1.0)).collect(),
+            Alternatives::Weighted(map) => map.iter().map(|(n, p)| (n.to_string(), *p)).collect(),
+        }
+    }
+}
+
+fn default_generations() -> u32 {
+    8
+}
+
+fn default_quantile() -> f64 {
+    0.5
+}
+
+fn default_min_acceptance() -> f64 {
+    0.02
+}
+
+fn default_max_runs() -> u64 {
+    20_000
+}
+
+fn default_model_stay() -> f64 {
+    0.7
+}
+
+fn default_predictive() -> u64 {
+    20
 }
 
 /// Sobol' sensitivity indices by Saltelli's design (docs/study.md section 1).
