@@ -108,6 +108,18 @@ pub enum BitLaw {
     Rgd,
 }
 
+impl BitLaw {
+    /// The fields of `bit` this law does not read (a calibration leaves them out of a
+    /// model's weights; docs/model.md section 3).
+    pub fn ignores(self) -> &'static [&'static str] {
+        match self {
+            BitLaw::Threshold => &["static_friction", "stribeck_speed_rad_s", "rgd"],
+            BitLaw::Stribeck => &["static_torque_nm", "rgd"],
+            BitLaw::Rgd => &["friction", "static_torque_nm", "static_friction", "stribeck_speed_rad_s"],
+        }
+    }
+}
+
 /// How the RGD law starts (docs/model.md section 3.1).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
 #[serde(rename_all = "snake_case")]

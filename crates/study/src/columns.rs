@@ -37,6 +37,27 @@ pub const STICK_SLIP: &str = "stick_slip";
 /// is a grid axis.
 pub const TABLE_SPEED: &str = "table.speed_rpm";
 
+/// A calibration's generation (runs, posterior and calibration.parquet).
+pub const GENERATION: &str = "generation";
+/// A calibration's proposal within its generation (runs.parquet).
+pub const PROPOSAL: &str = "proposal";
+/// A calibration's model: the values of its choice fields (`bit.law=stribeck`).
+pub const MODEL: &str = "model";
+/// A calibration run's scaled distance from the log's statistics.
+pub const DISTANCE: &str = "distance";
+/// Whether a calibration run is a particle of its generation.
+pub const ACCEPTED: &str = "accepted";
+/// posterior.parquet: the particle's number in its generation.
+pub const PARTICLE: &str = "particle";
+/// posterior.parquet: the particle's normalised importance weight.
+pub const WEIGHT: &str = "weight";
+/// predictive.parquet: `observed` (the log) or `posterior` (a draw's run).
+pub const SOURCE: &str = "source";
+/// predictive.parquet: the posterior draw's number.
+pub const DRAW: &str = "draw";
+/// calibration.parquet: what a row describes (`model`, `parameter`, `generation`).
+pub const KIND: &str = "kind";
+
 /// runs.parquet of a boundary study: `scan` or `bisect`.
 pub const STAGE: &str = "stage";
 /// The stage of a scan run.

@@ -111,6 +111,8 @@ pub struct Plan {
     /// The boundary finder, if any: its axis is the grid's last (the scan), and its
     /// bisection runs have indices from [`Plan::samples`] on.
     pub boundary: Option<BoundaryPlan>,
+    /// The calibration, if the study is one (then it has no grid or random design).
+    pub calibration: Option<crate::calibration::CalibrationPlan>,
 }
 
 fn prefixed(prefix: &str, e: stickslip_dynamics::InvalidInput) -> StudyError {
@@ -147,6 +149,21 @@ impl Plan {
         study.model.validate().map_err(|e| prefixed("model", e))?;
         study.simulation.validate_for(&study.model).map_err(|e| prefixed("simulation", e))?;
         let base = Base::new(&study.model, &study.simulation);
+        if let Some(c) = &study.calibration {
+            let calibration = Some(crate::calibration::CalibrationPlan::new(&study, c, &base)?);
+            return Ok(Plan {
+                study,
+                base,
+                grid: Vec::new(),
+                random: None,
+                grid_points: 1,
+                replicates: 1,
+                timeseries: Vec::new(),
+                every: 1,
+                boundary: None,
+                calibration,
+            });
+        }
 
         let mut grid = Vec::new();
         let mut grid_points: u64 = 1;
@@ -262,7 +279,8 @@ impl Plan {
             }
         };
 
-        let plan = Plan { study, base, grid, random, grid_points, replicates, timeseries, every, boundary };
+        let plan =
+            Plan { study, base, grid, random, grid_points, replicates, timeseries, every, boundary, calibration: None };
         plan.check_series_memory()?;
         // Every grid point must be a valid model (random draws that are not are failed
         // rows). A grid of up to MAX_CHECKED_POINTS points is checked point by point;
@@ -346,7 +364,10 @@ impl Plan {
     /// Steps each sample simulates (of the base simulation; a grid over `simulation.*`
     /// changes it per point).
     pub fn steps_per_sample(&self) -> u64 {
-        self.study.simulation.steps()
+        match &self.calibration {
+            Some(c) => c.simulation.steps(),
+            None => self.study.simulation.steps(),
+        }
     }
 
     /// The varied parameters, grid first then random, in file order.

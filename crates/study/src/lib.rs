@@ -22,11 +22,14 @@
 mod abc;
 mod boundary;
 mod boundary_plan;
+mod calibrate;
+pub mod calibration;
 pub mod columns;
 pub mod convergence;
 mod copula;
 mod datafile;
 mod design;
+mod drilling_log;
 mod dist;
 mod error;
 mod export;
@@ -39,6 +42,7 @@ mod keys;
 mod lock;
 mod merge;
 mod params;
+mod posterior;
 mod provenance;
 mod random;
 mod results;
@@ -81,7 +85,10 @@ pub fn load(path: &Path) -> Result<Study, StudyError> {
         return study;
     }
     let mut study = Study::from_json(&text)?;
-    random::read_import(&mut study, path.parent().unwrap_or(Path::new("")))?;
+    let dir = path.parent().unwrap_or(Path::new(""));
+    random::read_import(&mut study, dir)?;
+    drilling_log::read_data(&mut study, dir)?;
+    posterior::read_posterior(&mut study, dir)?;
     Ok(study)
 }
 

@@ -315,6 +315,9 @@ fn imported(
         }
     }
     let shown = table.file.as_deref().unwrap_or("the imported table");
+    if let Some((field, _)) = table.choices.iter().find(|(f, _)| !table.columns.iter().any(|c| c == f)) {
+        return Err(StudyError::invalid(format!("{at}.choices.{field}"), format!("`{field}` is no column of {shown}")));
+    }
     if table.columns.is_empty() {
         return Err(StudyError::invalid(at, format!("{shown} has no columns")));
     }
@@ -330,7 +333,12 @@ fn imported(
                 format!("column `{path}` of {shown} is also a grid axis; vary it in one place only"),
             ));
         }
-        let param = base.resolve(path, at).map_err(|e| match e {
+        let choices = table.choices.iter().find(|(field, _)| *field == path).map(|(_, names)| names);
+        let resolved = match choices {
+            Some(names) => base.resolve_choice(path, at, names),
+            None => base.resolve(path, at),
+        };
+        let param = resolved.map_err(|e| match e {
             StudyError::Invalid { message, .. } => {
                 StudyError::invalid(here.clone(), format!("column `{path}` of {shown}: {message}"))
             }
@@ -361,6 +369,8 @@ fn imported(
                 Some("is not a finite number")
             } else if p.boolean && *x != 0.0 && *x != 1.0 {
                 Some("is a boolean field's: give 0 (false) or 1 (true)")
+            } else if p.is_choice() && p.choice(*x).is_none() {
+                Some("is no index of the column's choices")
             } else if p.integer && (x.fract() != 0.0 || *x < 0.0) {
                 Some("is an integer field's: give a whole number, 0 or more")
             } else {
@@ -396,6 +406,7 @@ pub fn read_import(study: &mut Study, dir: &std::path::Path) -> Result<(), Study
         file: Some(file.clone()),
         columns: numbers.columns,
         rows: numbers.rows,
+        choices: Default::default(),
     }));
     Ok(())
 }

@@ -32,9 +32,23 @@ const SENSITIVITY: &str = "sensitivity.parquet";
 const BOUNDARY: &str = "boundary.parquet";
 const BOUNDARY_SUMMARY: &str = "boundary_summary.parquet";
 const CONVERGENCE: &str = "convergence.parquet";
+const POSTERIOR: &str = "posterior.parquet";
+const CALIBRATION: &str = "calibration.parquet";
+const PREDICTIVE: &str = "predictive.parquet";
 const STUDY: &str = "study.json";
 /// The final files of a run, which it writes and may replace: the one list of them.
-const FINAL: [&str; 7] = [RUNS, SUMMARY, SENSITIVITY, BOUNDARY, BOUNDARY_SUMMARY, CONVERGENCE, STUDY];
+const FINAL: [&str; 10] = [
+    RUNS,
+    SUMMARY,
+    SENSITIVITY,
+    BOUNDARY,
+    BOUNDARY_SUMMARY,
+    CONVERGENCE,
+    POSTERIOR,
+    CALIBRATION,
+    PREDICTIVE,
+    STUDY,
+];
 const SERIES: &str = "timeseries";
 const JOURNAL: &str = ".journal";
 const FIGURES: &str = "figures";
@@ -57,22 +71,32 @@ pub enum Table {
     /// convergence.parquet: the numerical error bars (a study with `convergence`, or
     /// after `stickslip converge`).
     Convergence,
+    /// posterior.parquet: every generation's particles (a calibration only).
+    Posterior,
+    /// calibration.parquet: model probabilities, parameter posteriors and generations
+    /// (a calibration only).
+    Calibration,
+    /// predictive.parquet: the log and the posterior draws' series (a calibration only).
+    Predictive,
 }
 
 impl Table {
     /// Every table, in the order `export` writes them.
-    pub const ALL: [Table; 6] = [
+    pub const ALL: [Table; 9] = [
         Table::Runs,
         Table::Summary,
         Table::Sensitivity,
         Table::Boundary,
         Table::BoundarySummary,
         Table::Convergence,
+        Table::Posterior,
+        Table::Calibration,
+        Table::Predictive,
     ];
 
-    /// Whether every finished study has this table.
+    /// Whether every finished study has this table (a calibration has no summary).
     pub fn always(self) -> bool {
-        matches!(self, Table::Runs | Table::Summary)
+        matches!(self, Table::Runs)
     }
 }
 
@@ -86,6 +110,9 @@ impl Table {
             Table::Boundary => "boundary",
             Table::BoundarySummary => "boundary_summary",
             Table::Convergence => "convergence",
+            Table::Posterior => "posterior",
+            Table::Calibration => "calibration",
+            Table::Predictive => "predictive",
         }
     }
 
@@ -97,6 +124,9 @@ impl Table {
             Table::Boundary => BOUNDARY,
             Table::BoundarySummary => BOUNDARY_SUMMARY,
             Table::Convergence => CONVERGENCE,
+            Table::Posterior => POSTERIOR,
+            Table::Calibration => CALIBRATION,
+            Table::Predictive => PREDICTIVE,
         }
     }
 }
@@ -591,6 +621,42 @@ impl ResultsDir {
                 written.push(write(Table::BoundarySummary, &mut summary)?);
             }
         }
+        self.commit(plan, identity, provenance, &written)?;
+        Ok(warnings)
+    }
+
+    /// Writes `tables` (a calibration's) as the final tables, then commits them as
+    /// [`ResultsDir::write_final`] does.
+    pub(crate) fn write_tables(
+        &self,
+        plan: &Plan,
+        tables: Vec<(Table, &mut DataFrame)>,
+        identity: &Identity,
+        provenance: Option<serde_json::Value>,
+    ) -> Result<(), StudyError> {
+        debug_assert!(self.lock.is_some(), "only a claimed directory is written");
+        self.check_held()?;
+        if self.journal_dir().exists() {
+            crate::journal::mark_committing(&self.journal_dir())?;
+        }
+        let mut written = Vec::new();
+        for (table, df) in tables {
+            self.check_held()?;
+            tables::write_parquet(df, &self.table_path(table))?;
+            written.push(table);
+        }
+        self.commit(plan, identity, provenance, &written)
+    }
+
+    /// Commits the final tables `written`: study.json with the identity and provenance,
+    /// after the staged series; then removes what they leave over, and the journal.
+    fn commit(
+        &self,
+        plan: &Plan,
+        identity: &Identity,
+        provenance: Option<serde_json::Value>,
+        written: &[Table],
+    ) -> Result<(), StudyError> {
         let path = self.study_path();
         let mut resolved = crate::resolved(plan, &self.dir);
         resolved.identity = Some(serde_json::to_value(identity).expect("the identity serialises"));
@@ -599,9 +665,8 @@ impl ResultsDir {
         self.check_held()?;
         tables::write_json(&path, &resolved)?;
         // Committed: what an earlier run left that these tables do not replace goes now.
-        self.remove_leftovers(plan, identity, &written)?;
-        Journal::remove(&self.journal_dir())?;
-        Ok(warnings)
+        self.remove_leftovers(plan, identity, written)?;
+        Journal::remove(&self.journal_dir())
     }
 
     /// After a commit, removes the files of ours that the committed run did not write:

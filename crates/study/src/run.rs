@@ -115,6 +115,8 @@ pub struct Report {
     /// What a reader of the tables should know (grid points whose period statistics
     /// leave out many stick-slip samples).
     pub warnings: Vec<String>,
+    /// What the run found that its reader sees first (a calibration's posterior).
+    pub notes: Vec<String>,
     /// Threads of the pool, as it reports them.
     pub threads: usize,
 }
@@ -142,6 +144,9 @@ pub enum Ran {
 /// Runs `plan` as `config` says: claims its directory, runs the samples the directory
 /// lacks on a pool, journals them, and writes the final tables.
 pub fn run(plan: &Plan, config: &RunConfig, progress: &dyn Progress) -> Result<Ran, StudyError> {
+    if plan.calibration.is_some() {
+        return crate::calibrate::run(plan, config, progress);
+    }
     let dir = location(&plan.study, config.out.as_deref(), config.shard);
     let engine = config.provenance.as_ref().map(|p| p.engine());
     let (results, start) = ResultsDir::claim(plan, &dir, config.shard, config.mode, engine.clone())?;
@@ -287,6 +292,7 @@ fn commit(
         journal_time_s: rounds.journal_time_s,
         finish_time_s: finishing.elapsed().as_secs_f64(),
         warnings,
+        notes: Vec::new(),
         threads: rounds.threads,
     })
 }

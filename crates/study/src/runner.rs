@@ -82,7 +82,7 @@ pub fn run_sample(plan: &Plan, index: u64) -> Outcome {
 }
 
 /// The panic of a simulation as a sample's error.
-fn panicked(panic: Box<dyn std::any::Any + Send>) -> SampleError {
+pub(crate) fn panicked(panic: Box<dyn std::any::Any + Send>) -> SampleError {
     let what = panic
         .downcast_ref::<&str>()
         .map(|s| s.to_string())

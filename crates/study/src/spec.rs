@@ -230,6 +230,11 @@ pub struct ImportedTable {
     pub columns: Vec<String>,
     /// The values, one row per replicate, one value per column.
     pub rows: Vec<Vec<f64>>,
+    /// The columns that are choice fields (`bit.law`), with their names: such a
+    /// column's values are indices into them (a design drawn from a calibration's
+    /// posterior carries each draw's model so).
+    #[serde(default, skip_serializing_if = "OrderedMap::is_empty")]
+    pub choices: OrderedMap<Vec<String>>,
 }
 
 /// A Bayesian calibration of the model on a log (docs/study.md section 1.5).
