@@ -305,7 +305,20 @@ impl stickslip_study::Progress for Watch<'_> {
     fn begin(&self, begin: &stickslip_study::Begin) {
         let plan = self.plan;
         warn(begin.notes);
-        if !self.quiet {
+        if !self.quiet && plan.calibration.is_some() {
+            eprintln!(
+                "stickslip {}: calibration `{}`: at most {} runs of {} steps, on {} threads -> {}",
+                stickslip_dynamics::VERSION,
+                plan.study.name,
+                begin.samples,
+                plan.steps_per_sample(),
+                begin.threads,
+                begin.dir.display()
+            );
+            if begin.done > 0 {
+                eprintln!("resuming: {} runs are already in the journal", begin.done);
+            }
+        } else if !self.quiet {
             let part = self.shard.map_or(String::new(), |s| {
                 format!(" (shard {}/{}: {} of them)", s.index, s.count, begin.samples)
             });
@@ -445,7 +458,19 @@ fn run(args: RunArgs) -> Result<(), Failure> {
     if let Some(f) = stopped() {
         return Err(f);
     }
-    if !args.quiet {
+    if !args.quiet && plan.calibration.is_some() {
+        eprintln!(
+            "done: {} runs ({} now) in {:.1} s; wrote {}/runs.parquet, posterior.parquet, calibration.parquet, \
+             predictive.parquet, study.json",
+            report.samples,
+            report.ran,
+            report.wall_time_s,
+            report.out_dir.display()
+        );
+        for line in &report.notes {
+            eprintln!("{line}");
+        }
+    } else if !args.quiet {
         eprintln!(
             "done: {} samples in {:.1} s ({:.1} samples/s); wrote {}/runs.parquet{}, study.json",
             report.ran,
@@ -641,6 +666,17 @@ fn duration(seconds: f64) -> String {
 fn validate(study: &Path) -> Result<(), Failure> {
     let plan = plan(study)?;
     let steps = plan.steps_per_sample();
+    if let Some(c) = &plan.calibration {
+        let (particles, most) = c.budget();
+        println!(
+            "study `{}` is valid: a calibration of {} parameter(s) and {} model(s), {particles} particles per \
+             generation, at most {most} runs of {steps} steps",
+            plan.study.name,
+            c.params.len(),
+            c.models.len(),
+        );
+        return Ok(());
+    }
     // Under the steady-state search a run ends when it settles: the count is its cap.
     let most = match plan.study.simulation.window() {
         stickslip_dynamics::Window::Search(_) => "at most ",

@@ -1,4 +1,5 @@
 mod boundary;
+mod calibrate;
 mod cli;
 mod converge;
 mod designs;

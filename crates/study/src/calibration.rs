@@ -46,6 +46,9 @@ pub struct CalibrationPlan {
     pub predictive: u64,
     /// The base model, with every run's simulation.
     base: Base,
+    /// Every how many steps a run keeps its series: the largest that holds every time
+    /// of the log's window (1 when the log's times are not on the step grid).
+    every: u64,
 }
 
 /// The fields that a calibration is given instead of.
@@ -195,6 +198,7 @@ impl CalibrationPlan {
             seed: c.seed,
         };
         check_settings(c)?;
+        let log_times = log.t_s.clone();
         let plan = CalibrationPlan {
             log,
             params,
@@ -205,6 +209,7 @@ impl CalibrationPlan {
             settings,
             noise,
             base: Base::new(&study.model, &simulation),
+            every: series_every(&log_times, dt),
             simulation,
             predictive: c.predictive,
         };
@@ -246,7 +251,7 @@ impl CalibrationPlan {
     pub(crate) fn sampled(&self, p: &Proposal) -> Result<Vec<Vec<f64>>, SampleError> {
         let (model, sim) = self.model_for(p.model, &p.theta).map_err(SampleError::Parameters)?;
         model.validate().and_then(|_| sim.validate_for(&model)).map_err(|e| SampleError::Parameters(e.to_string()))?;
-        let options = Options { timeseries_every: Some(1) };
+        let options = Options { timeseries_every: Some(self.every) };
         let run = std::panic::catch_unwind(|| simulate(&model, &sim, options))
             .map_err(crate::runner::panicked)??;
         let series = run.timeseries.expect("a series was asked for");
@@ -266,15 +271,35 @@ impl CalibrationPlan {
         self.sampled(p).map(|s| self.log.statistics_of(&s))
     }
 
-    /// The observed channels' names.
-    pub(crate) fn observed_channels(&self) -> Vec<&str> {
-        self.log.channels.iter().map(|(c, _)| c.as_str()).collect()
+    /// Particles per generation and the most runs.
+    pub fn budget(&self) -> (u64, u64) {
+        (self.settings.particles, self.settings.max_runs)
     }
 
     /// The log's window: its times and observed channels.
     pub(crate) fn log(&self) -> &Log {
         &self.log
     }
+}
+
+/// The greatest common divisor of the steps of `times` (at `dt`), or 1 if a time is
+/// not on a step.
+fn series_every(times: &[f64], dt: f64) -> u64 {
+    let gcd = |mut a: u64, mut b: u64| {
+        while b != 0 {
+            (a, b) = (b, a % b);
+        }
+        a
+    };
+    let mut every = 0u64;
+    for &t in times {
+        let steps = t / dt;
+        if (steps - steps.round()).abs() > 1e-6 * steps.max(1.0) {
+            return 1;
+        }
+        every = gcd(every, steps.round() as u64);
+    }
+    every.max(1)
 }
 
 fn check_settings(c: &Calibration) -> Result<(), StudyError> {
