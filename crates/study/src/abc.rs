@@ -415,6 +415,8 @@ pub(crate) fn calibrate<E>(
         for p in &particles {
             model_probabilities[p.model] += p.weight;
         }
+        // The weights sum to 1 but for round-off: a probability is never above 1.
+        model_probabilities.iter_mut().for_each(|p| *p = p.min(1.0));
         let generation =
             Generation { index: t, tolerance, particles, proposals, runs: ran, accepted: hits, model_probabilities };
         last_rate = generation.acceptance_rate();

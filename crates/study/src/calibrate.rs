@@ -473,3 +473,123 @@ fn posterior_lines(c: &CalibrationPlan, found: &Found) -> Vec<String> {
     lines
 }
 
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::spec::Study;
+
+    /// A calibration plan of `body` (the study's fields but `data`) on a log of `rows`.
+    fn plan(body: &str, rows: &[Vec<f64>]) -> Plan {
+        let rows = serde_json::to_string(rows).unwrap();
+        let text = body.replace(
+            "\"DATA\"",
+            &format!(r#"{{"columns": ["t_s", "surface_torque_nm"], "rows": {rows}}}"#),
+        );
+        Plan::new(Study::from_json(&text).unwrap()).unwrap()
+    }
+
+    /// The log that model `m` at `theta` makes, with noise from the stream of sample
+    /// `dataset` of generation 999 (which no calibration reaches).
+    fn synthetic(template: &Plan, m: usize, theta: Vec<f64>, dataset: u64) -> Vec<Vec<f64>> {
+        let c = template.calibration.as_ref().unwrap();
+        let p = Proposal { generation: 999, k: dataset, model: m, theta };
+        let sampled = c.sampled(&p).unwrap();
+        c.log().t_s.iter().zip(&sampled[0]).map(|(t, x)| vec![*t, *x]).collect()
+    }
+
+    /// A log of zeros at `rate` Hz to `end` s: only its times matter.
+    fn times(end: f64, rate: f64) -> Vec<Vec<f64>> {
+        (0..=(end * rate) as usize).map(|i| vec![i as f64 / rate, 0.0]).collect()
+    }
+
+    fn found(plan: &Plan) -> Found {
+        let c = plan.calibration.as_ref().unwrap();
+        let mut simulate = |batch: &[Proposal]| -> Result<Vec<Statistics>, ()> {
+            Ok(batch.par_iter().map(|p| c.statistics(p).ok()).collect())
+        };
+        abc::calibrate(&c.settings, &c.candidates, &c.priors, &c.observed(), &mut simulate).unwrap().unwrap()
+    }
+
+    const SBC: &str = r#"{"name": "sbc", "model": {"table": {"speed_rpm": 50}},
+        "simulation": {"skip_s": 8, "dt_s": 0.002, "elements": 4},
+        "calibration": {"data": "DATA", "observed": ["surface_torque_nm"],
+          "noise": {"surface_torque_nm": 1000},
+          "parameters": {"bit.friction": {"dist": "uniform", "min": 0.4, "max": 0.6},
+                         "bit.static_torque_nm": {"dist": "uniform", "min": 4500, "max": 6000}},
+          "particles": 60, "generations": 4, "seed": SEED}}"#;
+
+    /// Simulation-based calibration (Talts et al. 2018): 20 logs (2 Hz, noise 1000 N m)
+    /// from parameters drawn from the prior, each calibrated; the weighted posterior CDF
+    /// at the truth is then uniform. Its 40 values (2 parameters) in 5 bins (0-0.1, -0.3,
+    /// -0.7, -0.9, -1) against a chi-square of 4 degrees of freedom at 1% (13.28); the
+    /// same ranks under the posterior shrunk to half its width must fail it. (Measured:
+    /// 2.25, counts 2, 10, 18, 6, 4. On logs at 50 Hz with noise 100 N m, whose true
+    /// posterior is far narrower than 4 to 6 generations reach, ABC is conservative: 26
+    /// to 29 of 40 in the middle bin; docs/study.md section 1.5.)
+    #[test]
+    fn simulation_based_calibration_gives_uniform_ranks() {
+        let template = plan(&SBC.replace("SEED", "1"), &times(24.0, 2.0));
+        let priors = &template.calibration.as_ref().unwrap().priors;
+        let mut rng = crate::random::stream(2026, 17);
+        // The ranks of the truth, and under the posterior shrunk to half its width
+        // about its mean (which the test must refuse).
+        let (mut ranks, mut narrow) = (Vec::new(), Vec::new());
+        for dataset in 0..20u64 {
+            use rand::RngExt;
+            let truth: Vec<f64> = priors.iter().map(|p| p.quantile(rng.random::<f64>())).collect();
+            let log = synthetic(&template, 0, truth.clone(), dataset);
+            let plan = plan(&SBC.replace("SEED", &(100 + dataset).to_string()), &log);
+            let found = found(&plan);
+            let last = found.generations.last().unwrap();
+            for (j, t) in truth.iter().enumerate() {
+                let mean: f64 = last.particles.iter().map(|p| p.weight * p.theta[j]).sum();
+                let below = |shrink: f64| -> f64 {
+                    let of = |p: &abc::Particle| mean + (p.theta[j] - mean) * shrink;
+                    last.particles.iter().filter(|p| of(p) < *t).map(|p| p.weight).sum()
+                };
+                ranks.push(below(1.0));
+                narrow.push(below(0.5));
+            }
+        }
+        let chi2 = |ranks: &[f64]| -> (f64, [f64; 5]) {
+            let edges = [0.1, 0.3, 0.7, 0.9, 1.0 + 1e-12];
+            let expected = [0.1, 0.2, 0.4, 0.2, 0.1];
+            let mut counts = [0.0; 5];
+            for r in ranks {
+                counts[edges.iter().position(|e| r < e).unwrap()] += 1.0;
+            }
+            let n = ranks.len() as f64;
+            (counts.iter().zip(expected).map(|(c, p)| (c - n * p).powi(2) / (n * p)).sum(), counts)
+        };
+        let (got, counts) = chi2(&ranks);
+        assert!(got < 13.28, "chi-square {got:.2} of counts {counts:?}, ranks {ranks:?}");
+        let (too_narrow, counts) = chi2(&narrow);
+        assert!(too_narrow > 13.28, "a posterior half as wide passes: {too_narrow:.2} of {counts:?}");
+    }
+
+    const SELECT: &str = r#"{"name": "select", "model": {"table": {"speed_rpm": SPEED}},
+        "simulation": {"skip_s": 8, "dt_s": 0.002, "elements": 4},
+        "calibration": {"data": "DATA", "observed": ["surface_torque_nm"],
+          "noise": {"surface_torque_nm": 50},
+          "parameters": {"bit.friction": {"dist": "uniform", "min": 0.35, "max": 0.6},
+                         "bit.static_torque_nm": {"dist": "uniform", "min": 4000, "max": 6500},
+                         "bit.static_friction": {"dist": "uniform", "min": 0.7, "max": 1.0}},
+          "models": {"bit.law": ["threshold", "stribeck"]},
+          "particles": 100, "generations": 5, "seed": 4}}"#;
+
+    /// Model selection: a log made with the Stribeck law in stick-slip (50 rpm) gives
+    /// it a posterior probability above 0.9; at 150 rpm, where both laws settle to the
+    /// same kinetic torque (exp(-v / v_s) is 2e-7) and the window leaves the start-up
+    /// out, the two stay about equally likely.
+    #[test]
+    fn the_law_that_made_the_log_is_selected_where_the_laws_differ() {
+        for (speed, check) in [("50", 0.9..=1.0), ("150", 0.3..=0.7)] {
+            let template = plan(&SELECT.replace("SPEED", speed), &times(24.0, 50.0));
+            let log = synthetic(&template, 1, vec![0.45, 5400.0, 0.85], 0);
+            let found = found(&plan(&SELECT.replace("SPEED", speed), &log));
+            let p = found.generations.last().unwrap().model_probabilities[1];
+            assert!(check.contains(&p), "at {speed} rpm: p(stribeck) = {p} ({})", found.stopped);
+        }
+    }
+}
