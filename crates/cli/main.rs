@@ -609,8 +609,21 @@ const MAX_DESIGN_ROWS: u64 = 50_000_000;
 const NS_PER_ELEMENT_STEP: f64 = 3.1;
 const NS_PER_STEP: f64 = 50.0;
 
+/// Refuses a command that lists or runs samples of a calibration, which has none up
+/// front: its proposals follow from the runs before them.
+fn no_calibration(plan: &stickslip_study::Plan, command: &str) -> Result<(), Failure> {
+    match plan.calibration {
+        Some(_) => Err(Failure::Invalid(format!(
+            "`{command}` takes a study of samples; a calibration draws its runs from the runs before them: \
+             `validate` gives its budget, `run` runs it"
+        ))),
+        None => Ok(()),
+    }
+}
+
 fn design(study: &Path, out: Option<&Path>, threads: Option<u32>) -> Result<(), Failure> {
     let plan = plan(study)?;
+    no_calibration(&plan, "design")?;
     let samples = plan.samples();
     if samples > MAX_DESIGN_ROWS {
         return Err(Failure::Invalid(format!(
@@ -696,6 +709,7 @@ fn validate(study: &Path) -> Result<(), Failure> {
 
 fn simulate(study: &Path, sample: u64, out: Option<&Path>) -> Result<(), Failure> {
     let mut plan = plan(study)?;
+    no_calibration(&plan, "simulate")?;
     if sample >= plan.samples() {
         return Err(Failure::Invalid(format!(
             "--sample: sample {sample} does not exist: the study has samples 0 to {}",

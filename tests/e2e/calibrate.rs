@@ -78,7 +78,8 @@ fn a_log_the_engine_wrote_is_calibrated_back_to_its_parameters() {
     assert_eq!(kinds.iter().filter(|k| k.as_deref() == Some("generation")).count(), 6);
     assert_eq!(kinds.iter().filter(|k| k.as_deref() == Some("parameter")).count(), 2);
     let runs = read(&out.join("runs.parquet"));
-    for name in ["sample", "generation", "proposal", "model", "distance", "accepted", "surface_torque_nm_p95"] {
+    for name in ["sample", "generation", "proposal", "model", "distance", "accepted", "surface_torque_nm_p95"]
+    {
         assert!(runs.column(name).is_ok(), "runs.parquet has no {name}");
     }
     let predictive = read(&out.join("predictive.parquet"));
@@ -139,7 +140,10 @@ fn bad_logs_and_settings_are_refused_with_where() {
     let study = study_file(&dir, "typo.json", &text);
     let (code, _, stderr) = status(&stickslip(&["validate", study.to_str().unwrap()]));
     assert_eq!(code, 2, "{stderr}");
-    assert!(stderr.contains("calibration.observed.0") && stderr.contains("did you mean `surface_torque_nm`"), "{stderr}");
+    assert!(
+        stderr.contains("calibration.observed.0") && stderr.contains("did you mean `surface_torque_nm`"),
+        "{stderr}"
+    );
     let study = study_file(&dir, "ok.json", &calibration("series.parquet", 40, 3));
     let (code, stdout, _) = status(&stickslip(&["validate", study.to_str().unwrap()]));
     assert_eq!(code, 0);

@@ -30,6 +30,7 @@ mod hist;
 mod lines;
 mod map;
 mod overlay;
+mod posterior;
 mod report;
 mod sensitivity;
 mod series;
@@ -159,6 +160,95 @@ fn matrix(summary: &Columns, x: &Axis, y: Option<&Axis>, at_y: Option<usize>, co
         .zip(&count)
         .map(|(s, c)| s.iter().zip(c).map(|(s, &c)| if c > 0 { s / c as f64 } else { f64::NAN }).collect())
         .collect()
+}
+
+/// A calibration's figures, from posterior.parquet, calibration.parquet and
+/// predictive.parquet.
+fn calibration_figures(
+    results: &ResultsDir,
+    c: &stickslip_study::calibration::CalibrationPlan,
+    name: &str,
+    figures: &mut FigureDir,
+) -> Result<(), PlotError> {
+    use crate::posterior::{Marginals, ModelProbabilities, Pairs, Population, Predictive};
+    let table = results.columns(Table::Posterior)?;
+    let generation = table.numbers(col::GENERATION).unwrap_or_default();
+    let weight = table.numbers(col::WEIGHT).unwrap_or_default();
+    let model = table.strings(col::MODEL).unwrap_or(&[]);
+    let parameters: Vec<String> = c.params.iter().map(|p| p.path.clone()).collect();
+    let values: Vec<Vec<f64>> = parameters.iter().map(|p| table.numbers(p).unwrap_or_default()).collect();
+    let labels: Vec<String> = c.models.iter().map(|m| m.label.clone()).collect();
+    let last = generation.iter().copied().fold(0.0, f64::max) as u64;
+    let population = |g: u64| {
+        let rows: Vec<usize> = (0..table.rows).filter(|&r| generation[r] == g as f64).collect();
+        Population {
+            generation: g,
+            values: values.iter().map(|v| rows.iter().map(|&r| v[r]).collect()).collect(),
+            weights: rows.iter().map(|&r| weight[r]).collect(),
+            models: rows
+                .iter()
+                .map(|&r| labels.iter().position(|l| Some(l) == model[r].as_ref()).unwrap_or(0))
+                .collect(),
+        }
+    };
+    let marginals = Marginals {
+        title: format!("{name}: marginal posteriors, generation by generation"),
+        parameters: parameters.clone(),
+        generations: (0..=last).map(population).collect(),
+    };
+    figures.draw(&marginals, "posterior-marginals")?;
+    let pairs = Pairs {
+        title: format!("{name}: the posterior's particles, generation {last}"),
+        parameters,
+        models: labels.clone(),
+        last: population(last),
+    };
+    figures.draw(&pairs, "posterior-pairs")?;
+    if labels.len() > 1 {
+        let summary = results.columns(Table::Calibration)?;
+        let kind = summary.strings(col::KIND).unwrap_or(&[]);
+        let at = summary.strings(col::MODEL).unwrap_or(&[]);
+        let p = summary.numbers("probability").unwrap_or_default();
+        let models = labels
+            .iter()
+            .map(|l| {
+                let rows = (0..summary.rows)
+                    .filter(|&r| kind[r].as_deref() == Some("model") && at[r].as_ref() == Some(l));
+                (l.clone(), rows.map(|r| p[r]).collect())
+            })
+            .collect();
+        figures.draw(
+            &ModelProbabilities { title: format!("{name}: posterior probability of each model"), models },
+            "model-probabilities",
+        )?;
+    }
+    let table = results.columns(Table::Predictive)?;
+    let source = table.strings(col::SOURCE).unwrap_or(&[]);
+    let draw = table.numbers(col::DRAW).unwrap_or_default();
+    let t = table.numbers(col::T).unwrap_or_default();
+    let observed: Vec<usize> =
+        (0..table.rows).filter(|&r| source[r].as_deref() == Some("observed")).collect();
+    let mut draws: Vec<f64> = draw.iter().copied().filter(|d| d.is_finite()).collect();
+    draws.dedup();
+    let channels = c
+        .observed_columns()
+        .into_iter()
+        .map(|name| {
+            let v = table.numbers(&name).unwrap_or_default();
+            let runs = draws
+                .iter()
+                .map(|&d| (0..table.rows).filter(|&r| draw[r] == d).map(|r| v[r]).collect())
+                .collect();
+            (name, observed.iter().map(|&r| v[r]).collect(), runs)
+        })
+        .collect();
+    let predictive = Predictive {
+        title: format!("{name}: posterior predictive check, {} draws", draws.len()),
+        t_s: observed.iter().map(|&r| t[r]).collect(),
+        channels,
+    };
+    figures.draw(&predictive, "posterior-predictive")?;
+    Ok(())
 }
 
 /// The sensitivity figure from sensitivity.parquet: against grid axis `x` at the first
@@ -420,6 +510,13 @@ pub struct Drawn {
 pub fn plot_study(dir: &Path, options: &PlotOptions) -> Result<Drawn, PlotError> {
     let (results, _) = ResultsDir::open(dir)?;
     let plan = results.plan()?;
+    if let Some(c) = &plan.calibration {
+        let mut figures = FigureDir::open(results.figures_dir())?;
+        let name = figure::heading(&plan.study.name, &plan.study.description);
+        calibration_figures(&results, c, &name, &mut figures)?;
+        figures.remove_undrawn()?;
+        return Ok(Drawn { files: figures.written, skipped: figures.skipped });
+    }
     let summary = results.columns(Table::Summary)?;
     let runs = results.columns(Table::Runs)?;
     let mut figures = FigureDir::open(results.figures_dir())?;

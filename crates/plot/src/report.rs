@@ -75,10 +75,20 @@ fn cell(c: &Columns, name: &str, row: usize) -> (String, Option<f64>) {
 
 /// The order figures appear in: maps and lines first, the time series last.
 fn figure_rank(name: &str) -> (usize, String) {
-    let rank = ["map", "lines", "sensitivity", "histograms", "overlay"]
-        .iter()
-        .position(|p| name.starts_with(p))
-        .unwrap_or(9);
+    let rank = [
+        "map",
+        "lines",
+        "sensitivity",
+        "histograms",
+        "posterior-marginals",
+        "posterior-pairs",
+        "model",
+        "posterior-predictive",
+        "overlay",
+    ]
+    .iter()
+    .position(|p| name.starts_with(p))
+    .unwrap_or(9);
     (rank, name.to_string())
 }
 
@@ -96,6 +106,39 @@ rows.sort(function(a,b){var x=a.cells[i],y=b.cells[i],p=parseFloat(x.dataset.v),
 var c=(!isNaN(p)&&!isNaN(q))?p-q:x.textContent.localeCompare(y.textContent);return up?c:-c;});\
 rows.forEach(function(r){body.appendChild(r);});});});});";
 
+/// The words of a calibration: its log, what it compares and what it calibrates.
+fn calibration_words(
+    out: &mut String,
+    c: &stickslip_study::calibration::CalibrationPlan,
+    s: &stickslip_study::Study,
+) {
+    let (particles, most) = c.budget();
+    let data = match s.calibration.as_ref().map(|c| &c.data) {
+        Some(stickslip_study::Import::Table(t)) => {
+            t.file.clone().unwrap_or_else(|| "a table in the study".into())
+        }
+        _ => String::new(),
+    };
+    let _ = write!(
+        out,
+        "<h2>The study</h2>\n<p>A Bayesian calibration (ABC-SMC with model selection) on the log <code>{}</code>: \
+         the statistics of {} from {} s on, {} particles per generation, at most {} runs, each simulating the log's span at \
+         dt = {} s on {} elements. Models: {}.</p>\n<ul>\n",
+        escape(&data),
+        escape(&c.observed_columns().join(", ")),
+        number(s.simulation.skip_s.unwrap_or(0.0)),
+        particles,
+        most,
+        s.simulation.dt_s,
+        s.simulation.elements,
+        escape(&c.models.iter().map(|m| m.label.clone()).collect::<Vec<_>>().join("; ")),
+    );
+    for (path, dist) in s.calibration.iter().flat_map(|c| c.parameters.iter()) {
+        let text = serde_json::to_string(dist).unwrap_or_default();
+        let _ = writeln!(out, "<li>prior: {} ~ <code>{}</code></li>", escape(&label(path)), escape(&text));
+    }
+}
+
 /// Writes `dir/report.html` for the finished study in `dir`; returns its path, or why
 /// it was not written (a report.html there that stickslip did not write, which stays).
 pub fn write_report(dir: &Path) -> Result<Result<PathBuf, String>, PlotError> {
@@ -104,7 +147,10 @@ pub fn write_report(dir: &Path) -> Result<Result<PathBuf, String>, PlotError> {
     let mut figures = crate::figures::FigureDir::open(results.figures_dir())?;
     let study_json = results.study_json()?;
     let plan = results.plan()?;
-    let summary = results.columns(Table::Summary)?;
+    let summary = match plan.calibration {
+        Some(_) => Columns::default(),
+        None => results.columns(Table::Summary)?,
+    };
     let runs = results.columns(Table::Runs)?;
     let s = &plan.study;
     let mut out = String::new();
@@ -117,19 +163,23 @@ pub fn write_report(dir: &Path) -> Result<Result<PathBuf, String>, PlotError> {
 
     // The study in words.
     let sim = &s.simulation;
-    let _ = write!(
-        out,
-        "<h2>The study</h2>\n<p>{} samples: {} grid point(s) &times; {} replicate(s). Each simulates at most {} s at dt = {} s \
+    if let Some(c) = &plan.calibration {
+        calibration_words(&mut out, c, s);
+    } else {
+        let _ = write!(
+            out,
+            "<h2>The study</h2>\n<p>{} samples: {} grid point(s) &times; {} replicate(s). Each simulates at most {} s at dt = {} s \
          on {} elements; the metrics cover {}. The model is the paper's Table 1 except for the \
          overrides in <code>study.json</code>; <code>docs/model.md</code> in the repository states every equation.</p>\n<ul>\n",
-        plan.samples(),
-        plan.grid_points,
-        plan.replicates,
-        sim.max_duration_s(),
-        sim.dt_s,
-        sim.elements,
-        escape(&sim.window_text())
-    );
+            plan.samples(),
+            plan.grid_points,
+            plan.replicates,
+            sim.max_duration_s(),
+            sim.dt_s,
+            sim.elements,
+            escape(&sim.window_text())
+        );
+    }
     for (param, values) in &plan.grid {
         let shown: Vec<String> = values.iter().take(8).map(|v| number(*v)).collect();
         let more = if values.len() > 8 { format!(", ... ({} values)", values.len()) } else { String::new() };
@@ -163,6 +213,52 @@ pub fn write_report(dir: &Path) -> Result<Result<PathBuf, String>, PlotError> {
         let _ = writeln!(out, "<figure>{body}<figcaption>{}</figcaption></figure>", escape(&name));
     }
 
+    // A calibration's answer: its models and parameters, then its generations.
+    if results.has(Table::Calibration) {
+        let t = results.columns(Table::Calibration)?;
+        let kind = t.strings(col::KIND).unwrap_or(&[]);
+        let sections: [(&str, &str, &[&str]); 3] = [
+            (
+                "parameter",
+                "The posterior of each parameter (per model, and over all models where there are several) against its prior; <code>ess</code> is the effective sample size of its particles.",
+                &[
+                    "model",
+                    "parameter",
+                    "prior_mean",
+                    "prior_p05",
+                    "prior_p95",
+                    "mean",
+                    "sd",
+                    "p05",
+                    "p50",
+                    "p95",
+                    "ess",
+                ],
+            ),
+            (
+                "model",
+                "Each model's probability, generation by generation.",
+                &["generation", "model", "prior_probability", "probability"],
+            ),
+            (
+                "generation",
+                "Each generation's tolerance (the distance a run had to come within), its share of runs accepted, and why the last one was the last.",
+                &["generation", "tolerance", "acceptance_rate", "runs", "proposals", "ess", "note"],
+            ),
+        ];
+        out.push_str("<h2>The calibration</h2>\n");
+        for (which, words, header) in sections {
+            let header: Vec<String> = header.iter().map(|h| h.to_string()).collect();
+            let rows: Vec<_> = (0..t.rows)
+                .filter(|&r| kind[r].as_deref() == Some(which))
+                .map(|r| header.iter().map(|c| cell(&t, c, r)).collect())
+                .collect();
+            let _ = write!(out, "<p>{words}</p>\n<div class=\"scroll\">");
+            table(&mut out, which, &header, &rows);
+            out.push_str("</div>\n");
+        }
+    }
+
     // The summary.
     let grid: Vec<String> = plan.grid.iter().map(|(p, _)| p.path.clone()).collect();
     let mut columns: Vec<String> = grid.clone();
@@ -177,14 +273,16 @@ pub fn write_report(dir: &Path) -> Result<Result<PathBuf, String>, PlotError> {
     }
     let rows: Vec<Vec<(String, Option<f64>)>> =
         (0..summary.rows).map(|r| columns.iter().map(|c| cell(&summary, c, r)).collect()).collect();
-    let _ = write!(
-        out,
-        "<h2>Summary</h2>\n<p>One row per grid point (click a heading to sort). Intervals are 95%: Wilson's for the \
+    if plan.calibration.is_none() {
+        let _ = write!(
+            out,
+            "<h2>Summary</h2>\n<p>One row per grid point (click a heading to sort). Intervals are 95%: Wilson's for the \
          probability, order statistics for the median; <code>_n</code> counts the samples used. \
          <code>summary.parquet</code> has every statistic.</p>\n<div class=\"scroll\">"
-    );
-    table(&mut out, "summary", &columns, &rows);
-    out.push_str("</div>\n");
+        );
+        table(&mut out, "summary", &columns, &rows);
+        out.push_str("</div>\n");
+    }
 
     // Sensitivity.
     if results.has(Table::Sensitivity) {

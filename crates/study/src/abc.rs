@@ -417,8 +417,15 @@ pub(crate) fn calibrate<E>(
         }
         // The weights sum to 1 but for round-off: a probability is never above 1.
         model_probabilities.iter_mut().for_each(|p| *p = p.min(1.0));
-        let generation =
-            Generation { index: t, tolerance, particles, proposals, runs: ran, accepted: hits, model_probabilities };
+        let generation = Generation {
+            index: t,
+            tolerance,
+            particles,
+            proposals,
+            runs: ran,
+            accepted: hits,
+            model_probabilities,
+        };
         last_rate = generation.acceptance_rate();
         let previous = generations.last().map(|g| g.tolerance);
         generations.push(generation);
@@ -489,8 +496,8 @@ fn propose(
             theta[p] = prior.quantile(rng.random::<f64>());
         }
     }
-    let prior: f64 = candidates[model].prior
-        * kernel.active.iter().map(|&p| priors[p].density(theta[p])).product::<f64>();
+    let prior: f64 =
+        candidates[model].prior * kernel.active.iter().map(|&p| priors[p].density(theta[p])).product::<f64>();
     let proposal = Proposal { generation: t, k, model, theta };
     if prior <= 0.0 {
         return (proposal, 0.0);
@@ -603,10 +610,8 @@ mod tests {
     /// posterior probability is 0.2420 / (0.2420 + 0.05) = 0.8288.
     #[test]
     fn model_probabilities_are_the_evidence_ratio() {
-        let candidates = [
-            Candidate { prior: 0.5, active: vec![true] },
-            Candidate { prior: 0.5, active: vec![false] },
-        ];
+        let candidates =
+            [Candidate { prior: 0.5, active: vec![true] }, Candidate { prior: 0.5, active: vec![false] }];
         let got = over_seeds(2, 1000, &candidates, |g| {
             let (mean, sd) = weighted_moments(g, 0);
             vec![g.model_probabilities[1], mean, sd]

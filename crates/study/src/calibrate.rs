@@ -82,7 +82,11 @@ pub(crate) fn run(plan: &Plan, config: &RunConfig, progress: &dyn Progress) -> R
         for part in todo.chunks(chunk) {
             if cancel.is_some_and(|c| c.load(Ordering::SeqCst)) {
                 let done = known.len() as u64;
-                return Err(StudyError::Cancelled { done, total: c.settings.max_runs.max(done), dir: dir.clone() });
+                return Err(StudyError::Cancelled {
+                    done,
+                    total: c.settings.max_runs.max(done),
+                    dir: dir.clone(),
+                });
             }
             let done: Vec<Done> = pool.install(|| {
                 part.par_iter()
@@ -194,7 +198,10 @@ fn runs_frame(
         index_column(columns::SAMPLE, proposals.iter().map(|p| p.sample())),
         index_column(columns::GENERATION, proposals.iter().map(|p| p.generation as u64)),
         index_column(columns::PROPOSAL, proposals.iter().map(|p| p.k)),
-        column(columns::MODEL, proposals.iter().map(|p| c.models[p.model].label.as_str()).collect::<Vec<_>>()),
+        column(
+            columns::MODEL,
+            proposals.iter().map(|p| c.models[p.model].label.as_str()).collect::<Vec<_>>(),
+        ),
     ];
     for (j, param) in c.params.iter().enumerate() {
         cols.push(column(&param.path, proposals.iter().map(|p| p.theta[j]).collect::<Vec<f64>>()));
@@ -218,7 +225,10 @@ fn runs_frame(
         columns::STATUS,
         done.iter().map(|d| if ok(d) { columns::OK } else { columns::FAILED }).collect::<Vec<_>>(),
     ));
-    cols.push(column(columns::ERROR, done.iter().map(|d| d.result.as_ref().err().cloned()).collect::<Vec<_>>()));
+    cols.push(column(
+        columns::ERROR,
+        done.iter().map(|d| d.result.as_ref().err().cloned()).collect::<Vec<_>>(),
+    ));
     cols.push(column(columns::WALL_TIME, done.iter().map(|d| d.wall_time_s).collect::<Vec<f64>>()));
     for (s, name) in c.statistic_columns().iter().enumerate() {
         cols.push(column(
@@ -239,7 +249,10 @@ fn posterior_frame(c: &CalibrationPlan, found: &Found) -> PolarsResult<DataFrame
     let mut cols = vec![
         index_column(columns::GENERATION, particles.iter().map(|p| p.0 as u64)),
         index_column(columns::PARTICLE, particles.iter().map(|p| p.1 as u64)),
-        column(columns::MODEL, particles.iter().map(|p| c.models[p.2.model].label.as_str()).collect::<Vec<_>>()),
+        column(
+            columns::MODEL,
+            particles.iter().map(|p| c.models[p.2.model].label.as_str()).collect::<Vec<_>>(),
+        ),
     ];
     for (j, param) in c.params.iter().enumerate() {
         cols.push(column(&param.path, particles.iter().map(|p| p.2.theta[j]).collect::<Vec<f64>>()));
@@ -389,11 +402,13 @@ fn predictive_frame(c: &CalibrationPlan, found: &Found, pool: &rayon::ThreadPool
             let u: f64 = rng.random();
             let total: f64 = last.particles.iter().map(|p| p.weight).sum();
             let mut sum = 0.0;
-            last.particles.iter().find(|p| {
-                sum += p.weight;
-                u * total < sum
-            })
-            .unwrap_or_else(|| last.particles.last().expect("particles"))
+            last.particles
+                .iter()
+                .find(|p| {
+                    sum += p.weight;
+                    u * total < sum
+                })
+                .unwrap_or_else(|| last.particles.last().expect("particles"))
         })
         .collect();
     let draws: Vec<Option<Vec<Vec<f64>>>> = pool.install(|| {
@@ -401,34 +416,46 @@ fn predictive_frame(c: &CalibrationPlan, found: &Found, pool: &rayon::ThreadPool
             .par_iter()
             .map(|p| {
                 let generation = (p.sample / abc::PROPOSALS) as u32;
-                let proposal =
-                    Proposal { generation, k: p.sample % abc::PROPOSALS, model: p.model, theta: p.theta.clone() };
+                let proposal = Proposal {
+                    generation,
+                    k: p.sample % abc::PROPOSALS,
+                    model: p.model,
+                    theta: p.theta.clone(),
+                };
                 c.sampled(&proposal).ok()
             })
             .collect()
     });
     let log = c.log();
     let n = log.t_s.len();
-    let (mut source, mut draw, mut sample, mut model, mut t) = (Vec::new(), Vec::new(), Vec::new(), Vec::new(), Vec::new());
+    let (mut source, mut draw, mut sample, mut model, mut t) =
+        (Vec::new(), Vec::new(), Vec::new(), Vec::new(), Vec::new());
     let mut channels: Vec<Vec<f64>> = vec![Vec::new(); log.channels.len()];
-    let mut push = |from: &'static str, d: Option<i64>, s: Option<i64>, m: Option<String>, values: &[&[f64]]| {
-        for i in 0..n {
-            source.push(from);
-            draw.push(d);
-            sample.push(s);
-            model.push(m.clone());
-            t.push(log.t_s[i]);
-        }
-        for (out, v) in channels.iter_mut().zip(values) {
-            out.extend_from_slice(v);
-        }
-    };
+    let mut push =
+        |from: &'static str, d: Option<i64>, s: Option<i64>, m: Option<String>, values: &[&[f64]]| {
+            for i in 0..n {
+                source.push(from);
+                draw.push(d);
+                sample.push(s);
+                model.push(m.clone());
+                t.push(log.t_s[i]);
+            }
+            for (out, v) in channels.iter_mut().zip(values) {
+                out.extend_from_slice(v);
+            }
+        };
     let observed: Vec<&[f64]> = log.channels.iter().map(|(_, v)| v.as_slice()).collect();
     push("observed", None, None, None, &observed);
     for (d, (p, run)) in picks.iter().zip(&draws).enumerate() {
         let Some(run) = run else { continue };
         let values: Vec<&[f64]> = run.iter().map(Vec::as_slice).collect();
-        push("posterior", Some(d as i64), Some(p.sample as i64), Some(c.models[p.model].label.clone()), &values);
+        push(
+            "posterior",
+            Some(d as i64),
+            Some(p.sample as i64),
+            Some(c.models[p.model].label.clone()),
+            &values,
+        );
     }
     let rows = t.len();
     let mut cols = vec![
@@ -473,7 +500,6 @@ fn posterior_lines(c: &CalibrationPlan, found: &Found) -> Vec<String> {
     lines
 }
 
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -482,10 +508,8 @@ mod tests {
     /// A calibration plan of `body` (the study's fields but `data`) on a log of `rows`.
     fn plan(body: &str, rows: &[Vec<f64>]) -> Plan {
         let rows = serde_json::to_string(rows).unwrap();
-        let text = body.replace(
-            "\"DATA\"",
-            &format!(r#"{{"columns": ["t_s", "surface_torque_nm"], "rows": {rows}}}"#),
-        );
+        let text = body
+            .replace("\"DATA\"", &format!(r#"{{"columns": ["t_s", "surface_torque_nm"], "rows": {rows}}}"#));
         Plan::new(Study::from_json(&text).unwrap()).unwrap()
     }
 

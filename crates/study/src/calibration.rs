@@ -93,7 +93,10 @@ impl CalibrationPlan {
             Some(d) if d + 0.5 * dt < log.end_s => {
                 return Err(StudyError::invalid(
                     "simulation.duration_s",
-                    format!("{d} s does not cover the log, which ends at {} s: leave it out (runs end with the log)", log.end_s),
+                    format!(
+                        "{d} s does not cover the log, which ends at {} s: leave it out (runs end with the log)",
+                        log.end_s
+                    ),
                 ));
             }
             Some(_) => {}
@@ -104,15 +107,24 @@ impl CalibrationPlan {
         for (name, sd) in c.noise.iter() {
             let here = format!("calibration.noise.{name}");
             let Some(i) = c.observed.iter().position(|o| o == name) else {
-                return Err(StudyError::invalid(here, format!("`{name}` is not observed: name a column of `observed`")));
+                return Err(StudyError::invalid(
+                    here,
+                    format!("`{name}` is not observed: name a column of `observed`"),
+                ));
             };
             if !(sd.is_finite() && *sd >= 0.0) {
-                return Err(StudyError::invalid(here, format!("must be a standard deviation >= 0, got {sd}")));
+                return Err(StudyError::invalid(
+                    here,
+                    format!("must be a standard deviation >= 0, got {sd}"),
+                ));
             }
             noise[i] = *sd;
         }
         if c.parameters.is_empty() {
-            return Err(StudyError::invalid("calibration.parameters", "give at least one parameter and its prior"));
+            return Err(StudyError::invalid(
+                "calibration.parameters",
+                "give at least one parameter and its prior",
+            ));
         }
         let mut params = Vec::new();
         let mut priors = Vec::new();
@@ -120,7 +132,10 @@ impl CalibrationPlan {
             let here = format!("calibration.parameters.{path}");
             let param = base.resolve(path, "calibration.parameters")?;
             if param.integer || param.boolean {
-                return Err(StudyError::invalid(here, format!("`{path}` is not a continuous parameter: calibrate a number")));
+                return Err(StudyError::invalid(
+                    here,
+                    format!("`{path}` is not a continuous parameter: calibrate a number"),
+                ));
             }
             if let Some(first) = params.iter().find(|p: &&Param| p.same_field(&param)) {
                 return Err(StudyError::invalid(here, format!("names the same field as `{}`", first.path)));
@@ -135,7 +150,10 @@ impl CalibrationPlan {
             let here = format!("calibration.models.{field}");
             let named = alternatives.names();
             if let Some((name, p)) = named.iter().find(|(_, p)| !(p.is_finite() && *p >= 0.0)) {
-                return Err(StudyError::invalid(format!("{here}.{name}"), format!("a prior probability is >= 0, got {p}")));
+                return Err(StudyError::invalid(
+                    format!("{here}.{name}"),
+                    format!("a prior probability is >= 0, got {p}"),
+                ));
             }
             if named.iter().all(|(_, p)| *p == 0.0) {
                 return Err(StudyError::invalid(here, "every alternative has prior probability 0"));
@@ -216,12 +234,12 @@ impl CalibrationPlan {
         // The model at the priors' medians must be one (a draw that is not fails its run).
         let middle: Vec<f64> = plan.priors.iter().map(|p| p.quantile(0.5)).collect();
         for m in 0..plan.models.len() {
-            let (model, sim) =
-                plan.model_for(m, &middle).map_err(|e| StudyError::invalid(at, format!("at the priors' medians: {e}")))?;
-            model
-                .validate()
-                .and_then(|_| sim.validate_for(&model))
-                .map_err(|e| StudyError::invalid(at, format!("{}, at the priors' medians: {e}", plan.models[m].label)))?;
+            let (model, sim) = plan
+                .model_for(m, &middle)
+                .map_err(|e| StudyError::invalid(at, format!("at the priors' medians: {e}")))?;
+            model.validate().and_then(|_| sim.validate_for(&model)).map_err(|e| {
+                StudyError::invalid(at, format!("{}, at the priors' medians: {e}", plan.models[m].label))
+            })?;
         }
         Ok(plan)
     }
@@ -250,7 +268,10 @@ impl CalibrationPlan {
     /// noise added (drawn from the proposal's own stream, row by row).
     pub(crate) fn sampled(&self, p: &Proposal) -> Result<Vec<Vec<f64>>, SampleError> {
         let (model, sim) = self.model_for(p.model, &p.theta).map_err(SampleError::Parameters)?;
-        model.validate().and_then(|_| sim.validate_for(&model)).map_err(|e| SampleError::Parameters(e.to_string()))?;
+        model
+            .validate()
+            .and_then(|_| sim.validate_for(&model))
+            .map_err(|e| SampleError::Parameters(e.to_string()))?;
         let options = Options { timeseries_every: Some(self.every) };
         let run = std::panic::catch_unwind(|| simulate(&model, &sim, options))
             .map_err(crate::runner::panicked)??;
@@ -269,6 +290,11 @@ impl CalibrationPlan {
     /// Proposal `p`'s summary statistics.
     pub(crate) fn statistics(&self, p: &Proposal) -> Result<Vec<f64>, SampleError> {
         self.sampled(p).map(|s| self.log.statistics_of(&s))
+    }
+
+    /// The observed columns of the log, in order.
+    pub fn observed_columns(&self) -> Vec<String> {
+        self.log.channels.iter().map(|(c, _)| c.clone()).collect()
     }
 
     /// Particles per generation and the most runs.
@@ -308,7 +334,10 @@ fn check_settings(c: &Calibration) -> Result<(), StudyError> {
         return bad("particles", format!("must be at least 10, got {}", c.particles));
     }
     if c.generations == 0 {
-        return bad("generations", "must be at least 1 (the first generation is drawn from the prior)".into());
+        return bad(
+            "generations",
+            "must be at least 1 (the first generation is drawn from the prior)".into(),
+        );
     }
     if !(c.quantile > 0.0 && c.quantile < 1.0) {
         return bad("quantile", format!("must lie in (0, 1), got {}", c.quantile));
@@ -325,7 +354,10 @@ fn check_settings(c: &Calibration) -> Result<(), StudyError> {
         return bad("tolerance", format!("must be a distance >= 0, got {t}"));
     }
     if c.max_runs < c.particles {
-        return bad("max_runs", format!("must be at least `particles` ({}), got {}", c.particles, c.max_runs));
+        return bad(
+            "max_runs",
+            format!("must be at least `particles` ({}), got {}", c.particles, c.max_runs),
+        );
     }
     Ok(())
 }

@@ -279,8 +279,18 @@ impl Plan {
             }
         };
 
-        let plan =
-            Plan { study, base, grid, random, grid_points, replicates, timeseries, every, boundary, calibration: None };
+        let plan = Plan {
+            study,
+            base,
+            grid,
+            random,
+            grid_points,
+            replicates,
+            timeseries,
+            every,
+            boundary,
+            calibration: None,
+        };
         plan.check_series_memory()?;
         // Every grid point must be a valid model (random draws that are not are failed
         // rows). A grid of up to MAX_CHECKED_POINTS points is checked point by point;

@@ -240,7 +240,8 @@ impl Sampler {
                 if !(bounds.0..=bounds.1).contains(&x) || (log && x <= 0.0) {
                     return 0.0;
                 }
-                let (z, jacobian) = if log { ((x.ln() - mu) / sigma, 1.0 / x) } else { ((x - mu) / sigma, 1.0) };
+                let (z, jacobian) =
+                    if log { ((x.ln() - mu) / sigma, 1.0 / x) } else { ((x - mu) / sigma, 1.0) };
                 (-0.5 * z * z).exp() / (2.0 * std::f64::consts::PI).sqrt() / sigma * jacobian / width
             }
             Sampler::Triangular { min, mode, max } => {

@@ -239,7 +239,8 @@ mod tests {
     #[test]
     fn a_sine_has_its_period_mean_and_spread() {
         let t: Vec<f64> = (0..4000).map(|i| i as f64 * 0.005).collect();
-        let x: Vec<f64> = t.iter().map(|t| 10.0 + 2.0 * (2.0 * std::f64::consts::PI * t / 1.6).sin()).collect();
+        let x: Vec<f64> =
+            t.iter().map(|t| 10.0 + 2.0 * (2.0 * std::f64::consts::PI * t / 1.6).sin()).collect();
         let s = statistics(&t, &x);
         assert!((s[0] - 10.0).abs() < 1e-2 && (s[1] - 2.0f64.sqrt()).abs() < 1e-2, "{s:?}");
         assert!((s[7] - 1.6).abs() < 1e-2, "period {}", s[7]);
@@ -261,7 +262,11 @@ mod tests {
         };
         let mut back = good.clone();
         back[7][0] = 0.5;
-        assert!(e(back, 1.0).contains("row 7 of log.csv: t_s = 0.5 does not come after"), "{}", e(good.clone(), 9.0));
+        assert!(
+            e(back, 1.0).contains("row 7 of log.csv: t_s = 0.5 does not come after"),
+            "{}",
+            e(good.clone(), 9.0)
+        );
         let mut gap = good.clone();
         gap.remove(20);
         assert!(e(gap, 1.0).contains("rows 19 to 20 of log.csv: a gap of"));

@@ -52,6 +52,14 @@ impl Identity {
                 "sensitivity.parameters",
                 study.sensitivity.iter().flat_map(|s| s.parameters.iter().map(|(k, _)| k)).collect(),
             ),
+            (
+                "calibration.parameters",
+                study.calibration.iter().flat_map(|c| c.parameters.iter().map(|(k, _)| k)).collect(),
+            ),
+            (
+                "calibration.models",
+                study.calibration.iter().flat_map(|c| c.models.iter().map(|(k, _)| k)).collect(),
+            ),
         ];
         let mut listed = Vec::new();
         let mut hashed = String::new();

@@ -20,6 +20,9 @@ fn cell(df: &DataFrame, name: &str, row: usize) -> String {
 /// Describes the finished study in `results`.
 pub fn describe(results: &ResultsDir) -> Result<String, StudyError> {
     let plan = results.plan()?;
+    if plan.calibration.is_some() {
+        return describe_calibration(results);
+    }
     let runs = results.read(Table::Runs)?;
     let summary = results.read(Table::Summary)?;
     let mut out = String::new();
@@ -71,6 +74,38 @@ pub fn describe(results: &ResultsDir) -> Result<String, StudyError> {
         );
         for row in 0..critical.height() {
             let cells: Vec<String> = header.iter().map(|h| cell(&critical, h, row)).collect();
+            out += &format!("{}\n", cells.join("\t"));
+        }
+    }
+    if let Some(text) = results.study_json().ok().as_ref().and_then(crate::provenance::describe) {
+        out += &format!("\n{text}");
+    }
+    Ok(out)
+}
+
+/// Describes a finished calibration: its tables' shapes, then calibration.parquet's
+/// generations, models and parameters.
+fn describe_calibration(results: &ResultsDir) -> Result<String, StudyError> {
+    let mut out = String::new();
+    for table in [Table::Runs, Table::Posterior, Table::Calibration, Table::Predictive] {
+        let df = results.read(table)?;
+        out += &format!("{}.parquet: {} rows x {} columns\n", table.stem(), df.height(), df.width());
+    }
+    let summary = results.read(Table::Calibration)?;
+    let kind =
+        crate::tables::runs_strings(&summary, columns::KIND).map_err(StudyError::table(results.path()))?;
+    let sections: [(&str, &[&str]); 3] = [
+        ("generation", &["generation", "tolerance", "acceptance_rate", "runs", "ess", "note"]),
+        ("model", &["generation", "model", "prior_probability", "probability"]),
+        (
+            "parameter",
+            &["model", "parameter", "prior_p05", "prior_p95", "mean", "sd", "p05", "p50", "p95", "ess"],
+        ),
+    ];
+    for (which, header) in sections {
+        out += &format!("\n{}\n", header.join("\t"));
+        for row in (0..summary.height()).filter(|&r| kind[r].as_deref() == Some(which)) {
+            let cells: Vec<String> = header.iter().map(|h| cell(&summary, h, row)).collect();
             out += &format!("{}\n", cells.join("\t"));
         }
     }

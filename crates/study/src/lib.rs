@@ -29,8 +29,8 @@ pub mod convergence;
 mod copula;
 mod datafile;
 mod design;
-mod drilling_log;
 mod dist;
+mod drilling_log;
 mod error;
 mod export;
 mod grow;
@@ -67,7 +67,7 @@ pub use results::{Mode, ResultsDir, Table, location};
 pub use run::{Begin, BoundaryRuns, Progress, Ran, Report, RunConfig, Silent, run};
 pub use runner::{Outcome, SampleError, default_threads, run_sample};
 pub use shard::Shard;
-pub use spec::{Convergence, Study};
+pub use spec::{Convergence, Import, Study};
 pub use tables::{
     Columns, Values, check_table_format, is_temporary_of, read_columns, temporary, write_design, write_text,
     write_timeseries,

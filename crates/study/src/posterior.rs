@@ -78,7 +78,8 @@ pub fn read_posterior(study: &mut Study, dir: &Path) -> Result<(), StudyError> {
     let mut names: Vec<String> = c.params.iter().map(|p| p.path.clone()).collect();
     names.extend(c.choices.iter().map(|p| p.path.clone()));
     let choices = OrderedMap(c.choices.iter().map(|p| (p.path.clone(), p.choices.clone())).collect());
-    random.import = Some(Import::Table(ImportedTable { file: Some(shown(&from)), columns: names, rows: drawn, choices }));
+    random.import =
+        Some(Import::Table(ImportedTable { file: Some(shown(&from)), columns: names, rows: drawn, choices }));
     random.samples = None;
     random.seed = None;
     Ok(())

@@ -316,7 +316,10 @@ fn imported(
     }
     let shown = table.file.as_deref().unwrap_or("the imported table");
     if let Some((field, _)) = table.choices.iter().find(|(f, _)| !table.columns.iter().any(|c| c == f)) {
-        return Err(StudyError::invalid(format!("{at}.choices.{field}"), format!("`{field}` is no column of {shown}")));
+        return Err(StudyError::invalid(
+            format!("{at}.choices.{field}"),
+            format!("`{field}` is no column of {shown}"),
+        ));
     }
     if table.columns.is_empty() {
         return Err(StudyError::invalid(at, format!("{shown} has no columns")));
