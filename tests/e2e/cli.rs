@@ -273,6 +273,9 @@ fn the_committed_schema_is_the_one_the_binary_prints() {
     assert!(printed["properties"]["$schema"].is_object());
     for entry in std::fs::read_dir(root().join("studies")).unwrap() {
         let path = entry.unwrap().path();
+        if path.extension().is_none_or(|e| e != "json") {
+            continue;
+        }
         let text = std::fs::read_to_string(&path).unwrap();
         let study: serde_json::Value = serde_json::from_str(&text).unwrap();
         assert_eq!(study["$schema"], "../docs/study.schema.json", "{}", path.display());

@@ -72,5 +72,40 @@ fn price(c: &mut Criterion) {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
-criterion_group!(benches, command, price);
+/// A calibration (issue 25) as a user runs it, on two threads: the example's log and
+/// priors (`studies/calibrate-synthetic.json`) with 100 particles and 4 generations,
+/// the whole ABC-SMC loop with its journal and four tables (figures aside). Its runs are
+/// a fixed number (the calibration is deterministic), so the time per calibration over
+/// that number is the cost of one 60 s run inside it.
+fn calibration(c: &mut Criterion) {
+    let dir = std::env::temp_dir().join(format!("stickslip-calibration-bench-{}", std::process::id()));
+    std::fs::create_dir_all(dir.join("logs")).unwrap();
+    let studies = concat!(env!("CARGO_MANIFEST_DIR"), "/studies");
+    let text = std::fs::read_to_string(format!("{studies}/calibrate-synthetic.json")).unwrap();
+    let mut study: serde_json::Value = serde_json::from_str(&text).unwrap();
+    study["output"] = serde_json::json!({});
+    study["calibration"]["particles"] = 100.into();
+    study["calibration"]["generations"] = 4.into();
+    std::fs::copy(format!("{studies}/logs/synthetic-rig-log.csv"), dir.join("logs/synthetic-rig-log.csv"))
+        .unwrap();
+    let file = dir.join("calibration.json");
+    std::fs::write(&file, study.to_string()).unwrap();
+    let out = dir.join("out");
+    let mut group = c.benchmark_group("calibration_100_particles_4_generations");
+    group.sample_size(10);
+    group.bench_function("threads_2", |b| {
+        b.iter(|| {
+            let status = Command::new(env!("CARGO_BIN_EXE_stickslip"))
+                .args(["run", file.to_str().unwrap(), "--out", out.to_str().unwrap()])
+                .args(["--threads", "2", "--no-plot", "--force", "--quiet"])
+                .status()
+                .unwrap();
+            assert!(status.success());
+        })
+    });
+    group.finish();
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+criterion_group!(benches, command, price, calibration);
 criterion_main!(benches);

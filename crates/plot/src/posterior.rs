@@ -194,8 +194,10 @@ impl Figure for Pairs {
                     mesh.y_desc(label(&self.parameters[a]));
                 }
                 mesh.draw().map_err(err)?;
-                for (m, name) in self.models.iter().enumerate() {
-                    let colour = PALETTE[m % PALETTE.len()];
+                let present: Vec<usize> =
+                    (0..self.models.len()).filter(|m| self.last.models.contains(m)).collect();
+                for &m in &present {
+                    let (name, colour) = (&self.models[m], PALETTE[m % PALETTE.len()]);
                     let points: Vec<(f64, f64, f64)> = (0..self.last.weights.len())
                         .filter(|&i| self.last.models[i] == m)
                         .map(|i| (self.last.values[b][i], self.last.values[a][i], self.last.weights[i]))
@@ -205,13 +207,13 @@ impl Figure for Pairs {
                             Circle::new((x, y), 1.5 + 4.0 * (w / wmax).sqrt(), colour.mix(0.5).filled())
                         }))
                         .map_err(err)?;
-                    if self.models.len() > 1 {
+                    if present.len() > 1 {
                         series
                             .label(name.clone())
                             .legend(move |(x, y)| Circle::new((x + 8, y), 5, colour.filled()));
                     }
                 }
-                if self.models.len() > 1 && a == 1 && b == 0 {
+                if present.len() > 1 && a == 1 && b == 0 {
                     crate::figure::legend(&mut chart, 12)?;
                 }
             }
@@ -266,7 +268,15 @@ impl Figure for ModelProbabilities {
                 .legend(move |(x, y)| PathElement::new([(x, y), (x + 18, y)], colour.stroke_width(3)));
             chart.draw_series(points.into_iter().map(|p| Circle::new(p, 4, colour.filled()))).map_err(err)?;
         }
-        crate::figure::legend(&mut chart, 14)
+        // At the right the lines sit at 0 and 1: the legend goes between them.
+        chart
+            .configure_series_labels()
+            .position(SeriesLabelPosition::MiddleRight)
+            .background_style(WHITE.mix(0.85))
+            .border_style(BLACK)
+            .label_font((FONT, 14))
+            .draw()
+            .map_err(err)
     }
 }
 

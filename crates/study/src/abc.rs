@@ -1,7 +1,7 @@
 //! Approximate Bayesian computation by sequential Monte Carlo, with model selection
 //! (Toni et al. 2009; Toni and Stumpf 2010), importance weights as Beaumont et al. 2009
 //! give them, a Gaussian perturbation kernel of twice the weighted particle covariance
-//! and a model-jump kernel (docs/study.md section 1.5). Pure arithmetic on proposals and
+//! and a model-jump kernel (docs/study.md, "Calibration on a log"). Pure arithmetic on proposals and
 //! their summary statistics: the simulator is a function handed in, which is how the
 //! calibration runs it on the pool and a unit test runs a toy model.
 //!
@@ -112,6 +112,9 @@ pub(crate) struct Found {
 
 /// What a simulator gives for a proposal: its summary statistics, or none (it failed).
 pub(crate) type Statistics = Option<Vec<f64>>;
+
+/// The simulator ABC-SMC calls: the statistics of a batch of proposals, in order.
+pub(crate) type Simulator<'a, E> = dyn FnMut(&[Proposal]) -> Result<Vec<Statistics>, E> + 'a;
 
 /// The scaled Euclidean distance between statistics: each difference over its scale,
 /// the root mean square over the statistics with a scale.
@@ -254,8 +257,8 @@ impl Kernel {
         let mut q = 0.0;
         for a in 0..d {
             let mut s = theta[self.active[a]] - centre[self.active[a]];
-            for b in 0..a {
-                s -= self.chol[a * d + b] * z[b];
+            for (b, zb) in z.iter().enumerate().take(a) {
+                s -= self.chol[a * d + b] * zb;
             }
             z[a] = s / self.chol[a * d + a];
             q += z[a] * z[a];
@@ -322,7 +325,7 @@ pub(crate) fn calibrate<E>(
     candidates: &[Candidate],
     priors: &[Sampler],
     observed: &[f64],
-    simulate: &mut dyn FnMut(&[Proposal]) -> Result<Vec<Statistics>, E>,
+    simulate: &mut Simulator<'_, E>,
 ) -> Result<Result<Found, String>, E> {
     let n = settings.particles;
     let mut generations: Vec<Generation> = Vec::new();

@@ -1,4 +1,4 @@
-//! Running a calibration (docs/study.md section 1.5): claim the results directory, run
+//! Running a calibration (docs/study.md, "Calibration on a log"): claim the results directory, run
 //! ABC-SMC's proposals on the pool, journal every run, and write runs.parquet,
 //! posterior.parquet, calibration.parquet, predictive.parquet and study.json. A resume
 //! replays the calibration from the seed, reading the runs the journal holds and
@@ -550,7 +550,7 @@ mod tests {
     /// same ranks under the posterior shrunk to half its width must fail it. (Measured:
     /// 2.25, counts 2, 10, 18, 6, 4. On logs at 50 Hz with noise 100 N m, whose true
     /// posterior is far narrower than 4 to 6 generations reach, ABC is conservative: 26
-    /// to 29 of 40 in the middle bin; docs/study.md section 1.5.)
+    /// to 29 of 40 in the middle bin; docs/study.md, "Calibration on a log".)
     #[test]
     fn simulation_based_calibration_gives_uniform_ranks() {
         let template = plan(&SBC.replace("SEED", "1"), &times(24.0, 2.0));

@@ -1,4 +1,4 @@
-//! The plan of a calibration (docs/study.md section 1.5): the checked log, the priors,
+//! The plan of a calibration (docs/study.md, "Calibration on a log"): the checked log, the priors,
 //! the models (every combination of the alternatives of `calibration.models`) with the
 //! parameters each reads, and the ABC settings; and one proposal's run: its model, its
 //! simulation to the log's end, and the summary statistics of its series at the log's

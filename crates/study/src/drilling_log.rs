@@ -1,4 +1,4 @@
-//! The log a calibration is fitted to (docs/study.md section 1.5): `t_s` and observed
+//! The log a calibration is fitted to (docs/study.md, "Calibration on a log"): `t_s` and observed
 //! channels, read from a CSV or Parquet file, checked, and its summary statistics; the
 //! same statistics of a simulated series taken at the log's own times.
 

@@ -1,5 +1,5 @@
 //! `random.posterior`: a study whose replicates are draws from a finished calibration's
-//! posterior (docs/study.md section 1.5). The last generation's weighted particles are
+//! posterior (docs/study.md, "Calibration on a log"). The last generation's weighted particles are
 //! resampled with the study's seed, each draw keeping its parameters together (their
 //! correlation) and its model; the draws become the study's imported design, so that
 //! its study.json carries them and the study reruns exactly.

@@ -117,7 +117,7 @@ pub struct Study {
     /// (and of the time step, if asked), written to convergence.parquet.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub convergence: Option<Convergence>,
-    /// Bayesian calibration on a log (docs/study.md section 1.5): ABC-SMC with model
+    /// Bayesian calibration on a log (docs/study.md, "Calibration on a log"): ABC-SMC with model
     /// selection, instead of a grid, a random design, a sensitivity or a boundary.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub calibration: Option<Calibration>,
@@ -237,7 +237,7 @@ pub struct ImportedTable {
     pub choices: OrderedMap<Vec<String>>,
 }
 
-/// A Bayesian calibration of the model on a log (docs/study.md section 1.5).
+/// A Bayesian calibration of the model on a log (docs/study.md, "Calibration on a log").
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Calibration {
