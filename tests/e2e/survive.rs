@@ -1208,12 +1208,22 @@ fn a_signal_counts_the_journal_in_flat_memory() {
         .stderr(std::process::Stdio::null())
         .spawn()
         .unwrap();
+    // A child spawned as std spawns (vfork, then exec) starts its ru_maxrss at this
+    // process's peak, which other tests' tables raise (70 MB and more after a
+    // calibration's): wait4's figure is the child's own only above it.
+    let parent_kb = peak_kb(std::process::id()) as i64;
     wait_for_rows(&out, 80_000);
     // The peak so far: what the signal's path adds is measured against it (a loaded
     // machine makes the writer lag and the running peak vary).
     std::thread::sleep(Duration::from_millis(300));
     let before_kb = peak_kb(child.id()) as i64;
     signal(child.id(), "TERM");
+    // The child's own high-water mark, read until it exits (a zombie has none).
+    let mut polled_kb = before_kb;
+    while let Some(kb) = try_peak_kb(child.id()) {
+        polled_kb = polled_kb.max(kb as i64);
+        std::thread::sleep(Duration::from_micros(200));
+    }
     // wait4 for the child's own peak resident memory (std's wait does not give it).
     let mut status = 0;
     let mut usage: libc::rusage = unsafe { std::mem::zeroed() };
@@ -1223,21 +1233,28 @@ fn a_signal_counts_the_journal_in_flat_memory() {
     let rows: u64 = parts(&out).iter().map(|p| read(p).height() as u64).sum();
     assert!(rows >= 80_000, "{rows} rows");
     // The old path added about 1 kB a journaled row (44 MB at 44,000 rows).
-    let added = usage.ru_maxrss - before_kb;
+    let peak = if usage.ru_maxrss > parent_kb { usage.ru_maxrss } else { polled_kb };
+    let added = peak - before_kb;
     assert!(
         added < 25_000,
-        "the signal added {added} kB to a peak of {before_kb} kB with {rows} rows journaled"
+        "the signal added {added} kB to a peak of {before_kb} kB with {rows} rows journaled \
+         (wait4: {} kB, polled: {polled_kb} kB, this process's peak: {parent_kb} kB)",
+        usage.ru_maxrss
     );
 }
 
 /// The peak resident memory of process `pid` so far, kB (VmHWM).
 fn peak_kb(pid: u32) -> u64 {
-    let status = std::fs::read_to_string(format!("/proc/{pid}/status")).unwrap();
+    try_peak_kb(pid).expect("VmHWM in /proc/PID/status")
+}
+
+/// VmHWM of a live process, kB; none once it has exited.
+fn try_peak_kb(pid: u32) -> Option<u64> {
+    let status = std::fs::read_to_string(format!("/proc/{pid}/status")).ok()?;
     status
         .lines()
         .find_map(|l| l.strip_prefix("VmHWM:"))
         .and_then(|v| v.trim().trim_end_matches("kB").trim().parse().ok())
-        .expect("VmHWM in /proc/PID/status")
 }
 
 /// Waits until the journal in `out` holds at least `rows` rows.

@@ -210,7 +210,9 @@ struct Kernel {
 
 impl Kernel {
     fn new(candidate: &Candidate, priors: &[Sampler], population: &[Particle], model: usize) -> Kernel {
-        let active: Vec<usize> = (0..priors.len()).filter(|&i| candidate.active[i]).collect();
+        // A point-mass prior (min = max) is the value itself: drawn, never perturbed.
+        let active: Vec<usize> =
+            (0..priors.len()).filter(|&i| candidate.active[i] && priors[i].scale() > 0.0).collect();
         let members: Vec<(usize, f64)> = population
             .iter()
             .enumerate()
@@ -349,7 +351,14 @@ pub(crate) fn calibrate<E>(
         let mut first_stats: Vec<Vec<f64>> = Vec::new();
         let (mut proposals, mut ran, mut hits) = (0u64, 0u64, 0u64);
         let mut cut_short = false;
+        let mut outside = false;
         while (accepted.len() as u64) < n {
+            // Proposals outside the prior cost no run, so the budget of runs alone would
+            // never end a generation whose kernel leaves the prior's support.
+            if proposals >= 1000 * n {
+                outside = true;
+                break;
+            }
             let need = n - accepted.len() as u64;
             let rate = if proposals == 0 { last_rate } else { (hits.max(1) as f64) / proposals as f64 };
             let budget = settings.max_runs.saturating_sub(runs);
@@ -386,10 +395,17 @@ pub(crate) fn calibrate<E>(
                 }
             }
         }
-        if cut_short {
+        if outside && !generations.is_empty() {
+            break format!(
+                "generation {t} drew {proposals} proposals for {} particles (most outside the prior), and is left out",
+                n
+            );
+        }
+        if cut_short || outside {
             if generations.is_empty() {
                 return Ok(Err(format!(
-                    "max_runs ({}) ran out before the first generation had {n} particles: raise it",
+                    "max_runs ({}) ran out before the first generation had {n} particles ({hits} of its {ran} runs \
+                     succeeded): raise it, or see why the runs fail (`stickslip simulate` a study of the model)",
                     settings.max_runs
                 )));
             }
@@ -495,7 +511,7 @@ fn propose(
         theta[p] = centre[p] + (0..=a).map(|b| kernel.chol[a * m + b] * z[b]).sum::<f64>();
     }
     for (p, prior) in priors.iter().enumerate() {
-        if !candidates[model].active[p] {
+        if !kernel.active.contains(&p) {
             theta[p] = prior.quantile(rng.random::<f64>());
         }
     }
@@ -638,6 +654,21 @@ mod tests {
         };
         let split = calibrate(&s, &candidates, &priors, &[1.0], &mut one_by_one).unwrap().unwrap();
         assert_eq!(whole, split);
+    }
+
+    /// A parameter whose prior is one value (min = max) keeps it: it is not perturbed
+    /// off its support (which would refuse every proposal after the first generation).
+    #[test]
+    fn a_point_mass_prior_keeps_its_value() {
+        let priors = [
+            Distribution::Uniform { min: -10.0, max: 10.0 }.sampler("p").unwrap(),
+            Distribution::Uniform { min: 3.0, max: 3.0 }.sampler("q").unwrap(),
+        ];
+        let candidates = [Candidate { prior: 1.0, active: vec![true, true] }];
+        let found =
+            calibrate(&settings(100, 4, None), &candidates, &priors, &[1.0], &mut toy).unwrap().unwrap();
+        assert_eq!(found.generations.len(), 4, "{}", found.stopped);
+        assert!(found.generations.iter().flat_map(|g| &g.particles).all(|p| p.theta[1] == 3.0));
     }
 
     #[test]

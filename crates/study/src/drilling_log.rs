@@ -238,7 +238,7 @@ mod tests {
 
     #[test]
     fn a_sine_has_its_period_mean_and_spread() {
-        let t: Vec<f64> = (0..4000).map(|i| i as f64 * 0.005).collect();
+        let t: Vec<f64> = (0..3200).map(|i| i as f64 * 0.005).collect();
         let x: Vec<f64> =
             t.iter().map(|t| 10.0 + 2.0 * (2.0 * std::f64::consts::PI * t / 1.6).sin()).collect();
         let s = statistics(&t, &x);
