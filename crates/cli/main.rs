@@ -37,6 +37,11 @@ enum Command {
     Run {
         /// The study file (JSON).
         study: PathBuf,
+        /// Override a field of the study: PATH=VALUE, VALUE as JSON (a bare word is a
+        /// string), PATH as in the file (`simulation.elements`, `grid.table.speed_rpm`) or
+        /// the model's (`bit.friction`); repeatable. Part of the study and its identity.
+        #[arg(long = "set", value_name = "PATH=VALUE")]
+        set: Vec<String>,
         /// Output directory (default: the study's output.dir, else results/<name>/).
         #[arg(long)]
         out: Option<PathBuf>,
@@ -113,6 +118,11 @@ enum Command {
     Design {
         /// The study file (JSON).
         study: PathBuf,
+        /// Override a field of the study: PATH=VALUE, VALUE as JSON (a bare word is a
+        /// string), PATH as in the file (`simulation.elements`, `grid.table.speed_rpm`) or
+        /// the model's (`bit.friction`); repeatable. Part of the study and its identity.
+        #[arg(long = "set", value_name = "PATH=VALUE")]
+        set: Vec<String>,
         /// The design table, .parquet or .csv (default: CSV on stdout).
         #[arg(long)]
         out: Option<PathBuf>,
@@ -142,11 +152,21 @@ enum Command {
     Validate {
         /// The study file (JSON).
         study: PathBuf,
+        /// Override a field of the study: PATH=VALUE, VALUE as JSON (a bare word is a
+        /// string), PATH as in the file (`simulation.elements`, `grid.table.speed_rpm`) or
+        /// the model's (`bit.friction`); repeatable. Part of the study and its identity.
+        #[arg(long = "set", value_name = "PATH=VALUE")]
+        set: Vec<String>,
     },
     /// Run one sample: its metrics as JSON on stdout, its time series to FILE.
     Simulate {
-        /// The study file (JSON).
-        study: PathBuf,
+        /// The study file (JSON); without one, the default model (with its `--set`s).
+        study: Option<PathBuf>,
+        /// Override a field of the study: PATH=VALUE, VALUE as JSON (a bare word is a
+        /// string), PATH as in the file (`simulation.elements`, `grid.table.speed_rpm`) or
+        /// the model's (`bit.friction`); repeatable. Part of the study and its identity.
+        #[arg(long = "set", value_name = "PATH=VALUE")]
+        set: Vec<String>,
         /// Sample index.
         #[arg(long, default_value_t = 0)]
         sample: u64,
@@ -249,8 +269,10 @@ impl From<anyhow::Error> for Failure {
     }
 }
 
-fn plan(path: &Path) -> Result<Plan, Failure> {
-    let study = stickslip_study::load(path)?;
+fn plan(path: Option<&Path>, set: &[String]) -> Result<Plan, Failure> {
+    let overrides: Vec<stickslip_study::Override> =
+        set.iter().map(|o| stickslip_study::Override::parse(o)).collect::<Result<_, _>>()?;
+    let study = stickslip_study::load_with(path, &overrides)?;
     Ok(Plan::new(study)?)
 }
 
@@ -272,6 +294,7 @@ fn progress_bar(total: u64, quiet: bool) -> ProgressBar {
 
 struct RunArgs<'a> {
     study: &'a Path,
+    set: &'a [String],
     out: Option<&'a Path>,
     threads: Option<u32>,
     quiet: bool,
@@ -391,7 +414,7 @@ fn given_out(f: Failure, given: bool) -> Failure {
 
 fn run(args: RunArgs) -> Result<(), Failure> {
     let expanding = std::time::Instant::now();
-    let plan = plan(args.study)?;
+    let plan = plan(Some(args.study), args.set)?;
     let expand_time_s = expanding.elapsed().as_secs_f64();
     let shard = args.shard.map(stickslip_study::Shard::parse).transpose()?;
     let signals = Signals::install().context("installing the handlers of SIGINT and SIGTERM")?;
@@ -621,8 +644,8 @@ fn no_calibration(plan: &stickslip_study::Plan, command: &str) -> Result<(), Fai
     }
 }
 
-fn design(study: &Path, out: Option<&Path>, threads: Option<u32>) -> Result<(), Failure> {
-    let plan = plan(study)?;
+fn design(study: &Path, set: &[String], out: Option<&Path>, threads: Option<u32>) -> Result<(), Failure> {
+    let plan = plan(Some(study), set)?;
     no_calibration(&plan, "design")?;
     let samples = plan.samples();
     if samples > MAX_DESIGN_ROWS {
@@ -676,8 +699,8 @@ fn duration(seconds: f64) -> String {
     }
 }
 
-fn validate(study: &Path) -> Result<(), Failure> {
-    let plan = plan(study)?;
+fn validate(study: &Path, set: &[String]) -> Result<(), Failure> {
+    let plan = plan(Some(study), set)?;
     let steps = plan.steps_per_sample();
     if let Some(c) = &plan.calibration {
         let (particles, most) = c.budget();
@@ -707,8 +730,8 @@ fn validate(study: &Path) -> Result<(), Failure> {
     Ok(())
 }
 
-fn simulate(study: &Path, sample: u64, out: Option<&Path>) -> Result<(), Failure> {
-    let mut plan = plan(study)?;
+fn simulate(study: Option<&Path>, set: &[String], sample: u64, out: Option<&Path>) -> Result<(), Failure> {
+    let mut plan = plan(study, set)?;
     no_calibration(&plan, "simulate")?;
     if sample >= plan.samples() {
         return Err(Failure::Invalid(format!(
@@ -763,6 +786,7 @@ fn main() -> ExitCode {
     let result = match &cli.command {
         Command::Run {
             study,
+            set,
             out,
             threads,
             quiet,
@@ -774,6 +798,7 @@ fn main() -> ExitCode {
             journal_interval_s,
         } => run(RunArgs {
             study,
+            set,
             out: out.as_deref(),
             threads: *threads,
             quiet: *quiet,
@@ -792,15 +817,17 @@ fn main() -> ExitCode {
             &stickslip_study::Convergence { samples: *samples, levels: *levels, dt: *dt },
             *threads,
         ),
-        Command::Design { study, out, threads } => design(study, out.as_deref(), *threads),
+        Command::Design { study, set, out, threads } => design(study, set, out.as_deref(), *threads),
         Command::Export { dir, format: ExportFormat::Csv, out } => export(dir, out.as_deref()),
         Command::Completions { shell } => {
             use clap::CommandFactory;
             clap_complete::generate(*shell, &mut Cli::command(), "stickslip", &mut std::io::stdout());
             Ok(())
         }
-        Command::Validate { study } => validate(study),
-        Command::Simulate { study, sample, out } => simulate(study, *sample, out.as_deref()),
+        Command::Validate { study, set } => validate(study, set),
+        Command::Simulate { study, set, sample, out } => {
+            simulate(study.as_deref(), set, *sample, out.as_deref())
+        }
         Command::Inspect { dir } => inspect(dir),
         Command::Schema => {
             println!(

@@ -426,3 +426,90 @@ fn validate_of_a_grid_of_10_to_the_12_points_answers_at_once() {
     assert_eq!(code, 2, "{stderr}");
     assert!(stderr.contains("bit.friction") || stderr.contains("friction"), "{stderr}");
 }
+
+/// Issue 26: `--set PATH=VALUE` on run, validate, design and simulate: the same study,
+/// tables and identity as the edited file; the same checks; `simulate` without a study
+/// is the default model.
+#[test]
+fn overrides_from_the_command_line_equal_an_edited_file() {
+    let dir = scratch("set");
+    let base = r#"{"name": "set", "simulation": {"duration_s": 4, "skip_s": 2, "elements": 4},
+        "grid": {"wob.amplitude_n": [0, 15000], "table.speed_rpm": [40]}}"#;
+    let study = study_file(&dir, "base.json", base);
+    let edited = study_file(
+        &dir,
+        "edited.json",
+        r#"{"name": "set", "model": {"bit": {"friction": 0.45}},
+            "simulation": {"duration_s": 4, "skip_s": 2, "elements": 6},
+            "grid": {"wob.amplitude_n": [0, 15000], "table.speed_rpm": [40, 90]}}"#,
+    );
+    let set = [
+        "--set",
+        "bit.friction=0.45",
+        "--set",
+        "simulation.elements=6",
+        "--set",
+        "grid.table.speed_rpm=[40, 90]",
+    ];
+    let (with, by_file) = (dir.join("with"), dir.join("file"));
+    let mut args =
+        vec!["run", study.to_str().unwrap(), "--out", with.to_str().unwrap(), "--quiet", "--no-plot"];
+    args.extend(set);
+    assert_ok(&stickslip(&args));
+    run_ok(&edited, &by_file, &[]);
+    let runs = |d: &std::path::Path| read(&d.join("runs.parquet")).drop("wall_time_s").unwrap();
+    assert_eq!(runs(&with), runs(&by_file));
+    assert_eq!(runs(&with).height(), 4, "the grid's order is kept: wob first");
+    let identity = |d: &std::path::Path| {
+        let v: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(d.join("study.json")).unwrap()).unwrap();
+        v["identity"]["hash"].clone()
+    };
+    assert_eq!(identity(&with), identity(&by_file));
+    let text = std::fs::read_to_string(with.join("study.json")).unwrap();
+    assert!(text.contains("--set") && text.contains("bit.friction=0.45"), "the provenance has the overrides");
+    // validate and design count what the overrides make.
+    let (code, stdout, _) =
+        status(&stickslip(&["validate", study.to_str().unwrap(), "--set", "grid.table.speed_rpm=[1, 2, 3]"]));
+    assert_eq!(code, 0);
+    assert!(stdout.contains("6 samples (6 grid point(s)"), "{stdout}");
+    let (code, stdout, _) =
+        status(&stickslip(&["design", study.to_str().unwrap(), "--set", "grid.table.speed_rpm=[50]"]));
+    assert_eq!(code, 0);
+    assert_eq!(stdout.lines().count(), 3, "{stdout}");
+    // The same checks and messages as the file.
+    let (code, _, stderr) =
+        status(&stickslip(&["validate", study.to_str().unwrap(), "--set", "bit.frction=0.4"]));
+    assert_eq!(code, 2);
+    assert!(stderr.contains("model.bit.frction") && stderr.contains("did you mean `friction`"), "{stderr}");
+    let (code, _, stderr) =
+        status(&stickslip(&["validate", study.to_str().unwrap(), "--set", "bit.friction=-1"]));
+    assert_eq!(code, 2);
+    assert!(stderr.contains("bit.friction: must be >= 0"), "{stderr}");
+    // simulate with no study: the default model, a point in, metrics out.
+    let point = [
+        "--set",
+        "table.speed_rpm=120",
+        "--set",
+        "simulation.duration_s=4",
+        "--set",
+        "simulation.skip_s=2",
+        "--set",
+        "simulation.elements=4",
+    ];
+    let mut args = vec!["simulate"];
+    args.extend(point);
+    let out = stickslip(&args);
+    assert_ok(&out);
+    let alone: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let file = study_file(
+        &dir,
+        "point.json",
+        r#"{"name": "point", "model": {"table": {"speed_rpm": 120}},
+            "simulation": {"duration_s": 4, "skip_s": 2, "elements": 4}}"#,
+    );
+    let out = stickslip(&["simulate", file.to_str().unwrap()]);
+    assert_ok(&out);
+    let by_file: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(alone["metrics"], by_file["metrics"]);
+}

@@ -41,6 +41,7 @@ mod journal;
 mod keys;
 mod lock;
 mod merge;
+mod overrides;
 mod params;
 mod posterior;
 mod provenance;
@@ -62,6 +63,7 @@ pub use export::export_csv;
 pub use hash::fnv1a;
 pub use inspect::describe;
 pub use merge::{Merged, merge};
+pub use overrides::Override;
 pub use provenance::{Provenance, describe as describe_provenance};
 pub use results::{Mode, ResultsDir, Table, location};
 pub use run::{Begin, BoundaryRuns, Progress, Ran, Report, RunConfig, Silent, run};
@@ -78,12 +80,23 @@ use std::path::Path;
 /// Reads a study file. Also accepts a `study.json` written by a run (the study is
 /// taken from its `study` field), so that a result can be rerun exactly.
 pub fn load(path: &Path) -> Result<Study, StudyError> {
-    let text = std::fs::read_to_string(path).map_err(|e| {
-        StudyError::invalid(path.display().to_string(), format!("cannot read the study file: {e}"))
-    })?;
+    load_with(Some(path), &[])
+}
+
+/// Reads a study file (or, with no path, a study of the default model alone, named
+/// `default`) with `overrides` set into it (`--set`), checked as the file is.
+pub fn load_with(path: Option<&Path>, overrides: &[Override]) -> Result<Study, StudyError> {
+    let text = match path {
+        Some(path) => std::fs::read_to_string(path).map_err(|e| {
+            StudyError::invalid(path.display().to_string(), format!("cannot read the study file: {e}"))
+        })?,
+        None => r#"{"name": "default"}"#.to_string(),
+    };
+    let text = if overrides.is_empty() { text } else { overrides::applied(&text, overrides)? };
     if let Some(study) = results::study_of_results(&text) {
         return study;
     }
+    let path = path.unwrap_or(Path::new("default.json"));
     let mut study = Study::from_json(&text)?;
     let dir = path.parent().unwrap_or(Path::new(""));
     random::read_import(&mut study, dir)?;
