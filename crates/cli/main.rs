@@ -674,16 +674,30 @@ fn design(study: &Path, set: &[String], out: Option<&Path>, threads: Option<u32>
         }
     }
     let threads = threads.map_or_else(rayon_threads, |t| t as usize);
-    let (least, most) = (least / threads as f64, most / threads as f64);
+    let (mut least, mut most) = (least / threads as f64, most / threads as f64);
+    // A boundary study's design is its scan; its probes and bisections follow the
+    // regimes, each line's runs from its scan and probes to its whole tree.
+    let counted = match &plan.boundary {
+        Some(b) => {
+            let (fewest, all) = b.runs_per_line();
+            let scan = b.scan.len() as f64;
+            (least, most) = (least * fewest as f64 / scan, most * all as f64 / scan);
+            format!(
+                "the {samples} scan runs known up front of a boundary study of {} lines, {} to {} runs in all",
+                b.lines,
+                fewest * b.lines,
+                all * b.lines
+            )
+        }
+        None => format!("{samples} samples ({} grid point(s) x {} replicate(s))", plan.grid_points, plan.replicates),
+    };
     let estimate =
         if most > least { format!("{} to {}", duration(least), duration(most)) } else { duration(most) };
     eprintln!(
-        "study `{}`: {samples} samples ({} grid point(s) x {} replicate(s)){}; estimated run time {estimate} on {threads} thread(s) \
+        "study `{}`: {counted}{}; estimated run time {estimate} on {threads} thread(s) \
          (at {NS_PER_ELEMENT_STEP} ns per element-step and {NS_PER_STEP} ns per step, this machine class's benchmark: a guide, not a promise; \
          a run that searches for its steady state takes three windows to its cap)",
         plan.study.name,
-        plan.grid_points,
-        plan.replicates,
         out.map_or(String::new(), |p| format!("; wrote {}", p.display())),
     );
     Ok(())
@@ -718,6 +732,22 @@ fn validate(study: &Path, set: &[String]) -> Result<(), Failure> {
         stickslip_dynamics::Window::Search(_) => "at most ",
         stickslip_dynamics::Window::Fixed { .. } => "",
     };
+    if let Some(b) = &plan.boundary {
+        let (least, all) = b.runs_per_line();
+        println!(
+            "study `{}` is valid: a boundary study of {} lines ({} grid point(s) x {} replicate(s)), {} to {} runs \
+             (each line's {} scan points and their probes at least, its bisections to the tolerance at most), \
+             {most}{steps} steps per run",
+            plan.study.name,
+            b.lines,
+            b.lines / b.replicates,
+            b.replicates,
+            least * b.lines,
+            all * b.lines,
+            b.scan.len(),
+        );
+        return Ok(());
+    }
     println!(
         "study `{}` is valid: {} samples ({} grid point(s) x {} replicate(s)), {most}{} steps per sample, {most}{} steps in all",
         plan.study.name,

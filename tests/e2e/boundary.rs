@@ -239,3 +239,31 @@ fn the_finder_sees_a_window_inside_a_scan_interval_and_says_where_it_did_not_loo
     let listed = strings(&summary, "suspected")[0].clone().unwrap();
     assert!(listed.starts_with("replicate 0: ") && listed.contains("(beside a change)"), "{listed}");
 }
+
+/// Issue 26, defect 1: `validate` and `design` counted a boundary study's scan as its
+/// samples (1456 on 91 grid points for studies/critical-speed.json, which ran 2140 on 7),
+/// and the report said "1456 samples". They count lines and the runs a line takes now:
+/// its scan and probes at least, every node of its tree at most; the report counts the
+/// runs that ran.
+#[test]
+fn a_boundary_study_is_counted_in_lines_and_runs() {
+    let dir = scratch("boundary-count");
+    let study = study_file(&dir, "finder.json", FINDER);
+    let (code, stdout, stderr) = status(&stickslip(&["validate", study.to_str().unwrap()]));
+    assert_eq!(code, 0, "{stderr}");
+    // 2 lines; 5 scan points, 4 intervals probed 2 depths down (3 runs each): 17 runs a
+    // line at least; the whole tree to 1 rpm (4 depths, 15 nodes an interval): 65.
+    assert!(
+        stdout.contains("a boundary study of 2 lines (2 grid point(s) x 1 replicate(s)), 34 to 130 runs"),
+        "{stdout}"
+    );
+    let (code, _, stderr) = status(&stickslip(&["design", study.to_str().unwrap()]));
+    assert_eq!(code, 0, "{stderr}");
+    assert!(stderr.contains("the 10 scan runs known up front") && stderr.contains("34 to 130 runs"), "{stderr}");
+    let out = dir.join("out");
+    assert_ok(&stickslip(&["run", study.to_str().unwrap(), "--out", out.to_str().unwrap(), "--quiet"]));
+    let runs = read(&out.join("runs.parquet")).height();
+    let report = std::fs::read_to_string(out.join("report.html")).unwrap();
+    assert!(report.contains(&format!("{runs} runs on 2 lines")), "the report counts the runs that ran");
+    assert!(!report.contains("10 samples"), "the scan is not the study's sample count");
+}

@@ -166,14 +166,29 @@ pub fn write_report(dir: &Path) -> Result<Result<PathBuf, String>, PlotError> {
     if let Some(c) = &plan.calibration {
         calibration_words(&mut out, c, s);
     } else {
+        // A boundary study's runs are its lines' scans, probes and bisections.
+        let counted = match &plan.boundary {
+            Some(b) => format!(
+                "{} runs on {} lines ({} grid point(s) &times; {} replicate(s), each a scan of {} points, its probes \
+                 and bisections)",
+                runs.rows,
+                b.lines,
+                b.lines / b.replicates,
+                b.replicates,
+                b.scan.len()
+            ),
+            None => format!(
+                "{} samples: {} grid point(s) &times; {} replicate(s)",
+                plan.samples(),
+                plan.grid_points,
+                plan.replicates
+            ),
+        };
         let _ = write!(
             out,
-            "<h2>The study</h2>\n<p>{} samples: {} grid point(s) &times; {} replicate(s). Each simulates at most {} s at dt = {} s \
+            "<h2>The study</h2>\n<p>{counted}. Each simulates at most {} s at dt = {} s \
          on {} elements; the metrics cover {}. The model is the paper's Table 1 except for the \
          overrides in <code>study.json</code>; <code>docs/model.md</code> in the repository states every equation.</p>\n<ul>\n",
-            plan.samples(),
-            plan.grid_points,
-            plan.replicates,
             sim.max_duration_s(),
             sim.dt_s,
             sim.elements,
@@ -351,7 +366,8 @@ pub fn write_report(dir: &Path) -> Result<Result<PathBuf, String>, PlotError> {
     // Failures.
     let status = runs.strings(col::STATUS).unwrap_or(&[]);
     let failed: Vec<usize> = (0..runs.rows).filter(|&r| status[r].as_deref() == Some(col::FAILED)).collect();
-    let _ = write!(out, "<h2>Failures</h2>\n<p>{} of {} samples failed.</p>\n", failed.len(), runs.rows);
+    let what = if plan.boundary.is_some() || plan.calibration.is_some() { "runs" } else { "samples" };
+    let _ = write!(out, "<h2>Failures</h2>\n<p>{} of {} {what} failed.</p>\n", failed.len(), runs.rows);
     if !failed.is_empty() {
         let header = [col::SAMPLE.to_string(), col::ERROR.to_string()];
         let rows: Vec<_> =

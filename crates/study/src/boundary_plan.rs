@@ -113,7 +113,8 @@ impl BoundaryPlan {
         (1u64 << self.depth) - 1
     }
 
-    pub(crate) fn intervals(&self) -> u64 {
+    /// Scan intervals per line.
+    pub fn intervals(&self) -> u64 {
         self.scan.len() as u64 - 1
     }
 
@@ -179,6 +180,14 @@ impl BoundaryPlan {
     pub fn value(&self, node: &Node) -> f64 {
         let (a, b) = (self.scan[node.interval as usize], self.scan[node.interval as usize + 1]);
         a + (b - a) * (2 * node.position + 1) as f64 / (1u64 << node.depth) as f64
+    }
+
+    /// The runs one line takes: at least its scan and the probes of every interval
+    /// (those whose ends agree take no more), at most every node of its tree.
+    pub fn runs_per_line(&self) -> (u64, u64) {
+        let scan = self.scan.len() as u64;
+        let probes = self.probes.min(self.depth);
+        (scan + self.intervals() * ((1u64 << probes) - 1), scan + self.intervals() * self.tree())
     }
 
     /// The runs a grid at the same tolerance would take: (to - from) / tolerance + 1
