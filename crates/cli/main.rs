@@ -48,7 +48,8 @@ enum Command {
         /// Threads (default: one per core).
         #[arg(long, value_parser = clap::value_parser!(u32).range(1..))]
         threads: Option<u32>,
-        /// No progress bar and no report, only failures and errors.
+        /// No progress bar and no summary lines, only failures and errors (the figures
+        /// and report.html are drawn all the same; --no-plot leaves them out).
         #[arg(long)]
         quiet: bool,
         /// Finish an interrupted run from its journal, without recomputing finished samples.
@@ -74,7 +75,8 @@ enum Command {
     Plot {
         /// The study's output directory.
         dir: PathBuf,
-        /// The summary column that colours the map (e.g. severity_p95; `severity` means severity_mean).
+        /// Also draw the map of this summary column, as map-<column>.png beside the study's
+        /// own map (e.g. severity_p95; `severity` means severity_mean).
         #[arg(long)]
         metric: Option<String>,
     },
@@ -495,12 +497,12 @@ fn run(args: RunArgs) -> Result<(), Failure> {
         }
     } else if !args.quiet {
         eprintln!(
-            "done: {} samples in {:.1} s ({:.1} samples/s); wrote {}/runs.parquet{}, study.json",
+            "done: {} samples in {:.1} s ({:.1} samples/s); wrote {}/{}, study.json",
             report.ran,
             report.wall_time_s,
             report.ran as f64 / report.wall_time_s.max(1e-9),
             report.out_dir.display(),
-            if shard.is_some() { "" } else { ", summary.parquet" }
+            written_tables(&report.out_dir).join(", ")
         );
         eprintln!(
             "study machinery: expansion {:.3} s, journal {:.3} s, tables {:.3} s ({:.2}% of the run)",
@@ -544,6 +546,18 @@ fn run(args: RunArgs) -> Result<(), Failure> {
     stopped().map_or(Ok(()), Err)
 }
 
+/// The final tables a finished run wrote into `dir` (runs.parquet at least).
+fn written_tables(dir: &Path) -> Vec<String> {
+    match stickslip_study::ResultsDir::open(dir) {
+        Ok((results, _)) => stickslip_study::Table::ALL
+            .iter()
+            .filter(|t| results.has(**t))
+            .map(|t| format!("{}.parquet", t.stem()))
+            .collect(),
+        Err(_) => vec!["runs.parquet".to_string()],
+    }
+}
+
 fn plot(dir: &Path, metric: Option<&str>, quiet: bool) -> Result<(), Failure> {
     let options = stickslip_plot::PlotOptions { metric: metric.map(str::to_string) };
     let drawn = stickslip_plot::plot_study(dir, &options)?;
@@ -553,7 +567,8 @@ fn plot(dir: &Path, metric: Option<&str>, quiet: bool) -> Result<(), Failure> {
         // Each figure is written twice, as PNG and as SVG.
         let figures = files.iter().filter(|f| f.extension().is_some_and(|e| e == "png")).count();
         let into = files.first().and_then(|f| f.parent()).unwrap_or(dir);
-        eprintln!("drew {figures} figures (PNG and SVG) into {}", into.display());
+        let noun = if figures == 1 { "figure" } else { "figures" };
+        eprintln!("drew {figures} {noun} (PNG and SVG) into {}", into.display());
     }
     Ok(())
 }
@@ -689,7 +704,10 @@ fn design(study: &Path, set: &[String], out: Option<&Path>, threads: Option<u32>
                 all * b.lines
             )
         }
-        None => format!("{samples} samples ({} grid point(s) x {} replicate(s))", plan.grid_points, plan.replicates),
+        None => format!(
+            "{samples} samples ({} grid point(s) x {} replicate(s))",
+            plan.grid_points, plan.replicates
+        ),
     };
     let estimate =
         if most > least { format!("{} to {}", duration(least), duration(most)) } else { duration(most) };

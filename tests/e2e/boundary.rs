@@ -259,9 +259,21 @@ fn a_boundary_study_is_counted_in_lines_and_runs() {
     );
     let (code, _, stderr) = status(&stickslip(&["design", study.to_str().unwrap()]));
     assert_eq!(code, 0, "{stderr}");
-    assert!(stderr.contains("the 10 scan runs known up front") && stderr.contains("34 to 130 runs"), "{stderr}");
+    assert!(
+        stderr.contains("the 10 scan runs known up front") && stderr.contains("34 to 130 runs"),
+        "{stderr}"
+    );
     let out = dir.join("out");
-    assert_ok(&stickslip(&["run", study.to_str().unwrap(), "--out", out.to_str().unwrap(), "--quiet"]));
+    let (code, _, stderr) =
+        status(&stickslip(&["run", study.to_str().unwrap(), "--out", out.to_str().unwrap()]));
+    assert_eq!(code, 0, "{stderr}");
+    // The done line names every table written (it named runs and summary only).
+    assert!(
+        stderr.contains(
+            "runs.parquet, summary.parquet, boundary.parquet, boundary_summary.parquet, study.json"
+        ),
+        "{stderr}"
+    );
     let runs = read(&out.join("runs.parquet")).height();
     let report = std::fs::read_to_string(out.join("report.html")).unwrap();
     assert!(report.contains(&format!("{runs} runs on 2 lines")), "the report counts the runs that ran");

@@ -56,10 +56,11 @@ fn the_smoke_study_draws_every_figure_at_its_size() {
         assert!(overlay.contains(text), "overlay.svg lacks `{text}`");
     }
 
-    // `plot --metric` recolours the map; an unknown metric is invalid input.
+    // `plot --metric` adds that metric's map (issue 26: it recoloured the map itself);
+    // an unknown metric is invalid input.
     let out = stickslip(&["plot", dir.to_str().unwrap(), "--metric", "severity"]);
     assert_ok(&out);
-    let svg = std::fs::read_to_string(figures.join("map.svg")).unwrap();
+    let svg = std::fs::read_to_string(figures.join("map-severity_mean.svg")).unwrap();
     assert!(svg.contains("severity mean"), "the map is not coloured by severity_mean");
     let (code, _, stderr) = status(&stickslip(&["plot", dir.to_str().unwrap(), "--metric", "nope"]));
     assert_eq!(code, 2);
@@ -317,4 +318,24 @@ fn a_users_report_and_files_with_our_old_temporary_names_are_kept() {
     assert_ok(&stickslip(&["report", dir.to_str().unwrap()]));
     assert_ok(&stickslip(&["report", dir.to_str().unwrap()]));
     assert!(std::fs::read_to_string(dir.join("report.html")).unwrap().contains("stickslip report"));
+}
+
+/// Issue 26, defect 5: `plot DIR --metric severity_p95` drew its map over map.png; it
+/// adds map-severity_p95.png beside the study's own map now.
+#[test]
+fn a_metric_asked_for_adds_its_map_beside_the_studys() {
+    let dir = scratch("plot-metric");
+    let study = study_file(
+        &dir,
+        "s.json",
+        r#"{"name": "s", "simulation": {"duration_s": 4, "skip_s": 2, "elements": 4},
+            "grid": {"table.speed_rpm": [40, 120], "wob.amplitude_n": [0, 15000]}}"#,
+    );
+    let out = dir.join("out");
+    assert_ok(&stickslip(&["run", study.to_str().unwrap(), "--out", out.to_str().unwrap(), "--quiet"]));
+    let map = std::fs::read(out.join("figures/map.png")).unwrap();
+    assert_ok(&stickslip(&["plot", out.to_str().unwrap(), "--metric", "severity_p95"]));
+    assert!(std::fs::read(out.join("figures/map.png")).unwrap() == map, "the study's map is left as it was");
+    assert!(out.join("figures/map-severity_p95.png").exists());
+    assert!(out.join("figures/map-severity_p95.svg").exists());
 }

@@ -80,9 +80,9 @@ pub enum PlotError {
 /// What to draw.
 #[derive(Clone, Debug, Default)]
 pub struct PlotOptions {
-    /// The summary column that colours the map (a name like `severity` picks
-    /// `severity_mean`). Default: stick_slip_probability with random samples, else
-    /// severity_mean.
+    /// A summary column (a name like `severity` picks `severity_mean`) whose map is
+    /// drawn as `map-<column>` beside the study's own map (stick_slip_probability with
+    /// random samples, else severity_mean).
     pub metric: Option<String>,
 }
 
@@ -403,11 +403,12 @@ fn draw_grid(
     let name = &format!("{name}{}", facet.title);
     let (xs, _) = x.sorted();
     if let Some(y) = y {
-        let metric = match &options.metric {
-            None if random => col::PROBABILITY.to_string(),
-            None => stat(col::SEVERITY, "mean"),
-            Some(m) if summary.numbers(m).is_some() => m.clone(),
-            Some(m) if summary.numbers(&stat(m, "mean")).is_some() => stat(m, "mean"),
+        // The study's own map, and beside it the map of a metric asked for.
+        let own = if random { col::PROBABILITY.to_string() } else { stat(col::SEVERITY, "mean") };
+        let asked = match &options.metric {
+            None => None,
+            Some(m) if summary.numbers(m).is_some() => Some(m.clone()),
+            Some(m) if summary.numbers(&stat(m, "mean")).is_some() => Some(stat(m, "mean")),
             Some(m) => {
                 let allowed = summary
                     .names
@@ -418,30 +419,36 @@ fn draw_grid(
                 return Err(PlotError::NoSuchMetric { name: m.clone(), allowed: allowed.join(", ") });
             }
         };
-        let map = Map {
-            // The metric and the study's heading, or the heading alone where both
-            // would not fit a title line (the colour bar names the metric too).
-            title: {
-                let both = format!("{}: {name}", capitalised(&figure::label(&metric)));
-                if both.chars().count() <= 80 { both } else { name.clone() }
-            },
-            x_path: x.path.clone(),
-            y_path: y.path.clone(),
-            xs: xs.clone(),
-            ys: y.sorted().0,
-            y_names: y
-                .sorted()
-                .1
-                .iter()
-                .map(|&j| y.names.get(j).cloned().unwrap_or_default())
-                .filter(|_| !y.names.is_empty())
-                .collect(),
-            values: matrix(summary, x, Some(y), None, &metric),
-            probability: matrix(summary, x, Some(y), None, col::PROBABILITY),
-            found: found(results, y)?,
-            metric,
+        let map_of = |metric: String| -> Result<Map, PlotError> {
+            Ok(Map {
+                // The metric and the study's heading, or the heading alone where both
+                // would not fit a title line (the colour bar names the metric too).
+                title: {
+                    let both = format!("{}: {name}", capitalised(&figure::label(&metric)));
+                    if both.chars().count() <= 80 { both } else { name.clone() }
+                },
+                x_path: x.path.clone(),
+                y_path: y.path.clone(),
+                xs: xs.clone(),
+                ys: y.sorted().0,
+                y_names: y
+                    .sorted()
+                    .1
+                    .iter()
+                    .map(|&j| y.names.get(j).cloned().unwrap_or_default())
+                    .filter(|_| !y.names.is_empty())
+                    .collect(),
+                values: matrix(summary, x, Some(y), None, &metric),
+                probability: matrix(summary, x, Some(y), None, col::PROBABILITY),
+                found: found(results, y)?,
+                metric,
+            })
         };
-        figures.draw(&map, &format!("map{}", facet.stem))?;
+        figures.draw(&map_of(own.clone())?, &format!("map{}", facet.stem))?;
+        if let Some(metric) = asked.filter(|m| *m != own) {
+            let stem = format!("map-{metric}{}", facet.stem);
+            figures.draw(&map_of(metric)?, &stem)?;
+        }
     }
     // One line per value of the second axis (in sorted order), or one line.
     let groups: Vec<(String, Option<usize>)> = match y {
