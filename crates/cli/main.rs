@@ -154,6 +154,9 @@ enum Command {
     Validate {
         /// The study file (JSON).
         study: PathBuf,
+        /// Print one JSON object on stdout (on invalid input, `{"valid": false, "error": ...}`).
+        #[arg(long)]
+        json: bool,
         /// Override a field of the study: PATH=VALUE, VALUE as JSON (a bare word is a
         /// string), PATH as in the file (`simulation.elements`, `grid.table.speed_rpm`) or
         /// the model's (`bit.friction`); repeatable. Part of the study and its identity.
@@ -672,31 +675,11 @@ fn design(study: &Path, set: &[String], out: Option<&Path>, threads: Option<u32>
         stickslip_study::check_table_format(path)?;
     }
     stickslip_study::write_design(&plan, out)?;
-    // Each grid point may simulate its own duration, step or elements. A run that searches
-    // for its steady state takes at least three windows and at most its cap.
-    let (mut least, mut most) = (0.0, 0.0);
-    for g in 0..plan.grid_points {
-        if let Ok((model, sim)) = plan.sample(g * plan.replicates) {
-            let per_step = f64::from(sim.elements_for(&model)) * NS_PER_ELEMENT_STEP + NS_PER_STEP;
-            let cost = |steps: f64| steps * plan.replicates as f64 * per_step * 1e-9;
-            most += cost(sim.steps() as f64);
-            least += cost(match sim.window() {
-                stickslip_dynamics::Window::Search(s) => {
-                    (3.0 * s.window_s / sim.dt_s).min(sim.steps() as f64)
-                }
-                stickslip_dynamics::Window::Fixed { .. } => sim.steps() as f64,
-            });
-        }
-    }
     let threads = threads.map_or_else(rayon_threads, |t| t as usize);
-    let (mut least, mut most) = (least / threads as f64, most / threads as f64);
-    // A boundary study's design is its scan; its probes and bisections follow the
-    // regimes, each line's runs from its scan and probes to its whole tree.
+    let (least, most) = estimate_s(&plan, threads);
     let counted = match &plan.boundary {
         Some(b) => {
             let (fewest, all) = b.runs_per_line();
-            let scan = b.scan.len() as f64;
-            (least, most) = (least * fewest as f64 / scan, most * all as f64 / scan);
             format!(
                 "the {samples} scan runs known up front of a boundary study of {} lines, {} to {} runs in all",
                 b.lines,
@@ -721,6 +704,72 @@ fn design(study: &Path, set: &[String], out: Option<&Path>, threads: Option<u32>
     Ok(())
 }
 
+/// The estimated wall time of `plan` on `threads`, s: the least and the most. Each grid
+/// point may simulate its own duration, step or elements; a run that searches for its
+/// steady state takes at least three windows and at most its cap; a boundary line from
+/// its scan and probes to its whole tree.
+fn estimate_s(plan: &Plan, threads: usize) -> (f64, f64) {
+    let (mut least, mut most) = (0.0, 0.0);
+    for g in 0..plan.grid_points {
+        if let Ok((model, sim)) = plan.sample(g * plan.replicates) {
+            let per_step = f64::from(sim.elements_for(&model)) * NS_PER_ELEMENT_STEP + NS_PER_STEP;
+            let cost = |steps: f64| steps * plan.replicates as f64 * per_step * 1e-9;
+            most += cost(sim.steps() as f64);
+            least += cost(match sim.window() {
+                stickslip_dynamics::Window::Search(s) => {
+                    (3.0 * s.window_s / sim.dt_s).min(sim.steps() as f64)
+                }
+                stickslip_dynamics::Window::Fixed { .. } => sim.steps() as f64,
+            });
+        }
+    }
+    let (mut least, mut most) = (least / threads as f64, most / threads as f64);
+    if let Some(b) = &plan.boundary {
+        let (fewest, all) = b.runs_per_line();
+        let scan = b.scan.len() as f64;
+        (least, most) = (least * fewest as f64 / scan, most * all as f64 / scan);
+    }
+    (least, most)
+}
+
+/// `validate --json`: what `validate` says, as one JSON object on stdout.
+fn validation_json(plan: &Plan) -> serde_json::Value {
+    let steps = plan.steps_per_sample();
+    let threads = rayon_threads();
+    // Estimated only where the grid can be walked at once (`validate` of 10^12 points answers).
+    let estimate = (plan.grid_points <= stickslip_study::MAX_CHECKED_POINTS && plan.calibration.is_none())
+        .then(|| estimate_s(plan, threads))
+        .map(|(least, most)| serde_json::json!({ "least_s": least, "most_s": most, "threads": threads }));
+    let search = matches!(plan.study.simulation.window(), stickslip_dynamics::Window::Search(_));
+    let mut out = serde_json::json!({
+        "study": plan.study.name,
+        "valid": true,
+        "kind": if plan.calibration.is_some() { "calibration" } else if plan.boundary.is_some() { "boundary" } else { "samples" },
+        "samples": plan.samples(),
+        "grid_points": plan.grid_points,
+        "replicates": plan.replicates,
+        "steps_per_sample": steps,
+        "steady_state_search": search,
+        "estimate": estimate,
+    });
+    if let Some(b) = &plan.boundary {
+        let (least, all) = b.runs_per_line();
+        out["lines"] = b.lines.into();
+        out["runs"] = serde_json::json!({ "least": least * b.lines, "most": all * b.lines });
+        out["grid_points"] = (b.lines / b.replicates).into();
+        out["samples"] = serde_json::Value::Null;
+    }
+    if let Some(c) = &plan.calibration {
+        let (particles, most) = c.budget();
+        out["particles"] = particles.into();
+        out["max_runs"] = most.into();
+        out["parameters"] = c.params.iter().map(|p| p.path.clone()).collect::<Vec<_>>().into();
+        out["models"] = c.models.iter().map(|m| m.label.clone()).collect::<Vec<_>>().into();
+        out["samples"] = serde_json::Value::Null;
+    }
+    out
+}
+
 /// A duration for people: seconds, minutes, hours or days.
 fn duration(seconds: f64) -> String {
     match seconds {
@@ -731,8 +780,18 @@ fn duration(seconds: f64) -> String {
     }
 }
 
-fn validate(study: &Path, set: &[String]) -> Result<(), Failure> {
-    let plan = plan(Some(study), set)?;
+fn validate(study: &Path, set: &[String], json: bool) -> Result<(), Failure> {
+    let plan = match plan(Some(study), set) {
+        Err(Failure::Invalid(message)) if json => {
+            println!("{}", serde_json::json!({ "valid": false, "error": message }));
+            return Err(Failure::Invalid(message));
+        }
+        other => other?,
+    };
+    if json {
+        println!("{}", serde_json::to_string_pretty(&validation_json(&plan)).expect("JSON"));
+        return Ok(());
+    }
     let steps = plan.steps_per_sample();
     if let Some(c) = &plan.calibration {
         let (particles, most) = c.budget();
@@ -872,7 +931,7 @@ fn main() -> ExitCode {
             clap_complete::generate(*shell, &mut Cli::command(), "stickslip", &mut std::io::stdout());
             Ok(())
         }
-        Command::Validate { study, set } => validate(study, set),
+        Command::Validate { study, set, json } => validate(study, set, *json),
         Command::Simulate { study, set, sample, out } => {
             simulate(study.as_deref(), set, *sample, out.as_deref())
         }

@@ -513,3 +513,25 @@ fn overrides_from_the_command_line_equal_an_edited_file() {
     let by_file: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     assert_eq!(alone["metrics"], by_file["metrics"]);
 }
+
+/// Issue 26: `validate --json` is machine-readable, and says an invalid study in JSON
+/// too (exit status 2).
+#[test]
+fn validate_speaks_json_when_asked() {
+    let out = stickslip(&["validate", "studies/ci-smoke.json", "--json"]);
+    assert_ok(&out);
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(v["valid"], true);
+    assert_eq!(v["kind"], "samples");
+    assert_eq!(
+        (v["samples"].as_u64(), v["grid_points"].as_u64(), v["replicates"].as_u64()),
+        (Some(18), Some(6), Some(3))
+    );
+    assert_eq!(v["steps_per_sample"], 20000);
+    assert!(v["estimate"]["most_s"].as_f64().unwrap() > 0.0);
+    let out = stickslip(&["validate", "studies/ci-smoke.json", "--json", "--set", "bit.friction=-1"]);
+    assert_eq!(out.status.code(), Some(2));
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(v["valid"], false);
+    assert!(v["error"].as_str().unwrap().contains("bit.friction: must be >= 0"), "{v}");
+}

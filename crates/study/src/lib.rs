@@ -57,7 +57,7 @@ mod summary;
 mod tables;
 mod todo;
 
-pub use design::Plan;
+pub use design::{MAX_CHECKED_POINTS, Plan};
 pub use error::{Held, MergeError, StudyError};
 pub use export::export_csv;
 pub use hash::fnv1a;
