@@ -874,7 +874,7 @@ fn simulate(study: Option<&Path>, set: &[String], sample: u64, out: Option<&Path
     }
     println!("{}", serde_json::to_string_pretty(&report).context("serialising the report")?);
     if let (Some(path), Some(ts)) = (out, &outcome.timeseries) {
-        stickslip_study::write_timeseries(ts, path)?;
+        stickslip_study::write_timeseries(ts, outcome.sample, path)?;
     }
     match outcome.result {
         Ok(_) => Ok(()),

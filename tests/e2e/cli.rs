@@ -36,7 +36,8 @@ fn simulate_prints_metrics_and_writes_the_time_series() {
         assert!(report["metrics"]["peak_surface_torque_nm"].as_f64().unwrap() > 5000.0);
         let rows = if ext == "csv" {
             let text = std::fs::read_to_string(&file).unwrap();
-            assert!(text.starts_with("t_s,table_angle_rad,bit_angle_rad,bit_speed_rpm"));
+            assert!(text.starts_with("sample,t_s,table_angle_rad,bit_angle_rad,bit_speed_rpm"));
+            assert!(text.lines().nth(1).unwrap().starts_with("4,"), "the series says its sample");
             text.lines().count() - 1
         } else {
             read(&file).height()

@@ -132,6 +132,7 @@ fn the_smoke_study_writes_every_table_with_its_rows_and_columns() {
         assert_eq!(
             names,
             [
+                "sample",
                 "t_s",
                 "table_angle_rad",
                 "bit_angle_rad",
@@ -726,5 +727,26 @@ fn a_grid_over_the_simulation_runs_each_sample_with_its_own() {
         let report: serde_json::Value = serde_json::from_slice(&alone.stdout).unwrap();
         let want = report["metrics"]["peak_surface_torque_nm"].as_f64().unwrap();
         assert_eq!(peak.to_bits(), want.to_bits(), "sample {i}: {peak} in the table, {want} alone");
+    }
+}
+
+/// Issue 26: every time series file says which sample it is, so that the files read
+/// together (`read_parquet('timeseries/*.parquet')`) are one table.
+#[test]
+fn time_series_files_carry_their_sample() {
+    let dir = scratch("series-sample");
+    assert_ok(&stickslip(&[
+        "run",
+        "studies/ci-smoke.json",
+        "--out",
+        dir.to_str().unwrap(),
+        "--quiet",
+        "--no-plot",
+    ]));
+    for i in [0u64, 17] {
+        let df = read(&dir.join(format!("timeseries/sample-{i}.parquet")));
+        let sample = floats(&df, "sample");
+        assert!(!sample.is_empty() && sample.iter().all(|&s| s == i as f64), "sample-{i}.parquet");
+        assert_eq!(df.get_column_names()[0].as_str(), "sample");
     }
 }

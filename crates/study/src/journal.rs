@@ -293,7 +293,7 @@ impl<'a> Writer<'a> {
             if let Some(dir) = path.parent() {
                 self.journal.guard(std::fs::create_dir_all(dir).map_err(StudyError::io(dir)))?;
             }
-            self.journal.guard(tables::write_timeseries(&ts, &path))?;
+            self.journal.guard(tables::write_timeseries(&ts, outcome.sample, &path))?;
         }
         self.buffer.push(outcome);
         self.busy_s += start.elapsed().as_secs_f64();

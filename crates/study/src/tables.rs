@@ -176,15 +176,15 @@ impl Tally {
     }
 }
 
-/// A time series as a table, with the columns of [`columns::SERIES`].
-pub fn timeseries_frame(ts: &TimeSeries) -> PolarsResult<DataFrame> {
-    let columns = columns::SERIES
-        .iter()
-        .map(|c| match (c.get)(ts) {
-            Some(values) => column(c.name, values.to_vec()),
-            None => column(c.name, ts.stuck.clone()),
-        })
-        .collect();
+/// The time series of sample `sample` as a table: `sample`, then the columns of
+/// [`columns::SERIES`].
+pub fn timeseries_frame(ts: &TimeSeries, sample: u64) -> PolarsResult<DataFrame> {
+    // First the sample, so that the files of a study read together are one table.
+    let mut columns = vec![index_column(columns::SAMPLE, std::iter::repeat_n(sample, ts.len()))];
+    columns.extend(columns::SERIES.iter().map(|c| match (c.get)(ts) {
+        Some(values) => column(c.name, values.to_vec()),
+        None => column(c.name, ts.stuck.clone()),
+    }));
     DataFrame::new(ts.len(), columns)
 }
 
@@ -327,9 +327,9 @@ pub fn write_table(df: &mut DataFrame, path: &Path) -> Result<(), StudyError> {
     }
 }
 
-/// Writes a time series as Parquet or CSV, by the file's extension.
-pub fn write_timeseries(ts: &TimeSeries, path: &Path) -> Result<(), StudyError> {
-    let mut df = timeseries_frame(ts).map_err(StudyError::table(path))?;
+/// Writes the time series of sample `sample` as Parquet or CSV, by the file's extension.
+pub fn write_timeseries(ts: &TimeSeries, sample: u64, path: &Path) -> Result<(), StudyError> {
+    let mut df = timeseries_frame(ts, sample).map_err(StudyError::table(path))?;
     write_table(&mut df, path)
 }
 
