@@ -536,3 +536,20 @@ fn validate_speaks_json_when_asked() {
     assert_eq!(v["valid"], false);
     assert!(v["error"].as_str().unwrap().contains("bit.friction: must be >= 0"), "{v}");
 }
+
+/// Issue 26, defect 9: `validate -` reads the study from standard input.
+#[test]
+fn a_study_can_come_from_standard_input() {
+    use std::io::Write;
+    let mut child = command(&["validate", "-"])
+        .stdin(std::process::Stdio::piped())
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let text = std::fs::read_to_string(root().join("studies/ci-smoke.json")).unwrap();
+    child.stdin.take().unwrap().write_all(text.as_bytes()).unwrap();
+    let out = child.wait_with_output().unwrap();
+    assert_ok(&out);
+    assert!(String::from_utf8_lossy(&out.stdout).contains("study `ci-smoke` is valid: 18 samples"));
+}

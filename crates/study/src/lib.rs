@@ -83,10 +83,13 @@ pub fn load(path: &Path) -> Result<Study, StudyError> {
     load_with(Some(path), &[])
 }
 
-/// Reads a study file (or, with no path, a study of the default model alone, named
-/// `default`) with `overrides` set into it (`--set`), checked as the file is.
+/// Reads a study file (`-`: standard input; no path: a study of the default model
+/// alone, named `default`) with `overrides` set into it (`--set`), checked as the file is.
 pub fn load_with(path: Option<&Path>, overrides: &[Override]) -> Result<Study, StudyError> {
     let text = match path {
+        // `-`: the study on standard input (its relative paths from the working directory).
+        Some(path) if path == Path::new("-") => std::io::read_to_string(std::io::stdin())
+            .map_err(|e| StudyError::invalid("-", format!("cannot read the study from standard input: {e}")))?,
         Some(path) => std::fs::read_to_string(path).map_err(|e| {
             StudyError::invalid(path.display().to_string(), format!("cannot read the study file: {e}"))
         })?,
