@@ -77,7 +77,8 @@ impl Figure for Sensitivity {
                 .filter(|v| v.is_finite());
             // Indices live in [0, 1]; estimates beyond it are sampling noise, so the axis
             // stops at -0.5 and 1.5 (intervals that reach further are cut at the frame, and
-            // estimates beyond it are not drawn: sensitivity.parquet has them).
+            // estimates beyond it are drawn only as the cross of an impossible estimate
+            // at the frame: sensitivity.parquet has them).
             let (lo, hi) = finite.fold((0.0f64, 1.0f64), |(a, b), v| (a.min(v), b.max(v)));
             let (y0, y1) = ((lo - 0.05).max(-0.5), (hi + 0.05).min(1.5));
             let (xs, x_desc, categorical) = match &self.x {
@@ -130,6 +131,7 @@ impl Figure for Sensitivity {
             }
             mesh.draw().map_err(err)?;
             let span = if categorical { 1.0 } else { (x1 - x0) / xs.len().max(1) as f64 };
+            let mut any_crossed = false;
             for (k, p) in panel.parameters.iter().enumerate() {
                 let colour = PALETTE[k % PALETTE.len()];
                 for (which, index) in [("S1", &p.s1), ("ST", &p.st)] {
@@ -214,6 +216,19 @@ impl Figure for Sensitivity {
                             .draw_series(points.iter().map(|&q| TriangleMarker::new(q, 6, colour.filled())))
                             .map_err(err)?;
                     }
+                    // Impossible estimates (S1 above ST, an index above 1) are crossed out,
+                    // at the frame where they lie beyond it.
+                    let crossed: Vec<(f64, f64)> = (0..index.mid.len())
+                        .filter(|&i| {
+                            index.mid[i].is_finite()
+                                && stickslip_study::impossible_indices(p.s1.mid[i], p.st.mid[i]).is_some()
+                        })
+                        .map(|i| (at(i), index.mid[i].clamp(y0, y1)))
+                        .collect();
+                    chart
+                        .draw_series(crossed.iter().map(|&q| Cross::new(q, 7, BLACK.stroke_width(2))))
+                        .map_err(err)?;
+                    any_crossed |= !crossed.is_empty();
                     let row = 2 * k as i32 + i32::from(which == "ST");
                     let (x, y) = (16, 40 + 24 * row);
                     if which == "S1" {
@@ -234,6 +249,12 @@ impl Figure for Sensitivity {
             side.draw(&Circle::new((28, y), 3, BLACK.stroke_width(1))).map_err(err)?;
             side.draw_text("from N/4, N/2 base rows", &(FONT, 14).into_text_style(&side), (44, y - 8))
                 .map_err(err)?;
+            if any_crossed {
+                let y = y + 24;
+                side.draw(&Cross::new((28, y), 7, BLACK.stroke_width(2))).map_err(err)?;
+                side.draw_text("impossible: not settled", &(FONT, 14).into_text_style(&side), (44, y - 8))
+                    .map_err(err)?;
+            }
         }
         Ok(())
     }

@@ -68,6 +68,7 @@ pub use provenance::{Provenance, describe as describe_provenance};
 pub use results::{Mode, ResultsDir, Table, location};
 pub use run::{Begin, BoundaryRuns, Progress, Ran, Report, RunConfig, Silent, run};
 pub use runner::{Outcome, SampleError, default_threads, run_sample};
+pub use sensitivity::impossible as impossible_indices;
 pub use shard::Shard;
 pub use spec::{Convergence, Import, Study};
 pub use tables::{
@@ -88,8 +89,9 @@ pub fn load(path: &Path) -> Result<Study, StudyError> {
 pub fn load_with(path: Option<&Path>, overrides: &[Override]) -> Result<Study, StudyError> {
     let text = match path {
         // `-`: the study on standard input (its relative paths from the working directory).
-        Some(path) if path == Path::new("-") => std::io::read_to_string(std::io::stdin())
-            .map_err(|e| StudyError::invalid("-", format!("cannot read the study from standard input: {e}")))?,
+        Some(path) if path == Path::new("-") => std::io::read_to_string(std::io::stdin()).map_err(|e| {
+            StudyError::invalid("-", format!("cannot read the study from standard input: {e}"))
+        })?,
         Some(path) => std::fs::read_to_string(path).map_err(|e| {
             StudyError::invalid(path.display().to_string(), format!("cannot read the study file: {e}"))
         })?,

@@ -163,6 +163,31 @@ pub fn analyze(
     })
 }
 
+/// Why estimates `s1` and `st` of one parameter are impossible for exact indices, if
+/// they are: an index above 1, or S1 above ST, by more than 0.05 (a few hundredths is
+/// sampling noise: an output that one parameter drives alone gives 1.02). Such an estimate has not settled at N base
+/// rows; the table's note and the figure say so.
+pub fn impossible(s1: f64, st: f64) -> Option<String> {
+    let why = if s1 > 1.05 || st > 1.05 {
+        format!("an index above 1 (S1 {s1:.2}, ST {st:.2})")
+    } else if s1 - st > 0.05 {
+        format!("S1 {s1:.2} above ST {st:.2}")
+    } else {
+        return None;
+    };
+    Some(format!(
+        "impossible for exact indices: {why}; the estimate has not settled at N base rows (see S1_N4, S1_N2): \
+         give more samples"
+    ))
+}
+
+/// The note of parameter `i`'s row: the indices' note and whether its estimates are
+/// impossible.
+pub(crate) fn row_note(x: &Indices, i: usize) -> Option<String> {
+    let notes: Vec<String> = x.note.iter().cloned().chain(impossible(x.s1[i], x.st[i])).collect();
+    (!notes.is_empty()).then(|| notes.join("; "))
+}
+
 /// The bootstrap's stream for grid point `g` (one per grid point, shared by its metrics).
 fn bootstrap_stream(seed: u64, g: u64) -> rand::rngs::Xoshiro256PlusPlus {
     stream(seed, (u64::MAX / 4).wrapping_add(g))
@@ -255,7 +280,7 @@ pub fn sensitivity_frame(plan: &Plan, runs: &DataFrame) -> PolarsResult<Option<D
                     column.push(v);
                 }
                 note.push(match &indices {
-                    Ok(x) => x.note.clone(),
+                    Ok(x) => row_note(x, i),
                     Err(e) => Some(e.clone()),
                 });
             }
@@ -414,6 +439,23 @@ mod tests {
         let two = analyze(&fa, &fb, &fab, 100, 0.9, &mut stream(9, 2)).unwrap();
         assert_eq!(one, two);
         assert_ne!(one, analyze(&fa, &fb, &fab, 100, 0.9, &mut stream(10, 2)).unwrap());
+    }
+
+    /// Issue 26, defect 2: S1 above ST (here 20 times: AB_0 moves the output by a tenth
+    /// of B's) or above 1 is impossible for exact indices; it was written without a word.
+    #[test]
+    fn impossible_estimates_are_flagged_in_the_note() {
+        let a = vec![0.0, 1.0, 0.0, 1.0, 0.0, 1.0, 0.0, 1.0];
+        let b = vec![1.0, 0.0, 0.0, 1.0, 1.0, 0.0, 1.0, 1.0];
+        let ab0: Vec<f64> = a.iter().zip(&b).map(|(a, b)| a + 0.1 * (b - 0.625)).collect();
+        let x = analyze(&a, &b, &[ab0, a.clone()], 50, 0.95, &mut stream(1, 1)).unwrap();
+        assert!(x.s1[0] > x.st[0] + 0.05, "{x:?}");
+        let note = row_note(&x, 0).unwrap_or_default();
+        assert!(note.contains("impossible for exact indices") && note.contains("above ST"), "{note}");
+        assert_eq!(row_note(&x, 1), x.note.clone(), "the other parameter's estimates are possible");
+        assert!(impossible(1.33, 0.65).unwrap().contains("an index above 1 (S1 1.33, ST 0.65)"));
+        assert_eq!(impossible(0.02, 0.0), None, "a few hundredths near 0 are noise");
+        assert_eq!(impossible(1.02, 1.02), None, "and near 1");
     }
 
     /// Issue 24, defect 1: A and B without variance while an AB_i run differs. The
