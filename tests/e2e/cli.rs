@@ -553,3 +553,17 @@ fn a_study_can_come_from_standard_input() {
     assert_ok(&out);
     assert!(String::from_utf8_lossy(&out.stdout).contains("study `ci-smoke` is valid: 18 samples"));
 }
+
+/// Issue 26, defect 9: `inspect` of a committed results directory in a fresh clone (its
+/// figures and README, no study.json) said "No such file or directory (os error 2)";
+/// it names the file it needs and what makes it.
+#[test]
+fn a_directory_without_results_says_which_file_and_what_to_do() {
+    let dir = scratch("no-results");
+    std::fs::create_dir_all(dir.join("figures")).unwrap();
+    std::fs::write(dir.join("README.md"), "figures only\n").unwrap();
+    let (code, _, stderr) = status(&stickslip(&["inspect", dir.to_str().unwrap()]));
+    assert_eq!(code, 2);
+    assert!(stderr.contains("no study.json"), "{stderr}");
+    assert!(stderr.contains("stickslip run"), "{stderr}");
+}

@@ -214,7 +214,12 @@ pub enum StudyError {
         dir: PathBuf,
     },
     /// Finished results were asked for where there are none.
-    #[error("{}: no finished results here ({source})", .dir.display())]
+    #[error(
+        "{}: no study.json, so no finished results here ({source}); a directory that `stickslip run` wrote \
+         holds them (a clone's committed results/ keep only some tables and figures: `stickslip run \
+         studies/<name>.json` makes the rest)",
+        .dir.display()
+    )]
     NoResults {
         /// The directory.
         dir: PathBuf,
