@@ -261,7 +261,9 @@ fn a_users_own_figure_is_never_overwritten_nor_published() {
         !report.contains("my notes") && !report.contains("my lines"),
         "the report publishes the user's files"
     );
-    assert!(report.contains("<figcaption>overlay</figcaption>"), "the report lacks our figures");
+    assert!(report.contains("(overlay.svg)</span></figcaption>"), "the report lacks our figures");
+    // Issue 26, defect 7: captions in words, the file beside them.
+    assert!(report.contains("<figcaption>The kept time series overlaid"), "the captions are file names");
 }
 
 /// Issue 28, defect 5: two drawings at once (a `plot` beside another, or beside a run's

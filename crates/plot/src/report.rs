@@ -73,6 +73,52 @@ fn cell(c: &Columns, name: &str, row: usize) -> (String, Option<f64>) {
     (text, None)
 }
 
+/// The caption of figure `stem`: what it shows, in words (the file name follows it).
+fn caption(stem: &str) -> String {
+    let facet = |prefix: &str| {
+        let rest = stem.strip_prefix(prefix).unwrap_or("").trim_start_matches('-').replace('-', " ");
+        if rest.is_empty() { String::new() } else { format!(", {rest}") }
+    };
+    let (what, rest) = match stem {
+        // A metric's map (`plot --metric`): map-<summary column>, whose name has an
+        // underscore, then any facet (whose words do not).
+        s if s.strip_prefix("map-").and_then(|r| r.split('-').next()).is_some_and(|w| w.contains('_')) => {
+            let rest = s.trim_start_matches("map-");
+            let (metric, facet) = rest.split_once('-').unwrap_or((rest, ""));
+            let facet = if facet.is_empty() { String::new() } else { format!(", {}", facet.replace('-', " ")) };
+            (format!("The map of {} over the grid", metric.replace('_', " ")), facet)
+        }
+        s if s.starts_with("map") => (
+            "The map over the grid: the colour its metric, the contour the stick-slip boundary (probability 1/2)"
+                .to_string(),
+            facet("map"),
+        ),
+        s if s.starts_with("lines") => (
+            "Stick-slip period, peak surface torque and severity against the x axis, one line per value of the other"
+                .to_string(),
+            facet("lines"),
+        ),
+        s if s.starts_with("timeseries-") => {
+            (format!("The time series of sample {}", s.trim_start_matches("timeseries-")), String::new())
+        }
+        "overlay" => ("The kept time series overlaid, from the start of the metrics window".to_string(), String::new()),
+        "histograms" => ("Stick-slip period and peak surface torque over the samples".to_string(), String::new()),
+        "sensitivity" => (
+            "Sobol' indices S1 and ST with their bootstrap intervals; crosses mark impossible (unsettled) estimates"
+                .to_string(),
+            String::new(),
+        ),
+        "posterior-marginals" => ("Each parameter's posterior, generation by generation".to_string(), String::new()),
+        "posterior-pairs" => ("The last generation's particles, pair by pair".to_string(), String::new()),
+        "model-probabilities" => ("Each model's posterior probability by generation".to_string(), String::new()),
+        "posterior-predictive" => {
+            ("The posterior predictive check: the log over the series of posterior draws".to_string(), String::new())
+        }
+        other => (other.to_string(), String::new()),
+    };
+    format!("{what}{rest}.")
+}
+
 /// The order figures appear in: maps and lines first, the time series last.
 fn figure_rank(name: &str) -> (usize, String) {
     let rank = [
@@ -95,7 +141,7 @@ fn figure_rank(name: &str) -> (usize, String) {
 const STYLE: &str = "body{font-family:DejaVu Sans,Verdana,sans-serif;margin:2em auto;max-width:1150px;color:#222}\
 h1{font-size:1.6em}h2{margin-top:2em;border-bottom:1px solid #ccc}table{border-collapse:collapse;font-size:.85em;margin:1em 0}\
 th,td{border:1px solid #ddd;padding:.25em .5em}th{background:#f2f2f2;cursor:pointer;position:sticky;top:0}\
-td.num{text-align:right;font-variant-numeric:tabular-nums}figure{margin:1.5em 0}figure svg{max-width:100%;height:auto}\
+td.num{text-align:right;font-variant-numeric:tabular-nums}figure{margin:1.5em 0}figure svg{max-width:100%;height:auto}figcaption .file{color:#888;font-size:.85em}\
 .scroll{max-height:32em;overflow:auto}code{background:#f4f4f4;padding:0 .2em}";
 
 const SCRIPT: &str = "document.querySelectorAll('table.sortable').forEach(function(t){\
@@ -225,7 +271,11 @@ pub fn write_report(dir: &Path) -> Result<Result<PathBuf, String>, PlotError> {
         let text = std::fs::read_to_string(svg).map_err(StudyError::io(svg))?;
         let body = text.find("<svg").map_or(text.as_str(), |i| &text[i..]);
         let name = svg.file_stem().unwrap_or_default().to_string_lossy();
-        let _ = writeln!(out, "<figure>{body}<figcaption>{}</figcaption></figure>", escape(&name));
+        let _ = writeln!(
+            out,
+            "<figure>{body}<figcaption>{} <span class=\"file\">({name}.svg)</span></figcaption></figure>",
+            escape(&caption(&name))
+        );
     }
 
     // A calibration's answer: its models and parameters, then its generations.
@@ -399,6 +449,18 @@ pub fn write_report(dir: &Path) -> Result<Result<PathBuf, String>, PlotError> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    /// Issue 26, defect 7: the report's captions were the figures' file names.
+    #[test]
+    fn figures_have_captions_in_words() {
+        assert!(caption("map").starts_with("The map over the grid"));
+        assert_eq!(caption("map-severity_p95"), "The map of severity p95 over the grid.");
+        assert!(caption("map-bit-law-rgd").ends_with("(probability 1/2), bit law rgd."));
+        assert!(caption("lines-bit-law-stribeck").ends_with(", bit law stribeck."));
+        assert_eq!(caption("timeseries-17"), "The time series of sample 17.");
+        assert!(caption("posterior-predictive").contains("predictive check"));
+    }
 
     #[test]
     fn text_is_escaped_and_numbers_are_short() {
