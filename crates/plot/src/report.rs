@@ -450,7 +450,6 @@ pub fn write_report(dir: &Path) -> Result<Result<PathBuf, String>, PlotError> {
 mod tests {
     use super::*;
 
-    #[test]
     /// Issue 26, defect 7: the report's captions were the figures' file names.
     #[test]
     fn figures_have_captions_in_words() {
