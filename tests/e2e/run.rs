@@ -523,7 +523,15 @@ fn a_sensitivity_study_writes_indices_that_the_runs_table_reproduces() {
             })
             .unwrap();
         assert!((s1[r] - want).abs() < 1e-12, "S1 {} vs {want}", s1[r]);
-        assert!(lo[r] <= hi[r] && note[r].is_none());
+        assert!(lo[r] <= hi[r]);
+        // At N = 8 an estimate may be impossible for exact indices (S1 above ST): the
+        // note says so then, and only then (issue 26).
+        let st = floats(&s, "ST")[r];
+        let flagged = s1[r] - st > 0.05 || s1[r] > 1.05 || st > 1.05;
+        match note[r].as_deref() {
+            None => assert!(!flagged, "S1 {} ST {st} unflagged", s1[r]),
+            Some(n) => assert!(flagged && n.starts_with("impossible for exact indices"), "{n}"),
+        }
     }
     // At 140 rpm the string rotates in every run: stick_slip does not vary, and the
     // period exists nowhere; both get null indices and the table says why.
