@@ -567,3 +567,37 @@ fn a_directory_without_results_says_which_file_and_what_to_do() {
     assert!(stderr.contains("no study.json"), "{stderr}");
     assert!(stderr.contains("stickslip run"), "{stderr}");
 }
+
+/// The README's commands run in a fresh clone: a shipped study's committed results
+/// either are whole (with their study.json, so the run finds them complete) or keep
+/// their tables out of the directory's own names (in evidence/), which a run would
+/// refuse as files stickslip did not write (the main study's did, since issue 23).
+#[test]
+fn committed_results_leave_every_shipped_study_free_to_run() {
+    let Ok(listed) =
+        std::process::Command::new("git").args(["ls-files", "results"]).current_dir(root()).output()
+    else {
+        return;
+    };
+    let tracked: Vec<String> = String::from_utf8_lossy(&listed.stdout).lines().map(str::to_string).collect();
+    for entry in std::fs::read_dir(root().join("studies")).unwrap() {
+        let path = entry.unwrap().path();
+        if path.extension().is_none_or(|e| e != "json") {
+            continue;
+        }
+        let study: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();
+        let dir = study["output"]["dir"]
+            .as_str()
+            .map_or_else(|| format!("results/{}", study["name"].as_str().unwrap()), str::to_string);
+        let own: Vec<&String> = tracked
+            .iter()
+            .filter(|f| f.strip_prefix(&format!("{dir}/")).is_some_and(|rest| !rest.contains('/')))
+            .collect();
+        if own.iter().any(|f| f.ends_with("/study.json")) {
+            continue;
+        }
+        let tables: Vec<&&String> = own.iter().filter(|f| f.ends_with(".parquet")).collect();
+        assert!(tables.is_empty(), "{}: {dir} commits {tables:?} without its study.json", path.display());
+    }
+}
