@@ -743,14 +743,7 @@ fn a_grid_over_the_simulation_runs_each_sample_with_its_own() {
 #[test]
 fn time_series_files_carry_their_sample() {
     let dir = scratch("series-sample");
-    assert_ok(&stickslip(&[
-        "run",
-        "studies/ci-smoke.json",
-        "--out",
-        dir.to_str().unwrap(),
-        "--quiet",
-        "--no-plot",
-    ]));
+    run_ok(std::path::Path::new("studies/ci-smoke.json"), &dir, &[]);
     for i in [0u64, 17] {
         let df = read(&dir.join(format!("timeseries/sample-{i}.parquet")));
         let sample = floats(&df, "sample");

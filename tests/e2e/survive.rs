@@ -1329,14 +1329,7 @@ fn the_resume_command_is_exact_and_a_running_directory_says_so() {
 fn a_finished_study_that_cannot_be_written_is_complete() {
     let dir = scratch("read-only");
     let out = dir.join("out");
-    assert_ok(&stickslip(&[
-        "run",
-        "studies/ci-smoke.json",
-        "--out",
-        out.to_str().unwrap(),
-        "--quiet",
-        "--no-plot",
-    ]));
+    run_ok(Path::new("studies/ci-smoke.json"), &out, &[]);
     let lock = out.join(".stickslip.lock");
     let _ = std::fs::remove_file(&lock);
     std::fs::create_dir(&lock).unwrap();

@@ -11,6 +11,16 @@ use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_m
 /// The 64-sample study both throughput benches run (the library's path and the binary).
 const STUDY: &str = include_str!("../../study/benches/study-64.json");
 
+/// `stickslip run STUDY --out OUT --threads N --no-plot --force --quiet`, which must succeed.
+fn run(study: &std::path::Path, out: &std::path::Path, threads: u32) {
+    let status = Command::new(env!("CARGO_BIN_EXE_stickslip"))
+        .args(["run", study.to_str().unwrap(), "--out", out.to_str().unwrap()])
+        .args(["--threads", &threads.to_string(), "--no-plot", "--force", "--quiet"])
+        .status()
+        .unwrap();
+    assert!(status.success());
+}
+
 fn command(c: &mut Criterion) {
     let dir = std::env::temp_dir().join(format!("stickslip-command-bench-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
@@ -22,14 +32,7 @@ fn command(c: &mut Criterion) {
     group.sample_size(10);
     for threads in [1u32, 2] {
         group.bench_with_input(BenchmarkId::new("threads", threads), &threads, |b, &threads| {
-            b.iter(|| {
-                let status = Command::new(env!("CARGO_BIN_EXE_stickslip"))
-                    .args(["run", study.to_str().unwrap(), "--out", out.to_str().unwrap()])
-                    .args(["--threads", &threads.to_string(), "--no-plot", "--force", "--quiet"])
-                    .status()
-                    .unwrap();
-                assert!(status.success());
-            })
+            b.iter(|| run(&study, &out, threads))
         });
     }
     group.finish();
@@ -57,16 +60,7 @@ fn price(c: &mut Criterion) {
     group.throughput(Throughput::Elements(1200));
     group.sample_size(10);
     for (name, file) in [("lumped_20_fixed_60s", &paper), ("defaults", &defaults)] {
-        group.bench_function(name, |b| {
-            b.iter(|| {
-                let status = Command::new(env!("CARGO_BIN_EXE_stickslip"))
-                    .args(["run", file.to_str().unwrap(), "--out", out.to_str().unwrap()])
-                    .args(["--threads", "2", "--no-plot", "--force", "--quiet"])
-                    .status()
-                    .unwrap();
-                assert!(status.success());
-            })
-        });
+        group.bench_function(name, |b| b.iter(|| run(file, &out, 2)));
     }
     group.finish();
     let _ = std::fs::remove_dir_all(&dir);
@@ -93,16 +87,7 @@ fn calibration(c: &mut Criterion) {
     let out = dir.join("out");
     let mut group = c.benchmark_group("calibration_100_particles_4_generations");
     group.sample_size(10);
-    group.bench_function("threads_2", |b| {
-        b.iter(|| {
-            let status = Command::new(env!("CARGO_BIN_EXE_stickslip"))
-                .args(["run", file.to_str().unwrap(), "--out", out.to_str().unwrap()])
-                .args(["--threads", "2", "--no-plot", "--force", "--quiet"])
-                .status()
-                .unwrap();
-            assert!(status.success());
-        })
-    });
+    group.bench_function("threads_2", |b| b.iter(|| run(&file, &out, 2)));
     group.finish();
     let _ = std::fs::remove_dir_all(&dir);
 }

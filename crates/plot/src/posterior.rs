@@ -141,45 +141,18 @@ impl Figure for Pairs {
                     continue;
                 }
                 let (x0, x1) = ranges[b];
-                let builder = |y: (f64, f64)| {
-                    ChartBuilder::on(area)
-                        .margin(8)
-                        .x_label_area_size(if a + 1 == d { 40 } else { 20 })
-                        .y_label_area_size(if b == 0 { 70 } else { 30 })
-                        .build_cartesian_2d(x0..x1, y.0..y.1)
-                        .map_err(err)
+                // The diagonal: the parameter's histogram; below it, the pair's particles.
+                let h = (a == b).then(|| density(&self.last.values[a], &self.last.weights, (x0, x1), 20));
+                let (y0, y1) = match &h {
+                    Some(h) => (0.0, h.iter().copied().fold(0.0, f64::max).max(f64::MIN_POSITIVE) * 1.1),
+                    None => ranges[a],
                 };
-                if a == b {
-                    let h = density(&self.last.values[a], &self.last.weights, (x0, x1), 20);
-                    let top = h.iter().copied().fold(0.0, f64::max).max(f64::MIN_POSITIVE) * 1.1;
-                    let mut chart = builder((0.0, top))?;
-                    let (fx, fy) = (move |v: &f64| tick(*v, x1 - x0), move |v: &f64| tick(*v, top));
-                    let mut mesh = chart.configure_mesh();
-                    mesh.x_label_formatter(&fx)
-                        .y_label_formatter(&fy)
-                        .label_style((FONT, 12))
-                        .axis_desc_style((FONT, 14))
-                        .light_line_style(RGBColor(235, 235, 235));
-                    if a + 1 == d {
-                        mesh.x_desc(label(&self.parameters[b]));
-                    }
-                    if b == 0 {
-                        mesh.y_desc("density");
-                    }
-                    mesh.draw().map_err(err)?;
-                    let width = (x1 - x0) / 20.0;
-                    chart
-                        .draw_series(h.iter().enumerate().map(|(k, &y)| {
-                            Rectangle::new(
-                                [(x0 + k as f64 * width, 0.0), (x0 + (k + 1) as f64 * width, y)],
-                                PALETTE[0].mix(0.6).filled(),
-                            )
-                        }))
-                        .map_err(err)?;
-                    continue;
-                }
-                let (y0, y1) = ranges[a];
-                let mut chart = builder((y0, y1))?;
+                let mut chart = ChartBuilder::on(area)
+                    .margin(8)
+                    .x_label_area_size(if a + 1 == d { 40 } else { 20 })
+                    .y_label_area_size(if b == 0 { 70 } else { 30 })
+                    .build_cartesian_2d(x0..x1, y0..y1)
+                    .map_err(err)?;
                 let (fx, fy) = (move |v: &f64| tick(*v, x1 - x0), move |v: &f64| tick(*v, y1 - y0));
                 let mut mesh = chart.configure_mesh();
                 mesh.x_label_formatter(&fx)
@@ -191,9 +164,21 @@ impl Figure for Pairs {
                     mesh.x_desc(label(&self.parameters[b]));
                 }
                 if b == 0 {
-                    mesh.y_desc(label(&self.parameters[a]));
+                    mesh.y_desc(if h.is_some() { "density".to_string() } else { label(&self.parameters[a]) });
                 }
                 mesh.draw().map_err(err)?;
+                if let Some(h) = h {
+                    let width = (x1 - x0) / 20.0;
+                    chart
+                        .draw_series(h.iter().enumerate().map(|(k, &y)| {
+                            Rectangle::new(
+                                [(x0 + k as f64 * width, 0.0), (x0 + (k + 1) as f64 * width, y)],
+                                PALETTE[0].mix(0.6).filled(),
+                            )
+                        }))
+                        .map_err(err)?;
+                    continue;
+                }
                 let present: Vec<usize> =
                     (0..self.models.len()).filter(|m| self.last.models.contains(m)).collect();
                 for &m in &present {

@@ -303,7 +303,7 @@ impl<'a> Source<'a> {
 }
 
 /// Draws index i with probability weights[i] / sum, from u in [0, 1).
-fn categorical(weights: impl Iterator<Item = f64> + Clone, u: f64) -> usize {
+pub(crate) fn categorical(weights: impl Iterator<Item = f64> + Clone, u: f64) -> usize {
     let total: f64 = weights.clone().sum();
     let mut sum = 0.0;
     let mut last = 0;

@@ -20,14 +20,7 @@ use crate::identity::Identity;
 use crate::results::{ResultsDir, Start, Table, location};
 use crate::run::{Begin, Progress, Ran, Report, RunConfig};
 use crate::runner::{self, SampleError};
-use crate::tables::{index_column, read_indices, runs_numbers, runs_strings};
-
-fn column<T>(name: &str, values: Vec<T>) -> Column
-where
-    Series: NamedFrom<Vec<T>, [T]>,
-{
-    Series::new(name.into(), values).into()
-}
+use crate::tables::{column, index_column, read_indices, runs_numbers, runs_strings};
 
 /// A run's result: its statistics or why it failed, and its wall time.
 #[derive(Clone, Debug)]
@@ -398,18 +391,7 @@ fn predictive_frame(c: &CalibrationPlan, found: &Found, pool: &rayon::ThreadPool
     let last = found.generations.last().expect("a calibration has a generation");
     let mut rng = crate::random::stream(c.settings.seed, u64::MAX - 11);
     let picks: Vec<&abc::Particle> = (0..c.predictive)
-        .map(|_| {
-            let u: f64 = rng.random();
-            let total: f64 = last.particles.iter().map(|p| p.weight).sum();
-            let mut sum = 0.0;
-            last.particles
-                .iter()
-                .find(|p| {
-                    sum += p.weight;
-                    u * total < sum
-                })
-                .unwrap_or_else(|| last.particles.last().expect("particles"))
-        })
+        .map(|_| &last.particles[abc::categorical(last.particles.iter().map(|p| p.weight), rng.random())])
         .collect();
     let draws: Vec<Option<Vec<Vec<f64>>>> = pool.install(|| {
         picks

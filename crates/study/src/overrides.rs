@@ -120,12 +120,12 @@ pub(crate) fn applied(text: &str, overrides: &[Override]) -> Result<String, Stud
     let Ok(mut tree) = serde_json::from_str::<Tree>(text) else {
         return crate::spec::Study::from_json(text).map(|_| text.to_string());
     };
-    // A results directory's study.json: its study is what is overridden.
-    if let Tree::Object(entries) = &tree
-        && let Some((_, Tree::Object(_))) = entries.iter().find(|(k, _)| k == "study")
-        && entries.iter().any(|(k, _)| k == "engine_version")
-    {
-        tree = entries.iter().find(|(k, _)| k == "study").expect("found").1.clone();
+    // A results directory's study.json (as `results` knows it): its study is what is
+    // overridden.
+    let is_results =
+        serde_json::from_str::<Value>(text).is_ok_and(|v| crate::results::study_in_results(&v).is_some());
+    if is_results && let Tree::Object(entries) = &tree {
+        tree = entries.iter().find(|(k, _)| k == "study").expect("a results file has its study").1.clone();
     }
     for o in overrides {
         apply(&mut tree, o)?;

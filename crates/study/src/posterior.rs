@@ -54,20 +54,10 @@ pub fn read_posterior(study: &mut Study, dir: &Path) -> Result<(), StudyError> {
     let values: Vec<Vec<Option<f64>>> =
         c.params.iter().map(|p| runs_numbers(&table, &p.path)).collect::<Result<_, _>>().map_err(&err)?;
     let rows: Vec<usize> = (0..generation.len()).filter(|&i| generation[i] == last).collect();
-    let total: f64 = rows.iter().map(|&i| weights[i].unwrap_or(0.0)).sum();
     let mut rng = crate::random::stream(seed, u64::MAX - 13);
     let mut drawn = Vec::with_capacity(samples as usize);
     for _ in 0..samples {
-        let u: f64 = rng.random::<f64>() * total;
-        let mut sum = 0.0;
-        let i = rows
-            .iter()
-            .copied()
-            .find(|&i| {
-                sum += weights[i].unwrap_or(0.0);
-                u < sum
-            })
-            .unwrap_or(*rows.last().expect("a posterior has particles"));
+        let i = rows[crate::abc::categorical(rows.iter().map(|&i| weights[i].unwrap_or(0.0)), rng.random())];
         let model = c.models.iter().find(|m| Some(&m.label) == models[i].as_ref()).ok_or_else(|| {
             StudyError::invalid(at, format!("row {i} of posterior.parquet names no model of its calibration"))
         })?;

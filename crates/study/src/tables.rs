@@ -17,7 +17,8 @@ use crate::params::Param;
 use crate::random::Block;
 use crate::runner::Outcome;
 
-fn column<T>(name: &str, values: Vec<T>) -> Column
+/// A column named `name` of `values`.
+pub(crate) fn column<T>(name: &str, values: Vec<T>) -> Column
 where
     Series: NamedFrom<Vec<T>, [T]>,
 {
