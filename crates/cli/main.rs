@@ -185,6 +185,10 @@ enum Command {
     Inspect {
         /// The study's output directory.
         dir: PathBuf,
+        /// Print one JSON object instead: every table's file and shape, the summary (and
+        /// boundary, or calibration) rows by column name, the identity and provenance.
+        #[arg(long)]
+        json: bool,
     },
 }
 
@@ -281,18 +285,55 @@ fn plan(path: Option<&Path>, set: &[String]) -> Result<Plan, Failure> {
     Ok(Plan::new(study)?)
 }
 
+/// Whether the progress bar shows: not with `--quiet`, not off a terminal, and not under
+/// CI (the variable `CI` set to anything but the empty string).
+fn progress_visible(quiet: bool, terminal: bool, ci: Option<&std::ffi::OsStr>) -> bool {
+    !quiet && terminal && ci.is_none_or(|v| v.is_empty())
+}
+
+/// The time left, from the samples done so far at their mean rate; none until a second
+/// has passed and 2% of the samples (at least one) are done, since the first samples
+/// also pay for the start-up and an estimate from them is no guide.
+fn eta_text(done: u64, total: u64, elapsed_s: f64) -> String {
+    let enough = done >= (total / 50).max(1) && elapsed_s >= 1.0;
+    if !enough || done == 0 {
+        return "ETA -".to_string();
+    }
+    let left = (total.saturating_sub(done)) as f64 * elapsed_s / done as f64;
+    format!("ETA {}", duration(left))
+}
+
+/// Samples per second, with as many decimals as the rate needs (two below 1 per second,
+/// one below 100, none above).
+fn rate_text(done: u64, elapsed_s: f64) -> String {
+    if elapsed_s <= 0.0 || done == 0 {
+        return "- samples/s".to_string();
+    }
+    let rate = done as f64 / elapsed_s;
+    match rate {
+        r if r < 1.0 => format!("{r:.2} samples/s"),
+        r if r < 100.0 => format!("{r:.1} samples/s"),
+        r => format!("{r:.0} samples/s"),
+    }
+}
+
 fn progress_bar(total: u64, quiet: bool) -> ProgressBar {
-    let visible = !quiet && std::io::stderr().is_terminal() && std::env::var_os("CI").is_none();
-    if !visible {
+    let ci = std::env::var_os("CI");
+    if !progress_visible(quiet, std::io::stderr().is_terminal(), ci.as_deref()) {
         return ProgressBar::hidden();
     }
     let bar = ProgressBar::with_draw_target(Some(total), ProgressDrawTarget::stderr());
     bar.set_style(
-        ProgressStyle::with_template(
-            "{elapsed_precise} [{wide_bar}] {pos}/{len} samples  {per_sec}  ETA {eta}",
-        )
-        .expect("a valid template")
-        .progress_chars("=> "),
+        ProgressStyle::with_template("{elapsed_precise} [{wide_bar}] {pos}/{len} samples  {rate}  {left}")
+            .expect("a valid template")
+            .with_key("rate", |s: &indicatif::ProgressState, w: &mut dyn std::fmt::Write| {
+                let _ = w.write_str(&rate_text(s.pos(), s.elapsed().as_secs_f64()));
+            })
+            .with_key("left", |s: &indicatif::ProgressState, w: &mut dyn std::fmt::Write| {
+                let total = s.len().unwrap_or(s.pos());
+                let _ = w.write_str(&eta_text(s.pos(), total, s.elapsed().as_secs_f64()));
+            })
+            .progress_chars("=> "),
     );
     bar
 }
@@ -381,13 +422,15 @@ impl stickslip_study::Progress for Watch<'_> {
     }
 }
 
-/// The exact command that continues this run: its own arguments, every flag kept
+/// The exact command that continues this run: the program as invoked, its own arguments, every flag kept
 /// (`--threads`, `--no-plot`, `--journal-interval-s`, ...), `--force` and `--resume`
 /// dropped, `--resume` added, each quoted for a POSIX shell where it needs it.
 fn resume_command() -> String {
     let args = std::env::args().skip(1).filter(|a| a != "--force" && a != "--resume");
-    let words: Vec<String> =
-        std::iter::once("stickslip".to_string()).chain(args).chain(["--resume".to_string()]).collect();
+    // The program as it was invoked (`./target/release/stickslip`, say), so that the
+    // line runs where `stickslip` is not on the PATH.
+    let program = std::env::args().next().unwrap_or_else(|| "stickslip".to_string());
+    let words: Vec<String> = std::iter::once(program).chain(args).chain(["--resume".to_string()]).collect();
     words.iter().map(|w| shell_quoted(w)).collect::<Vec<_>>().join(" ")
 }
 
@@ -642,14 +685,6 @@ fn export(dir: &Path, out: Option<&Path>) -> Result<(), Failure> {
 /// The most rows `design` writes: a larger design is for `validate` to count.
 const MAX_DESIGN_ROWS: u64 = 50_000_000;
 
-/// Cost of one step of one sample on this machine class: a straight line through
-/// BENCHMARKS.md's `lanes/4` figures at 20 and 200 elements (Table 1 with axial vibration
-/// on, four samples in lanes, as a study runs them), 3.1 ns per element-step plus 50 ns
-/// per step. (Alone, or with a PI drive, a sample costs about 1.8 times as much; under
-/// the RGD law, with its own 64-71 ns per step, a little more.)
-const NS_PER_ELEMENT_STEP: f64 = 3.1;
-const NS_PER_STEP: f64 = 50.0;
-
 /// Refuses a command that lists or runs samples of a calibration, which has none up
 /// front: its proposals follow from the runs before them.
 fn no_calibration(plan: &stickslip_study::Plan, command: &str) -> Result<(), Failure> {
@@ -676,7 +711,7 @@ fn design(study: &Path, set: &[String], out: Option<&Path>, threads: Option<u32>
     }
     stickslip_study::write_design(&plan, out)?;
     let threads = threads.map_or_else(rayon_threads, |t| t as usize);
-    let (least, most) = estimate_s(&plan, threads);
+    let (least, most) = stickslip_study::estimate_s(&plan, threads);
     let counted = match &plan.boundary {
         Some(b) => {
             let (fewest, all) = b.runs_per_line();
@@ -696,78 +731,14 @@ fn design(study: &Path, set: &[String], out: Option<&Path>, threads: Option<u32>
         if most > least { format!("{} to {}", duration(least), duration(most)) } else { duration(most) };
     eprintln!(
         "study `{}`: {counted}{}; estimated run time {estimate} on {threads} thread(s) \
-         (at {NS_PER_ELEMENT_STEP} ns per element-step and {NS_PER_STEP} ns per step, this machine class's benchmark: a guide, not a promise; \
+         (at {} ns per element-step and {} ns per step, this machine class's benchmark: a guide, not a promise; \
          a run that searches for its steady state takes three windows to its cap)",
         plan.study.name,
         out.map_or(String::new(), |p| format!("; wrote {}", p.display())),
+        stickslip_study::NS_PER_ELEMENT_STEP,
+        stickslip_study::NS_PER_STEP,
     );
     Ok(())
-}
-
-/// The estimated wall time of `plan` on `threads`, s: the least and the most. Each grid
-/// point may simulate its own duration, step or elements; a run that searches for its
-/// steady state takes at least three windows and at most its cap; a boundary line from
-/// its scan and probes to its whole tree.
-fn estimate_s(plan: &Plan, threads: usize) -> (f64, f64) {
-    let (mut least, mut most) = (0.0, 0.0);
-    for g in 0..plan.grid_points {
-        if let Ok((model, sim)) = plan.sample(g * plan.replicates) {
-            let per_step = f64::from(sim.elements_for(&model)) * NS_PER_ELEMENT_STEP + NS_PER_STEP;
-            let cost = |steps: f64| steps * plan.replicates as f64 * per_step * 1e-9;
-            most += cost(sim.steps() as f64);
-            least += cost(match sim.window() {
-                stickslip_dynamics::Window::Search(s) => {
-                    (3.0 * s.window_s / sim.dt_s).min(sim.steps() as f64)
-                }
-                stickslip_dynamics::Window::Fixed { .. } => sim.steps() as f64,
-            });
-        }
-    }
-    let (mut least, mut most) = (least / threads as f64, most / threads as f64);
-    if let Some(b) = &plan.boundary {
-        let (fewest, all) = b.runs_per_line();
-        let scan = b.scan.len() as f64;
-        (least, most) = (least * fewest as f64 / scan, most * all as f64 / scan);
-    }
-    (least, most)
-}
-
-/// `validate --json`: what `validate` says, as one JSON object on stdout.
-fn validation_json(plan: &Plan) -> serde_json::Value {
-    let steps = plan.steps_per_sample();
-    let threads = rayon_threads();
-    // Estimated only where the grid can be walked at once (`validate` of 10^12 points answers).
-    let estimate = (plan.grid_points <= stickslip_study::MAX_CHECKED_POINTS && plan.calibration.is_none())
-        .then(|| estimate_s(plan, threads))
-        .map(|(least, most)| serde_json::json!({ "least_s": least, "most_s": most, "threads": threads }));
-    let search = matches!(plan.study.simulation.window(), stickslip_dynamics::Window::Search(_));
-    let mut out = serde_json::json!({
-        "study": plan.study.name,
-        "valid": true,
-        "kind": if plan.calibration.is_some() { "calibration" } else if plan.boundary.is_some() { "boundary" } else { "samples" },
-        "samples": plan.samples(),
-        "grid_points": plan.grid_points,
-        "replicates": plan.replicates,
-        "steps_per_sample": steps,
-        "steady_state_search": search,
-        "estimate": estimate,
-    });
-    if let Some(b) = &plan.boundary {
-        let (least, all) = b.runs_per_line();
-        out["lines"] = b.lines.into();
-        out["runs"] = serde_json::json!({ "least": least * b.lines, "most": all * b.lines });
-        out["grid_points"] = (b.lines / b.replicates).into();
-        out["samples"] = serde_json::Value::Null;
-    }
-    if let Some(c) = &plan.calibration {
-        let (particles, most) = c.budget();
-        out["particles"] = particles.into();
-        out["max_runs"] = most.into();
-        out["parameters"] = c.params.iter().map(|p| p.path.clone()).collect::<Vec<_>>().into();
-        out["models"] = c.models.iter().map(|m| m.label.clone()).collect::<Vec<_>>().into();
-        out["samples"] = serde_json::Value::Null;
-    }
-    out
 }
 
 /// A duration for people: seconds, minutes, hours or days.
@@ -789,7 +760,10 @@ fn validate(study: &Path, set: &[String], json: bool) -> Result<(), Failure> {
         other => other?,
     };
     if json {
-        println!("{}", serde_json::to_string_pretty(&validation_json(&plan)).expect("JSON"));
+        println!(
+            "{}",
+            serde_json::to_string_pretty(&stickslip_study::validation(&plan, rayon_threads())).expect("JSON")
+        );
         return Ok(());
     }
     let steps = plan.steps_per_sample();
@@ -853,25 +827,7 @@ fn simulate(study: Option<&Path>, set: &[String], sample: u64, out: Option<&Path
         plan.timeseries.clear();
     }
     let outcome = stickslip_study::run_sample(&plan, sample);
-    let parameters: serde_json::Map<String, serde_json::Value> = plan
-        .params()
-        .iter()
-        .zip(&outcome.values)
-        .map(|(p, v)| (p.path.clone(), serde_json::json!(v)))
-        .collect();
-    let mut report = serde_json::json!({
-        "sample": outcome.sample,
-        "grid_point": outcome.grid_point,
-        "replicate": outcome.replicate,
-        "parameters": parameters,
-        "status": if outcome.ok() { stickslip_study::columns::OK } else { stickslip_study::columns::FAILED },
-    });
-    match &outcome.result {
-        Ok(metrics) => {
-            report["metrics"] = serde_json::to_value(metrics).context("serialising the metrics")?
-        }
-        Err(reason) => report["error"] = serde_json::json!(reason.to_string()),
-    }
+    let report = outcome.report(&plan);
     println!("{}", serde_json::to_string_pretty(&report).context("serialising the report")?);
     if let (Some(path), Some(ts)) = (out, &outcome.timeseries) {
         stickslip_study::write_timeseries(ts, outcome.sample, path)?;
@@ -882,9 +838,14 @@ fn simulate(study: Option<&Path>, set: &[String], sample: u64, out: Option<&Path
     }
 }
 
-fn inspect(dir: &Path) -> Result<(), Failure> {
-    let text = stickslip_study::describe(&ResultsDir::open(dir)?.0)?;
-    print!("{text}");
+fn inspect(dir: &Path, json: bool) -> Result<(), Failure> {
+    let results = ResultsDir::open(dir)?.0;
+    if json {
+        let described = stickslip_study::describe_json(&results)?;
+        println!("{}", serde_json::to_string_pretty(&described).context("serialising the description")?);
+    } else {
+        print!("{}", stickslip_study::describe(&results)?);
+    }
     Ok(())
 }
 
@@ -935,7 +896,7 @@ fn main() -> ExitCode {
         Command::Simulate { study, set, sample, out } => {
             simulate(study.as_deref(), set, *sample, out.as_deref())
         }
-        Command::Inspect { dir } => inspect(dir),
+        Command::Inspect { dir, json } => inspect(dir, *json),
         Command::Schema => {
             println!(
                 "{}",
@@ -958,5 +919,42 @@ fn main() -> ExitCode {
             eprintln!("{message}");
             ExitCode::from(status)
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_progress_bar_shows_unless_quiet_off_a_terminal_or_under_ci() {
+        let os = std::ffi::OsStr::new;
+        assert!(progress_visible(false, true, None));
+        // Issue 26: `CI=` (set, but empty) hid it.
+        assert!(progress_visible(false, true, Some(os(""))));
+        assert!(!progress_visible(false, true, Some(os("true"))));
+        assert!(!progress_visible(false, true, Some(os("0"))));
+        assert!(!progress_visible(true, true, None));
+        assert!(!progress_visible(false, false, None));
+    }
+
+    #[test]
+    fn the_time_left_waits_for_enough_samples_and_follows_their_rate() {
+        // Issue 26: the first ETA said 37 s for a run of 6 s.
+        assert_eq!(eta_text(0, 1200, 5.0), "ETA -");
+        assert_eq!(eta_text(10, 1200, 5.0), "ETA -", "under 2% done");
+        assert_eq!(eta_text(30, 1200, 0.5), "ETA -", "under a second");
+        assert_eq!(eta_text(120, 1200, 3.0), "ETA 27.0 s");
+        assert_eq!(eta_text(1, 4, 2.0), "ETA 6.0 s");
+        assert_eq!(eta_text(600, 1200, 120.0), "ETA 2.0 min");
+    }
+
+    #[test]
+    fn the_rate_has_the_decimals_it_needs() {
+        // Issue 26: the rate showed four decimals (40.6123/s).
+        assert_eq!(rate_text(203, 5.0), "40.6 samples/s");
+        assert_eq!(rate_text(1, 4.0), "0.25 samples/s");
+        assert_eq!(rate_text(5000, 10.0), "500 samples/s");
+        assert_eq!(rate_text(0, 0.0), "- samples/s");
     }
 }

@@ -84,6 +84,31 @@ fn inspect_describes_a_finished_study() {
     let out = stickslip(&["inspect", dir.to_str().unwrap()]);
     assert_ok(&out);
     assert!(!status(&out).1.contains("notes.txt"));
+    // Issue 26: `inspect --json`, the same description for a program: every table's
+    // shape and the summary's rows, their numbers those of summary.parquet.
+    let out = stickslip(&["inspect", dir.to_str().unwrap(), "--json"]);
+    assert_ok(&out);
+    let json: serde_json::Value = serde_json::from_str(&status(&out).1).expect("inspect --json is JSON");
+    assert_eq!(json["study"], "ci-smoke");
+    assert_eq!(json["kind"], "samples");
+    let tables = json["tables"].as_array().unwrap();
+    let shape = |name: &str| {
+        let t = tables.iter().find(|t| t["name"] == name).unwrap_or_else(|| panic!("{name} in {tables:?}"));
+        (t["rows"].as_u64().unwrap(), t["columns"].as_u64().unwrap())
+    };
+    assert_eq!(shape("runs.parquet"), (18, 42));
+    assert_eq!(shape("summary.parquet"), (6, 100));
+    assert_eq!(shape("timeseries/sample-17.parquet"), (2001, 16));
+    let summary = read(&dir.join("summary.parquet"));
+    let rows = json["summary"].as_array().unwrap();
+    assert_eq!(rows.len(), summary.height());
+    let probability = floats(&summary, "stick_slip_probability");
+    for (row, p) in rows.iter().zip(&probability) {
+        assert_eq!(row["stick_slip_probability"].as_f64(), Some(*p));
+        assert!(row["table.speed_rpm"].is_number() && row["samples"].is_u64(), "{row}");
+    }
+    assert!(json["identity"]["hash"].is_string(), "{}", json["identity"]);
+    assert!(json["provenance"]["command"].is_array());
 }
 
 /// Bad input: exit status 2, one message naming the field, nothing written.

@@ -175,12 +175,34 @@ fn run_writes_a_self_contained_report() {
         "<h1>ci-smoke</h1>",
         "18 samples: 6 grid point(s)",
         "<table class=\"sortable\" id=\"summary\">",
-        "stick_slip_probability_lo",
+        "stick-slip probability [95%]",
         "0 of 18 samples failed.",
         "How this was made",
         "made by: stickslip ",
     ] {
         assert!(html.contains(text), "report.html lacks `{text}`");
+    }
+    // Issue 26: the answer first, before any table; the design, the identity and the
+    // model's values; curated tables (headings with units, intervals as "x [lo, hi]",
+    // no column that is empty or always zero).
+    let at = |text: &str| html.find(text).unwrap_or_else(|| panic!("report.html lacks `{text}`"));
+    assert!(at("<h2>The answer</h2>") < at("<h2>The study</h2>"));
+    assert!(at("<h2>The answer</h2>") < at("<table"));
+    assert!(at("<table class=\"sortable\" id=\"answer-map\">") < at("<h2>Summary</h2>"));
+    for text in [
+        "stick-slip is more likely than not at 1 of 6 grid point(s)",
+        "1 [0.4385, 1]",
+        "random design: latin hypercube, 3 sample(s) per grid point, seed 11",
+        "Study hash <code>",
+        "static torque = 5400 N m",
+        "WOB amplitude = 15000 N",
+        "peak surface torque (N m): median [95%]",
+    ] {
+        assert!(html.contains(text), "report.html lacks `{text}`");
+    }
+    // ROP, MSE and the drive's saturation have no value here: no column for them.
+    for text in ["ROP", "MSE", "saturation", "stick_slip_probability_lo"] {
+        assert!(!html.contains(&format!("<th title=\"sort\">{text}")), "report.html shows `{text}`");
     }
     // Every SVG figure is inlined: map, lines, overlay and the two time series.
     assert_eq!(html.matches("<svg").count(), 5);
@@ -232,6 +254,116 @@ fn the_report_renders_in_a_headless_browser_without_console_errors() {
     assert!(out.status.success());
     let png = std::fs::read(&shot).unwrap();
     assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n");
+}
+
+/// The text of each table of `html`: for each table its id and, per row, its cells'
+/// text (the report's own markup, read back as the browser would print it).
+fn report_tables(html: &str) -> Vec<(String, Vec<Vec<String>>)> {
+    let unescape = |t: &str| {
+        t.replace("&lt;", "<")
+            .replace("&gt;", ">")
+            .replace("&#39;", "'")
+            .replace("&quot;", "\"")
+            .replace("&amp;", "&")
+    };
+    html.split("<table class=\"sortable\" id=\"")
+        .skip(1)
+        .map(|t| {
+            let id = t.split('"').next().unwrap().to_string();
+            let body = &t[..t.find("</table>").unwrap()];
+            let rows = body
+                .split("<tr>")
+                .skip(2)
+                .map(|row| {
+                    row.split("<td")
+                        .skip(1)
+                        .map(|c| unescape(&c[c.find('>').unwrap() + 1..c.find("</td>").unwrap()]))
+                        .collect()
+                })
+                .collect();
+            (id, rows)
+        })
+        .collect()
+}
+
+/// Issue 26: the report printed to PDF (Chromium's print, read back by pdftotext) held
+/// about 18 of 91 summary rows and a boundary table cut at the page's edge. Every row of
+/// every table, and every column group, is on paper now; and the answer comes first.
+#[test]
+#[ignore = "needs chromium and pdftotext (apt-get install chromium poppler-utils); .ci/run runs it"]
+fn the_printed_report_holds_every_row_and_every_column_group() {
+    let dir = scratch("print");
+    // 93 grid points at speeds that appear nowhere else on the page (30.5 to 150.5 rpm),
+    // each as the report prints it, to four significant digits.
+    let values: Vec<f64> = (0..31).map(|i| 30.5 + 4.0 * f64::from(i)).collect();
+    let speeds: Vec<String> =
+        values.iter().map(|v| if *v < 100.0 { format!("{v:.2}") } else { format!("{v:.1}") }).collect();
+    let study = study_file(
+        &dir,
+        "print.json",
+        &format!(
+            r#"{{"name": "print", "simulation": {{"duration_s": 4, "dt_s": 0.001, "skip_s": 2, "elements": 8}},
+               "grid": {{"table.speed_rpm": [{}], "wob.amplitude_n": [0, 7500, 15000]}},
+               "random": {{"samples": 2, "seed": 3, "parameters": {{"bit.friction": {{"dist": "uniform", "min": 0.4, "max": 0.6}}}}}}}}"#,
+            values.iter().map(f64::to_string).collect::<Vec<_>>().join(", ")
+        ),
+    );
+    let boundary = study_file(
+        &dir,
+        "boundary.json",
+        r#"{"name": "print-boundary", "simulation": {"duration_s": 6, "dt_s": 0.001, "skip_s": 2, "elements": 8},
+            "grid": {"wob.amplitude_n": [0, 7500, 15000]},
+            "boundary": {"axis": "table.speed_rpm", "from": 30, "to": 150, "scan": 5, "tolerance": 4}}"#,
+    );
+    for (study, name) in [(&study, "print"), (&boundary, "print-boundary")] {
+        let out = dir.join(name);
+        assert_ok(&stickslip(&["run", study.to_str().unwrap(), "--out", out.to_str().unwrap(), "--quiet"]));
+        let pdf = dir.join(format!("{name}.pdf"));
+        let printed = std::process::Command::new("chromium")
+            .args([
+                "--headless",
+                "--no-sandbox",
+                "--disable-gpu",
+                "--disable-background-networking",
+                "--no-first-run",
+                "--no-pdf-header-footer",
+                &format!("--print-to-pdf={}", pdf.display()),
+                &format!("file://{}", out.join("report.html").display()),
+            ])
+            .output()
+            .expect("chromium is installed (apt-get install chromium)");
+        assert!(printed.status.success() && pdf.exists(), "{}", String::from_utf8_lossy(&printed.stderr));
+        let text = std::process::Command::new("pdftotext")
+            .args(["-layout", pdf.to_str().unwrap(), "-"])
+            .output()
+            .expect("pdftotext is installed (apt-get install poppler-utils)");
+        let text = String::from_utf8_lossy(&text.stdout).into_owned();
+        let html = std::fs::read_to_string(out.join("report.html")).unwrap();
+        let answer = text.find("The answer").expect("the answer is printed");
+        assert!(answer < text.find("The study").unwrap() && answer < text.find("Summary").unwrap());
+        let tables = report_tables(&html);
+        let groups = tables.iter().filter(|(id, _)| id.starts_with("summary")).count();
+        assert!(groups >= 2, "the summary is in column groups: {groups}");
+        // Every row, of every table: its last cell (the right edge) is on paper.
+        for (id, rows) in &tables {
+            for (r, row) in rows.iter().enumerate() {
+                let last = row.last().unwrap();
+                assert!(text.contains(last.as_str()), "{name}: table {id}, row {r}: `{last}` is not printed");
+            }
+        }
+        if name == "print" {
+            assert_eq!(tables.iter().find(|(id, _)| id == "summary").unwrap().1.len(), 93);
+            // Each speed: three rows in each summary group, one row of the answer's map.
+            for s in &speeds {
+                let printed = text.matches(s.as_str()).count();
+                assert!(printed > 3 * groups, "{s} printed {printed} times, for {groups} groups");
+            }
+        } else {
+            let boundary = tables.iter().find(|(id, _)| id == "boundary").expect("a boundary table");
+            assert_eq!(boundary.1.len(), 3);
+            assert!(tables.iter().any(|(id, _)| id == "answer-boundary"));
+        }
+    }
 }
 
 /// Issue 13: a file of the user's in figures/ is never overwritten, even with the name

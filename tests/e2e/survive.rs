@@ -622,8 +622,8 @@ fn sigterm_and_sigint_journal_what_ran_and_print_the_command_that_resumes() {
         assert_eq!(ended.status.code(), Some(status), "SIG{name}: {stderr}");
         assert!(stderr.contains(&format!("stopped by SIG{name}: ")), "{stderr}");
         assert!(!out.join("runs.parquet").exists(), "the run finished before the signal");
-        let resume =
-            stderr.lines().find(|l| l.trim_start().starts_with("stickslip run ")).expect("a resume command");
+        let program = format!("{} run ", env!("CARGO_BIN_EXE_stickslip"));
+        let resume = stderr.lines().find(|l| l.trim_start().starts_with(&program)).expect("a resume command");
         let args: Vec<&str> = resume.split_whitespace().skip(1).collect();
         assert_eq!(args.last(), Some(&"--resume"), "{resume}");
         assert_ok(&stickslip(&args));
@@ -1310,14 +1310,15 @@ fn the_resume_command_is_exact_and_a_running_directory_says_so() {
     let ended = child.wait_with_output().unwrap();
     let stderr = String::from_utf8_lossy(&ended.stderr).into_owned();
     assert_eq!(ended.status.code(), Some(143), "{stderr}");
-    let line =
-        stderr.lines().find(|l| l.trim_start().starts_with("stickslip run ")).expect("a resume command");
+    // Issue 26: the line began `stickslip run`, which is not the program where it is not
+    // on the PATH; it begins with the program as invoked.
+    let program = format!("{} run ", env!("CARGO_BIN_EXE_stickslip"));
+    let line = stderr.lines().find(|l| l.trim_start().starts_with(&program)).expect(&stderr);
     for flag in ["--threads 1", "--no-plot", "--journal-interval-s 0.05", "'", "--resume"] {
         assert!(line.contains(flag), "`{flag}` missing from: {line}");
     }
-    // Pasted into a shell (with the binary for `stickslip`), it finishes the run.
-    let pasted = line.trim_start().replacen("stickslip", env!("CARGO_BIN_EXE_stickslip"), 1);
-    let resumed = Command::new("sh").arg("-c").arg(&pasted).current_dir(root()).output().unwrap();
+    // Pasted into a shell as it is, it finishes the run.
+    let resumed = Command::new("sh").arg("-c").arg(line.trim_start()).current_dir(root()).output().unwrap();
     assert_ok(&resumed);
     each_sample_once(&out, 3000, 60.0);
 }

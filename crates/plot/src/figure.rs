@@ -153,8 +153,9 @@ pub fn render(figure: &impl Figure, stem: &Path) -> Result<Vec<(PathBuf, PathBuf
 /// An axis title from a parameter path or column name, with its unit from the suffix:
 /// `table.speed_rpm` -> "table speed (rpm)", `wob.amplitude_n` -> "WOB amplitude (N)".
 pub fn label(path: &str) -> String {
-    const UNITS: [(&str, &str); 12] = [
+    const UNITS: [(&str, &str); 13] = [
         ("_rad_s", "rad/s"),
+        ("_m_h", "m/h"),
         ("_kg_m3", "kg/m³"),
         ("_kg_m2", "kg m²"),
         ("_rpm", "rpm"),

@@ -22,11 +22,13 @@
 
 #![warn(missing_docs)]
 
+mod answer;
 mod colormap;
 mod contour;
 mod figure;
 mod figures;
 mod hist;
+mod html;
 mod lines;
 mod map;
 mod overlay;

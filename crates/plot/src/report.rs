@@ -1,77 +1,25 @@
-//! `report.html`: one self-contained page to share a finished study (no network, no
-//! other file): the study in words, its figures inlined as SVG, the summary as a table
-//! that sorts on a click, the sensitivity indices where there are some, the failures
-//! with their reasons, and how the directory was made.
+//! `report.html`: one self-contained page to share or file a finished study (no network,
+//! no other file), in the order a reader asks: the study's question and its answer
+//! first (`answer`), then the study (its design, the model's values, its identity), its
+//! figures inlined as SVG with captions in words, the curated tables (`html`: headings
+//! with units, intervals as "x [lo, hi]", no empty or always-zero column, the summary in
+//! column groups so that each prints whole), the numerical error bars, the failures, and
+//! how the directory was made. It prints on A4 landscape with every row and column.
 
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
 use stickslip_study::columns::{self as col, stat};
-use stickslip_study::{Columns, ResultsDir, StudyError, Table};
+use stickslip_study::{Columns, Plan, ResultsDir, StudyError, Table};
 
 use crate::PlotError;
-use crate::figure::label;
+use crate::figure::{label, label_with_value};
+use crate::html::{Column, SCRIPT, STYLE, escape, heading, number, table};
 
-/// Text made safe inside HTML.
-fn escape(text: &str) -> String {
-    let mut out = String::with_capacity(text.len());
-    for c in text.chars() {
-        match c {
-            '&' => out.push_str("&amp;"),
-            '<' => out.push_str("&lt;"),
-            '>' => out.push_str("&gt;"),
-            '"' => out.push_str("&quot;"),
-            '\'' => out.push_str("&#39;"),
-            c => out.push(c),
-        }
-    }
-    out
-}
-
-/// A number for a table cell: four significant digits, or "-" for a null.
-fn number(v: f64) -> String {
-    if !v.is_finite() {
-        return "-".to_string();
-    }
-    if v == v.trunc() && v.abs() < 1e9 {
-        return format!("{v:.0}");
-    }
-    let digits = (3 - v.abs().log10().floor() as i32).clamp(0, 8) as usize;
-    format!("{v:.digits$}")
-}
-
-/// One sortable table: `header` and rows of (text, sort key) cells.
-fn table(out: &mut String, id: &str, header: &[String], rows: &[Vec<(String, Option<f64>)>]) {
-    let _ = write!(out, "<table class=\"sortable\" id=\"{id}\"><thead><tr>");
-    for h in header {
-        let _ = write!(out, "<th title=\"sort\">{}</th>", escape(h));
-    }
-    out.push_str("</tr></thead><tbody>\n");
-    for row in rows {
-        out.push_str("<tr>");
-        for (text, key) in row {
-            match key {
-                Some(k) if k.is_finite() => {
-                    let _ = write!(out, "<td class=\"num\" data-v=\"{k}\">{}</td>", escape(text));
-                }
-                _ => {
-                    let _ = write!(out, "<td>{}</td>", escape(text));
-                }
-            }
-        }
-        out.push_str("</tr>\n");
-    }
-    out.push_str("</tbody></table>\n");
-}
-
-/// A numeric cell of column `name` at `row`.
-fn cell(c: &Columns, name: &str, row: usize) -> (String, Option<f64>) {
-    if let Some(v) = c.numbers(name) {
-        return (number(v[row]), Some(v[row]));
-    }
-    let text = c.strings(name).and_then(|s| s[row].clone()).unwrap_or_default();
-    (text, None)
-}
+/// Metrics per column group of the printed summary: each group is a table of its own
+/// (the grid's columns, then a median with its interval and the p95 for each metric),
+/// narrow enough for a page.
+const METRICS_PER_GROUP: usize = 3;
 
 /// The caption of figure `stem`: what it shows, in words (the file name follows it).
 fn caption(stem: &str) -> String {
@@ -138,20 +86,6 @@ fn figure_rank(name: &str) -> (usize, String) {
     (rank, name.to_string())
 }
 
-const STYLE: &str = "body{font-family:DejaVu Sans,Verdana,sans-serif;margin:2em auto;max-width:1150px;color:#222}\
-h1{font-size:1.6em}h2{margin-top:2em;border-bottom:1px solid #ccc}table{border-collapse:collapse;font-size:.85em;margin:1em 0}\
-th,td{border:1px solid #ddd;padding:.25em .5em}th{background:#f2f2f2;cursor:pointer;position:sticky;top:0}\
-td.num{text-align:right;font-variant-numeric:tabular-nums}figure{margin:1.5em 0}figure svg{max-width:100%;height:auto}figcaption .file{color:#888;font-size:.85em}\
-.scroll{max-height:32em;overflow:auto}code{background:#f4f4f4;padding:0 .2em}";
-
-const SCRIPT: &str = "document.querySelectorAll('table.sortable').forEach(function(t){\
-t.querySelectorAll('th').forEach(function(th,i){th.addEventListener('click',function(){\
-var body=t.tBodies[0],rows=Array.prototype.slice.call(body.rows),up=th.dataset.up!=='1';\
-t.querySelectorAll('th').forEach(function(h){delete h.dataset.up;});if(up){th.dataset.up='1';}\
-rows.sort(function(a,b){var x=a.cells[i],y=b.cells[i],p=parseFloat(x.dataset.v),q=parseFloat(y.dataset.v);\
-var c=(!isNaN(p)&&!isNaN(q))?p-q:x.textContent.localeCompare(y.textContent);return up?c:-c;});\
-rows.forEach(function(r){body.appendChild(r);});});});});";
-
 /// The words of a calibration: its log, what it compares and what it calibrates.
 fn calibration_words(
     out: &mut String,
@@ -206,11 +140,87 @@ pub fn write_report(dir: &Path) -> Result<Result<PathBuf, String>, PlotError> {
         escape(&s.name)
     );
     let _ = write!(out, "<h1>{}</h1>\n<p>{}</p>\n", escape(&s.name), escape(&s.description));
+    crate::answer::write(&mut out, &results, &plan, &summary)?;
+    study_words(&mut out, &plan, &runs);
+    design_words(&mut out, &study_json);
+    model_values(&mut out, &study_json);
 
-    // The study in words.
+    // Figures, inlined.
+    // Only the figures stickslip drew: a file of the user's is not ours to publish.
+    let mut svgs: Vec<PathBuf> = figures.svgs();
+    svgs.sort_by_key(|p| figure_rank(&p.file_name().unwrap_or_default().to_string_lossy()));
+    if !svgs.is_empty() {
+        out.push_str("<h2>Figures</h2>\n");
+    }
+    for svg in &svgs {
+        let text = std::fs::read_to_string(svg).map_err(StudyError::io(svg))?;
+        let body = text.find("<svg").map_or(text.as_str(), |i| &text[i..]);
+        let name = svg.file_stem().unwrap_or_default().to_string_lossy();
+        let _ = writeln!(
+            out,
+            "<figure>{body}<figcaption>{} <span class=\"file\">({name}.svg)</span></figcaption></figure>",
+            escape(&caption(&name))
+        );
+    }
+
+    if results.has(Table::Calibration) {
+        calibration_tables(&mut out, &results.columns(Table::Calibration)?);
+    }
+    let grid: Vec<String> = plan.grid.iter().map(|(p, _)| p.path.clone()).collect();
+    if plan.calibration.is_none() {
+        summary_tables(&mut out, &grid, &summary);
+    }
+    if results.has(Table::Sensitivity) {
+        let t = results.columns(Table::Sensitivity)?;
+        let mut columns = grid_columns(&t, &grid);
+        columns.extend(Column::plain(&t, col::METRIC, "metric".to_string()).map(Column::kept));
+        columns.extend(Column::plain(&t, col::PARAMETER, "parameter".to_string()).map(Column::kept));
+        columns.extend(Column::with_interval(&t, "S1", "S1_lo", "S1_hi", "first order S1 [95%]".to_string()));
+        columns.extend(Column::with_interval(&t, "ST", "ST_lo", "ST_hi", "total ST [95%]".to_string()));
+        columns.extend(Column::plain(&t, col::NOTE, "note".to_string()));
+        out.push_str(
+            "<h2>Sensitivity</h2>\n<p>Sobol' indices, first order (S1) and total (ST), with their 95% bootstrap \
+             intervals; <code>sensitivity.parquet</code> has the estimates from a quarter and a half of the base \
+             rows too.</p>\n",
+        );
+        table(&mut out, "sensitivity", columns);
+    }
+    if results.has(Table::BoundarySummary) {
+        boundary_table(&mut out, &plan, &grid, &results.columns(Table::BoundarySummary)?);
+    }
+    if results.has(Table::Convergence) {
+        error_bars(&mut out, &results, &plan)?;
+    }
+    failures(&mut out, &plan, &runs);
+
+    // Provenance.
+    out.push_str("<h2>How this was made</h2>\n");
+    match stickslip_study::describe_provenance(&study_json) {
+        Some(text) => {
+            let _ = writeln!(out, "<pre>{}</pre>", escape(&text));
+        }
+        None => out.push_str("<p>study.json records no provenance.</p>\n"),
+    }
+    let _ = write!(out, "<script>{SCRIPT}</script>\n</body></html>\n");
+
+    Ok(match figures.write_report(&out)? {
+        Some(path) => Ok(path),
+        None => Err(figures.skipped.join("; ")),
+    })
+}
+
+/// The grid's columns of table `t`, kept whatever their values.
+fn grid_columns(t: &Columns, grid: &[String]) -> Vec<Column> {
+    grid.iter().filter_map(|g| Column::plain(t, g, heading(g)).map(Column::axis)).collect()
+}
+
+/// The study in words: its runs, their length, step and elements, the grid and the
+/// distributions.
+fn study_words(out: &mut String, plan: &Plan, runs: &Columns) {
+    let s = &plan.study;
     let sim = &s.simulation;
     if let Some(c) = &plan.calibration {
-        calibration_words(&mut out, c, s);
+        calibration_words(out, c, s);
     } else {
         // A boundary study's runs are its lines' scans, probes and bisections.
         let counted = match &plan.boundary {
@@ -233,8 +243,8 @@ pub fn write_report(dir: &Path) -> Result<Result<PathBuf, String>, PlotError> {
         let _ = write!(
             out,
             "<h2>The study</h2>\n<p>{counted}. Each simulates at most {} s at dt = {} s \
-         on {} elements; the metrics cover {}. The model is the paper's Table 1 except for the \
-         overrides in <code>study.json</code>; <code>docs/model.md</code> in the repository states every equation.</p>\n<ul>\n",
+         on {} elements; the metrics cover {}. <code>docs/model.md</code> in the repository states every \
+         equation.</p>\n<ul>\n",
             sim.max_duration_s(),
             sim.dt_s,
             sim.elements,
@@ -259,191 +269,294 @@ pub fn write_report(dir: &Path) -> Result<Result<PathBuf, String>, PlotError> {
         }
     }
     out.push_str("</ul>\n");
+}
 
-    // Figures, inlined.
-    // Only the figures stickslip drew: a file of the user's is not ours to publish.
-    let mut svgs: Vec<PathBuf> = figures.svgs();
-    svgs.sort_by_key(|p| figure_rank(&p.file_name().unwrap_or_default().to_string_lossy()));
-    if !svgs.is_empty() {
-        out.push_str("<h2>Figures</h2>\n");
+/// The design (its method, size and seed) and the study's identity: its hash and the
+/// engine that made it.
+fn design_words(out: &mut String, study_json: &serde_json::Value) {
+    let study = &study_json["study"];
+    let text = |v: &serde_json::Value| match v {
+        serde_json::Value::String(s) => s.clone(),
+        serde_json::Value::Null => "-".to_string(),
+        v => v.to_string(),
+    };
+    let mut design = Vec::new();
+    if study["random"].is_object() {
+        let r = &study["random"];
+        let method = if r["import"].is_object() {
+            "imported".to_string()
+        } else {
+            text(&r["method"]).replace('_', " ")
+        };
+        design.push(format!(
+            "random design: {method}, {} sample(s) per grid point, seed {}",
+            text(&r["samples"]),
+            text(&r["seed"])
+        ));
     }
-    for svg in &svgs {
-        let text = std::fs::read_to_string(svg).map_err(StudyError::io(svg))?;
-        let body = text.find("<svg").map_or(text.as_str(), |i| &text[i..]);
-        let name = svg.file_stem().unwrap_or_default().to_string_lossy();
+    if study["sensitivity"].is_object() {
+        let r = &study["sensitivity"];
+        design.push(format!(
+            "sensitivity: Saltelli's design on Sobol' points, N = {}, seed {}",
+            text(&r["samples"]),
+            text(&r["seed"])
+        ));
+    }
+    if study["boundary"].is_object() {
+        let b = &study["boundary"];
+        design.push(format!(
+            "boundary: {} from {} to {}, a scan of {} points, bisection to {}",
+            text(&b["axis"]),
+            text(&b["from"]),
+            text(&b["to"]),
+            text(&b["scan"]),
+            text(&b["tolerance"])
+        ));
+    }
+    if study["calibration"].is_object() {
+        design.push(format!("calibration seed {}", text(&study["calibration"]["seed"])));
+    }
+    let identity = &study_json["identity"];
+    let build = study_json["provenance"]["build"].as_str().map_or(String::new(), |b| format!(" (build {b})"));
+    let _ = writeln!(
+        out,
+        "<p>{}{}Study hash <code>{}</code>, made by stickslip {}{}.</p>",
+        escape(&design.join("; ")),
+        if design.is_empty() { "" } else { ". " },
+        escape(&text(&identity["hash"])),
+        escape(&text(&study_json["engine_version"])),
+        escape(&build)
+    );
+}
+
+/// The model's values, as study.json resolves them (every default filled in): the
+/// string's sections, the bit and its law, the WOB, the table and top drive, the
+/// damping, the wall and the integrator. What a part does not use (the RGD law's
+/// values under another law) is left out.
+fn model_values(out: &mut String, study_json: &serde_json::Value) {
+    let Some(model) = study_json["study"]["model"].as_object() else { return };
+    out.push_str("<h3>The model</h3>\n<dl class=\"model\">\n");
+    let rgd = model.get("bit").and_then(|b| b["law"].as_str()) == Some("rgd");
+    for (part, value) in model {
+        let mut items = Vec::new();
+        match value {
+            serde_json::Value::Array(sections) => {
+                for (i, section) in sections.iter().enumerate() {
+                    let mut leaves = Vec::new();
+                    flatten(section, "", &mut leaves);
+                    items.push(format!(
+                        "{} {}: {}",
+                        label(part).trim_end_matches('s'),
+                        i + 1,
+                        leaves.join(", ")
+                    ));
+                }
+            }
+            v => {
+                let mut leaves = Vec::new();
+                for (key, v) in v.as_object().into_iter().flatten() {
+                    if key == "rgd" && !rgd {
+                        continue;
+                    }
+                    flatten(v, key, &mut leaves);
+                }
+                items.push(leaves.join(", "));
+            }
+        }
         let _ = writeln!(
             out,
-            "<figure>{body}<figcaption>{} <span class=\"file\">({name}.svg)</span></figcaption></figure>",
-            escape(&caption(&name))
+            "<div><dt>{}</dt><dd>{}</dd></div>",
+            escape(&label(part)),
+            escape(&items.join("; "))
         );
     }
+    out.push_str("</dl>\n");
+}
 
-    // A calibration's answer: its models and parameters, then its generations.
-    if results.has(Table::Calibration) {
-        let t = results.columns(Table::Calibration)?;
-        let kind = t.strings(col::KIND).unwrap_or(&[]);
-        let sections: [(&str, &str, &[&str]); 3] = [
-            (
-                "parameter",
-                "The posterior of each parameter (per model, and over all models where there are several) against its prior; <code>ess</code> is the effective sample size of its particles.",
-                &[
-                    "model",
-                    "parameter",
-                    "prior_mean",
-                    "prior_p05",
-                    "prior_p95",
-                    "mean",
-                    "sd",
-                    "p05",
-                    "p50",
-                    "p95",
-                    "ess",
-                ],
-            ),
-            (
-                "model",
-                "Each model's probability, generation by generation.",
-                &["generation", "model", "prior_probability", "probability"],
-            ),
-            (
-                "generation",
-                "Each generation's tolerance (the distance a run had to come within), its share of runs accepted, and why the last one was the last.",
-                &["generation", "tolerance", "acceptance_rate", "runs", "proposals", "ess", "note"],
-            ),
-        ];
-        out.push_str("<h2>The calibration</h2>\n");
-        for (which, words, header) in sections {
-            let header: Vec<String> = header.iter().map(|h| h.to_string()).collect();
-            let rows: Vec<_> = (0..t.rows)
-                .filter(|&r| kind[r].as_deref() == Some(which))
-                .map(|r| header.iter().map(|c| cell(&t, c, r)).collect())
-                .collect();
-            let _ = write!(out, "<p>{words}</p>\n<div class=\"scroll\">");
-            table(&mut out, which, &header, &rows);
-            out.push_str("</div>\n");
-        }
-    }
-
-    // The summary.
-    let grid: Vec<String> = plan.grid.iter().map(|(p, _)| p.path.clone()).collect();
-    let mut columns: Vec<String> = grid.clone();
-    columns.extend(
-        [col::SAMPLES, col::FAILED_SAMPLES, col::PROBABILITY, col::PROBABILITY_LO, col::PROBABILITY_HI]
-            .map(String::from),
-    );
-    for m in col::SUMMARISED {
-        for suffix in ["n", "p50", "p50_lo", "p50_hi", "p95"] {
-            columns.push(stat(m, suffix));
-        }
-    }
-    let rows: Vec<Vec<(String, Option<f64>)>> =
-        (0..summary.rows).map(|r| columns.iter().map(|c| cell(&summary, c, r)).collect()).collect();
-    if plan.calibration.is_none() {
-        let _ = write!(
-            out,
-            "<h2>Summary</h2>\n<p>One row per grid point (click a heading to sort). Intervals are 95%: Wilson's for the \
-         probability, order statistics for the median; <code>_n</code> counts the samples used. \
-         <code>summary.parquet</code> has every statistic.</p>\n<div class=\"scroll\">"
-        );
-        table(&mut out, "summary", &columns, &rows);
-        out.push_str("</div>\n");
-    }
-
-    // Sensitivity.
-    if results.has(Table::Sensitivity) {
-        let t = results.columns(Table::Sensitivity)?;
-        let mut header = grid.clone();
-        header.extend([col::METRIC, col::PARAMETER].map(String::from));
-        header.extend(col::INDICES.map(String::from));
-        header.push(col::NOTE.to_string());
-        let rows: Vec<_> = (0..t.rows).map(|r| header.iter().map(|c| cell(&t, c, r)).collect()).collect();
-        out.push_str("<h2>Sensitivity</h2>\n<p>Sobol' indices (first order S1, total ST) with their bootstrap intervals.</p>\n<div class=\"scroll\">");
-        table(&mut out, "sensitivity", &header, &rows);
-        out.push_str("</div>\n");
-    }
-
-    // The boundary: the critical value per grid point of the study's own grid.
-    if results.has(Table::BoundarySummary) {
-        let t = results.columns(Table::BoundarySummary)?;
-        let own = &grid[..grid.len().saturating_sub(1)];
-        let mut header: Vec<String> = own.to_vec();
-        header.push(col::REPLICATES.to_string());
-        header.extend(["n", "p05", "p50", "p50_lo", "p50_hi", "p95", "mean"].map(|s| stat(col::CRITICAL, s)));
-        header.extend(
-            [col::MULTIPLE_TRANSITIONS, col::ALWAYS_STICK_SLIP, col::NEVER_STICK_SLIP, col::STICK_SLIP_ABOVE]
-                .map(String::from),
-        );
-        let rows: Vec<_> = (0..t.rows).map(|r| header.iter().map(|c| cell(&t, c, r)).collect()).collect();
-        let axis = s.boundary.as_ref().map_or(String::new(), |b| label(&b.axis));
-        let _ = write!(
-            out,
-            "<h2>The boundary</h2>\n<p>The critical {} above which stick-slip stops, found by a scan and bisection: \
-             its statistics over the replicates that have one (<code>_n</code> of them), the median's 95% interval \
-             from order statistics, and the replicates without one. <code>boundary.parquet</code> has every \
-             transition.</p>\n<div class=\"scroll\">",
-            escape(&axis)
-        );
-        table(&mut out, "boundary", &header, &rows);
-        out.push_str("</div>\n");
-    }
-
-    // Numerical error bars.
-    if results.has(Table::Convergence) {
-        let warnings = results.discretisation_warnings(&plan)?;
-        let _ = write!(
-            out,
-            "<h2>Numerical error bars</h2>\n<p><code>convergence.parquet</code> holds replicates rerun at refinements \
-             of the discretisation; the summary's <code>_discretisation_error</code> columns give the largest \
-             estimated relative error of the study's own runs per grid point{}.</p>\n",
-            s.convergence.as_ref().map_or(String::new(), |c| format!(
-                " ({} replicate(s) per grid point, {} refinement(s){})",
-                c.samples,
-                c.levels,
-                if c.dt { " of mesh and time step" } else { " of the mesh" }
-            ))
-        );
-        if warnings.is_empty() {
-            out.push_str("<p>No discretisation error exceeds its sampling interval, and no regime changes under refinement.</p>\n");
-        } else {
-            out.push_str("<ul class=\"warnings\">\n");
-            for w in &warnings {
-                let _ = writeln!(out, "<li>warning: {}</li>", escape(w));
+/// `value`'s leaves as "name = value unit", nulls left out.
+fn flatten(value: &serde_json::Value, key: &str, out: &mut Vec<String>) {
+    match value {
+        serde_json::Value::Object(map) => {
+            for (k, v) in map {
+                let path = if key.is_empty() { k.clone() } else { format!("{key}.{k}") };
+                flatten(v, &path, out);
             }
-            out.push_str("</ul>\n");
+        }
+        serde_json::Value::Null => {}
+        serde_json::Value::Number(n) => out.push(label_with_value(key, n.as_f64().unwrap_or(f64::NAN))),
+        serde_json::Value::Bool(b) => out.push(format!("{} {}", label(key), if *b { "on" } else { "off" })),
+        serde_json::Value::String(s) => out.push(format!("{} = {s}", label(key))),
+        serde_json::Value::Array(a) => {
+            out.push(format!("{} = {}", label(key), serde_json::Value::Array(a.clone())))
         }
     }
+}
 
-    // Failures.
+/// The summary, one row per grid point, in column groups that each print whole: the
+/// probability first, then a few metrics at a time.
+fn summary_tables(out: &mut String, grid: &[String], summary: &Columns) {
+    out.push_str(
+        "<h2>Summary</h2>\n<p>One row per grid point (click a heading to sort), in groups of columns. Intervals \
+         are 95%: Wilson's for the probability, order statistics for the median. A column with no value, or zero \
+         at every grid point, is left out; <code>summary.parquet</code> has every statistic.</p>\n",
+    );
+    let mut columns = grid_columns(summary, grid);
+    columns.extend(Column::plain(summary, col::SAMPLES, "samples".to_string()).map(Column::kept));
+    columns.extend(Column::plain(summary, col::FAILED_SAMPLES, "failed".to_string()));
+    columns.extend(Column::with_interval(
+        summary,
+        col::PROBABILITY,
+        col::PROBABILITY_LO,
+        col::PROBABILITY_HI,
+        "stick-slip probability [95%]".to_string(),
+    ));
+    table(out, "summary", columns);
+    for (g, metrics) in col::SUMMARISED.chunks(METRICS_PER_GROUP).enumerate() {
+        let mut columns = grid_columns(summary, grid);
+        for m in metrics {
+            let name = label(m);
+            columns.extend(Column::with_interval(
+                summary,
+                &stat(m, "p50"),
+                &stat(m, "p50_lo"),
+                &stat(m, "p50_hi"),
+                format!("{name}: median [95%]"),
+            ));
+            columns.extend(Column::plain(summary, &stat(m, "p95"), format!("{name}: p95")));
+            columns.extend(Column::plain(
+                summary,
+                &stickslip_study::convergence::error_column(m),
+                format!("{name}: discretisation error"),
+            ));
+        }
+        table(out, &format!("summary-{}", g + 1), columns);
+    }
+}
+
+/// The boundary: the critical value per grid point of the study's own grid.
+fn boundary_table(out: &mut String, plan: &Plan, grid: &[String], t: &Columns) {
+    let own = &grid[..grid.len().saturating_sub(1)];
+    let axis = plan.study.boundary.as_ref().map_or(String::new(), |b| label(&b.axis));
+    let c = |s: &str| stat(col::CRITICAL, s);
+    let mut columns = grid_columns(t, own);
+    columns.extend(Column::plain(t, col::REPLICATES, "replicates".to_string()).map(Column::kept));
+    columns.extend(Column::plain(t, &c("n"), "with a critical value".to_string()).map(Column::kept));
+    columns.extend(Column::with_interval(
+        t,
+        &c("p50"),
+        &c("p50_lo"),
+        &c("p50_hi"),
+        "median [95%]".to_string(),
+    ));
+    columns.extend(Column::plain(t, &c("p05"), "p05".to_string()));
+    columns.extend(Column::plain(t, &c("p95"), "p95".to_string()));
+    columns.extend(Column::plain(t, &c("mean"), "mean".to_string()));
+    columns.extend(Column::plain(t, col::MULTIPLE_TRANSITIONS, "more than one transition".to_string()));
+    columns.extend(Column::plain(t, col::ALWAYS_STICK_SLIP, "always stick-slip".to_string()));
+    columns.extend(Column::plain(t, col::NEVER_STICK_SLIP, "never stick-slip".to_string()));
+    columns.extend(Column::plain(t, col::STICK_SLIP_ABOVE, "stick-slip above".to_string()));
+    let _ = write!(
+        out,
+        "<h2>The boundary</h2>\n<p>The critical {} above which stick-slip stops, found by a scan and bisection: \
+         its statistics over the replicates that have one, the median's 95% interval from order statistics, and \
+         the replicates without one. <code>boundary.parquet</code> has every transition.</p>\n",
+        escape(&axis)
+    );
+    table(out, "boundary", columns);
+}
+
+/// A calibration's models and parameters, then its generations.
+fn calibration_tables(out: &mut String, t: &Columns) {
+    let kind = t.strings(col::KIND).unwrap_or(&[]);
+    let sections: [(&str, &str, &[&str]); 3] = [
+        (
+            "parameter",
+            "The posterior of each parameter (per model, and over all models where there are several) against its prior; <code>ess</code> is the effective sample size of its particles.",
+            &[
+                "model",
+                "parameter",
+                "prior_mean",
+                "prior_p05",
+                "prior_p95",
+                "mean",
+                "sd",
+                "p05",
+                "p50",
+                "p95",
+                "ess",
+            ],
+        ),
+        (
+            "model",
+            "Each model's probability, generation by generation.",
+            &["generation", "model", "prior_probability", "probability"],
+        ),
+        (
+            "generation",
+            "Each generation's tolerance (the distance a run had to come within), its share of runs accepted, and why the last one was the last.",
+            &["generation", "tolerance", "acceptance_rate", "runs", "proposals", "ess", "note"],
+        ),
+    ];
+    out.push_str("<h2>The calibration</h2>\n");
+    for (which, words, header) in sections {
+        let rows: Vec<usize> = (0..t.rows).filter(|&r| kind[r].as_deref() == Some(which)).collect();
+        let sub = t.subset(&rows);
+        let columns: Vec<Column> = header
+            .iter()
+            .filter_map(|c| Column::plain(&sub, c, c.replace('_', " ")).map(Column::kept))
+            .collect();
+        let _ = writeln!(out, "<p>{words}</p>");
+        table(out, which, columns);
+    }
+}
+
+/// The numerical error bars: what convergence.parquet holds and its warnings.
+fn error_bars(out: &mut String, results: &ResultsDir, plan: &Plan) -> Result<(), PlotError> {
+    let warnings = results.discretisation_warnings(plan)?;
+    let _ = write!(
+        out,
+        "<h2>Numerical error bars</h2>\n<p><code>convergence.parquet</code> holds replicates rerun at refinements \
+         of the discretisation; the summary's discretisation errors give the largest estimated relative error of \
+         the study's own runs per grid point{}.</p>\n",
+        plan.study.convergence.as_ref().map_or(String::new(), |c| format!(
+            " ({} replicate(s) per grid point, {} refinement(s){})",
+            c.samples,
+            c.levels,
+            if c.dt { " of mesh and time step" } else { " of the mesh" }
+        ))
+    );
+    if warnings.is_empty() {
+        out.push_str(
+            "<p>No discretisation error exceeds its sampling interval, and no regime changes under refinement.</p>\n",
+        );
+    } else {
+        out.push_str("<ul class=\"warnings\">\n");
+        for w in &warnings {
+            let _ = writeln!(out, "<li>warning: {}</li>", escape(w));
+        }
+        out.push_str("</ul>\n");
+    }
+    Ok(())
+}
+
+/// The failed runs and their reasons (the first 200).
+fn failures(out: &mut String, plan: &Plan, runs: &Columns) {
     let status = runs.strings(col::STATUS).unwrap_or(&[]);
     let failed: Vec<usize> = (0..runs.rows).filter(|&r| status[r].as_deref() == Some(col::FAILED)).collect();
     let what = if plan.boundary.is_some() || plan.calibration.is_some() { "runs" } else { "samples" };
     let _ = write!(out, "<h2>Failures</h2>\n<p>{} of {} {what} failed.</p>\n", failed.len(), runs.rows);
     if !failed.is_empty() {
-        let header = [col::SAMPLE.to_string(), col::ERROR.to_string()];
-        let rows: Vec<_> =
-            failed.iter().take(200).map(|&r| header.iter().map(|c| cell(&runs, c, r)).collect()).collect();
-        out.push_str("<div class=\"scroll\">");
-        table(&mut out, "failures", &header, &rows);
-        out.push_str("</div>\n");
+        let first: Vec<usize> = failed.iter().copied().take(200).collect();
+        let sub = runs.subset(&first);
+        let columns: Vec<Column> = [col::SAMPLE, col::ERROR]
+            .iter()
+            .filter_map(|c| Column::plain(&sub, c, c.to_string()).map(Column::kept))
+            .collect();
+        table(out, "failures", columns);
         if failed.len() > 200 {
             let _ = writeln!(out, "<p>The first 200 are shown; runs.parquet has all {}.</p>", failed.len());
         }
     }
-
-    // Provenance.
-    out.push_str("<h2>How this was made</h2>\n");
-    match stickslip_study::describe_provenance(&study_json) {
-        Some(text) => {
-            let _ = writeln!(out, "<pre>{}</pre>", escape(&text));
-        }
-        None => out.push_str("<p>study.json records no provenance.</p>\n"),
-    }
-    let _ = write!(out, "<script>{SCRIPT}</script>\n</body></html>\n");
-
-    Ok(match figures.write_report(&out)? {
-        Some(path) => Ok(path),
-        None => Err(figures.skipped.join("; ")),
-    })
 }
 
 #[cfg(test)]
@@ -459,15 +572,5 @@ mod tests {
         assert!(caption("lines-bit-law-stribeck").ends_with(", bit law stribeck."));
         assert_eq!(caption("timeseries-17"), "The time series of sample 17.");
         assert!(caption("posterior-predictive").contains("predictive check"));
-    }
-
-    #[test]
-    fn text_is_escaped_and_numbers_are_short() {
-        assert_eq!(escape("a < b & \"c\""), "a &lt; b &amp; &quot;c&quot;");
-        assert_eq!(number(f64::NAN), "-");
-        assert_eq!(number(40.0), "40");
-        assert_eq!(number(0.123456), "0.1235");
-        assert_eq!(number(5719.0631), "5719");
-        assert_eq!(number(3.872), "3.872");
     }
 }

@@ -1,10 +1,13 @@
-//! `inspect`: a plain-text description of a finished study's tables: the shape of each,
-//! the summary per grid point (stick-slip probability, median period and peak torque),
-//! and how the results were made.
+//! `inspect`: a description of a finished study's tables: the shape of each, the summary
+//! per grid point (stick-slip probability, median period and peak torque), the boundary
+//! or the calibration where the study has one, and how the results were made; as plain
+//! text, or (`inspect --json`) as one JSON object of the same rows.
 
 use polars::prelude::{AnyValue, DataFrame};
+use serde_json::{Value, json};
 
 use crate::columns::{self, stat};
+use crate::design::Plan;
 use crate::error::StudyError;
 use crate::results::{ResultsDir, Table};
 use crate::tables::read_parquet;
@@ -17,29 +20,78 @@ fn cell(df: &DataFrame, name: &str, row: usize) -> String {
     }
 }
 
-/// Describes the finished study in `results`.
-pub fn describe(results: &ResultsDir) -> Result<String, StudyError> {
-    let plan = results.plan()?;
-    if plan.calibration.is_some() {
-        return describe_calibration(results);
-    }
-    let runs = results.read(Table::Runs)?;
-    let summary = results.read(Table::Summary)?;
-    let mut out = String::new();
-    for (table, df) in [(Table::Runs, &runs), (Table::Summary, &summary)] {
-        out += &format!("{}.parquet: {} rows x {} columns\n", table.stem(), df.height(), df.width());
-    }
-    for table in [Table::Sensitivity, Table::Boundary, Table::BoundarySummary] {
-        if results.has(table) {
-            let df = results.read(table)?;
-            out += &format!("{}.parquet: {} rows x {} columns\n", table.stem(), df.height(), df.width());
+/// A cell as JSON: numbers as numbers (a non-finite one, and a missing cell, as null).
+fn value(df: &DataFrame, name: &str, row: usize) -> Value {
+    match df.column(name).ok().and_then(|c| c.get(row).ok()) {
+        None | Some(AnyValue::Null) => Value::Null,
+        Some(AnyValue::Boolean(b)) => json!(b),
+        Some(AnyValue::Float64(x)) => serde_json::Number::from_f64(x).map_or(Value::Null, Value::Number),
+        Some(AnyValue::Float32(x)) => {
+            serde_json::Number::from_f64(f64::from(x)).map_or(Value::Null, Value::Number)
         }
+        Some(AnyValue::String(s)) => json!(s),
+        Some(AnyValue::StringOwned(s)) => json!(s.as_str()),
+        Some(v) => match v.extract::<i64>() {
+            Some(i) => json!(i),
+            None => json!(v.to_string()),
+        },
+    }
+}
+
+/// A section of the description: a table's rows, in the columns `header` names.
+struct Section {
+    /// The section's name in `inspect --json`.
+    key: &'static str,
+    /// The line above the section in `inspect`'s text.
+    title: String,
+    header: Vec<String>,
+    rows: Vec<usize>,
+    table: DataFrame,
+}
+
+impl Section {
+    fn text(&self) -> String {
+        let mut out = format!("\n{}{}\n", self.title, self.header.join("\t"));
+        for &row in &self.rows {
+            let cells: Vec<String> = self.header.iter().map(|h| cell(&self.table, h, row)).collect();
+            out += &format!("{}\n", cells.join("\t"));
+        }
+        out
+    }
+
+    fn json(&self) -> Value {
+        let rows: Vec<Value> = self
+            .rows
+            .iter()
+            .map(|&row| {
+                let cells: serde_json::Map<String, Value> =
+                    self.header.iter().map(|h| (h.clone(), value(&self.table, h, row))).collect();
+                Value::Object(cells)
+            })
+            .collect();
+        Value::Array(rows)
+    }
+}
+
+/// Each final table's name, file, rows and columns, then each time series'.
+fn shapes(results: &ResultsDir) -> Result<Vec<(String, std::path::PathBuf, usize, usize)>, StudyError> {
+    let mut out = Vec::new();
+    for table in Table::ALL.into_iter().filter(|t| results.has(*t)) {
+        let df = results.read(table)?;
+        out.push((format!("{}.parquet", table.stem()), results.table_path(table), df.height(), df.width()));
     }
     // Only the series a run writes; a file of the user's is not ours to read.
     for (i, file) in results.series() {
         let df = read_parquet(&file)?;
-        out += &format!("timeseries/sample-{i}.parquet: {} rows x {} columns\n", df.height(), df.width());
+        out.push((format!("timeseries/sample-{i}.parquet"), file, df.height(), df.width()));
     }
+    Ok(out)
+}
+
+/// The sections of a study of samples: the summary per grid point, and a boundary
+/// study's critical value per grid point of its own grid.
+fn sample_sections(results: &ResultsDir, plan: &Plan) -> Result<Vec<Section>, StudyError> {
+    let summary = results.read(Table::Summary)?;
     let mut header: Vec<String> = vec![columns::GRID_POINT.to_string()];
     header.extend(plan.grid.iter().map(|(p, _)| p.path.clone()));
     header.extend(
@@ -53,12 +105,8 @@ pub fn describe(results: &ResultsDir) -> Result<String, StudyError> {
         .map(String::from),
     );
     header.extend([columns::PERIOD, columns::PEAK_SURFACE_TORQUE, columns::SEVERITY].map(|m| stat(m, "p50")));
-    out += &format!("\n{}\n", header.join("\t"));
-    for row in 0..summary.height() {
-        let cells: Vec<String> = header.iter().map(|h| cell(&summary, h, row)).collect();
-        out += &format!("{}\n", cells.join("\t"));
-    }
-    // A boundary study: the critical value per grid point of the study's own grid.
+    let rows = (0..summary.height()).collect();
+    let mut sections = vec![Section { key: "summary", title: String::new(), header, rows, table: summary }];
     if results.has(Table::BoundarySummary) {
         let critical = results.read(Table::BoundarySummary)?;
         let own = plan.grid.len().saturating_sub(1);
@@ -67,15 +115,58 @@ pub fn describe(results: &ResultsDir) -> Result<String, StudyError> {
         header.push(columns::REPLICATES.to_string());
         header.extend(["n", "p05", "p50", "p95"].map(|s| stat(columns::CRITICAL, s)));
         header.extend([columns::MULTIPLE_TRANSITIONS, columns::NEVER_STICK_SLIP].map(String::from));
-        out += &format!(
-            "\nthe boundary (critical {}):\n{}\n",
-            plan.study.boundary.as_ref().map_or("", |b| &b.axis),
-            header.join("\t")
-        );
-        for row in 0..critical.height() {
-            let cells: Vec<String> = header.iter().map(|h| cell(&critical, h, row)).collect();
-            out += &format!("{}\n", cells.join("\t"));
-        }
+        let title =
+            format!("the boundary (critical {}):\n", plan.study.boundary.as_ref().map_or("", |b| &b.axis));
+        let rows = (0..critical.height()).collect();
+        sections.push(Section { key: "boundary", title, header, rows, table: critical });
+    }
+    Ok(sections)
+}
+
+/// The sections of a calibration: calibration.parquet's generations, models and
+/// parameters.
+fn calibration_sections(results: &ResultsDir) -> Result<Vec<Section>, StudyError> {
+    let summary = results.read(Table::Calibration)?;
+    let kind =
+        crate::tables::runs_strings(&summary, columns::KIND).map_err(StudyError::table(results.path()))?;
+    let sections: [(&str, &'static str, &[&str]); 3] = [
+        ("generation", "generations", &["generation", "tolerance", "acceptance_rate", "runs", "ess", "note"]),
+        ("model", "models", &["generation", "model", "prior_probability", "probability"]),
+        (
+            "parameter",
+            "parameters",
+            &["model", "parameter", "prior_p05", "prior_p95", "mean", "sd", "p05", "p50", "p95", "ess"],
+        ),
+    ];
+    Ok(sections
+        .into_iter()
+        .map(|(which, key, header)| Section {
+            key,
+            title: String::new(),
+            header: header.iter().map(|h| h.to_string()).collect(),
+            rows: (0..summary.height()).filter(|&r| kind[r].as_deref() == Some(which)).collect(),
+            table: summary.clone(),
+        })
+        .collect())
+}
+
+fn sections(results: &ResultsDir, plan: &Plan) -> Result<Vec<Section>, StudyError> {
+    match plan.calibration {
+        Some(_) => calibration_sections(results),
+        None => sample_sections(results, plan),
+    }
+}
+
+/// Describes the finished study in `results`.
+pub fn describe(results: &ResultsDir) -> Result<String, StudyError> {
+    let plan = results.plan()?;
+    // A calibration has no summary table; its four tables are always there.
+    let mut out = String::new();
+    for (name, _, rows, width) in shapes(results)? {
+        out += &format!("{name}: {rows} rows x {width} columns\n");
+    }
+    for section in sections(results, &plan)? {
+        out += &section.text();
     }
     if let Some(text) = results.study_json().ok().as_ref().and_then(crate::provenance::describe) {
         out += &format!("\n{text}");
@@ -83,34 +174,36 @@ pub fn describe(results: &ResultsDir) -> Result<String, StudyError> {
     Ok(out)
 }
 
-/// Describes a finished calibration: its tables' shapes, then calibration.parquet's
-/// generations, models and parameters.
-fn describe_calibration(results: &ResultsDir) -> Result<String, StudyError> {
-    let mut out = String::new();
-    for table in [Table::Runs, Table::Posterior, Table::Calibration, Table::Predictive] {
-        let df = results.read(table)?;
-        out += &format!("{}.parquet: {} rows x {} columns\n", table.stem(), df.height(), df.width());
-    }
-    let summary = results.read(Table::Calibration)?;
-    let kind =
-        crate::tables::runs_strings(&summary, columns::KIND).map_err(StudyError::table(results.path()))?;
-    let sections: [(&str, &[&str]); 3] = [
-        ("generation", &["generation", "tolerance", "acceptance_rate", "runs", "ess", "note"]),
-        ("model", &["generation", "model", "prior_probability", "probability"]),
-        (
-            "parameter",
-            &["model", "parameter", "prior_p05", "prior_p95", "mean", "sd", "p05", "p50", "p95", "ess"],
-        ),
-    ];
-    for (which, header) in sections {
-        out += &format!("\n{}\n", header.join("\t"));
-        for row in (0..summary.height()).filter(|&r| kind[r].as_deref() == Some(which)) {
-            let cells: Vec<String> = header.iter().map(|h| cell(&summary, h, row)).collect();
-            out += &format!("{}\n", cells.join("\t"));
-        }
-    }
-    if let Some(text) = results.study_json().ok().as_ref().and_then(crate::provenance::describe) {
-        out += &format!("\n{text}");
+/// `inspect --json`: the description as one object: the study's name and kind, each
+/// table's file, rows and columns, the rows of each section (`summary` and `boundary`,
+/// or a calibration's `generations`, `models` and `parameters`) by column name, and
+/// study.json's identity and provenance.
+pub fn describe_json(results: &ResultsDir) -> Result<Value, StudyError> {
+    let plan = results.plan()?;
+    let tables: Vec<Value> = shapes(results)?
+        .into_iter()
+        .map(|(name, file, rows, width)| {
+            json!({ "name": name, "file": file.display().to_string(), "rows": rows, "columns": width })
+        })
+        .collect();
+    let kind = if plan.calibration.is_some() {
+        "calibration"
+    } else if plan.boundary.is_some() {
+        "boundary"
+    } else {
+        "samples"
+    };
+    let study = results.study_json().unwrap_or(Value::Null);
+    let mut out = json!({
+        "study": plan.study.name,
+        "kind": kind,
+        "dir": results.path().display().to_string(),
+        "tables": tables,
+        "identity": study.get("identity").cloned().unwrap_or(Value::Null),
+        "provenance": study.get("provenance").cloned().unwrap_or(Value::Null),
+    });
+    for section in sections(results, &plan)? {
+        out[section.key] = section.json();
     }
     Ok(out)
 }

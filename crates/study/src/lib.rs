@@ -32,6 +32,7 @@ mod design;
 mod dist;
 mod drilling_log;
 mod error;
+mod estimate;
 mod export;
 mod grow;
 mod hash;
@@ -59,9 +60,10 @@ mod todo;
 
 pub use design::{MAX_CHECKED_POINTS, Plan};
 pub use error::{Held, MergeError, StudyError};
+pub use estimate::{NS_PER_ELEMENT_STEP, NS_PER_STEP, estimate_s, validation};
 pub use export::export_csv;
 pub use hash::fnv1a;
-pub use inspect::describe;
+pub use inspect::{describe, describe_json};
 pub use merge::{Merged, merge};
 pub use overrides::Override;
 pub use provenance::{Provenance, describe as describe_provenance};
@@ -97,13 +99,19 @@ pub fn load_with(path: Option<&Path>, overrides: &[Override]) -> Result<Study, S
         })?,
         None => r#"{"name": "default"}"#.to_string(),
     };
-    let text = if overrides.is_empty() { text } else { overrides::applied(&text, overrides)? };
+    let dir = path.and_then(Path::parent).unwrap_or(Path::new(""));
+    load_text(&text, dir, overrides)
+}
+
+/// Reads a study from its text (a study file's, or a run's study.json), its relative
+/// paths (`random.import`, `calibration.data`, ...) taken from `dir`, with `overrides`
+/// set into it: how the Python package reads a study given as a dict.
+pub fn load_text(text: &str, dir: &Path, overrides: &[Override]) -> Result<Study, StudyError> {
+    let text = if overrides.is_empty() { text.to_string() } else { overrides::applied(text, overrides)? };
     if let Some(study) = results::study_of_results(&text) {
         return study;
     }
-    let path = path.unwrap_or(Path::new("default.json"));
     let mut study = Study::from_json(&text)?;
-    let dir = path.parent().unwrap_or(Path::new(""));
     random::read_import(&mut study, dir)?;
     drilling_log::read_data(&mut study, dir)?;
     posterior::read_posterior(&mut study, dir)?;

@@ -50,6 +50,30 @@ impl Outcome {
     pub fn ok(&self) -> bool {
         self.result.is_ok()
     }
+
+    /// The sample as `simulate` prints it and the Python package returns it: its
+    /// index, grid point and replicate, the varied values by path, the status, and the
+    /// metrics or the error.
+    pub fn report(&self, plan: &Plan) -> serde_json::Value {
+        let parameters: serde_json::Map<String, serde_json::Value> = plan
+            .params()
+            .iter()
+            .zip(&self.values)
+            .map(|(p, v)| (p.path.clone(), serde_json::json!(v)))
+            .collect();
+        let mut report = serde_json::json!({
+            "sample": self.sample,
+            "grid_point": self.grid_point,
+            "replicate": self.replicate,
+            "parameters": parameters,
+            "status": if self.ok() { crate::columns::OK } else { crate::columns::FAILED },
+        });
+        match &self.result {
+            Ok(metrics) => report["metrics"] = serde_json::to_value(metrics).expect("metrics serialise"),
+            Err(reason) => report["error"] = serde_json::json!(reason.to_string()),
+        }
+        report
+    }
 }
 
 /// Runs sample `index` of `plan`. A sample whose values do not make a valid model, or
