@@ -302,9 +302,72 @@ pub const SERIES: [SeriesColumn; 15] = [
     SeriesColumn { name: STUCK, get: |_| None },
 ];
 
+/// The column lists that README.md and docs/study.md print, made from the lists above:
+/// each a marker's name and its text (names in backticks, comma-separated). The docs
+/// hold each between `<!-- columns:NAME -->` and `<!-- /columns -->`, and a test checks
+/// that they are these (`STICKSLIP_BLESS=1` rewrites them).
+pub fn doc_lists() -> Vec<(&'static str, String)> {
+    let list = |names: &mut dyn Iterator<Item = String>| {
+        names.map(|n| format!("`{n}`")).collect::<Vec<_>>().join(", ")
+    };
+    vec![
+        (
+            "runs-metrics",
+            list(&mut std::iter::once(REGIME).chain(METRICS.iter().map(|m| m.name)).map(String::from)),
+        ),
+        ("summary-metrics", list(&mut SUMMARISED.iter().map(|m| m.to_string()))),
+        ("summary-statistics", list(&mut STATISTICS.iter().map(|s| format!("_{s}")))),
+        ("series", list(&mut std::iter::once(SAMPLE).chain(SERIES.iter().map(|c| c.name)).map(String::from))),
+    ]
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Issue 26, defect 8: the docs listed columns that had changed (runs.parquet had nine
+    /// unlisted, the series four). The lists in README.md and docs/study.md are made from
+    /// this file's; with STICKSLIP_BLESS=1 this test writes them.
+    #[test]
+    fn the_docs_list_the_columns_this_file_lists() {
+        let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+        let lists = doc_lists();
+        for (doc, wanted) in [
+            ("README.md", &["runs-metrics", "summary-metrics", "series"][..]),
+            ("docs/study.md", &["runs-metrics", "summary-metrics", "summary-statistics", "series"][..]),
+        ] {
+            let path = root.join(doc);
+            let text = std::fs::read_to_string(&path).unwrap();
+            let mut made = String::new();
+            let mut rest = text.as_str();
+            let mut found = Vec::new();
+            while let Some(at) = rest.find("<!-- columns:") {
+                let open_end = at + rest[at..].find("-->").expect("a marker ends") + 3;
+                let name = rest[at + "<!-- columns:".len()..open_end - 3].trim();
+                let close = open_end + rest[open_end..].find("<!-- /columns -->").expect("a block ends");
+                let (_, text) = lists
+                    .iter()
+                    .find(|(n, _)| *n == name)
+                    .unwrap_or_else(|| panic!("{doc}: no list `{name}`"));
+                made.push_str(&rest[..open_end]);
+                made.push_str(text);
+                found.push(name.to_string());
+                rest = &rest[close..];
+            }
+            made.push_str(rest);
+            for name in wanted {
+                assert!(found.iter().any(|f| f == name), "{doc} has no generated list `{name}`");
+            }
+            if std::env::var_os("STICKSLIP_BLESS").is_some() {
+                std::fs::write(&path, &made).unwrap();
+            } else {
+                assert!(
+                    made == text,
+                    "{doc}: a column list differs from columns.rs (STICKSLIP_BLESS=1 cargo test rewrites it)"
+                );
+            }
+        }
+    }
 
     /// The metric columns are the fields of `Metrics` (which `simulate` prints as JSON),
     /// in the same order, so the two cannot drift apart.
