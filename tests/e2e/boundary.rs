@@ -131,7 +131,11 @@ fn each_transition_is_bracketed_and_a_dense_grids_changes_are_found_within_the_t
     assert_ok(&stickslip(&["report", finder.to_str().unwrap()]));
     let report = std::fs::read_to_string(finder.join("report.html")).unwrap();
     assert!(
-        report.contains("<h2>The boundary</h2>") && report.contains("critical_p50"),
+        report.contains("<h2>The boundary</h2>")
+            && report.contains("critical table speed (rpm): median [95%]")
+            && report
+                .find("id=\"answer-boundary\"")
+                .is_some_and(|a| a < report.find("<h2>The study</h2>").unwrap()),
         "the report lacks the boundary"
     );
 }
