@@ -1,7 +1,7 @@
 //! Records `git describe` of the checkout the binary is built from, for the provenance
 //! of every results directory (STICKSLIP_BUILD, empty outside a checkout).
 
-fn main() {
+pub fn main() {
     let describe = std::process::Command::new("git")
         .args(["describe", "--always", "--dirty", "--tags"])
         .output()
@@ -10,9 +10,17 @@ fn main() {
         .map(|o| String::from_utf8_lossy(&o.stdout).trim().to_string())
         .unwrap_or_default();
     println!("cargo:rustc-env=STICKSLIP_BUILD={describe}");
-    // A new commit or a checkout of another branch changes the description.
-    for path in [".git/HEAD", ".git/index"] {
-        if std::path::Path::new(path).exists() {
+    // A new commit or a checkout of another branch changes the description: rerun when
+    // HEAD or the index moves, where git keeps them (in a worktree, `.git` is a file and
+    // they live under the main repository's .git/worktrees/).
+    for name in ["HEAD", "index"] {
+        let path = std::process::Command::new("git")
+            .args(["rev-parse", "--path-format=absolute", "--git-path", name])
+            .output()
+            .ok()
+            .filter(|o| o.status.success())
+            .map(|o| String::from_utf8_lossy(&o.stdout).trim().to_string());
+        if let Some(path) = path.filter(|p| std::path::Path::new(p).exists()) {
             println!("cargo:rerun-if-changed={path}");
         }
     }

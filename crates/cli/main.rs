@@ -79,6 +79,10 @@ enum Command {
         /// own map (e.g. severity_p95; `severity` means severity_mean).
         #[arg(long)]
         metric: Option<String>,
+        /// Draw only the time series figure of this sample, as figures/sample-I.png and
+        /// .svg: its kept series, or its run again (the same series, bit for bit).
+        #[arg(long, conflicts_with = "metric")]
+        sample: Option<u64>,
     },
     /// Write DIR/report.html: one self-contained page with the study, its figures, the
     /// summary, the sensitivity and failures, and how it was made (`run` writes it too).
@@ -175,7 +179,8 @@ enum Command {
         /// Sample index.
         #[arg(long, default_value_t = 0)]
         sample: u64,
-        /// Time series file, .parquet or .csv.
+        /// The sample's time series: a table (.parquet or .csv), or its figure (.png or
+        /// .svg, as `plot` draws a kept series).
         #[arg(long)]
         out: Option<PathBuf>,
     },
@@ -619,6 +624,15 @@ fn plot(dir: &Path, metric: Option<&str>, quiet: bool) -> Result<(), Failure> {
     Ok(())
 }
 
+fn plot_sample(dir: &Path, sample: u64) -> Result<(), Failure> {
+    let drawn = stickslip_plot::plot_sample(dir, sample)?;
+    warn(&drawn.skipped);
+    if let Some(png) = drawn.files.iter().find(|f| f.extension().is_some_and(|e| e == "png")) {
+        eprintln!("drew {} (and its SVG)", png.display());
+    }
+    Ok(())
+}
+
 fn report(dir: &Path, quiet: bool) -> Result<(), Failure> {
     match stickslip_plot::write_report(dir)? {
         Ok(path) if !quiet => eprintln!("wrote {}", path.display()),
@@ -820,8 +834,12 @@ fn simulate(study: Option<&Path>, set: &[String], sample: u64, out: Option<&Path
             plan.samples() - 1
         )));
     }
+    // A figure (.png or .svg), or a table (.parquet or .csv).
+    let figure = out.is_some_and(|p| p.extension().is_some_and(|e| e == "png" || e == "svg"));
     if let Some(path) = out {
-        stickslip_study::check_table_format(path)?;
+        if !figure {
+            stickslip_study::check_table_format(path)?;
+        }
         plan.timeseries = vec![sample];
     } else {
         plan.timeseries.clear();
@@ -829,8 +847,10 @@ fn simulate(study: Option<&Path>, set: &[String], sample: u64, out: Option<&Path
     let outcome = stickslip_study::run_sample(&plan, sample);
     let report = outcome.report(&plan);
     println!("{}", serde_json::to_string_pretty(&report).context("serialising the report")?);
-    if let (Some(path), Some(ts)) = (out, &outcome.timeseries) {
-        stickslip_study::write_timeseries(ts, outcome.sample, path)?;
+    match (out, &outcome.timeseries) {
+        (Some(path), Some(_)) if figure => stickslip_plot::draw_sample(&plan, &outcome, path)?,
+        (Some(path), Some(ts)) => stickslip_study::write_timeseries(ts, outcome.sample, path)?,
+        _ => {}
     }
     match outcome.result {
         Ok(_) => Ok(()),
@@ -877,7 +897,8 @@ fn main() -> ExitCode {
             no_plot: *no_plot,
             journal_interval_s: *journal_interval_s,
         }),
-        Command::Plot { dir, metric } => plot(dir, metric.as_deref(), false),
+        Command::Plot { dir, metric, sample: None } => plot(dir, metric.as_deref(), false),
+        Command::Plot { dir, sample: Some(sample), .. } => plot_sample(dir, *sample),
         Command::Report { dir } => report(dir, false),
         Command::Merge { dirs, out } => merge(dirs, out.as_deref()),
         Command::Converge { dir, samples, levels, dt, threads } => converge(

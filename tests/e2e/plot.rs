@@ -473,3 +473,64 @@ fn a_metric_asked_for_adds_its_map_beside_the_studys() {
     assert!(out.join("figures/map-severity_p95.png").exists());
     assert!(out.join("figures/map-severity_p95.svg").exists());
 }
+
+/// Issue 26: `plot DIR --sample I` draws one sample's series (a kept one, or the sample
+/// run again), which stays when `plot` redraws the study; `simulate --out FILE.png`
+/// draws the figure of the sample it runs; a moving (PI) drive adds its panels.
+#[test]
+fn one_samples_series_is_drawn_on_request() {
+    let dir = scratch("plot-sample");
+    assert_ok(&stickslip(&["run", "studies/ci-smoke.json", "--out", dir.to_str().unwrap(), "--quiet"]));
+    let figures = dir.join("figures");
+    for sample in ["17", "5"] {
+        let out = stickslip(&["plot", dir.to_str().unwrap(), "--sample", sample]);
+        assert_ok(&out);
+        assert!(status(&out).2.contains(&format!("sample-{sample}.png")), "{}", status(&out).2);
+        let png = std::fs::read(figures.join(format!("sample-{sample}.png"))).unwrap();
+        assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n");
+    }
+    // Sample 5 kept no series: its rerun is its run, the regime in the title its row's.
+    let runs = read(&dir.join("runs.parquet"));
+    let regime = strings(&runs, "regime")[5].clone().unwrap().replace('_', "-");
+    let svg = std::fs::read_to_string(figures.join("sample-5.svg")).unwrap();
+    assert!(svg.contains(&format!("sample 5 ({regime})")), "the figure's title lacks the regime `{regime}`");
+    // `plot` redraws the study's own figures and leaves those drawn on request.
+    assert_ok(&stickslip(&["plot", dir.to_str().unwrap()]));
+    assert!(figures.join("sample-5.png").exists() && figures.join("timeseries-17.png").exists());
+    assert_ok(&stickslip(&["report", dir.to_str().unwrap()]));
+    let report = std::fs::read_to_string(dir.join("report.html")).unwrap();
+    assert!(report.contains("The time series of sample 5, drawn on request"), "the report lacks sample 5");
+    // A sample that is not there is refused with exit 2.
+    let (code, _, stderr) = status(&stickslip(&["plot", dir.to_str().unwrap(), "--sample", "18"]));
+    assert_eq!(code, 2, "{stderr}");
+    assert!(stderr.contains("--sample: sample 18 is not a row of runs.parquet"), "{stderr}");
+
+    // simulate --out FILE.png: the figure alone, no table; a PI drive draws its panels.
+    let png = dir.join("pi.png");
+    let svg = dir.join("pi.svg");
+    for file in [&png, &svg] {
+        let out = stickslip(&[
+            "simulate",
+            "--set",
+            "top_drive.mode=pi",
+            "--set",
+            "simulation.duration_s=12",
+            "--set",
+            "simulation.skip_s=4",
+            "--out",
+            file.to_str().unwrap(),
+        ]);
+        assert_ok(&out);
+        let metrics: serde_json::Value = serde_json::from_str(&status(&out).1).unwrap();
+        assert_eq!(metrics["status"], "ok");
+    }
+    assert_eq!(&std::fs::read(&png).unwrap()[..8], b"\x89PNG\r\n\x1a\n");
+    let svg = std::fs::read_to_string(&svg).unwrap();
+    assert!(svg.contains("drive speed (rpm)") && svg.contains("drive torque (N m)"), "no drive panels");
+    let leftovers: Vec<_> = std::fs::read_dir(&dir)
+        .unwrap()
+        .filter_map(|e| e.ok())
+        .filter(|e| e.file_name().to_string_lossy().contains("stickslip-tmp"))
+        .collect();
+    assert!(leftovers.is_empty(), "{leftovers:?}");
+}

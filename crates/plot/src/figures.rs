@@ -24,6 +24,9 @@ const LOCK: &str = ".stickslip-figures.lock";
 
 /// The report, beside figures/ (named in the manifest as `../report.html`).
 pub const REPORT: &str = "../report.html";
+/// The start of the names of figures drawn on request (`plot --sample I`: `sample-I`),
+/// which a drawing of the study's own figures leaves in place.
+pub const ON_REQUEST: &str = "sample-";
 
 /// The figures directory of a study, open to draw into: locked for as long as it is
 /// open (a second drawing waits), so two drawings never share a file.
@@ -174,7 +177,9 @@ impl FigureDir {
         let stale: Vec<String> = self
             .ours
             .keys()
-            .filter(|n| n.as_str() != REPORT && !drawn.contains(n) && self.may_write(n))
+            .filter(|n| {
+                n.as_str() != REPORT && !n.starts_with(ON_REQUEST) && !drawn.contains(n) && self.may_write(n)
+            })
             .cloned()
             .collect();
         for name in stale {

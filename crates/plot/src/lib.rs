@@ -515,6 +515,173 @@ pub struct Drawn {
     pub skipped: Vec<String>,
 }
 
+/// The row of sample `index` in runs.parquet.
+fn runs_row(runs: &Columns, index: u64) -> Option<usize> {
+    runs.numbers(col::SAMPLE).unwrap_or_default().iter().position(|&s| s == index as f64)
+}
+
+/// The window the run of `row` measured (the whole series when it has none).
+fn window_of(runs: &Columns, row: Option<usize>) -> (f64, f64) {
+    let (starts, ends) = (
+        runs.numbers(col::WINDOW_START).unwrap_or_default(),
+        runs.numbers(col::WINDOW_END).unwrap_or_default(),
+    );
+    row.filter(|&r| r < starts.len().min(ends.len()) && starts[r].is_finite() && ends[r].is_finite())
+        .map_or((0.0, f64::INFINITY), |r| (starts[r], ends[r]))
+}
+
+/// The figure of sample `index`'s series `ts`, titled by the study's `name`, with the
+/// sample's values, regime and window from its row of `runs`. A drive that moves (a PI
+/// top drive) adds its speed and torque.
+fn series_figure(name: &str, plan: &Plan, runs: &Columns, index: u64, ts: &Columns) -> Series {
+    let row = runs_row(runs, index);
+    let speed = row
+        .and_then(|r| runs.numbers(col::TABLE_SPEED).map(|c| c[r]))
+        .unwrap_or(plan.study.model.table.speed_rpm);
+    let params: Vec<String> = plan
+        .params()
+        .iter()
+        .filter_map(|p| {
+            row.and_then(|r| match p.is_choice() {
+                true => runs
+                    .strings(&p.path)
+                    .and_then(|c| c[r].as_deref().map(|name| figure::label_with_choice(&p.path, name))),
+                false => runs
+                    .numbers(&p.path)
+                    .map(|c| figure::label_with_value(&p.path, (c[r] * 1e4).round() / 1e4)),
+            })
+        })
+        .collect();
+    let regime = row
+        .and_then(|r| runs.strings(col::REGIME).and_then(|c| c[r].clone()))
+        .map_or(String::new(), |r| format!(" ({})", r.replace('_', "-")));
+    let drive_speed = ts.numbers(col::DRIVE_SPEED).unwrap_or_default();
+    let (low, high) =
+        drive_speed.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| (a.min(v), b.max(v)));
+    let drive_moves = high - low > 1e-6 * high.abs().max(1.0);
+    let mut panels = vec![col::BIT_SPEED, col::BIT_TORQUE, col::SURFACE_TORQUE, col::WOB];
+    if drive_moves {
+        panels.extend([col::DRIVE_SPEED, col::DRIVE_TORQUE]);
+    }
+    Series {
+        title: format!("{name}, sample {index}{regime}"),
+        subtitle: if params.is_empty() {
+            format!("sample {index}: the base model")
+        } else {
+            params.join(", ")
+        },
+        table_speed_rpm: speed,
+        t_s: ts.numbers(col::T).unwrap_or_default(),
+        stuck: ts.numbers(col::STUCK).unwrap_or_default().iter().map(|&s| s == 1.0).collect(),
+        // The sample's own window, as its run measured it.
+        window: window_of(runs, row),
+        panels: panels.iter().map(|c| (c.to_string(), ts.numbers(c).unwrap_or_default())).collect(),
+    }
+}
+
+/// A series as the columns its file holds.
+fn series_columns(ts: &stickslip_dynamics::TimeSeries) -> Columns {
+    let mut out = Columns { rows: ts.t_s.len(), ..Columns::default() };
+    for c in stickslip_study::columns::SERIES {
+        let values = match (c.get)(ts) {
+            Some(v) => stickslip_study::Values::Numbers(v.to_vec()),
+            None => stickslip_study::Values::Booleans(ts.stuck.clone()),
+        };
+        out.names.push(c.name.to_string());
+        out.columns.insert(c.name.to_string(), values);
+    }
+    out
+}
+
+/// `plot DIR --sample I`: the time series figure of sample I, `figures/sample-I.png`
+/// and `.svg`: its kept series, or (a sample of a grid or random design) its run again,
+/// which gives the same series bit for bit. Drawn on request, it stays when `plot`
+/// redraws the study's own figures.
+pub fn plot_sample(dir: &Path, sample: u64) -> Result<Drawn, PlotError> {
+    let (results, _) = ResultsDir::open(dir)?;
+    let mut plan = results.plan()?;
+    let runs = results.columns(Table::Runs)?;
+    if runs_row(&runs, sample).is_none() {
+        let last = runs.numbers(col::SAMPLE).unwrap_or_default().iter().fold(0.0_f64, |a, &b| a.max(b));
+        return Err(StudyError::invalid(
+            "--sample",
+            format!("sample {sample} is not a row of runs.parquet (its samples run from 0 to {last})"),
+        )
+        .into());
+    }
+    let kept = results.series().into_iter().find(|(i, _)| *i == sample);
+    let ts = match kept {
+        Some((_, file)) => stickslip_study::read_columns(&file)?,
+        None if plan.calibration.is_none() && plan.boundary.is_none() => {
+            plan.timeseries = vec![sample];
+            let outcome = stickslip_study::run_sample(&plan, sample);
+            match (&outcome.result, &outcome.timeseries) {
+                (Ok(_), Some(ts)) => series_columns(ts),
+                (Err(e), _) => {
+                    return Err(
+                        StudyError::invalid("--sample", format!("sample {sample} failed: {e}")).into()
+                    );
+                }
+                (Ok(_), None) => unreachable!("a sample asked for its series keeps it"),
+            }
+        }
+        None => {
+            return Err(StudyError::invalid(
+                "--sample",
+                format!(
+                    "sample {sample} has no kept series, and a {} run is not rerun alone: keep its series with \
+                     output.timeseries",
+                    if plan.calibration.is_some() { "calibration's" } else { "boundary study's" }
+                ),
+            )
+            .into());
+        }
+    };
+    let name = figure::heading(&plan.study.name, &plan.study.description);
+    let figure = series_figure(&name, &plan, &runs, sample, &ts);
+    let mut figures = FigureDir::open(results.figures_dir())?;
+    figures.draw(&figure, &format!("{}{sample}", crate::figures::ON_REQUEST))?;
+    Ok(Drawn { files: figures.written, skipped: figures.skipped })
+}
+
+/// `simulate --out FILE.png` (or .svg): the time series figure of the sample `outcome`
+/// of `plan` ran, into `path` alone.
+pub fn draw_sample(plan: &Plan, outcome: &stickslip_study::Outcome, path: &Path) -> Result<(), PlotError> {
+    let Some(ts) = &outcome.timeseries else {
+        return Err(StudyError::invalid("--out", "the sample kept no series to draw").into());
+    };
+    let metrics = outcome.result.as_ref().ok();
+    let mut runs = Columns { rows: 1, ..Columns::default() };
+    let mut number = |name: &str, v: f64| {
+        runs.names.push(name.to_string());
+        runs.columns.insert(name.to_string(), stickslip_study::Values::Numbers(vec![v]));
+    };
+    number(col::SAMPLE, outcome.sample as f64);
+    number(col::WINDOW_START, metrics.map_or(f64::NAN, |m| m.window_start_s));
+    number(col::WINDOW_END, metrics.map_or(f64::NAN, |m| m.window_end_s));
+    for (p, v) in plan.params().iter().zip(&outcome.values) {
+        number(&p.path, *v);
+    }
+    let regime =
+        metrics.map(|m| serde_json::to_value(m.regime).ok().and_then(|v| v.as_str().map(String::from)));
+    runs.names.push(col::REGIME.to_string());
+    runs.columns.insert(col::REGIME.to_string(), stickslip_study::Values::Strings(vec![regime.flatten()]));
+    let name = figure::heading(&plan.study.name, &plan.study.description);
+    let figure = series_figure(&name, plan, &runs, outcome.sample, &series_columns(ts));
+    let is_svg = path.extension().is_some_and(|e| e.eq_ignore_ascii_case("svg"));
+    let stem = path.with_extension("");
+    let files = figure::render(&figure, &stem)?;
+    for (tmp, final_path) in files {
+        let wanted = final_path.extension().is_some_and(|e| e == if is_svg { "svg" } else { "png" });
+        if wanted {
+            std::fs::rename(&tmp, path).map_err(StudyError::io(path))?;
+        } else {
+            let _ = std::fs::remove_file(&tmp);
+        }
+    }
+    Ok(())
+}
+
 /// Draws every figure of the study in `dir` into `dir/figures/`.
 pub fn plot_study(dir: &Path, options: &PlotOptions) -> Result<Drawn, PlotError> {
     let (results, _) = ResultsDir::open(dir)?;
@@ -616,68 +783,26 @@ pub fn plot_study(dir: &Path, options: &PlotOptions) -> Result<Drawn, PlotError>
         figures.draw(&figure, "sensitivity")?;
     }
 
-    let samples = runs.numbers(col::SAMPLE).unwrap_or_default();
-    // The window a sample's run measured (the whole series when it has none).
-    let (starts, ends) = (
-        runs.numbers(col::WINDOW_START).unwrap_or_default(),
-        runs.numbers(col::WINDOW_END).unwrap_or_default(),
-    );
-    let window_of = |row: Option<usize>| {
-        row.filter(|&r| r < starts.len().min(ends.len()) && starts[r].is_finite() && ends[r].is_finite())
-            .map_or((0.0, f64::INFINITY), |r| (starts[r], ends[r]))
-    };
     let mut first_row = None;
     let mut traces = Vec::new();
     for (index, file) in results.series() {
         let ts = stickslip_study::read_columns(&file)?;
-        let row = samples.iter().position(|&s| s == index as f64);
+        let row = runs_row(&runs, index);
         if traces.is_empty() {
             first_row = row;
         }
-        let speed = row
-            .and_then(|r| runs.numbers(col::TABLE_SPEED).map(|c| c[r]))
-            .unwrap_or(plan.study.model.table.speed_rpm);
-        let params: Vec<String> = plan
-            .params()
-            .iter()
-            .filter_map(|p| {
-                row.and_then(|r| match p.is_choice() {
-                    true => runs
-                        .strings(&p.path)
-                        .and_then(|c| c[r].as_deref().map(|name| figure::label_with_choice(&p.path, name))),
-                    false => runs
-                        .numbers(&p.path)
-                        .map(|c| figure::label_with_value(&p.path, (c[r] * 1e4).round() / 1e4)),
-                })
-            })
-            .collect();
-        let regime = row
-            .and_then(|r| runs.strings(col::REGIME).and_then(|c| c[r].clone()))
-            .map_or(String::new(), |r| format!(" ({})", r.replace('_', "-")));
+        let series = series_figure(name, &plan, &runs, index, &ts);
         traces.push(Trace {
-            name: if params.is_empty() { format!("sample {index}") } else { params.join(", ") },
+            name: series.subtitle.clone(),
             t_s: ts.numbers(col::T).unwrap_or_default(),
             values: OVERLAY_COLUMNS.iter().map(|c| ts.numbers(c).unwrap_or_default()).collect(),
         });
-        let series = Series {
-            title: format!("{name}, sample {index}{regime}"),
-            subtitle: if params.is_empty() { "the base model".to_string() } else { params.join(", ") },
-            table_speed_rpm: speed,
-            t_s: ts.numbers(col::T).unwrap_or_default(),
-            stuck: ts.numbers(col::STUCK).unwrap_or_default().iter().map(|&s| s == 1.0).collect(),
-            // The sample's own window, as its run measured it.
-            window: window_of(row),
-            panels: [col::BIT_SPEED, col::BIT_TORQUE, col::SURFACE_TORQUE, col::WOB]
-                .iter()
-                .map(|c| (c.to_string(), ts.numbers(c).unwrap_or_default()))
-                .collect(),
-        };
         figures.draw(&series, &format!("timeseries-{index}"))?;
     }
     if (2..=PALETTE_LEN).contains(&traces.len()) {
         // Ten seconds from the start of the first sample's metrics window (or the whole
         // window if shorter).
-        let first = window_of(first_row);
+        let first = window_of(&runs, first_row);
         let window = (first.0, (first.0 + 10.0).min(first.1));
         let overlay = Overlay {
             title: format!(

@@ -49,6 +49,13 @@ fn caption(stem: &str) -> String {
         s if s.starts_with("timeseries-") => {
             (format!("The time series of sample {}", s.trim_start_matches("timeseries-")), String::new())
         }
+        s if s.starts_with(crate::figures::ON_REQUEST) => (
+            format!(
+                "The time series of sample {}, drawn on request (plot --sample)",
+                s.trim_start_matches(crate::figures::ON_REQUEST)
+            ),
+            String::new(),
+        ),
         "overlay" => ("The kept time series overlaid, from the start of the metrics window".to_string(), String::new()),
         "histograms" => ("Stick-slip period and peak surface torque over the samples".to_string(), String::new()),
         "sensitivity" => (

@@ -1,9 +1,10 @@
 //! A time series in the style of the paper's Figs 2-4: bit speed (with the table speed
 //! marked), bit torque, surface torque and weight on bit against time, each beside a
 //! zoom over the last few seconds (60 s hold 90-225 WOB cycles, which the whole run
-//! draws as a solid band). The metrics window is shaded, the stuck intervals marked on
-//! the bit speed, and each panel's y scale is the metrics window's (start-up
-//! transients run off the panel rather than flatten it).
+//! draws as a solid band); a drive that moves (a PI top drive) adds its speed and
+//! torque. The metrics window is shaded, the stuck intervals marked on the bit speed,
+//! and each panel's y scale holds all it draws: the whole run's, start-up included, and
+//! the zoom's own.
 
 use plotters::coord::Shift;
 use plotters::prelude::*;
@@ -58,6 +59,19 @@ fn stuck_intervals(t: &[f64], stuck: &[bool]) -> Vec<(f64, f64)> {
 }
 
 impl Series {
+    /// The y scale of panel `k` over `span`: all it draws, start-up included (issue 26:
+    /// the metrics window's scale clipped the start-up into false plateaus, a torque
+    /// limit that was not there); table speed and 0 on the bit speed panel. The zoom
+    /// shows the late state at its own scale.
+    fn y_range(&self, k: usize, span: (f64, f64)) -> (f64, f64) {
+        let (name, values) = &self.panels[k];
+        let shown = (0..values.len().min(self.t_s.len()))
+            .filter(|&i| self.t_s[i] >= span.0 && self.t_s[i] <= span.1)
+            .map(|i| values[i]);
+        let extra = if name == col::BIT_SPEED { vec![self.table_speed_rpm, 0.0] } else { vec![] };
+        range(shown.chain(extra))
+    }
+
     fn panel<DB: DrawingBackend>(
         &self,
         area: &DrawingArea<DB, Shift>,
@@ -67,13 +81,7 @@ impl Series {
     ) -> Result<(), String> {
         let (name, values) = &self.panels[k];
         let marked = name == col::BIT_SPEED;
-        // The y scale of the metrics window (where it holds data), table speed and 0 on
-        // the bit speed panel.
-        let in_window = |i: usize| self.t_s[i] >= self.window.0 && self.t_s[i] <= self.window.1;
-        let any = (0..values.len()).any(in_window);
-        let shown = (0..values.len()).filter(|&i| !any || in_window(i)).map(|i| values[i]);
-        let extra = if marked { vec![self.table_speed_rpm, 0.0] } else { vec![] };
-        let (y0, y1) = range(shown.chain(extra));
+        let (y0, y1) = self.y_range(k, span);
         let last = k + 1 == self.panels.len();
         let mut chart = time_panel(area, span, (y0, y1), name, last)?;
         // The metrics window, shaded.
@@ -148,7 +156,8 @@ impl Series {
 
 impl Figure for Series {
     fn size(&self) -> (u32, u32) {
-        (1400, 1100)
+        // 1100 px for the four panels; more for a moving drive's two.
+        (1400, 88 + 253 * self.panels.len() as u32)
     }
 
     fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), String> {
@@ -181,6 +190,29 @@ impl Figure for Series {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Issue 26, defect 4: the panels took the metrics window's scale, so a start-up
+    /// peak was cut off flat at the window's largest value (rgd-wob-map's surface torque
+    /// read as a torque limit at 9600 N m). The whole panel holds the whole run.
+    #[test]
+    fn a_panel_holds_the_start_up_and_the_zoom_its_own_span() {
+        let t: Vec<f64> = (0..=100).map(f64::from).collect();
+        let torque: Vec<f64> =
+            t.iter().map(|&t| if t < 20.0 { 12_000.0 } else { 9_000.0 + (t - 20.0) }).collect();
+        let s = Series {
+            title: String::new(),
+            subtitle: String::new(),
+            table_speed_rpm: 60.0,
+            t_s: t.clone(),
+            stuck: vec![false; t.len()],
+            window: (50.0, 100.0),
+            panels: vec![(col::SURFACE_TORQUE.to_string(), torque)],
+        };
+        let (_, top) = s.y_range(0, (0.0, 100.0));
+        assert!(top >= 12_000.0, "the start-up's 12000 N m is cut at {top}");
+        let (bottom, top) = s.y_range(0, (90.0, 100.0));
+        assert!(bottom >= 9_000.0 && top < 9_200.0, "the zoom's scale is its own: {bottom}-{top}");
+    }
 
     #[test]
     fn the_zoom_is_the_last_few_seconds_and_stuck_runs_are_intervals() {
