@@ -83,9 +83,9 @@ fn each_transition_is_bracketed_and_a_dense_grids_changes_are_found_within_the_t
     let found = read(&finder.join("boundary.parquet"));
     let (fw, lower, upper, critical) = (
         floats(&found, "wob.amplitude_n"),
-        floats(&found, "lower"),
-        floats(&found, "upper"),
-        floats(&found, "critical"),
+        floats(&found, "lower_rpm"),
+        floats(&found, "upper_rpm"),
+        floats(&found, "critical_rpm"),
     );
     let (from, to) = (strings(&found, "from_regime"), strings(&found, "to_regime"));
     assert!(found.height() > 0, "no transition found");
@@ -227,14 +227,14 @@ fn the_finder_sees_a_window_inside_a_scan_interval_and_says_where_it_did_not_loo
     let out = dir.join("out");
     run_ok(&study, &out, &[]);
     let found = read(&out.join("boundary.parquet"));
-    let (lower, upper) = (floats(&found, "lower"), floats(&found, "upper"));
+    let (lower, upper) = (floats(&found, "lower_rpm"), floats(&found, "upper_rpm"));
     assert_eq!(found.height(), 3, "{lower:?} {upper:?}");
     for ((lo, hi), edge) in lower.iter().zip(&upper).zip([(78.75, 79.0), (84.5, 84.75), (88.5, 88.75)]) {
         // Each bracket overlaps the dense grid's change and is within the tolerance.
         assert!(*lo <= edge.1 && *hi >= edge.0 && hi - lo <= 0.25, "[{lo}, {hi}] against {edge:?}");
     }
     let summary = read(&out.join("boundary_summary.parquet"));
-    let critical = floats(&summary, "critical_mean")[0];
+    let critical = floats(&summary, "critical_rpm_mean")[0];
     assert!((88.5..=88.75).contains(&critical), "critical {critical}");
     assert_eq!(floats(&summary, "multiple_transitions"), vec![1.0]);
     let runs = read(&out.join("runs.parquet")).height();

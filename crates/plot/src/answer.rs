@@ -49,7 +49,8 @@ fn boundary(out: &mut String, plan: &Plan, t: &Columns) {
         .iter()
         .filter_map(|(p, _)| Column::plain(t, &p.path, heading(&p.path)).map(Column::axis))
         .collect();
-    let c = |s: &str| stat(col::CRITICAL, s);
+    let critical = col::on_axis(col::CRITICAL, plan.study.boundary.as_ref().map_or("", |b| &b.axis));
+    let c = |s: &str| stat(&critical, s);
     columns.extend(
         Column::with_interval(
             t,

@@ -153,27 +153,12 @@ pub fn render(figure: &impl Figure, stem: &Path) -> Result<Vec<(PathBuf, PathBuf
 /// An axis title from a parameter path or column name, with its unit from the suffix:
 /// `table.speed_rpm` -> "table speed (rpm)", `wob.amplitude_n` -> "WOB amplitude (N)".
 pub fn label(path: &str) -> String {
-    const UNITS: [(&str, &str); 13] = [
-        ("_rad_s", "rad/s"),
-        ("_m_h", "m/h"),
-        ("_kg_m3", "kg/m³"),
-        ("_kg_m2", "kg m²"),
-        ("_rpm", "rpm"),
-        ("_nm", "N m"),
-        ("_pa", "Pa"),
-        ("_kg", "kg"),
-        ("_deg", "deg"),
-        ("_rad", "rad"),
-        ("_m", "m"),
-        ("_n", "N"),
-        ("_s", "s"),
-    ];
     let last = path.rsplit('.').next().unwrap_or(path);
     let parent = path.rsplit('.').nth(1);
-    let (stem, unit) = UNITS
-        .iter()
-        .find_map(|(suffix, unit)| last.strip_suffix(suffix).map(|s| (s, *unit)))
-        .unwrap_or((last, ""));
+    let (stem, unit) = match stickslip_study::columns::unit_of(last) {
+        Some((suffix, unit)) => (&last[..last.len() - suffix.len() - 1], unit),
+        None => (last, ""),
+    };
     let mut words = String::new();
     if let Some(p) = parent
         && !p.chars().all(|c| c.is_ascii_digit())

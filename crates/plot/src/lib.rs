@@ -353,7 +353,7 @@ fn capitalised(text: &str) -> String {
 
 /// The boundary finder's critical value against the map's y axis, from
 /// boundary_summary.parquet (at the first value of any other grid axis).
-fn found(results: &ResultsDir, y: &Axis) -> Result<Option<map::Found>, PlotError> {
+fn found(results: &ResultsDir, axis: &str, y: &Axis) -> Result<Option<map::Found>, PlotError> {
     if !results.has(Table::BoundarySummary) {
         return Ok(None);
     }
@@ -368,8 +368,9 @@ fn found(results: &ResultsDir, y: &Axis) -> Result<Option<map::Found>, PlotError
         .collect();
     let (ys, order) = y.sorted();
     let pick = |statistic: &str| -> Vec<f64> {
-        let values =
-            table.numbers(&stat(col::CRITICAL, statistic)).unwrap_or_else(|| vec![f64::NAN; table.rows]);
+        let values = table
+            .numbers(&stat(&col::on_axis(col::CRITICAL, axis), statistic))
+            .unwrap_or_else(|| vec![f64::NAN; table.rows]);
         order
             .iter()
             .map(|&j| {
@@ -384,9 +385,12 @@ fn found(results: &ResultsDir, y: &Axis) -> Result<Option<map::Found>, PlotError
 
 /// One figure's slice of a grid beyond its x and y axes: the summary rows at one value of
 /// each other axis, the figure's name suffix and what its title adds.
-struct Facet {
+struct Facet<'a> {
     stem: String,
     title: String,
+    /// The whole summary, whose range each map's colour scale takes, so that the
+    /// facets of a study read on one scale.
+    whole: &'a Columns,
 }
 
 /// Draws the map (with a y axis) and the lines of one facet of a grid study.
@@ -400,7 +404,7 @@ fn draw_grid(
     options: &PlotOptions,
     random: bool,
     name: &str,
-    facet: &Facet,
+    facet: &Facet<'_>,
 ) -> Result<(), PlotError> {
     let name = &format!("{name}{}", facet.title);
     let (xs, _) = x.sorted();
@@ -442,7 +446,12 @@ fn draw_grid(
                     .collect(),
                 values: matrix(summary, x, Some(y), None, &metric),
                 probability: matrix(summary, x, Some(y), None, col::PROBABILITY),
-                found: found(results, y)?,
+                found: found(results, &x.path, y)?,
+                range: facet.whole.numbers(&metric).map(|v| {
+                    v.iter()
+                        .filter(|x| x.is_finite())
+                        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| (a.min(x), b.max(x)))
+                }),
                 metric,
             })
         };
@@ -494,8 +503,8 @@ fn draw_grid(
         })
         .collect();
     let subtitle = format!(
-        "{} against {}; the period only where at least half the runs are in stick-slip (a gap: fewer are)",
-        if random { "the median of each grid point, its p05-p95 shaded," } else { "each grid point" },
+        "{} against {}; the period where half the runs or more stick and slip (a gap: fewer; a break: a jump over 2x, another mode)",
+        if random { "median and p05-p95 of each grid point" } else { "each grid point" },
         figure::label(&x.path)
     );
     let lines = Lines { title: name.clone(), subtitle, x_path: x.path.clone(), panels, bands: random };
@@ -747,7 +756,7 @@ pub fn plot_study(dir: &Path, options: &PlotOptions) -> Result<Drawn, PlotError>
                 stem.push_str(&words.join("-").to_lowercase());
                 title.push_str(&format!(", {label}"));
             }
-            let facet = Facet { stem, title };
+            let facet = Facet { stem, title, whole: &summary };
             draw_grid(&mut figures, &results, &summary.subset(&rows), x, y, options, random, name, &facet)?;
             // The next combination, the last axis fastest.
             let Some(k) = (0..others.len()).rev().find(|&k| combination[k] + 1 < others[k].values.len())

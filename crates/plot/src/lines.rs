@@ -66,6 +66,26 @@ fn finite_runs(values: &[&[f64]]) -> Vec<std::ops::Range<usize>> {
     runs
 }
 
+/// `runs` split where a stick-slip period jumps by more than a factor of two between
+/// neighbours: another mode (issue 26: rgd-wob-map joined bursts of 0.39 s at the bit,
+/// in an unsettled run, to the string's 4.2 s stick-slip), not a trend to draw a line
+/// through.
+fn mode_runs(runs: Vec<std::ops::Range<usize>>, period: &[f64]) -> Vec<std::ops::Range<usize>> {
+    let mut out = Vec::new();
+    for run in runs {
+        let mut start = run.start;
+        for i in run.start + 1..run.end {
+            let (a, b) = (period[i - 1].abs(), period[i].abs());
+            if a.max(b) > 2.0 * a.min(b) {
+                out.push(start..i);
+                start = i;
+            }
+        }
+        out.push(start..run.end);
+    }
+    out
+}
+
 /// A panel's axis title: the metric in words, with its definition where the name
 /// alone does not say it.
 fn metric_label(metric: &str) -> String {
@@ -126,7 +146,13 @@ impl Figure for Lines {
                     }
                 }
                 let mut labelled = false;
-                for run in finite_runs(&[&line.mid]) {
+                let runs = finite_runs(&[&line.mid]);
+                let runs = if panel.metric == stickslip_study::columns::PERIOD {
+                    mode_runs(runs, &line.mid)
+                } else {
+                    runs
+                };
+                for run in runs {
                     let points: Vec<(f64, f64)> = run.map(|i| (line.xs[i], line.mid[i])).collect();
                     let marks = points.clone();
                     let series =
@@ -144,9 +170,23 @@ impl Figure for Lines {
                 }
             }
             // A panel with nothing to draw (no period where no run sticks and slips) has
-            // no legend: an empty box would suggest lines that are missing.
+            // no legend, which would suggest lines that are missing, but a note that says
+            // why it is empty.
             if any {
                 legend(&mut chart, 15)?;
+            } else {
+                let why = if panel.metric == stickslip_study::columns::PERIOD {
+                    "no grid point is in stick-slip in at least half its runs: no period to draw"
+                } else {
+                    "no value to draw"
+                };
+                let (w, h) = area.dim_in_pixel();
+                area.draw_text(
+                    why,
+                    &(FONT, 17).into_text_style(area),
+                    (w as i32 / 2 - 300, h as i32 / 2 - 10),
+                )
+                .map_err(err)?;
             }
         }
         Ok(())
@@ -156,6 +196,14 @@ impl Figure for Lines {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_period_line_breaks_where_the_period_jumps_to_another_mode() {
+        let period = [0.65, 0.39, 4.2, 4.4, 4.0];
+        assert_eq!(mode_runs(finite_runs(&[&period]), &period), vec![0..2, 2..5]);
+        let steady = [4.1, 4.3, 5.0, 6.1];
+        assert_eq!(mode_runs(finite_runs(&[&steady]), &steady), vec![0..4]);
+    }
 
     #[test]
     fn lines_break_where_a_value_is_undefined() {

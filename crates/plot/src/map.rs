@@ -5,6 +5,7 @@
 
 use plotters::coord::Shift;
 use plotters::prelude::*;
+use plotters::style::text_anchor::{HPos, Pos, VPos};
 
 use crate::colormap::colour;
 use crate::contour::segments;
@@ -34,6 +35,9 @@ pub struct Map {
     pub probability: Vec<Vec<f64>>,
     /// The boundary finder's result, where the study has one.
     pub found: Option<Found>,
+    /// The colour scale's range, shared by every facet of the study (issue 26: each
+    /// facet took its own, 0-0.37 beside 0-1.6); `None`: the values' own.
+    pub range: Option<(f64, f64)>,
 }
 
 /// The boundary finder's critical x at each y: its median and p05-p95 over the
@@ -95,7 +99,12 @@ impl Map {
         if self.metric.contains("probability") || self.metric.contains("fraction") {
             return (0.0, 1.0);
         }
-        let finite = self.values.iter().flatten().copied().filter(|v| v.is_finite());
+        let own = self.values.iter().flatten().copied();
+        let finite = self
+            .range
+            .map_or_else(|| own.collect::<Vec<_>>(), |(a, b)| vec![a, b])
+            .into_iter()
+            .filter(|v| v.is_finite());
         let (lo, hi) = finite.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| (a.min(v), b.max(v)));
         if !lo.is_finite() {
             (0.0, 1.0)
@@ -131,25 +140,37 @@ impl Figure for Map {
             .y_label_area_size(84)
             .build_cartesian_2d(x0..x1, y0..y1)
             .map_err(err)?;
-        chart
-            .configure_mesh()
-            .disable_mesh()
+        let choice = !self.y_names.is_empty();
+        let x_ticks = |v: &f64| within(*v, &self.xs).map_or(String::new(), |v| tick(v, x1 - x0));
+        let y_ticks = |v: &f64| within(*v, &self.ys).map_or(String::new(), |v| tick(v, y1 - y0));
+        let mut mesh = chart.configure_mesh();
+        mesh.disable_mesh()
             .x_desc(label(&self.x_path))
             .y_desc(label(&self.y_path))
-            .x_label_formatter(&|v| within(*v, &self.xs).map_or(String::new(), |v| tick(v, x1 - x0)))
-            .y_label_formatter(&|v| match within(*v, &self.ys) {
-                None => String::new(),
-                // A choice axis: its names at its indices, nothing between.
-                Some(v) if !self.y_names.is_empty() => match self.y_names.get(v.round() as usize) {
-                    Some(n) if (v - v.round()).abs() < 1e-9 => n.replace('_', " "),
-                    _ => String::new(),
-                },
-                Some(v) => tick(v, y1 - y0),
-            })
+            .x_label_formatter(&x_ticks)
+            .y_label_formatter(&y_ticks)
             .axis_desc_style((FONT, 20))
-            .label_style((FONT, 16))
-            .draw()
-            .map_err(err)?;
+            .label_style((FONT, 16));
+        // A choice axis: its names at its rows' middles, and no ticks between them
+        // (issue 26: plotters' ticks at 0.5, 1.5, ... stood there unlabelled).
+        if choice {
+            mesh.y_labels(0);
+        }
+        mesh.draw().map_err(err)?;
+        if choice {
+            let base = main.get_base_pixel();
+            let style = (FONT, 16).into_text_style(&main).pos(Pos::new(HPos::Right, VPos::Center));
+            for (j, name) in self.y_names.iter().enumerate() {
+                let (px, py) = chart.backend_coord(&(x0, self.ys[j]));
+                main.draw_text(&name.replace('_', " "), &style, (px - base.0 - 8, py - base.1))
+                    .map_err(err)?;
+                main.draw(&PathElement::new(
+                    vec![(px - base.0 - 5, py - base.1), (px - base.0, py - base.1)],
+                    BLACK,
+                ))
+                .map_err(err)?;
+            }
+        }
         let mut cells = Vec::new();
         for j in 0..self.ys.len() {
             for i in 0..self.xs.len() {
@@ -175,21 +196,19 @@ impl Figure for Map {
                 xs.iter().zip(&found.ys).filter(|(x, _)| x.is_finite()).map(|(x, y)| (*x, *y)).collect()
             };
             let (mid, lo, hi) = (points(&found.p50), points(&found.p05), points(&found.p95));
-            // The p05-p95 band as a translucent polygon, its edges dashed.
-            let band: Vec<(f64, f64)> = lo.iter().chain(hi.iter().rev()).copied().collect();
-            if band.len() >= 3 {
-                chart
-                    .draw_series(std::iter::once(Polygon::new(band, WHITE.mix(0.35).filled())))
-                    .map_err(err)?
-                    .label("p05-p95 over the replicates")
-                    .legend(|(x, y)| {
-                        Rectangle::new([(x, y - 6), (x + 24, y + 6)], RGBColor(190, 190, 190).filled())
-                    });
-            }
-            for side in [&lo, &hi] {
-                chart
+            // The p05-p95 spread as its two edges, dashed: a fill would tint the cells
+            // away from the colour bar (issue 26).
+            for (k, side) in [&lo, &hi].into_iter().enumerate() {
+                let dashed = chart
                     .draw_series(DashedLineSeries::new(side.clone(), 6, 4, BLACK.stroke_width(2)))
                     .map_err(err)?;
+                if k == 0 {
+                    dashed.label("p05 and p95 over the replicates").legend(|(x, y)| {
+                        EmptyElement::at((x, y))
+                            + PathElement::new(vec![(0, 0), (8, 0)], BLACK.stroke_width(2))
+                            + PathElement::new(vec![(14, 0), (22, 0)], BLACK.stroke_width(2))
+                    });
+                }
             }
             chart.draw_series(LineSeries::new(mid.clone(), edge)).map_err(err)?;
             chart
@@ -271,6 +290,7 @@ mod tests {
             values: vec![vec![1.0, 0.5, 0.0], vec![1.0, 1.0, 0.25]],
             probability: vec![vec![1.0, 0.5, 0.0], vec![1.0, 1.0, 0.25]],
             found: None,
+            range: None,
         }
     }
 
@@ -289,6 +309,10 @@ mod tests {
         };
         assert_eq!(severity.scale(), (0.0, 2.0));
         assert_eq!(severity.cell_colour(1, 0), (33, 144, 141));
+        // Issue 26: a facet of a figure takes the figure's range, not its own.
+        let facet = Map { range: Some((0.0, 4.0)), ..severity };
+        assert_eq!(facet.scale(), (0.0, 4.0));
+        assert_eq!(facet.cell_colour(0, 0), (33, 144, 141), "2 is the middle of 0-4");
     }
 
     #[test]

@@ -444,7 +444,8 @@ fn summary_tables(out: &mut String, grid: &[String], summary: &Columns) {
 fn boundary_table(out: &mut String, plan: &Plan, grid: &[String], t: &Columns) {
     let own = &grid[..grid.len().saturating_sub(1)];
     let axis = plan.study.boundary.as_ref().map_or(String::new(), |b| label(&b.axis));
-    let c = |s: &str| stat(col::CRITICAL, s);
+    let critical = col::on_axis(col::CRITICAL, plan.study.boundary.as_ref().map_or("", |b| &b.axis));
+    let c = |s: &str| stat(&critical, s);
     let mut columns = grid_columns(t, own);
     columns.extend(Column::plain(t, col::REPLICATES, "replicates".to_string()).map(Column::kept));
     columns.extend(Column::plain(t, &c("n"), "with a critical value".to_string()).map(Column::kept));

@@ -357,6 +357,11 @@ fn windows<'a>(l: &'a Line, regime: &'a str) -> impl Iterator<Item = (u64, u64)>
 }
 
 /// The study's own grid: the plan's grid without the boundary axis (its last).
+/// The boundary axis's path (`table.speed_rpm`).
+fn boundary_axis(plan: &Plan) -> &str {
+    plan.study.boundary.as_ref().map_or("", |b| b.axis.as_str())
+}
+
 fn own_grid(plan: &Plan) -> &[(crate::params::Param, Vec<f64>)] {
     &plan.grid[..plan.grid.len() - 1]
 }
@@ -392,10 +397,11 @@ pub fn frames(plan: &Plan, b: &BoundaryPlan, runs: &DataFrame) -> PolarsResult<(
         columns::TO_REGIME.into(),
         found.iter().map(|(_, t)| t.to.as_str()).collect::<Vec<_>>(),
     ));
-    out.push(Column::new(columns::LOWER.into(), found.iter().map(|(_, t)| t.lower).collect::<Vec<_>>()));
-    out.push(Column::new(columns::UPPER.into(), found.iter().map(|(_, t)| t.upper).collect::<Vec<_>>()));
+    let on_axis = |name: &str| columns::on_axis(name, boundary_axis(plan)).into();
+    out.push(Column::new(on_axis(columns::LOWER), found.iter().map(|(_, t)| t.lower).collect::<Vec<_>>()));
+    out.push(Column::new(on_axis(columns::UPPER), found.iter().map(|(_, t)| t.upper).collect::<Vec<_>>()));
     out.push(Column::new(
-        columns::CRITICAL.into(),
+        on_axis(columns::CRITICAL),
         found.iter().map(|(_, t)| 0.5 * (t.lower + t.upper)).collect::<Vec<_>>(),
     ));
     out.push(Column::new(
@@ -478,13 +484,11 @@ pub fn frames(plan: &Plan, b: &BoundaryPlan, runs: &DataFrame) -> PolarsResult<(
         out.push(index_column(&columns::axis_index(&param.path), index));
     }
     out.push(index_column(columns::REPLICATES, (0..grid_points).map(|_| b.replicates)));
-    out.push(index_column(&stat(columns::CRITICAL, STATISTICS[0]), stats.iter().map(|s| s.n)));
+    let critical = columns::on_axis(columns::CRITICAL, boundary_axis(plan));
+    out.push(index_column(&stat(&critical, STATISTICS[0]), stats.iter().map(|s| s.n)));
     let getters: [fn(&Stats) -> Option<f64>; 9] = crate::summary::GETTERS;
     for (suffix, get) in STATISTICS[1..].iter().zip(getters) {
-        out.push(Column::new(
-            stat(columns::CRITICAL, suffix).into(),
-            stats.iter().map(get).collect::<Vec<_>>(),
-        ));
+        out.push(Column::new(stat(&critical, suffix).into(), stats.iter().map(get).collect::<Vec<_>>()));
     }
     for (k, name) in [
         columns::MULTIPLE_TRANSITIONS,

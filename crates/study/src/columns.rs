@@ -71,12 +71,49 @@ pub const TRANSITION: &str = "transition";
 pub const FROM_REGIME: &str = "from_regime";
 /// boundary.parquet: the regime above it.
 pub const TO_REGIME: &str = "to_regime";
-/// boundary.parquet: the bracket's lower end (a run in `from_regime`).
+/// boundary.parquet: the bracket's lower end (a run in `from_regime`), named in the
+/// axis's unit by [`on_axis`] (`lower_rpm`).
 pub const LOWER: &str = "lower";
-/// boundary.parquet: the bracket's upper end (a run in `to_regime`).
+/// boundary.parquet: the bracket's upper end (a run in `to_regime`), `upper_rpm`.
 pub const UPPER: &str = "upper";
-/// boundary.parquet: the bracket's midpoint; boundary_summary.parquet: its statistics.
+/// boundary.parquet: the bracket's midpoint, `critical_rpm`; boundary_summary.parquet:
+/// its statistics (`critical_rpm_p50`).
 pub const CRITICAL: &str = "critical";
+
+/// The units a field's name carries as its suffix, each with how a figure or a table
+/// writes it, the longer suffixes first (`_rad_s` before `_s`).
+pub const UNITS: [(&str, &str); 13] = [
+    ("rad_s", "rad/s"),
+    ("m_h", "m/h"),
+    ("kg_m3", "kg/m³"),
+    ("kg_m2", "kg m²"),
+    ("rpm", "rpm"),
+    ("nm", "N m"),
+    ("pa", "Pa"),
+    ("kg", "kg"),
+    ("deg", "deg"),
+    ("rad", "rad"),
+    ("m", "m"),
+    ("n", "N"),
+    ("s", "s"),
+];
+
+/// The unit suffix of a parameter path's last field (`table.speed_rpm`: `rpm`), with
+/// how it is written, or none (`bit.friction`).
+pub fn unit_of(path: &str) -> Option<(&'static str, &'static str)> {
+    let last = path.rsplit('.').next().unwrap_or(path);
+    UNITS.iter().find(|(u, _)| last.strip_suffix(u).is_some_and(|stem| stem.ends_with('_'))).copied()
+}
+
+/// A boundary table's column of values on the boundary `axis`, named with the axis's
+/// unit (issue 26: `critical` said no unit): `critical_rpm` for `table.speed_rpm`, the
+/// name alone for an axis without one.
+pub fn on_axis(name: &str, axis: &str) -> String {
+    match unit_of(axis) {
+        Some((unit, _)) => format!("{name}_{unit}"),
+        None => name.to_string(),
+    }
+}
 /// boundary.parquet: whether the bisection reached the tolerance.
 pub const CONVERGED: &str = "converged";
 /// boundary_summary.parquet: replicates per grid point.
@@ -324,6 +361,18 @@ pub fn doc_lists() -> Vec<(&'static str, String)> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Issue 26, defect 10: boundary.parquet's `lower`, `upper` and `critical` named no
+    /// unit; they take the boundary axis's.
+    #[test]
+    fn values_on_the_boundary_axis_are_named_in_its_unit() {
+        assert_eq!(on_axis(CRITICAL, "table.speed_rpm"), "critical_rpm");
+        assert_eq!(on_axis(LOWER, "wob.static_n"), "lower_n");
+        assert_eq!(on_axis(UPPER, "bit.stribeck_speed_rad_s"), "upper_rad_s");
+        assert_eq!(on_axis(CRITICAL, "bit.friction"), "critical");
+        assert_eq!(unit_of("axial.feed_rate_m_h"), Some(("m_h", "m/h")));
+        assert_eq!(unit_of("s"), None);
+    }
 
     /// Issue 26, defect 8: the docs listed columns that had changed (runs.parquet had nine
     /// unlisted, the series four). The lists in README.md and docs/study.md are made from

@@ -113,7 +113,9 @@ fn sample_sections(results: &ResultsDir, plan: &Plan) -> Result<Vec<Section>, St
         let mut header: Vec<String> = vec![columns::GRID_POINT.to_string()];
         header.extend(plan.grid[..own].iter().map(|(p, _)| p.path.clone()));
         header.push(columns::REPLICATES.to_string());
-        header.extend(["n", "p05", "p50", "p95"].map(|s| stat(columns::CRITICAL, s)));
+        let on_axis =
+            columns::on_axis(columns::CRITICAL, plan.study.boundary.as_ref().map_or("", |b| &b.axis));
+        header.extend(["n", "p05", "p50", "p95"].map(|s| stat(&on_axis, s)));
         header.extend([columns::MULTIPLE_TRANSITIONS, columns::NEVER_STICK_SLIP].map(String::from));
         let title =
             format!("the boundary (critical {}):\n", plan.study.boundary.as_ref().map_or("", |b| &b.axis));
