@@ -89,6 +89,19 @@ pub enum MergeError {
     },
 }
 
+/// The three kinds of [`StudyError`], from which the exit status follows: the input
+/// (the study file, a flag) and the directory (refused, or not a study's) are 2 and
+/// nothing is written; a failure to run is 1.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Group {
+    /// The study or a flag is invalid.
+    Input,
+    /// The output or results directory is refused: in use, another study's, unfinished.
+    Directory,
+    /// The run failed: a write, a read of our own tables, a stop, every sample failing.
+    Run,
+}
+
 /// Why a study could not be read, expanded, run or written.
 #[derive(Debug, thiserror::Error)]
 pub enum StudyError {
@@ -315,20 +328,57 @@ impl StudyError {
         move |source| StudyError::Table { path: path.display().to_string(), source }
     }
 
+    /// Which group the error belongs to. The match names every variant, so a new one
+    /// must be placed in a group (and so given its exit status) where it is added.
+    pub fn group(&self) -> Group {
+        use StudyError as E;
+        match self {
+            E::Invalid { .. } | E::BadShard(_) | E::Threads { .. } | E::TableFormat(_) => Group::Input,
+            E::NotWritable { .. }
+            | E::InUse { .. }
+            | E::Foreign { .. }
+            | E::OtherStudy { .. }
+            | E::Interrupted { .. }
+            | E::OtherBuild { .. }
+            | E::JournalWithoutIdentity { .. }
+            | E::Running { .. }
+            | E::Unfinished { .. }
+            | E::NoResults { .. }
+            | E::NotOurs { .. }
+            | E::Merge(_) => Group::Directory,
+            E::Io { .. }
+            | E::Table { .. }
+            | E::FailFast { .. }
+            | E::Incomplete { .. }
+            | E::Cancelled { .. }
+            | E::JournalFailed { .. }
+            | E::AllFailed { .. }
+            | E::Replaced { .. }
+            | E::DamagedPart { .. } => Group::Run,
+        }
+    }
+
     /// Whether this is invalid input or a refused directory (exit status 2, nothing
     /// written) rather than a failure to run (1).
     pub fn is_invalid(&self) -> bool {
-        !matches!(
-            self,
-            StudyError::Io { .. }
-                | StudyError::Table { .. }
-                | StudyError::FailFast { .. }
-                | StudyError::Incomplete { .. }
-                | StudyError::Cancelled { .. }
-                | StudyError::JournalFailed { .. }
-                | StudyError::AllFailed { .. }
-                | StudyError::Replaced { .. }
-                | StudyError::DamagedPart { .. }
-        )
+        self.group() != Group::Run
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Issue 22: the exit status follows from the error's group, which every variant
+    /// names (a new variant no longer becomes exit status 2 by default).
+    #[test]
+    fn the_exit_status_follows_from_the_group() {
+        let input = StudyError::invalid("bit.friction", "must be > 0");
+        assert_eq!(input.group(), Group::Input);
+        let dir = StudyError::InUse { dir: "out".into(), pid: None };
+        assert_eq!(dir.group(), Group::Directory);
+        let run = StudyError::Io { path: "out".into(), source: std::io::Error::other("disk full") };
+        assert_eq!(run.group(), Group::Run);
+        assert!(input.is_invalid() && dir.is_invalid() && !run.is_invalid());
     }
 }

@@ -59,7 +59,7 @@ mod tables;
 mod todo;
 
 pub use design::{MAX_CHECKED_POINTS, Plan};
-pub use error::{Held, MergeError, StudyError};
+pub use error::{Group, Held, MergeError, StudyError};
 pub use estimate::{NS_PER_ELEMENT_STEP, NS_PER_STEP, estimate_s, validation};
 pub use export::export_csv;
 pub use hash::fnv1a;
