@@ -5,12 +5,14 @@
 
 use crate::bit::{BitState, step_interval};
 use crate::chain::{Chain, Discretisation};
+use crate::error::{FieldName, SimError};
+use crate::loads::{AppliedWob, wall_friction};
+use crate::metrics::Run;
 use crate::metrics::Sample;
 use crate::modal::Rayleigh;
 use crate::model::{AxialTop, BitLaw, Model, RgdStart, Simulation};
 use crate::newmark::{Field, Newmark};
 use crate::rgd::{AxialBit, Branch, RgdLaw, Surface};
-use crate::simulate::{AppliedWob, FieldName, Run, SimError, wall_friction};
 use crate::solver::LinearSolver;
 use crate::torsion::Torsion;
 use crate::window::Recorder;

@@ -4,11 +4,13 @@
 
 use crate::bit::{BitState, BitStep, Contact, RockTorque};
 use crate::chain::Discretisation;
+use crate::error::{FieldName, SimError};
+use crate::loads::{AppliedWob, axial_static, wall_friction};
+use crate::metrics::Run;
 use crate::metrics::Sample;
 use crate::modal::Rayleigh;
 use crate::model::{Model, Simulation};
 use crate::newmark::{Field, Newmark};
-use crate::simulate::{AppliedWob, FieldName, Run, SimError, axial_static, wall_friction};
 use crate::solver::LinearSolver;
 use crate::torsion::Torsion;
 use crate::window::Recorder;

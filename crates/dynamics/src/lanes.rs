@@ -6,10 +6,12 @@
 
 use crate::bit::{BitStep, solve_steps};
 use crate::chain::{Discretisation, discretise};
+use crate::error::{FieldName, SimError};
 use crate::hertz::{Hertz, axial_field};
+use crate::metrics::Run;
 use crate::model::{BitLaw, DriveMode, Model, Simulation};
 use crate::newmark::{LaneField, Newmark};
-use crate::simulate::{FieldName, Options, Run, SimError, checked, simulate};
+use crate::simulate::{Options, checked, simulate};
 use crate::sine::sin_lanes;
 use crate::solver::SparseCholesky;
 use crate::torsion::Torsion;

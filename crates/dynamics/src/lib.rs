@@ -49,8 +49,10 @@ mod bit;
 mod chain;
 mod drill;
 mod drive;
+mod error;
 mod hertz;
 mod lanes;
+mod loads;
 mod metrics;
 mod modal;
 mod model;
@@ -68,15 +70,16 @@ mod window;
 pub use bit::Contact;
 pub use chain::{Chain, Discretisation, discretise};
 pub use drive::{Gains, gains, reflection, torsional_impedance};
+pub use error::{FieldName, SimError};
 pub use lanes::{lane_width, simulate_batch};
-pub use metrics::{Metrics, Regime, TimeSeries};
+pub use loads::{AxialStatic, axial_static, wall_friction};
+pub use metrics::{Metrics, Regime, Run, TimeSeries};
 pub use modal::natural_frequencies_rad_s;
 pub use model::{
     Axial, AxialTop, Bit, BitLaw, Damping, DriveMode, Elements, Integrator, Model, Rgd, RgdStart, Section,
     Simulation, Steady, Table, TopDrive, TorqueArm, Tuning, Wall, Window, Wob,
 };
-pub use simulate::{AxialStatic, FieldName, axial_static, wall_friction};
-pub use simulate::{Options, Run, SimError, simulate, simulate_with};
+pub use simulate::{Options, simulate, simulate_with};
 pub use solver::{DenseCholesky, FactorError, LinearSolver, SparseCholesky};
 pub use validate::{InvalidInput, short_numbers};
 

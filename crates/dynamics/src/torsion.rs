@@ -5,10 +5,10 @@
 use crate::bit::BitStep;
 use crate::chain::{Chain, Discretisation};
 use crate::drive::{self, PiDrive};
+use crate::error::{FieldName, SimError};
 use crate::modal::Rayleigh;
 use crate::model::{DriveMode, Model};
 use crate::newmark::{Field, Newmark};
-use crate::simulate::{FieldName, SimError};
 use crate::solver::LinearSolver;
 
 /// The torsional field, the PI drive when there is one, and what the step needs of them.
