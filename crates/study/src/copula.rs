@@ -75,7 +75,7 @@ impl Copula {
             let here = format!("{at}.{k}");
             let index = |name: &str| {
                 names.iter().position(|n| *n == name).ok_or_else(|| {
-                    let hint = crate::spec::nearest(name, names.iter().copied())
+                    let hint = crate::words::nearest(name, names.iter().copied())
                         .map_or(String::new(), |n| format!("did you mean `{n}`? "));
                     StudyError::invalid(
                         here.clone(),

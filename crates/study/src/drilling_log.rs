@@ -8,7 +8,8 @@ use stickslip_dynamics::TimeSeries;
 
 use crate::columns;
 use crate::error::StudyError;
-use crate::spec::{Import, ImportedTable, Study, nearest};
+use crate::spec::{Import, ImportedTable, Study};
+use crate::words::nearest;
 
 /// The series columns a log may hold, besides `t_s`.
 pub(crate) const CHANNELS: [&str; 6] = [

@@ -7,7 +7,7 @@
 use serde_json::Value;
 
 use crate::error::StudyError;
-use crate::spec::nearest;
+use crate::words::nearest;
 
 /// Walks `value` along `schema` (whose `$defs` are in `root`), at `path`.
 fn walk(value: &Value, schema: &Value, root: &Value, path: &str) -> Result<(), StudyError> {
@@ -94,9 +94,9 @@ fn known(given: &str, names: &[&str], path: &str, kind: &str) -> Result<(), Stud
     let hint =
         nearest(given, names.iter().copied()).map_or(String::new(), |n| format!("; did you mean `{n}`?"));
     let allowed = names.iter().map(|n| format!("`{n}`")).collect::<Vec<_>>().join(", ");
-    let given = crate::spec::cut(given, 60);
+    let given = crate::words::cut(given, 60);
     Err(StudyError::invalid(
-        crate::spec::cut(path, 200),
+        crate::words::cut(path, 200),
         format!("unknown {kind} `{given}`{hint} (allowed: {allowed})"),
     ))
 }

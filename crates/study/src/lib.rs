@@ -44,6 +44,7 @@ mod lock;
 mod merge;
 mod overrides;
 mod params;
+mod parse;
 mod posterior;
 mod provenance;
 mod random;
@@ -57,6 +58,7 @@ mod spec;
 mod summary;
 mod tables;
 mod todo;
+mod words;
 
 pub use design::{MAX_CHECKED_POINTS, Plan};
 pub use error::{Group, Held, MergeError, StudyError};

@@ -11,7 +11,7 @@ use serde::{Deserialize, Deserializer, Serialize, Serializer};
 use serde_json::Value;
 
 use crate::error::StudyError;
-use crate::spec::nearest;
+use crate::words::nearest;
 
 /// A JSON tree whose objects keep the order their keys were written in (a grid's axes
 /// vary in that order; serde_json's `Value` sorts them).
@@ -148,7 +148,7 @@ impl Override {
         let Some((path, value)) = text.split_once('=') else {
             return Err(StudyError::invalid(
                 "--set",
-                format!("`{}` is not PATH=VALUE (for example bit.friction=0.4)", crate::spec::cut(text, 60)),
+                format!("`{}` is not PATH=VALUE (for example bit.friction=0.4)", crate::words::cut(text, 60)),
             ));
         };
         let path = path.trim();

@@ -11,7 +11,7 @@ use serde_json::Value;
 use stickslip_dynamics::{Model, Simulation};
 
 use crate::error::StudyError;
-use crate::spec::nearest;
+use crate::words::nearest;
 
 /// Which tree a parameter lives in.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

@@ -513,7 +513,7 @@ fn saltelli_plan(study: &Study, base: &Base, s: &crate::spec::Sensitivity) -> Re
     }
     for (i, m) in s.metrics.iter().enumerate() {
         if !crate::columns::sensitivity_metrics().any(|name| name == m) {
-            let hint = crate::spec::nearest(m, crate::columns::sensitivity_metrics())
+            let hint = crate::words::nearest(m, crate::columns::sensitivity_metrics())
                 .map_or(String::new(), |n| format!("did you mean `{n}`? "));
             return Err(StudyError::invalid(
                 format!("sensitivity.metrics.{i}"),
