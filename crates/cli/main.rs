@@ -497,7 +497,8 @@ fn run(args: RunArgs) -> Result<(), Failure> {
             let resume = resume_command();
             return Err(Failure::Signal(
                 format!(
-                    "stopped by {name}: {done} of {total} samples are safe in the journal of {}; continue with\n  {resume}",
+                    "stopped by {name}: {} in the journal of {}; continue with\n  {resume}",
+                    stickslip_study::safe_in_journal(done, total, plan.boundary.is_some()),
                     dir.display()
                 ),
                 status,
@@ -834,11 +835,22 @@ fn simulate(study: Option<&Path>, set: &[String], sample: u64, out: Option<&Path
             plan.samples() - 1
         )));
     }
-    // A figure (.png or .svg), or a table (.parquet or .csv).
-    let figure = out.is_some_and(|p| p.extension().is_some_and(|e| e == "png" || e == "svg"));
+    // A figure (.png or .svg), or a table (.parquet or .csv), into a directory that is
+    // there: checked before the run.
+    let extension = out.and_then(|p| p.extension()).map(|e| e.to_string_lossy().to_ascii_lowercase());
+    let figure = matches!(extension.as_deref(), Some("png" | "svg"));
     if let Some(path) = out {
-        if !figure {
-            stickslip_study::check_table_format(path)?;
+        if !figure && stickslip_study::check_table_format(path).is_err() {
+            return Err(Failure::Invalid(format!(
+                "--out: {}: the file must end in .parquet or .csv (the series) or .png or .svg (its figure)",
+                path.display()
+            )));
+        }
+        if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty() && !d.is_dir()) {
+            return Err(Failure::Invalid(format!(
+                "--out: {} is not a directory: make it first, or write the file elsewhere",
+                dir.display()
+            )));
         }
         plan.timeseries = vec![sample];
     } else {

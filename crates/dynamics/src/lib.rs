@@ -81,7 +81,7 @@ pub use model::{
 };
 pub use simulate::{Options, simulate, simulate_with};
 pub use solver::{DenseCholesky, FactorError, LinearSolver, SparseCholesky};
-pub use validate::{InvalidInput, short_numbers};
+pub use validate::{InvalidInput, short_numbers, short_value};
 
 /// The engine version written into every study's results.
 pub const VERSION: &str = env!("CARGO_PKG_VERSION");

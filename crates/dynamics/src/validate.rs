@@ -42,6 +42,17 @@ pub fn short_numbers(message: &str) -> String {
     out
 }
 
+/// `x` for people: at most 12 significant digits, so that the float noise of a value
+/// made by adding steps is not written (0.30000000000000004 reads 0.3), and otherwise
+/// as Rust writes it shortest.
+pub fn short_value(x: f64) -> String {
+    if !x.is_finite() {
+        return format!("{x}");
+    }
+    let rounded: f64 = format!("{x:.11e}").parse().unwrap_or(x);
+    format!("{rounded}")
+}
+
 fn positive(value: f64, path: impl Into<String>) -> Result<(), InvalidInput> {
     check(value.is_finite() && value > 0.0, path, || format!("must be > 0, got {value}"))
 }
@@ -209,6 +220,15 @@ impl Simulation {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn values_for_people_leave_the_float_noise_out() {
+        assert_eq!(short_value(0.1 + 0.2), "0.3");
+        assert_eq!(short_value(0.6250000000000001), "0.625");
+        assert_eq!(short_value(60000.0), "60000");
+        assert_eq!(short_value(1.0 / 3.0), "0.333333333333");
+        assert_eq!(short_value(f64::NAN), "NaN");
+    }
 
     #[test]
     fn table_1_is_valid() {

@@ -72,7 +72,18 @@ fn boundary(out: &mut String, plan: &Plan, t: &Columns) {
     columns.extend(Column::plain(t, col::NEVER_STICK_SLIP, "never stick-slip".to_string()));
     columns.extend(Column::plain(t, col::ALWAYS_STICK_SLIP, "always stick-slip".to_string()));
     columns.extend(Column::plain(t, col::MULTIPLE_TRANSITIONS, "more than one transition".to_string()));
+    columns.extend(Column::plain(t, col::STICK_SLIP_ABOVE, "stick-slip at the top".to_string()));
+    columns.extend(Column::plain(t, col::SUSPECTED_WINDOWS, "suspected windows".to_string()));
     table(out, "answer-boundary", columns);
+    let suspected =
+        t.numbers(col::SUSPECTED_WINDOWS).unwrap_or_default().iter().filter(|&&n| n > 0.0).count();
+    if suspected > 0 {
+        let _ = writeln!(
+            out,
+            "<p>At {suspected} grid point(s) a window of the other regime may hide where the finder did not look \
+             (the boundary section lists where): the critical value there may be too low.</p>"
+        );
+    }
 }
 
 /// A study of samples: the stick-slip probability at each grid point, as a map where the
@@ -199,6 +210,15 @@ fn ranking(out: &mut String, t: &Columns) {
             })
             .collect();
         ranked.sort_by(|a, b| b.1.total_cmp(&a.1));
+        if ranked.is_empty() {
+            let _ = writeln!(
+                out,
+                "<p>Which input drives <b>{}</b>: no index at any grid point; the metric does not vary over the \
+                 design there (sensitivity.parquet's <code>note</code> says why at each).</p>",
+                escape(&label(m))
+            );
+            continue;
+        }
         let _ = writeln!(
             out,
             "<p>Which input drives <b>{}</b>: ranked by the total Sobol' index ST, the mean over the grid points \

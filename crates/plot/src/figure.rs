@@ -243,8 +243,11 @@ pub fn label_with_value(path: &str, value: f64) -> String {
     {
         return format!("{name} {}", if value == 1.0 { "on" } else { "off" });
     }
-    let value =
-        if value.fract() == 0.0 && value.abs() < 1e15 { format!("{value:.0}") } else { format!("{value}") };
+    let value = if value.fract() == 0.0 && value.abs() < 1e15 {
+        format!("{value:.0}")
+    } else {
+        stickslip_dynamics::short_value(value)
+    };
     match text.rsplit_once(" (") {
         Some((name, unit)) => format!("{name} = {value} {}", unit.trim_end_matches(')')),
         None => format!("{text} = {value}"),

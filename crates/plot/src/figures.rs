@@ -162,7 +162,7 @@ impl FigureDir {
         std::io::Write::write_all(&mut file, html.as_bytes()).map_err(StudyError::io(&tmp))?;
         file.sync_all().map_err(StudyError::io(&tmp))?;
         self.commit(&[(tmp, path.clone())])?;
-        Ok(Some(path))
+        Ok(Some(self.dir.parent().map_or(path.clone(), |d| d.join("report.html"))))
     }
 
     /// Removes the figures stickslip drew here before that this drawing did not draw

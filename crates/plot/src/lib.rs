@@ -612,9 +612,16 @@ pub fn plot_sample(dir: &Path, sample: u64) -> Result<Drawn, PlotError> {
     let runs = results.columns(Table::Runs)?;
     if runs_row(&runs, sample).is_none() {
         let last = runs.numbers(col::SAMPLE).unwrap_or_default().iter().fold(0.0_f64, |a, &b| a.max(b));
+        let which = if plan.boundary.is_some() || plan.calibration.is_some() {
+            format!(
+                "its runs are numbered up to {last}, with gaps: runs.parquet's `sample` column lists them"
+            )
+        } else {
+            format!("its samples run from 0 to {last}")
+        };
         return Err(StudyError::invalid(
             "--sample",
-            format!("sample {sample} is not a row of runs.parquet (its samples run from 0 to {last})"),
+            format!("sample {sample} is not a row of runs.parquet ({which})"),
         )
         .into());
     }

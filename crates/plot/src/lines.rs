@@ -176,7 +176,7 @@ impl Figure for Lines {
                 legend(&mut chart, 15)?;
             } else {
                 let why = if panel.metric == stickslip_study::columns::PERIOD {
-                    "no grid point is in stick-slip in at least half its runs: no period to draw"
+                    "no period to draw: no grid point has half its runs or more in stick-slip with a period measured"
                 } else {
                     "no value to draw"
                 };

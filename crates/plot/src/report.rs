@@ -37,7 +37,7 @@ fn caption(stem: &str) -> String {
             (format!("The map of {} over the grid", metric.replace('_', " ")), facet)
         }
         s if s.starts_with("map") => (
-            "The map over the grid: the colour its metric, the contour the stick-slip boundary (probability 1/2)"
+            "The map over the grid: the colour its metric, the line the stick-slip boundary (probability 1/2, or the boundary finder's critical value) where there is one"
                 .to_string(),
             facet("map"),
         ),
@@ -150,7 +150,9 @@ pub fn write_report(dir: &Path) -> Result<Result<PathBuf, String>, PlotError> {
     crate::answer::write(&mut out, &results, &plan, &summary)?;
     study_words(&mut out, &plan, &runs);
     design_words(&mut out, &study_json);
-    model_values(&mut out, &study_json);
+    let mut varied: Vec<String> = plan.params().iter().map(|p| p.path.clone()).collect();
+    varied.extend(s.boundary.as_ref().map(|b| b.axis.clone()));
+    model_values(&mut out, &study_json, &varied);
 
     // Figures, inlined.
     // Only the figures stickslip drew: a file of the user's is not ours to publish.
@@ -339,8 +341,9 @@ fn design_words(out: &mut String, study_json: &serde_json::Value) {
 /// The model's values, as study.json resolves them (every default filled in): the
 /// string's sections, the bit and its law, the WOB, the table and top drive, the
 /// damping, the wall and the integrator. What a part does not use (the RGD law's
-/// values under another law) is left out.
-fn model_values(out: &mut String, study_json: &serde_json::Value) {
+/// values under another law) is left out, and a field the study varies (`varied`: the
+/// grid's, the random design's, the boundary axis) says so instead of its base value.
+fn model_values(out: &mut String, study_json: &serde_json::Value, varied: &[String]) {
     let Some(model) = study_json["study"]["model"].as_object() else { return };
     out.push_str("<h3>The model</h3>\n<dl class=\"model\">\n");
     let rgd = model.get("bit").and_then(|b| b["law"].as_str()) == Some("rgd");
@@ -350,7 +353,7 @@ fn model_values(out: &mut String, study_json: &serde_json::Value) {
             serde_json::Value::Array(sections) => {
                 for (i, section) in sections.iter().enumerate() {
                     let mut leaves = Vec::new();
-                    flatten(section, "", &mut leaves);
+                    flatten(section, "", &format!("{part}.{i}"), varied, &mut leaves);
                     items.push(format!(
                         "{} {}: {}",
                         label(part).trim_end_matches('s'),
@@ -365,7 +368,7 @@ fn model_values(out: &mut String, study_json: &serde_json::Value) {
                     if key == "rgd" && !rgd {
                         continue;
                     }
-                    flatten(v, key, &mut leaves);
+                    flatten(v, key, part, varied, &mut leaves);
                 }
                 items.push(leaves.join(", "));
             }
@@ -380,13 +383,22 @@ fn model_values(out: &mut String, study_json: &serde_json::Value) {
     out.push_str("</dl>\n");
 }
 
-/// `value`'s leaves as "name = value unit", nulls left out.
-fn flatten(value: &serde_json::Value, key: &str, out: &mut Vec<String>) {
+/// `value`'s leaves as "name = value unit", nulls left out; `key` is the leaf's path
+/// within its part `part` of the model, and a leaf whose path the study varies reads
+/// "varied".
+fn flatten(value: &serde_json::Value, key: &str, part: &str, varied: &[String], out: &mut Vec<String>) {
+    let full = if key.is_empty() { part.to_string() } else { format!("{part}.{key}") };
+    if !matches!(value, serde_json::Value::Object(_))
+        && varied.iter().any(|v| *v == full || v.strip_prefix("model.") == Some(full.as_str()))
+    {
+        out.push(format!("{} varied (the grid or the distributions above)", label(key)));
+        return;
+    }
     match value {
         serde_json::Value::Object(map) => {
             for (k, v) in map {
                 let path = if key.is_empty() { k.clone() } else { format!("{key}.{k}") };
-                flatten(v, &path, out);
+                flatten(v, &path, part, varied, out);
             }
         }
         serde_json::Value::Null => {}
@@ -463,6 +475,8 @@ fn boundary_table(out: &mut String, plan: &Plan, grid: &[String], t: &Columns) {
     columns.extend(Column::plain(t, col::ALWAYS_STICK_SLIP, "always stick-slip".to_string()));
     columns.extend(Column::plain(t, col::NEVER_STICK_SLIP, "never stick-slip".to_string()));
     columns.extend(Column::plain(t, col::STICK_SLIP_ABOVE, "stick-slip above".to_string()));
+    columns.extend(Column::plain(t, col::UNCONVERGED, "unconverged brackets".to_string()));
+    columns.extend(Column::plain(t, col::SUSPECTED_WINDOWS, "suspected windows".to_string()));
     let _ = write!(
         out,
         "<h2>The boundary</h2>\n<p>The critical {} above which stick-slip stops, found by a scan and bisection: \
@@ -471,6 +485,19 @@ fn boundary_table(out: &mut String, plan: &Plan, grid: &[String], t: &Columns) {
         escape(&axis)
     );
     table(out, "boundary", columns);
+    // Where a window of the other regime may hide unseen: said, not only counted.
+    let suspected: Vec<&str> =
+        t.strings(col::SUSPECTED).unwrap_or(&[]).iter().flatten().map(String::as_str).collect();
+    if !suspected.is_empty() {
+        out.push_str(
+            "<p>Suspected windows (stretches of a line where a window of the other regime narrower than the \
+             probes may hide, so that the critical value above may be too low):</p>\n<ul>\n",
+        );
+        for text in suspected {
+            let _ = writeln!(out, "<li>{}</li>", escape(text));
+        }
+        out.push_str("</ul>\n");
+    }
 }
 
 /// A calibration's models and parameters, then its generations.
@@ -576,7 +603,7 @@ mod tests {
     fn figures_have_captions_in_words() {
         assert!(caption("map").starts_with("The map over the grid"));
         assert_eq!(caption("map-severity_p95"), "The map of severity p95 over the grid.");
-        assert!(caption("map-bit-law-rgd").ends_with("(probability 1/2), bit law rgd."));
+        assert!(caption("map-bit-law-rgd").ends_with("where there is one, bit law rgd."));
         assert!(caption("lines-bit-law-stribeck").ends_with(", bit law stribeck."));
         assert_eq!(caption("timeseries-17"), "The time series of sample 17.");
         assert!(caption("posterior-predictive").contains("predictive check"));

@@ -27,14 +27,34 @@ fn build() -> Option<String> {
 /// path of invalid input, and whether it is invalid input (the command line's exit
 /// status 2) rather than a failure to run (1).
 fn study_error(py: Python<'_>, e: &StudyError) -> PyErr {
+    error_with(py, e, false)
+}
+
+/// [`study_error`] for a call given `out=` (the error names `out`, not the study's
+/// `output.dir`, as the command line names `--out`). An override's error names the
+/// override as Python gives it (`set['bit.friction']`, field `bit.friction`), not the
+/// command line's `--set`.
+fn error_with(py: Python<'_>, e: &StudyError, out_given: bool) -> PyErr {
     let field = match e {
-        StudyError::Invalid { path, .. } if !path.is_empty() => Some(path.clone()),
+        StudyError::Invalid { path, .. } if !path.is_empty() => {
+            Some(path.strip_prefix("--set ").unwrap_or(path).to_string())
+        }
         _ => None,
     };
+    let mut text = message(e);
+    if let Some(rest) = text.strip_prefix("--set ") {
+        let (path, rest) = rest.split_once(": ").unwrap_or((rest, ""));
+        text = format!("set['{path}']: {rest}");
+    } else if let Some(rest) = text.strip_prefix("--set: ") {
+        text = format!("set: {rest}");
+    }
+    if out_given && let Some(rest) = text.strip_prefix("output.dir: ") {
+        text = format!("out: {rest}");
+    }
     let made = py
         .import("stickslip")
         .and_then(|m| m.getattr("StudyError"))
-        .and_then(|class| class.call1((message(e), field, e.is_invalid())));
+        .and_then(|class| class.call1((text, field, e.is_invalid())));
     match made {
         Ok(error) => PyErr::from_value(error),
         Err(why) => why,
@@ -158,6 +178,8 @@ fn run(
     command: Vec<String>,
 ) -> PyResult<(String, Vec<String>)> {
     let plan = plan(py, path, text, set)?;
+    let out_given = out.is_some();
+    let boundary = plan.boundary.is_some();
     let cancel = Arc::new(AtomicBool::new(false));
     let config = RunConfig {
         out: out.map(PathBuf::from),
@@ -182,13 +204,13 @@ fn run(
     let (ran, interrupted) = wait(py, &slot, &worker, &cancel)?;
     let (dir, mut notes) = match ran {
         Err(StudyError::Cancelled { done, total, dir }) => {
+            let safe = stickslip_study::safe_in_journal(done, total, boundary);
             return Err(PyKeyboardInterrupt::new_err(format!(
-                "stopped by Ctrl-C: {done} of {total} samples are safe in the journal of {}; continue with the same \
-                 stickslip.run(..., resume=True)",
+                "stopped by Ctrl-C: {safe} in the journal of {}; continue with the same stickslip.run(..., resume=True)",
                 dir.display()
             )));
         }
-        Err(e) => return Err(study_error(py, &e)),
+        Err(e) => return Err(error_with(py, &e, out_given)),
         Ok(Ran::AlreadyComplete(dir)) => (dir, Vec::new()),
         Ok(Ran::Finished(report)) => {
             let mut notes = report.notes;
@@ -291,6 +313,7 @@ fn tables(py: Python<'_>, dir: String) -> PyResult<Vec<(String, String)>> {
 fn _stickslip(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("__version__", stickslip_dynamics::VERSION)?;
     m.add("build", build())?;
+    m.add("TABLES", Table::ALL.iter().map(|t| t.stem()).collect::<Vec<_>>())?;
     m.add_function(wrap_pyfunction!(run, m)?)?;
     m.add_function(wrap_pyfunction!(simulate, m)?)?;
     m.add_function(wrap_pyfunction!(validate, m)?)?;

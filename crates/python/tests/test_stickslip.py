@@ -200,3 +200,36 @@ def test_without_polars_the_tables_are_pyarrow_tables(tmp_path, monkeypatch):
     assert isinstance(runs, pyarrow.Table)
     assert runs.column_names == expected.columns
     assert runs.column("bit.friction").to_pylist() == expected["bit.friction"].to_list()
+
+
+def test_arguments_python_cannot_mean_are_refused_before_anything_runs(tmp_path):
+    # An independent review found each of these accepted, or refused with the wrong words.
+    with pytest.raises(ValueError, match="give one"):
+        stickslip.run(SMALL, out=tmp_path / "rf", resume=True, force=True)
+    with pytest.raises(ValueError, match="threads"):
+        stickslip.run(SMALL, out=tmp_path / "t", threads=True)
+    with pytest.raises(ValueError, match="threads"):
+        stickslip.run(SMALL, out=tmp_path / "t", threads=2**70)
+    with pytest.raises(ValueError, match="sample"):
+        stickslip.simulate(SMALL, sample=True)
+    with pytest.raises(ValueError, match="NaN"):
+        stickslip.validate({"name": "x", "model": {"bit": {"friction": float("nan")}}})
+    with pytest.raises(ValueError, match="bit.friction"):
+        stickslip.validate(SMALL, set={"bit.friction": float("inf")})
+    with pytest.raises(TypeError):
+        stickslip.validate(SMALL, set={1: 2})
+    assert not (tmp_path / "rf").exists() and not (tmp_path / "t").exists()
+
+
+def test_an_overrides_error_names_it_as_python_gives_it(tmp_path):
+    with pytest.raises(stickslip.StudyError) as e:
+        stickslip.validate(SMALL, set={"sections.3.length_m": 100})
+    assert e.value.field == "sections.3.length_m"
+    assert "--set" not in e.value.message and e.value.message.startswith("set['sections.3.length_m']")
+
+
+def test_a_misspelt_table_is_an_attribute_error(tmp_path):
+    result = stickslip.run(dict(SMALL, grid={"table.speed_rpm": [60]}), out=tmp_path / "r", figures=False)
+    assert result.boundary is None
+    with pytest.raises(AttributeError, match="sumary"):
+        result.sumary

@@ -508,7 +508,16 @@ pub fn frames(plan: &Plan, b: &BoundaryPlan, runs: &DataFrame) -> PolarsResult<(
         .map(|s| {
             (!s.is_empty()).then(|| {
                 s.iter()
-                    .map(|x| format!("replicate {}: {} to {} ({})", x.replicate, x.lower, x.upper, x.why))
+                    .map(|x| {
+                        let short = stickslip_dynamics::short_value;
+                        format!(
+                            "replicate {}: {} to {} ({})",
+                            x.replicate,
+                            short(x.lower),
+                            short(x.upper),
+                            x.why
+                        )
+                    })
                     .collect::<Vec<_>>()
                     .join("; ")
             })

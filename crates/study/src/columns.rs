@@ -106,12 +106,14 @@ pub fn unit_of(path: &str) -> Option<(&'static str, &'static str)> {
 }
 
 /// A boundary table's column of values on the boundary `axis`, named with the axis's
-/// unit (issue 26: `critical` said no unit): `critical_rpm` for `table.speed_rpm`, the
-/// name alone for an axis without one.
+/// unit (issue 26: `critical` said no unit): `critical_rpm` for `table.speed_rpm`;
+/// `critical_value` for an axis whose name carries no unit (`bit.friction`), so that
+/// no name means two things (a bare `critical_n` would be the count of the summary's
+/// statistics, and is the critical load in N over `wob.static_n`).
 pub fn on_axis(name: &str, axis: &str) -> String {
     match unit_of(axis) {
         Some((unit, _)) => format!("{name}_{unit}"),
-        None => name.to_string(),
+        None => format!("{name}_value"),
     }
 }
 /// boundary.parquet: whether the bisection reached the tolerance.
@@ -369,7 +371,8 @@ mod tests {
         assert_eq!(on_axis(CRITICAL, "table.speed_rpm"), "critical_rpm");
         assert_eq!(on_axis(LOWER, "wob.static_n"), "lower_n");
         assert_eq!(on_axis(UPPER, "bit.stribeck_speed_rad_s"), "upper_rad_s");
-        assert_eq!(on_axis(CRITICAL, "bit.friction"), "critical");
+        assert_eq!(on_axis(CRITICAL, "bit.friction"), "critical_value");
+        assert_ne!(stat(&on_axis(CRITICAL, "bit.friction"), "n"), on_axis(CRITICAL, "wob.static_n"));
         assert_eq!(unit_of("axial.feed_rate_m_h"), Some(("m_h", "m/h")));
         assert_eq!(unit_of("s"), None);
     }

@@ -312,6 +312,18 @@ pub enum StudyError {
     },
 }
 
+/// What a stopped run has safe in its journal, in words: `done` of `total` samples, or
+/// for a boundary study (`boundary`) its runs alone (issue 26: "162 of 162 samples"
+/// for a study of 228 runs: its bisections are asked for as the regimes are found, so
+/// their number is not known until they are).
+pub fn safe_in_journal(done: u64, total: u64, boundary: bool) -> String {
+    if boundary {
+        format!("{done} runs are safe (a boundary study's bisections are known only as it goes)")
+    } else {
+        format!("{done} of {total} samples are safe")
+    }
+}
+
 impl StudyError {
     /// An invalid-input error at `path`.
     pub fn invalid(path: impl Into<String>, message: impl Into<String>) -> StudyError {

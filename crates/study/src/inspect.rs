@@ -116,7 +116,17 @@ fn sample_sections(results: &ResultsDir, plan: &Plan) -> Result<Vec<Section>, St
         let on_axis =
             columns::on_axis(columns::CRITICAL, plan.study.boundary.as_ref().map_or("", |b| &b.axis));
         header.extend(["n", "p05", "p50", "p95"].map(|s| stat(&on_axis, s)));
-        header.extend([columns::MULTIPLE_TRANSITIONS, columns::NEVER_STICK_SLIP].map(String::from));
+        header.extend(
+            [
+                columns::MULTIPLE_TRANSITIONS,
+                columns::ALWAYS_STICK_SLIP,
+                columns::NEVER_STICK_SLIP,
+                columns::STICK_SLIP_ABOVE,
+                columns::UNCONVERGED,
+                columns::SUSPECTED_WINDOWS,
+            ]
+            .map(String::from),
+        );
         let title =
             format!("the boundary (critical {}):\n", plan.study.boundary.as_ref().map_or("", |b| &b.axis));
         let rows = (0..critical.height()).collect();

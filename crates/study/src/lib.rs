@@ -61,7 +61,7 @@ mod todo;
 mod words;
 
 pub use design::{MAX_CHECKED_POINTS, Plan};
-pub use error::{Group, Held, MergeError, StudyError};
+pub use error::{Group, Held, MergeError, StudyError, safe_in_journal};
 pub use estimate::{NS_PER_ELEMENT_STEP, NS_PER_STEP, estimate_s, validation};
 pub use export::export_csv;
 pub use hash::fnv1a;

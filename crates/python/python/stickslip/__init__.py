@@ -59,7 +59,10 @@ def _study(study: Study):
     if isinstance(study, (str, os.PathLike)):
         return os.fspath(study), None
     if isinstance(study, Mapping):
-        return None, json.dumps(study)
+        try:
+            return None, json.dumps(study, allow_nan=False)
+        except ValueError:
+            raise ValueError("study: NaN and infinity are not numbers a study file can hold") from None
     raise TypeError(f"study must be a path, a dict in the study-file format or None, not {type(study).__name__}")
 
 
@@ -69,7 +72,24 @@ def _overrides(set: Optional[Mapping[str, Any]]) -> List[tuple]:
         return []
     if not isinstance(set, Mapping):
         raise TypeError(f"set must be a dict of field path to value, not {type(set).__name__}")
-    return [(str(path), json.dumps(value)) for path, value in set.items()]
+    pairs = []
+    for path, value in set.items():
+        if not isinstance(path, str) or not path:
+            raise TypeError(f"set: a field path is a non-empty string such as 'bit.friction', not {path!r}")
+        try:
+            pairs.append((path, json.dumps(value, allow_nan=False)))
+        except ValueError:
+            raise ValueError(f"set[{path!r}]: NaN and infinity are not numbers a study file can hold") from None
+        except TypeError as e:
+            raise TypeError(f"set[{path!r}]: {e}") from None
+    return pairs
+
+
+def _whole(name: str, value, least: int, most: int) -> int:
+    """`value` as a whole number in [least, most], or ValueError naming `name`."""
+    if isinstance(value, bool) or not isinstance(value, int) or not least <= value <= most:
+        raise ValueError(f"{name} must be a whole number from {least} to {most}, got {value!r}")
+    return value
 
 
 def _read_table(path: str):
@@ -114,8 +134,9 @@ class Result:
         return self._read[name]
 
     def __getattr__(self, name: str):
-        if name.startswith("_"):
-            raise AttributeError(name)
+        # A table the engine writes reads as the table or None; any other name is an error.
+        if name.startswith("_") or name not in _stickslip.TABLES:
+            raise AttributeError(f"a Result has no attribute {name!r} (its tables: {', '.join(_stickslip.TABLES)})")
         return self.table(name)
 
     def timeseries(self):
@@ -174,8 +195,10 @@ def run(
     ran is journaled, and ``KeyboardInterrupt`` says how many samples are safe;
     ``resume=True`` continues.
     """
-    if threads is not None and (not isinstance(threads, int) or threads < 1):
-        raise ValueError(f"threads must be a whole number, 1 or more, got {threads!r}")
+    if threads is not None:
+        _whole("threads", threads, 1, 4096)
+    if resume and force:
+        raise ValueError("resume=True continues the run in the directory and force=True starts it over: give one")
     path, text = _study(study)
     command = _command("run", study, set, out=out, threads=threads, resume=resume, force=force)
     dir, notes = _stickslip.run(
@@ -213,8 +236,7 @@ def simulate(study: Study = None, sample: int = 0, set: Optional[Mapping[str, An
     simulate`` does: its metrics as a dict and its time series as a DataFrame
     (``series=False``: none). A sample that fails has ``status == "failed"`` and the
     reason in ``error``."""
-    if not isinstance(sample, int) or sample < 0:
-        raise ValueError(f"sample must be a whole number, 0 or more, got {sample!r}")
+    _whole("sample", sample, 0, 2**63 - 1)
     path, text = _study(study)
     with tempfile.TemporaryDirectory(prefix="stickslip-") as tmp:
         file = os.path.join(tmp, "series.parquet") if series else None
