@@ -333,7 +333,7 @@ fn sensitivity_figure(table: &Columns, plan: &Plan, name: &str, x: Option<&str>)
         .filter(|(p, _)| Some(p.path.as_str()) != x)
         .map(|(p, axis)| figure::label_with_value(&p.path, axis[0]));
     let at: Vec<String> = others.collect();
-    let confidence = plan.random.as_ref().and_then(|r| r.saltelli()).map_or(0.95, |s| s.confidence);
+    let confidence = plan.sensitivity_confidence();
     Sensitivity {
         title: format!(
             "{name}: Sobol' indices S1 (dots) and ST (triangles), {:.0}% bootstrap intervals{}",

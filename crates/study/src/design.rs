@@ -365,6 +365,12 @@ impl Plan {
         ))
     }
 
+    /// The confidence of a sensitivity study's bootstrap intervals (0.95 for any other
+    /// study): what a figure's title says, without reaching into the random design.
+    pub fn sensitivity_confidence(&self) -> f64 {
+        self.random.as_ref().and_then(|r| r.saltelli()).map_or(0.95, |s| s.confidence)
+    }
+
     /// Number of samples known before any runs: every sample, or a boundary study's
     /// scan (its bisections come after, from this index on).
     pub fn samples(&self) -> u64 {
