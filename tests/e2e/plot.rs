@@ -50,9 +50,11 @@ fn the_smoke_study_draws_every_figure_at_its_size() {
     assert!(names.iter().all(|n| !n.contains("stickslip-tmp")), "{names:?}");
     // The overlay names each sample by its parameters and draws the bit angle (Fig. 3).
     let overlay = std::fs::read_to_string(figures.join("overlay.svg")).unwrap();
-    for text in
-        ["2 time series overlaid, t = 8-18 s", "bit angle (rad)", "table speed = 40 rpm, WOB amplitude = 0 N"]
-    {
+    for text in [
+        "2 time series overlaid, t = 8-18 s",
+        "bit angle (rad)",
+        "table speed = 40 rpm, WOB amplitude = 0 kN",
+    ] {
         assert!(overlay.contains(text), "overlay.svg lacks `{text}`");
     }
 
@@ -90,12 +92,15 @@ fn every_figure_reads_as_a_figure_for_a_report() {
         assert!(texts.iter().all(|t| !t.contains("ci-smoke")), "{name}: a title shows the slug: {texts:?}");
     }
 
-    // The map: every tick label inside the data (table speed 40-120 rpm, WOB 0-15000 N,
-    // probability 0-1), its title in words, its boundary labelled as interpolated.
+    // The map: every tick label inside the data (table speed 40-120 rpm, WOB 0-15 kN,
+    // probability 0-1), its title in words, its boundary labelled as interpolated; the
+    // WOB axis in kN as the legends write it (issue 26: "7 500 N" on a legend, "14000"
+    // on an axis).
     let map = svg_texts(&figures.join("map.svg"));
     let ticks: Vec<f64> = map.iter().filter_map(|t| number(t)).collect();
-    assert!(ticks.contains(&0.0) && ticks.contains(&14000.0), "{ticks:?}");
-    assert!(ticks.iter().all(|&v| (0.0..=15000.0).contains(&v)), "a tick outside the data: {ticks:?}");
+    assert!(ticks.contains(&0.0) && ticks.contains(&14.0), "{ticks:?}");
+    assert!(ticks.iter().all(|&v| (0.0..=120.0).contains(&v)), "a tick outside the data: {ticks:?}");
+    assert!(map.iter().any(|t| t == "WOB amplitude (kN)"), "{map:?}");
     assert!(
         map.iter()
             .any(|t| t
@@ -106,8 +111,7 @@ fn every_figure_reads_as_a_figure_for_a_report() {
 
     // The lines: one legend entry per WOB level (not the study's name), severity defined.
     let lines = svg_texts(&figures.join("lines.svg"));
-    for entry in ["WOB amplitude = 0 N", "WOB amplitude = 15000 N", "severity, (max - min bit speed) / 2 Ω"]
-    {
+    for entry in ["WOB amplitude = 0 kN", "WOB amplitude = 15 kN", "severity, (max - min bit speed) / 2 Ω"] {
         assert!(lines.iter().any(|t| t == entry), "lines.svg lacks `{entry}`: {lines:?}");
     }
 
@@ -194,9 +198,9 @@ fn run_writes_a_self_contained_report() {
         "1 [0.4385, 1]",
         "random design: latin hypercube, 3 sample(s) per grid point, seed 11",
         "Study hash <code>",
-        "static torque = 5400 N m",
-        "WOB amplitude = 15000 N",
-        "peak surface torque (N m): median [95%]",
+        "static torque = 5.4 kN m",
+        "WOB amplitude = 15 kN",
+        "peak surface torque (kN m): median [95%]",
     ] {
         assert!(html.contains(text), "report.html lacks `{text}`");
     }
@@ -526,7 +530,7 @@ fn one_samples_series_is_drawn_on_request() {
     }
     assert_eq!(&std::fs::read(&png).unwrap()[..8], b"\x89PNG\r\n\x1a\n");
     let svg = std::fs::read_to_string(&svg).unwrap();
-    assert!(svg.contains("drive speed (rpm)") && svg.contains("drive torque (N m)"), "no drive panels");
+    assert!(svg.contains("drive speed (rpm)") && svg.contains("drive torque (kN m)"), "no drive panels");
     let leftovers: Vec<_> = std::fs::read_dir(&dir)
         .unwrap()
         .filter_map(|e| e.ok())

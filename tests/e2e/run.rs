@@ -565,7 +565,7 @@ fn a_sensitivity_study_writes_indices_that_the_runs_table_reproduces() {
         "indices S1 (dots) and ST (triangles)",
         "table speed (rpm)",
         "S1 bit friction",
-        "ST bit static torque (N m)",
+        "ST bit static torque (kN m)",
         "stick-slip (0/1)",
     ] {
         assert!(svg.contains(text), "sensitivity.svg lacks `{text}`");

@@ -9,7 +9,7 @@ use stickslip_study::columns::{self as col, stat};
 use stickslip_study::{Columns, Plan, ResultsDir, Table};
 
 use crate::PlotError;
-use crate::figure::label;
+use crate::figure::{factor, label};
 use crate::html::{Column, escape, heading, interval, number, table};
 
 /// Writes the answer section.
@@ -47,26 +47,31 @@ fn boundary(out: &mut String, plan: &Plan, t: &Columns) {
     );
     let mut columns: Vec<Column> = own
         .iter()
-        .filter_map(|(p, _)| Column::plain(t, &p.path, heading(&p.path)).map(Column::axis))
+        .filter_map(|(p, _)| {
+            Column::plain_per(t, &p.path, heading(&p.path), factor(&p.path)).map(Column::axis)
+        })
         .collect();
     let critical = col::on_axis(col::CRITICAL, plan.study.boundary.as_ref().map_or("", |b| &b.axis));
     let c = |s: &str| stat(&critical, s);
+    let f = plan.study.boundary.as_ref().map_or(1.0, |b| factor(&b.axis));
     columns.extend(
-        Column::with_interval(
+        Column::with_interval_per(
             t,
             &c("p50"),
             &c("p50_lo"),
             &c("p50_hi"),
             format!("critical {axis}: median [95%]"),
+            f,
         )
         .map(Column::kept),
     );
-    columns.extend(Column::with_interval(
+    columns.extend(Column::with_interval_per(
         t,
         &c("p50"),
         &c("p05"),
         &c("p95"),
         "median [p05, p95] of the replicates".to_string(),
+        f,
     ));
     columns.extend(Column::plain(t, &c("n"), "replicates with one".to_string()).map(Column::kept));
     columns.extend(Column::plain(t, col::NEVER_STICK_SLIP, "never stick-slip".to_string()));
@@ -128,7 +133,7 @@ fn probability(out: &mut String, plan: &Plan, t: &Columns) {
             (0..t.rows).map(|r| ((a[r].to_bits(), b[r].to_bits()), r)).collect();
         let mut columns = vec![Column {
             heading: heading(&rows.0.path),
-            cells: rows.1.iter().map(|v| (number(*v), Some(*v))).collect(),
+            cells: rows.1.iter().map(|v| (number(*v / factor(&rows.0.path)), Some(*v))).collect(),
             always: true,
             axis: true,
         }];
@@ -153,7 +158,9 @@ fn probability(out: &mut String, plan: &Plan, t: &Columns) {
         let mut columns: Vec<Column> = plan
             .grid
             .iter()
-            .filter_map(|(g, _)| Column::plain(t, &g.path, heading(&g.path)).map(Column::axis))
+            .filter_map(|(g, _)| {
+                Column::plain_per(t, &g.path, heading(&g.path), factor(&g.path)).map(Column::axis)
+            })
             .collect();
         columns.push(Column {
             heading: if uncertain {

@@ -63,7 +63,8 @@ pub fn time_panel<'a, DB: DrawingBackend + 'a>(
         .y_label_area_size(90)
         .build_cartesian_2d(t0..t1.max(t0 + 1e-9), y0..y1)
         .map_err(err)?;
-    let formatter = move |v: &f64| tick(*v, y1 - y0);
+    let f = factor(name);
+    let formatter = move |v: &f64| tick(*v / f, (y1 - y0) / f);
     let t_formatter = move |v: &f64| tick(*v, t1 - t0);
     let mut mesh = chart.configure_mesh();
     mesh.y_desc(label(name))
@@ -150,13 +151,32 @@ pub fn render(figure: &impl Figure, stem: &Path) -> Result<Vec<(PathBuf, PathBuf
     Ok(vec![(png_tmp, png), (svg_tmp, svg)])
 }
 
+/// How figures and the report write a stored quantity of `path`'s unit, and the factor
+/// its SI value is divided by: forces in kN, torques in kN m and pressures in MPa (issue
+/// 26: 15000 N and 5400 N m read better as 15 kN and 5.4 kN m), one way everywhere;
+/// every other unit as the column stores it.
+pub fn shown(path: &str) -> (&'static str, f64) {
+    match stickslip_study::columns::unit_of(path) {
+        Some(("n", _)) => ("kN", 1e3),
+        Some(("nm", _)) => ("kN m", 1e3),
+        Some(("pa", _)) => ("MPa", 1e6),
+        Some((_, unit)) => (unit, 1.0),
+        None => ("", 1.0),
+    }
+}
+
+/// The factor [`shown`] divides `path`'s stored values by.
+pub fn factor(path: &str) -> f64 {
+    shown(path).1
+}
+
 /// An axis title from a parameter path or column name, with its unit from the suffix:
 /// `table.speed_rpm` -> "table speed (rpm)", `wob.amplitude_n` -> "WOB amplitude (N)".
 pub fn label(path: &str) -> String {
     let last = path.rsplit('.').next().unwrap_or(path);
     let parent = path.rsplit('.').nth(1);
     let (stem, unit) = match stickslip_study::columns::unit_of(last) {
-        Some((suffix, unit)) => (&last[..last.len() - suffix.len() - 1], unit),
+        Some((suffix, _)) => (&last[..last.len() - suffix.len() - 1], shown(last).0),
         None => (last, ""),
     };
     let mut words = String::new();
@@ -237,6 +257,7 @@ pub fn tick(value: f64, span: f64) -> String {
 /// `label(path) = value` with the unit after the value: "WOB amplitude = 7500 N".
 pub fn label_with_value(path: &str, value: f64) -> String {
     let text = label(path);
+    let value = value / factor(path);
     // A switch (a boolean field, given as 0 or 1) reads as on or off.
     if let Some(name) = text.strip_suffix(" enabled")
         && (value == 0.0 || value == 1.0)
@@ -304,12 +325,16 @@ mod tests {
     #[test]
     fn labels_carry_their_units() {
         assert_eq!(label("table.speed_rpm"), "table speed (rpm)");
-        assert_eq!(label("wob.amplitude_n"), "WOB amplitude (N)");
+        assert_eq!(label("wob.amplitude_n"), "WOB amplitude (kN)");
         assert_eq!(label("bit.friction"), "bit friction");
-        assert_eq!(label("peak_surface_torque_nm"), "peak surface torque (N m)");
+        assert_eq!(label("peak_surface_torque_nm"), "peak surface torque (kN m)");
         assert_eq!(label("stick_slip_period_s"), "stick-slip period (s)");
-        assert_eq!(label("wob_n"), "WOB (N)");
-        assert_eq!(label_with_value("wob.amplitude_n", 7500.0), "WOB amplitude = 7500 N");
+        assert_eq!(label("wob_n"), "WOB (kN)");
+        // Issue 26, defect 10: forces in kN and torques in kN m, on legends and axes alike.
+        assert_eq!(label_with_value("wob.amplitude_n", 7500.0), "WOB amplitude = 7.5 kN");
+        assert_eq!(label_with_value("bit.static_torque_nm", 5400.0), "bit static torque = 5.4 kN m");
+        assert_eq!(shown("mse_bit_pa"), ("MPa", 1e6));
+        assert_eq!(shown("table.speed_rpm"), ("rpm", 1.0));
         assert_eq!(label_with_value("bit.friction", 0.45), "bit friction = 0.45");
         assert_eq!(label_with_value("axial.enabled", 0.0), "axial off");
         assert_eq!(heading("table-speed-map", ""), "Table speed map");

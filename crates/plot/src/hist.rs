@@ -55,7 +55,9 @@ impl Figure for Histograms {
                 .configure_mesh()
                 .x_desc(label(name))
                 .y_desc("samples")
-                .x_label_formatter(&|v| tick(*v, x1 - x0))
+                .x_label_formatter(&|v| {
+                    tick(*v / crate::figure::factor(name), (x1 - x0) / crate::figure::factor(name))
+                })
                 .y_label_formatter(&|v| format!("{v:.0}"))
                 .axis_desc_style((FONT, 18))
                 .label_style((FONT, 15))

@@ -63,8 +63,14 @@ pub struct Column {
 impl Column {
     /// Column `name` of `t` as it is, under `heading`.
     pub fn plain(t: &Columns, name: &str, heading: String) -> Option<Column> {
+        Column::plain_per(t, name, heading, 1.0)
+    }
+
+    /// Column `name` of `t` in the unit its heading writes: its numbers divided by
+    /// `factor` (1000 for a force the heading writes in kN: `figure::shown`).
+    pub fn plain_per(t: &Columns, name: &str, heading: String, factor: f64) -> Option<Column> {
         let cells = if let Some(v) = t.numbers(name) {
-            v.iter().map(|&x| (number(x), Some(x))).collect()
+            v.iter().map(|&x| (number(x / factor), Some(x))).collect()
         } else {
             let s = t.strings(name)?;
             s.iter().map(|s| (s.clone().unwrap_or_else(|| "-".to_string()), None)).collect()
@@ -74,10 +80,24 @@ impl Column {
 
     /// Column `name` of `t` with its interval from `lo` and `hi`, sorted by the estimate.
     pub fn with_interval(t: &Columns, name: &str, lo: &str, hi: &str, heading: String) -> Option<Column> {
+        Column::with_interval_per(t, name, lo, hi, heading, 1.0)
+    }
+
+    /// [`Column::with_interval`] in the heading's unit, the numbers divided by `factor`.
+    pub fn with_interval_per(
+        t: &Columns,
+        name: &str,
+        lo: &str,
+        hi: &str,
+        heading: String,
+        factor: f64,
+    ) -> Option<Column> {
         let x = t.numbers(name)?;
         let nan = vec![f64::NAN; t.rows];
         let (l, h) = (t.numbers(lo).unwrap_or_else(|| nan.clone()), t.numbers(hi).unwrap_or(nan));
-        let cells = (0..t.rows).map(|r| (interval(x[r], l[r], h[r]), Some(x[r]))).collect();
+        let cells = (0..t.rows)
+            .map(|r| (interval(x[r] / factor, l[r] / factor, h[r] / factor), Some(x[r])))
+            .collect();
         Some(Column { heading, cells, always: false, axis: false })
     }
 

@@ -503,8 +503,8 @@ fn draw_grid(
         })
         .collect();
     let subtitle = format!(
-        "{} against {}; the period where half the runs or more stick and slip (a gap: fewer; a break: a jump over 2x, another mode)",
-        if random { "median and p05-p95 of each grid point" } else { "each grid point" },
+        "{} against {}; period where half the runs stick-slip (gap: fewer; break: a jump over 2x, another mode)",
+        if random { "median and p05-p95 per grid point" } else { "each grid point" },
         figure::label(&x.path)
     );
     let lines = Lines { title: name.clone(), subtitle, x_path: x.path.clone(), panels, bands: random };

@@ -114,6 +114,7 @@ impl Figure for Lines {
                 l.mid.iter().chain(band[0]).chain(band[1]).copied().collect::<Vec<_>>()
             });
             let (y0, y1) = range(values);
+            let (fx, fy) = (crate::figure::factor(&self.x_path), crate::figure::factor(&panel.metric));
             let mut chart = ChartBuilder::on(area)
                 .margin(12)
                 .margin_right(30)
@@ -125,8 +126,8 @@ impl Figure for Lines {
                 .configure_mesh()
                 .x_desc(label(&self.x_path))
                 .y_desc(metric_label(&panel.metric))
-                .x_label_formatter(&|v| tick(*v, x1 - x0))
-                .y_label_formatter(&|v| tick(*v, y1 - y0))
+                .x_label_formatter(&|v| tick(*v / fx, (x1 - x0) / fx))
+                .y_label_formatter(&|v| tick(*v / fy, (y1 - y0) / fy))
                 .axis_desc_style((FONT, 18))
                 .label_style((FONT, 15))
                 .light_line_style(RGBColor(235, 235, 235))

@@ -9,7 +9,7 @@ use plotters::style::text_anchor::{HPos, Pos, VPos};
 
 use crate::colormap::colour;
 use crate::contour::segments;
-use crate::figure::{FONT, Figure, err, label, legend, tick};
+use crate::figure::{FONT, Figure, err, factor, label, legend, tick};
 
 /// A map's data: values at grid points, row j for ys[j], column i for xs[i].
 #[derive(Clone, Debug, PartialEq)]
@@ -141,8 +141,9 @@ impl Figure for Map {
             .build_cartesian_2d(x0..x1, y0..y1)
             .map_err(err)?;
         let choice = !self.y_names.is_empty();
-        let x_ticks = |v: &f64| within(*v, &self.xs).map_or(String::new(), |v| tick(v, x1 - x0));
-        let y_ticks = |v: &f64| within(*v, &self.ys).map_or(String::new(), |v| tick(v, y1 - y0));
+        let (fx, fy) = (factor(&self.x_path), factor(&self.y_path));
+        let x_ticks = |v: &f64| within(*v, &self.xs).map_or(String::new(), |v| tick(v / fx, (x1 - x0) / fx));
+        let y_ticks = |v: &f64| within(*v, &self.ys).map_or(String::new(), |v| tick(v / fy, (y1 - y0) / fy));
         let mut mesh = chart.configure_mesh();
         mesh.disable_mesh()
             .x_desc(label(&self.x_path))
@@ -254,7 +255,7 @@ impl Figure for Map {
             .disable_mesh()
             .disable_x_axis()
             .y_desc(label(&self.metric))
-            .y_label_formatter(&|v| tick(*v, hi - lo))
+            .y_label_formatter(&|v| tick(*v / factor(&self.metric), (hi - lo) / factor(&self.metric)))
             .axis_desc_style((FONT, 18))
             .label_style((FONT, 15))
             .draw()

@@ -73,8 +73,14 @@ impl Figure for Marginals {
                 .configure_mesh()
                 .x_desc(label(path))
                 .y_desc("posterior density")
-                .x_label_formatter(&|v| tick(*v, hi - lo))
-                .y_label_formatter(&|v| tick(*v, top))
+                // Values in the unit the label writes (kN m for a torque), the density per
+                // that unit.
+                .x_label_formatter(&|v| {
+                    tick(*v / crate::figure::factor(path), (hi - lo) / crate::figure::factor(path))
+                })
+                .y_label_formatter(&|v| {
+                    tick(*v * crate::figure::factor(path), top * crate::figure::factor(path))
+                })
                 .axis_desc_style((FONT, 17))
                 .label_style((FONT, 14))
                 .light_line_style(RGBColor(235, 235, 235))
@@ -153,7 +159,14 @@ impl Figure for Pairs {
                     .y_label_area_size(if b == 0 { 70 } else { 30 })
                     .build_cartesian_2d(x0..x1, y0..y1)
                     .map_err(err)?;
-                let (fx, fy) = (move |v: &f64| tick(*v, x1 - x0), move |v: &f64| tick(*v, y1 - y0));
+                // The diagonal's y is a density: per the x's unit; elsewhere the y parameter's.
+                let (sx, sy) =
+                    (crate::figure::factor(&self.parameters[b]), crate::figure::factor(&self.parameters[a]));
+                let sy = if h.is_some() { 1.0 / sx } else { sy };
+                let (fx, fy) = (
+                    move |v: &f64| tick(*v / sx, (x1 - x0) / sx),
+                    move |v: &f64| tick(*v / sy, (y1 - y0) / sy),
+                );
                 let mut mesh = chart.configure_mesh();
                 mesh.x_label_formatter(&fx)
                     .y_label_formatter(&fy)

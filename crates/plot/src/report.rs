@@ -13,7 +13,7 @@ use stickslip_study::columns::{self as col, stat};
 use stickslip_study::{Columns, Plan, ResultsDir, StudyError, Table};
 
 use crate::PlotError;
-use crate::figure::{label, label_with_value};
+use crate::figure::{factor, label, label_with_value};
 use crate::html::{Column, SCRIPT, STYLE, escape, heading, number, table};
 
 /// Metrics per column group of the printed summary: each group is a table of its own
@@ -220,7 +220,7 @@ pub fn write_report(dir: &Path) -> Result<Result<PathBuf, String>, PlotError> {
 
 /// The grid's columns of table `t`, kept whatever their values.
 fn grid_columns(t: &Columns, grid: &[String]) -> Vec<Column> {
-    grid.iter().filter_map(|g| Column::plain(t, g, heading(g)).map(Column::axis)).collect()
+    grid.iter().filter_map(|g| Column::plain_per(t, g, heading(g), factor(g)).map(Column::axis)).collect()
 }
 
 /// The study in words: its runs, their length, step and elements, the grid and the
@@ -261,7 +261,7 @@ fn study_words(out: &mut String, plan: &Plan, runs: &Columns) {
         );
     }
     for (param, values) in &plan.grid {
-        let shown: Vec<String> = values.iter().take(8).map(|v| number(*v)).collect();
+        let shown: Vec<String> = values.iter().take(8).map(|v| number(*v / factor(&param.path))).collect();
         let more = if values.len() > 8 { format!(", ... ({} values)", values.len()) } else { String::new() };
         let _ = writeln!(out, "<li>grid: {} = {}{more}</li>", escape(&label(&param.path)), shown.join(", "));
     }
@@ -434,14 +434,15 @@ fn summary_tables(out: &mut String, grid: &[String], summary: &Columns) {
         let mut columns = grid_columns(summary, grid);
         for m in metrics {
             let name = label(m);
-            columns.extend(Column::with_interval(
+            columns.extend(Column::with_interval_per(
                 summary,
                 &stat(m, "p50"),
                 &stat(m, "p50_lo"),
                 &stat(m, "p50_hi"),
                 format!("{name}: median [95%]"),
+                factor(m),
             ));
-            columns.extend(Column::plain(summary, &stat(m, "p95"), format!("{name}: p95")));
+            columns.extend(Column::plain_per(summary, &stat(m, "p95"), format!("{name}: p95"), factor(m)));
             columns.extend(Column::plain(
                 summary,
                 &stickslip_study::convergence::error_column(m),
@@ -458,19 +459,21 @@ fn boundary_table(out: &mut String, plan: &Plan, grid: &[String], t: &Columns) {
     let axis = plan.study.boundary.as_ref().map_or(String::new(), |b| label(&b.axis));
     let critical = col::on_axis(col::CRITICAL, plan.study.boundary.as_ref().map_or("", |b| &b.axis));
     let c = |s: &str| stat(&critical, s);
+    let f = plan.study.boundary.as_ref().map_or(1.0, |b| factor(&b.axis));
     let mut columns = grid_columns(t, own);
     columns.extend(Column::plain(t, col::REPLICATES, "replicates".to_string()).map(Column::kept));
     columns.extend(Column::plain(t, &c("n"), "with a critical value".to_string()).map(Column::kept));
-    columns.extend(Column::with_interval(
+    columns.extend(Column::with_interval_per(
         t,
         &c("p50"),
         &c("p50_lo"),
         &c("p50_hi"),
-        "median [95%]".to_string(),
+        format!("critical {axis}: median [95%]"),
+        f,
     ));
-    columns.extend(Column::plain(t, &c("p05"), "p05".to_string()));
-    columns.extend(Column::plain(t, &c("p95"), "p95".to_string()));
-    columns.extend(Column::plain(t, &c("mean"), "mean".to_string()));
+    columns.extend(Column::plain_per(t, &c("p05"), "p05".to_string(), f));
+    columns.extend(Column::plain_per(t, &c("p95"), "p95".to_string(), f));
+    columns.extend(Column::plain_per(t, &c("mean"), "mean".to_string(), f));
     columns.extend(Column::plain(t, col::MULTIPLE_TRANSITIONS, "more than one transition".to_string()));
     columns.extend(Column::plain(t, col::ALWAYS_STICK_SLIP, "always stick-slip".to_string()));
     columns.extend(Column::plain(t, col::NEVER_STICK_SLIP, "never stick-slip".to_string()));

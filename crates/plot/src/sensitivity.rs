@@ -105,6 +105,7 @@ impl Figure for Sensitivity {
                 .build_cartesian_2d(x0..x1, y0..y1)
                 .map_err(err)?;
             let names: Vec<String> = panel.parameters.iter().map(|p| label(&p.path)).collect();
+            let fx = self.x.as_ref().map_or(1.0, |(path, _)| crate::figure::factor(path));
             let x_formatter = move |v: &f64| {
                 if categorical {
                     let k = v.round();
@@ -114,7 +115,7 @@ impl Figure for Sensitivity {
                         String::new()
                     }
                 } else {
-                    tick(*v, x1 - x0)
+                    tick(*v / fx, (x1 - x0) / fx)
                 }
             };
             let y_formatter = move |v: &f64| tick(*v, y1 - y0);
