@@ -37,7 +37,7 @@ pub fn write(
 /// A boundary study: the critical value per grid point of the study's own grid.
 fn boundary(out: &mut String, plan: &Plan, t: &Columns) {
     let axis = plan.study.boundary.as_ref().map_or(String::new(), |b| label(&b.axis));
-    let own = &plan.grid[..plan.grid.len().saturating_sub(1)];
+    let own = plan.own_grid();
     let _ = writeln!(
         out,
         "<p>Asked: the critical {} above which stick-slip stops{}. Answer: its median over the replicates with \

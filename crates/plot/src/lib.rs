@@ -727,11 +727,9 @@ pub fn plot_study(dir: &Path, options: &PlotOptions) -> Result<Drawn, PlotError>
         .collect();
     // The boundary finder's axis is the x axis of a boundary study (its scan is the
     // grid's last axis); else table speed where it is a grid axis, else the first axis.
-    let xi = if plan.boundary.is_some() {
-        axes.len() - 1
-    } else {
-        axes.iter().position(|a| a.path == col::TABLE_SPEED).unwrap_or(0)
-    };
+    let xi = plan
+        .boundary_axis_index()
+        .unwrap_or_else(|| axes.iter().position(|a| a.path == col::TABLE_SPEED).unwrap_or(0));
     let x = axes.get(xi);
     // The y axis (the map's rows, one line each): the other axis with the fewest values
     // (the first of those); any further axis makes a figure per value.

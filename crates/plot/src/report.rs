@@ -455,7 +455,7 @@ fn summary_tables(out: &mut String, grid: &[String], summary: &Columns) {
 
 /// The boundary: the critical value per grid point of the study's own grid.
 fn boundary_table(out: &mut String, plan: &Plan, grid: &[String], t: &Columns) {
-    let own = &grid[..grid.len().saturating_sub(1)];
+    let own = &grid[..plan.own_grid().len()];
     let axis = plan.study.boundary.as_ref().map_or(String::new(), |b| label(&b.axis));
     let critical = col::on_axis(col::CRITICAL, plan.study.boundary.as_ref().map_or("", |b| &b.axis));
     let c = |s: &str| stat(&critical, s);

@@ -362,10 +362,6 @@ fn boundary_axis(plan: &Plan) -> &str {
     plan.study.boundary.as_ref().map_or("", |b| b.axis.as_str())
 }
 
-fn own_grid(plan: &Plan) -> &[(crate::params::Param, Vec<f64>)] {
-    &plan.grid[..plan.grid.len() - 1]
-}
-
 /// boundary.parquet and boundary_summary.parquet of a complete boundary study.
 pub fn frames(plan: &Plan, b: &BoundaryPlan, runs: &DataFrame) -> PolarsResult<(DataFrame, DataFrame)> {
     let known = known(runs)?;
@@ -382,7 +378,7 @@ pub fn frames(plan: &Plan, b: &BoundaryPlan, runs: &DataFrame) -> PolarsResult<(
     ];
     // The line's parameters: its scan runs' values (Plan::values), the boundary axis
     // (the grid's last axis) left out.
-    let axis = own_grid(plan).len();
+    let axis = plan.own_grid().len();
     let values: Vec<Vec<f64>> =
         found.iter().map(|(_, t)| plan.values(b.scan_index(t.grid_point, t.replicate, 0))).collect();
     for (j, param) in plan.params().into_iter().enumerate().filter(|&(j, _)| j != axis) {
@@ -412,7 +408,7 @@ pub fn frames(plan: &Plan, b: &BoundaryPlan, runs: &DataFrame) -> PolarsResult<(
 
     // Suspected windows, per grid point: each line against the other replicates of its
     // grid point and against its own replicate at the neighbouring grid points.
-    let own = own_grid(plan);
+    let own = plan.own_grid();
     let position = |g: u64| plan.grid_indices(g * b.scan.len() as u64)[..own.len()].to_vec();
     let positions: Vec<Vec<u64>> = (0..grid_points).map(position).collect();
     let near = |g: u64, h: u64| {
@@ -476,10 +472,10 @@ pub fn frames(plan: &Plan, b: &BoundaryPlan, runs: &DataFrame) -> PolarsResult<(
     }
     let mut out = vec![index_column(columns::GRID_POINT, 0..grid_points)];
     let values: Vec<Vec<f64>> = (0..grid_points).map(|g| plan.grid_values(g * b.scan.len() as u64)).collect();
-    for (a, (param, _)) in own_grid(plan).iter().enumerate() {
+    for (a, (param, _)) in plan.own_grid().iter().enumerate() {
         out.push(param_column(param, values.iter().map(|v| v[a]).collect()));
     }
-    for (a, (param, _)) in own_grid(plan).iter().enumerate() {
+    for (a, (param, _)) in plan.own_grid().iter().enumerate() {
         let index = (0..grid_points).map(|g| plan.grid_indices(g * b.scan.len() as u64)[a]);
         out.push(index_column(&columns::axis_index(&param.path), index));
     }

@@ -365,6 +365,17 @@ impl Plan {
         ))
     }
 
+    /// The study's own grid: every grid axis but a boundary study's boundary axis, which
+    /// is the grid's last (the one place that says so; the boundary plan appends it).
+    pub fn own_grid(&self) -> &[(crate::params::Param, Vec<f64>)] {
+        &self.grid[..self.boundary_axis_index().unwrap_or(self.grid.len())]
+    }
+
+    /// Where a boundary study's boundary axis sits among the grid's axes: the last.
+    pub fn boundary_axis_index(&self) -> Option<usize> {
+        self.boundary.as_ref().map(|_| self.grid.len() - 1)
+    }
+
     /// The confidence of a sensitivity study's bootstrap intervals (0.95 for any other
     /// study): what a figure's title says, without reaching into the random design.
     pub fn sensitivity_confidence(&self) -> f64 {

@@ -109,7 +109,7 @@ fn sample_sections(results: &ResultsDir, plan: &Plan) -> Result<Vec<Section>, St
     let mut sections = vec![Section { key: "summary", title: String::new(), header, rows, table: summary }];
     if results.has(Table::BoundarySummary) {
         let critical = results.read(Table::BoundarySummary)?;
-        let own = plan.grid.len().saturating_sub(1);
+        let own = plan.own_grid().len();
         let mut header: Vec<String> = vec![columns::GRID_POINT.to_string()];
         header.extend(plan.grid[..own].iter().map(|(p, _)| p.path.clone()));
         header.push(columns::REPLICATES.to_string());
