@@ -10,7 +10,7 @@ use stickslip_study::{Columns, Plan, ResultsDir, Table};
 
 use crate::PlotError;
 use crate::figure::{factor, label};
-use crate::html::{Column, escape, heading, interval, number, table};
+use crate::html::{Column, escape, interval, number, table};
 
 /// Writes the answer section.
 pub fn write(
@@ -47,11 +47,9 @@ fn boundary(out: &mut String, plan: &Plan, t: &Columns) {
     );
     let mut columns: Vec<Column> = own
         .iter()
-        .filter_map(|(p, _)| {
-            Column::plain_per(t, &p.path, heading(&p.path), factor(&p.path)).map(Column::axis)
-        })
+        .filter_map(|(p, _)| Column::plain_per(t, &p.path, label(&p.path), factor(&p.path)).map(Column::axis))
         .collect();
-    let critical = col::on_axis(col::CRITICAL, plan.study.boundary.as_ref().map_or("", |b| &b.axis));
+    let critical = plan.on_boundary_axis(col::CRITICAL);
     let c = |s: &str| stat(&critical, s);
     let f = plan.study.boundary.as_ref().map_or(1.0, |b| factor(&b.axis));
     columns.extend(
@@ -132,7 +130,7 @@ fn probability(out: &mut String, plan: &Plan, t: &Columns) {
         let at: HashMap<(u64, u64), usize> =
             (0..t.rows).map(|r| ((a[r].to_bits(), b[r].to_bits()), r)).collect();
         let mut columns = vec![Column {
-            heading: heading(&rows.0.path),
+            heading: label(&rows.0.path),
             cells: rows.1.iter().map(|v| (number(*v / factor(&rows.0.path)), Some(*v))).collect(),
             always: true,
             axis: true,
@@ -159,7 +157,7 @@ fn probability(out: &mut String, plan: &Plan, t: &Columns) {
             .grid
             .iter()
             .filter_map(|(g, _)| {
-                Column::plain_per(t, &g.path, heading(&g.path), factor(&g.path)).map(Column::axis)
+                Column::plain_per(t, &g.path, label(&g.path), factor(&g.path)).map(Column::axis)
             })
             .collect();
         columns.push(Column {

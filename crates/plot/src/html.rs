@@ -6,8 +6,6 @@ use std::fmt::Write as _;
 
 use stickslip_study::Columns;
 
-use crate::figure::label;
-
 /// Text made safe inside HTML.
 pub fn escape(text: &str) -> String {
     let mut out = String::with_capacity(text.len());
@@ -122,12 +120,6 @@ impl Column {
                 None => !text.is_empty() && text != "-",
             })
     }
-}
-
-/// A heading for column `name` of a table: the parameter's or metric's words with its
-/// unit (`table.speed_rpm` -> "table speed (rpm)").
-pub fn heading(name: &str) -> String {
-    label(name)
 }
 
 /// Writes a sortable table of `columns`, leaving out those that say nothing; returns how

@@ -14,7 +14,7 @@ use stickslip_study::{Columns, Plan, ResultsDir, StudyError, Table};
 
 use crate::PlotError;
 use crate::figure::{factor, label, label_with_value};
-use crate::html::{Column, SCRIPT, STYLE, escape, heading, number, table};
+use crate::html::{Column, SCRIPT, STYLE, escape, number, table};
 
 /// Metrics per column group of the printed summary: each group is a table of its own
 /// (the grid's columns, then a median with its interval and the p95 for each metric),
@@ -220,7 +220,7 @@ pub fn write_report(dir: &Path) -> Result<Result<PathBuf, String>, PlotError> {
 
 /// The grid's columns of table `t`, kept whatever their values.
 fn grid_columns(t: &Columns, grid: &[String]) -> Vec<Column> {
-    grid.iter().filter_map(|g| Column::plain_per(t, g, heading(g), factor(g)).map(Column::axis)).collect()
+    grid.iter().filter_map(|g| Column::plain_per(t, g, label(g), factor(g)).map(Column::axis)).collect()
 }
 
 /// The study in words: its runs, their length, step and elements, the grid and the
@@ -457,7 +457,7 @@ fn summary_tables(out: &mut String, grid: &[String], summary: &Columns) {
 fn boundary_table(out: &mut String, plan: &Plan, grid: &[String], t: &Columns) {
     let own = &grid[..plan.own_grid().len()];
     let axis = plan.study.boundary.as_ref().map_or(String::new(), |b| label(&b.axis));
-    let critical = col::on_axis(col::CRITICAL, plan.study.boundary.as_ref().map_or("", |b| &b.axis));
+    let critical = plan.on_boundary_axis(col::CRITICAL);
     let c = |s: &str| stat(&critical, s);
     let f = plan.study.boundary.as_ref().map_or(1.0, |b| factor(&b.axis));
     let mut columns = grid_columns(t, own);

@@ -357,11 +357,6 @@ fn windows<'a>(l: &'a Line, regime: &'a str) -> impl Iterator<Item = (u64, u64)>
 }
 
 /// The study's own grid: the plan's grid without the boundary axis (its last).
-/// The boundary axis's path (`table.speed_rpm`).
-fn boundary_axis(plan: &Plan) -> &str {
-    plan.study.boundary.as_ref().map_or("", |b| b.axis.as_str())
-}
-
 /// boundary.parquet and boundary_summary.parquet of a complete boundary study.
 pub fn frames(plan: &Plan, b: &BoundaryPlan, runs: &DataFrame) -> PolarsResult<(DataFrame, DataFrame)> {
     let known = known(runs)?;
@@ -393,7 +388,7 @@ pub fn frames(plan: &Plan, b: &BoundaryPlan, runs: &DataFrame) -> PolarsResult<(
         columns::TO_REGIME.into(),
         found.iter().map(|(_, t)| t.to.as_str()).collect::<Vec<_>>(),
     ));
-    let on_axis = |name: &str| columns::on_axis(name, boundary_axis(plan)).into();
+    let on_axis = |name: &str| plan.on_boundary_axis(name).into();
     out.push(Column::new(on_axis(columns::LOWER), found.iter().map(|(_, t)| t.lower).collect::<Vec<_>>()));
     out.push(Column::new(on_axis(columns::UPPER), found.iter().map(|(_, t)| t.upper).collect::<Vec<_>>()));
     out.push(Column::new(
@@ -480,7 +475,7 @@ pub fn frames(plan: &Plan, b: &BoundaryPlan, runs: &DataFrame) -> PolarsResult<(
         out.push(index_column(&columns::axis_index(&param.path), index));
     }
     out.push(index_column(columns::REPLICATES, (0..grid_points).map(|_| b.replicates)));
-    let critical = columns::on_axis(columns::CRITICAL, boundary_axis(plan));
+    let critical = plan.on_boundary_axis(columns::CRITICAL);
     out.push(index_column(&stat(&critical, STATISTICS[0]), stats.iter().map(|s| s.n)));
     let getters: [fn(&Stats) -> Option<f64>; 9] = crate::summary::GETTERS;
     for (suffix, get) in STATISTICS[1..].iter().zip(getters) {

@@ -371,6 +371,12 @@ impl Plan {
         &self.grid[..self.boundary_axis_index().unwrap_or(self.grid.len())]
     }
 
+    /// A boundary table's column of values on this study's boundary axis, named in the
+    /// axis's unit (`critical_rpm`: [`crate::columns::on_axis`]).
+    pub fn on_boundary_axis(&self, name: &str) -> String {
+        crate::columns::on_axis(name, self.study.boundary.as_ref().map_or("", |b| b.axis.as_str()))
+    }
+
     /// Where a boundary study's boundary axis sits among the grid's axes: the last.
     pub fn boundary_axis_index(&self) -> Option<usize> {
         self.boundary.as_ref().map(|_| self.grid.len() - 1)

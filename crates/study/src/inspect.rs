@@ -113,8 +113,7 @@ fn sample_sections(results: &ResultsDir, plan: &Plan) -> Result<Vec<Section>, St
         let mut header: Vec<String> = vec![columns::GRID_POINT.to_string()];
         header.extend(plan.grid[..own].iter().map(|(p, _)| p.path.clone()));
         header.push(columns::REPLICATES.to_string());
-        let on_axis =
-            columns::on_axis(columns::CRITICAL, plan.study.boundary.as_ref().map_or("", |b| &b.axis));
+        let on_axis = plan.on_boundary_axis(columns::CRITICAL);
         header.extend(["n", "p05", "p50", "p95"].map(|s| stat(&on_axis, s)));
         header.extend(
             [
