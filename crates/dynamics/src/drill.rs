@@ -128,7 +128,11 @@ pub fn run<S: LinearSolver>(
         let mut r = vec![-torsion.field.rayleigh().alpha * omega; n];
         for (i, ri) in r.iter_mut().enumerate() {
             // A PI drive's node 0 counts its string share only.
-            *ri *= if i == 0 && torsion.pi.is_some() { d.top_inertia_kg_m2 } else { torsion.chain.mass[i] };
+            *ri *= if i == 0 && torsion.drive.pi.is_some() {
+                d.top_inertia_kg_m2
+            } else {
+                torsion.chain.mass[i]
+            };
         }
         r[n - 1] -= fwd;
         let twist = steady_displacement(&torsion.chain, &r, false);
@@ -155,7 +159,7 @@ pub fn run<S: LinearSolver>(
         let state = BitState { stuck: false, torque_nm: fwd, threshold_nm: fwd, kinetic_rest_nm: back };
         (state, fwd, Surface::helix(bins, law.sector, angle, x0, depth))
     };
-    let s = torsion.compliance;
+    let s = torsion.drive.compliance;
     let w_axial = axial.as_ref().map_or(0.0, |f| f.bit_compliance());
     let a1 = nm.a1;
 

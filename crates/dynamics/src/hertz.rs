@@ -197,7 +197,7 @@ impl<S: LinearSolver> Hertz<S> {
     #[inline]
     pub fn bit(&self, t: f64, v_free: f64) -> Result<BitStep, SimError> {
         self.rock
-            .step(&self.state, v_free, self.torsion.compliance, self.at_bit.fc)
+            .step(&self.state, v_free, self.torsion.drive.compliance, self.at_bit.fc)
             .ok_or(SimError::ScalarSolve { time_s: t, field: FieldName::Torsional })
     }
 

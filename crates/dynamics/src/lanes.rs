@@ -1,25 +1,52 @@
 //! Samples in SIMD lanes (docs/model.md section 5.7): runs that share a factor (the same
 //! chain, damping, integrator and fields) step in lockstep, one per lane, over one pair of
 //! passes; each lane's loads, contact, bit law and metrics stay its own, and give the bits
-//! of its scalar run. The instructions are chosen at run time: AVX-512 for 8 lanes,
+//! of its scalar run. `STICKSLIP_LANES` forces the width. The instructions are chosen at run time: AVX-512 for 8 lanes,
 //! AVX2 for 4 (with AVX-512VL's 32 registers where the CPU has them), else SSE2.
 
 use crate::bit::{BitStep, solve_steps};
 use crate::chain::{Discretisation, discretise};
+use crate::drive::{Gains, gains};
 use crate::error::{FieldName, SimError};
 use crate::hertz::{Hertz, axial_field};
 use crate::metrics::Run;
 use crate::model::{BitLaw, DriveMode, Model, Simulation};
-use crate::newmark::{LaneField, Newmark};
+use crate::newmark::{LaneField, Newmark, Nodes};
 use crate::simulate::{Options, checked, simulate};
 use crate::sine::sin_lanes;
 use crate::solver::SparseCholesky;
 use crate::torsion::Torsion;
+use crate::validate::InvalidInput;
 
-/// The lane width a study runs: 4 with AVX2, else 2. (8 lanes run with AVX-512 when
-/// asked for, but on this project's machine they were 11-21% slower than 4 at every size
-/// measured, BENCHMARKS.md; so 4 it is.)
+/// The environment variable that forces the lane width (docs/model.md section 5.7).
+pub const LANES_VARIABLE: &str = "STICKSLIP_LANES";
+
+/// The lane width that `STICKSLIP_LANES` forces: `None` where it is unset or empty, the
+/// width where it is 1 (every sample alone, the scalar step), 2, 4 or 8, and an error
+/// naming the variable for anything else.
+pub fn forced_lane_width() -> Result<Option<usize>, InvalidInput> {
+    let Some(value) = std::env::var_os(LANES_VARIABLE) else { return Ok(None) };
+    let text = value.to_string_lossy();
+    match text.trim() {
+        "" => Ok(None),
+        w @ ("1" | "2" | "4" | "8") => Ok(Some(w.parse().expect("a digit"))),
+        other => Err(InvalidInput {
+            path: LANES_VARIABLE.into(),
+            message: format!(
+                "must be 1, 2, 4 or 8 (the lanes a batch of samples fills; 1: one by one), got {other:?}"
+            ),
+        }),
+    }
+}
+
+/// The lane width a study runs: the one `STICKSLIP_LANES` forces, else 4 with AVX2, else
+/// 2. (8 lanes run with AVX-512 when asked for, but on the machines measured they were
+/// slower than 4, BENCHMARKS.md; so 4 it is.) A value of the variable that
+/// [`forced_lane_width`] refuses counts as unset here: the front ends check it first.
 pub fn lane_width() -> usize {
+    if let Ok(Some(width)) = forced_lane_width() {
+        return width;
+    }
     #[cfg(target_arch = "x86_64")]
     {
         if std::arch::is_x86_feature_detected!("avx2") {
@@ -29,10 +56,10 @@ pub fn lane_width() -> usize {
     2
 }
 
-/// What runs in lanes: the Hertz contact's laws with the imposed table (the RGD law and
-/// the PI drive run alone).
+/// What runs in lanes: the Hertz contact's laws, with the imposed table or the PI drive
+/// (the RGD law runs alone).
 fn in_lanes(model: &Model) -> bool {
-    model.bit.law != BitLaw::Rgd && model.top_drive.mode == DriveMode::Imposed
+    model.bit.law != BitLaw::Rgd
 }
 
 /// What two runs must share to share a factor.
@@ -42,14 +69,22 @@ struct FactorKey {
     damping: (f64, f64),
     integrator: (f64, f64),
     axial: bool,
+    /// A PI drive's inertia and gains, which make the torsional chain's node 0.
+    drive: Option<(f64, Gains)>,
 }
 
 fn key(model: &Model, sim: &Simulation) -> Option<FactorKey> {
-    (model.validate().is_ok() && sim.validate_for(model).is_ok()).then(|| FactorKey {
-        chain: discretise(model, sim.elements_for(model) as usize),
-        damping: (model.damping.torsional_ratio, model.damping.axial_ratio),
-        integrator: (model.integrator.beta, model.integrator.gamma),
-        axial: model.axial.enabled,
+    (model.validate().is_ok() && sim.validate_for(model).is_ok()).then(|| {
+        let chain = discretise(model, sim.elements_for(model) as usize);
+        let drive = (model.top_drive.mode == DriveMode::Pi)
+            .then(|| (model.top_drive.inertia_kg_m2, gains(model, &chain.torsion)));
+        FactorKey {
+            chain,
+            damping: (model.damping.torsional_ratio, model.damping.axial_ratio),
+            integrator: (model.integrator.beta, model.integrator.gamma),
+            axial: model.axial.enabled,
+            drive,
+        }
     })
 }
 
@@ -149,8 +184,9 @@ fn run<const L: usize>(
 ) -> Vec<Result<Run, SimError>> {
     let nm = Newmark::new(sim.dt_s, models[0].integrator.beta, models[0].integrator.gamma);
     // The set-up a batch shares: the chain, the modes for the damping, both factors and
-    // the bit responses, once (the lanes' models share them). Then each lane's own: its
-    // loads, contact and static state (a lane that cannot start fails alone).
+    // the bit responses, once (the lanes' models share them; a PI drive's torsion, which
+    // carries the lane's own controller, is set up for each lane). Then each lane's own:
+    // its loads, contact and static state (a lane that cannot start fails alone).
     let d = discretise(models[0], sim.elements_for(models[0]) as usize);
     let shared = Torsion::<SparseCholesky>::new(models[0], &d, nm)
         .and_then(|torsion| Ok((torsion, axial_field::<SparseCholesky>(models[0], &d, nm)?)));
@@ -159,7 +195,11 @@ fn run<const L: usize>(
         .map(|m| {
             let every = checked(m, sim, options)?;
             let (torsion, axial) = shared.as_ref().map_err(Clone::clone)?;
-            Hertz::with_fields(m, sim, every, &d, torsion.at_speed(m.table.speed_rad_s()), axial.clone())
+            let torsion = match m.top_drive.mode {
+                DriveMode::Imposed => torsion.at_speed(m.table.speed_rad_s()),
+                DriveMode::Pi => Torsion::new(m, &d, nm)?,
+            };
+            Hertz::with_fields(m, sim, every, &d, torsion, axial.clone())
         })
         .collect();
     let Some(first) = runs.iter().position(|r| r.is_ok()) else {
@@ -200,7 +240,8 @@ fn run<const L: usize>(
             }
         }
         let fa: [(f64, f64); L] = std::array::from_fn(|l| (0.0, f_app[l]));
-        let ft = [(0.0, 0.0); L];
+        let ft: [(f64, f64); L] =
+            std::array::from_fn(|l| (runs[l].as_ref().map_or(0.0, |h| h.torsion.load()), 0.0));
         let y_torsion = match axial.as_mut() {
             Some(ax) => {
                 let (y_axial, y_torsion) = LaneField::predict_pair(ax, &fa, &mut torsion, &ft);
@@ -247,6 +288,7 @@ fn run<const L: usize>(
                 continue;
             }
             let h = runs[l].as_ref().unwrap();
+            // The bit law works on the bit's own speed, theta' = phi' + Omega.
             v_free[l] = torsion.bit_velocity_at(l, y_torsion[l]) + h.omega;
             match h.bit(t, v_free[l]) {
                 Ok(b) => bits[l] = b,
@@ -266,32 +308,29 @@ fn run<const L: usize>(
                 continue;
             }
             let h = runs[l].as_mut().unwrap();
-            // Torsion::settle with the table imposed.
-            let bit = bits[l];
-            let drive_torque = torsion.top_reaction(l) + h.torsion.table_drag();
-            if bit.stuck() {
-                torsion.hold_bit(l, -h.omega);
-            } else if bit.breakaway_fraction.is_some() {
-                torsion.add_bit_acceleration(
-                    l,
-                    (bit.applied_torque_nm - bit.torque_nm) / h.torsion.bit_inertia(),
-                );
-            }
-            let (twist, twist_rate) = torsion.bit_state(l);
-            if !(twist.is_finite() && twist_rate.is_finite()) {
-                (alive[l], failed[l]) =
-                    (false, Some(SimError::NonFinite { time_s: t, field: FieldName::Torsional }));
-                continue;
-            }
+            let (rock, state, fc) = (h.rock, h.state, h.at_bit.fc);
+            let mut lane = torsion.lane(l);
+            let settled = match h
+                .torsion
+                .drive
+                .settle(&mut lane, bits[l], v_free[l], t, |v, s| rock.step(&state, v, s, fc))
+            {
+                Ok(settled) => settled,
+                Err(e) => {
+                    (alive[l], failed[l]) = (false, Some(e));
+                    continue;
+                }
+            };
+            let bit = settled.bit;
             let sample = h.sample(
                 t,
-                (twist, twist_rate),
-                ((0.0, 0.0), torsion.top_force(l)),
-                drive_torque,
+                lane.bit_state(),
+                h.torsion.drive.top(&lane),
+                settled.drive_torque,
                 &bit,
                 f_app[l],
             );
-            let done = h.record.step(k, &sample, h.state.stuck, false, bit.breakaway_fraction);
+            let done = h.record.step(k, &sample, h.state.stuck, settled.saturated, bit.breakaway_fraction);
             h.state = bit.state;
             if done {
                 // The lane's run is over (its window found, or its last step): it steps

@@ -71,7 +71,7 @@ pub use bit::Contact;
 pub use chain::{Chain, Discretisation, discretise};
 pub use drive::{Gains, gains, reflection, torsional_impedance};
 pub use error::{FieldName, SimError};
-pub use lanes::{lane_width, simulate_batch};
+pub use lanes::{LANES_VARIABLE, forced_lane_width, lane_width, simulate_batch};
 pub use loads::{AxialStatic, axial_static, wall_friction};
 pub use metrics::{Metrics, Regime, Run, TimeSeries};
 pub use modal::natural_frequencies_rad_s;

@@ -8,19 +8,29 @@ use crate::drive::{self, PiDrive};
 use crate::error::{FieldName, SimError};
 use crate::modal::Rayleigh;
 use crate::model::{DriveMode, Model};
-use crate::newmark::{Field, Newmark};
+use crate::newmark::{Field, Newmark, Nodes};
 use crate::solver::LinearSolver;
 
-/// The torsional field, the PI drive when there is one, and what the step needs of them.
+/// The torsional field with its drive, and what the step needs of them.
 #[derive(Clone)]
 pub struct Torsion<S> {
     /// The field, integrated in the twist phi = theta - Omega t. With a PI drive its
     /// node 0 is the drive.
     pub field: Field<S>,
-    /// The PI drive (`None`: the table turns at Omega exactly).
-    pub pi: Option<PiDrive>,
     /// The chain the field was assembled from (with a PI drive, the drive as node 0).
     pub chain: Chain,
+    /// The drive and the bit's constants: what completes a step on any field of this
+    /// string, the run's own or a lane of samples stepped together.
+    pub drive: Drive,
+}
+
+/// The drive of a torsional field (the imposed table or the PI drive) and the bit's
+/// constants in it: what completes a step once the bit law has spoken, on the field's
+/// [`Nodes`].
+#[derive(Clone)]
+pub struct Drive {
+    /// The PI drive (`None`: the table turns at Omega exactly).
+    pub pi: Option<PiDrive>,
     /// alpha j_0 Omega: the drag of the half element the table turns (its share of the
     /// drive torque when the speed is imposed).
     table_drag: f64,
@@ -74,16 +84,15 @@ impl<S: LinearSolver> Torsion<S> {
         // mass-proportional damping -alpha Omega m_i on every node.
         field.set_body_load(-field.rayleigh().alpha * omega);
         let compliance = field.bit_velocity_compliance();
-        Ok(Torsion {
-            field,
+        let drive = Drive {
             pi,
-            chain,
             table_drag: damping.alpha * d.top_inertia_kg_m2 * omega,
             drag_per_speed: damping.alpha * d.top_inertia_kg_m2,
             compliance,
             bit_inertia: *d.torsion.mass.last().expect("at least one element"),
             omega,
-        })
+        };
+        Ok(Torsion { field, chain, drive })
     }
 
     /// This field as [`Torsion::new`] builds it for the same string turned at `omega`
@@ -93,37 +102,59 @@ impl<S: LinearSolver> Torsion<S> {
     where
         S: Clone,
     {
-        assert!(self.pi.is_none(), "a PI drive's torsion is set up for its own model");
+        assert!(self.drive.pi.is_none(), "a PI drive's torsion is set up for its own model");
         let mut t = self.clone();
         t.field.set_body_load(-t.field.rayleigh().alpha * omega);
-        t.table_drag = t.drag_per_speed * omega;
-        t.omega = omega;
+        t.drive.table_drag = t.drive.drag_per_speed * omega;
+        t.drive.omega = omega;
         t
-    }
-
-    /// alpha j_0 Omega, the imposed table's share of the drive torque.
-    pub fn table_drag(&self) -> f64 {
-        self.table_drag
-    }
-
-    /// The bit node's inertia, kg m2.
-    pub fn bit_inertia(&self) -> f64 {
-        self.bit_inertia
     }
 
     /// At rest with the bit stuck (theta' = 0, so phi' = -Omega); the table, or the
     /// drive with no error, already turns at Omega.
     pub fn start_at_rest(&mut self) {
-        self.field.set_velocity(-self.omega);
-        if let Some(drive) = &self.pi {
+        self.field.set_velocity(-self.drive.omega);
+        if let Some(drive) = &self.drive.pi {
             self.field.set_top_velocity(0.0);
             self.field.set_consistent_acceleration(drive.load(), 0.0);
         } else {
             self.field.set_consistent_acceleration(0.0, 0.0);
         }
-        self.field.hold_bit(-self.omega);
+        self.field.hold_bit(-self.drive.omega);
     }
 
+    /// The drive's load on node 0 for the next step (0 when the speed is imposed).
+    #[inline]
+    pub fn load(&self) -> f64 {
+        self.drive.load()
+    }
+
+    /// [`Drive::torque`] of the run's own field.
+    #[inline]
+    pub fn drive_torque(&self) -> f64 {
+        self.drive.torque(&self.field)
+    }
+
+    /// [`Drive::settle`] on the run's own field.
+    #[inline]
+    pub fn settle(
+        &mut self,
+        bit: BitStep,
+        v_free: f64,
+        time_s: f64,
+        redo: impl FnOnce(f64, f64) -> Option<BitStep>,
+    ) -> Result<Settled, SimError> {
+        self.drive.settle(&mut self.field, bit, v_free, time_s, redo)
+    }
+
+    /// [`Drive::top`] of the run's own field.
+    #[inline]
+    pub fn top(&self) -> ((f64, f64), f64) {
+        self.drive.top(&self.field)
+    }
+}
+
+impl Drive {
     /// The drive's load on node 0 for the next step (0 when the speed is imposed).
     #[inline]
     pub fn load(&self) -> f64 {
@@ -133,23 +164,24 @@ impl<S: LinearSolver> Torsion<S> {
     /// The drive torque of a state with no drive saturation to resolve: the PI motor's,
     /// or the table's when imposed.
     #[inline]
-    pub fn drive_torque(&self) -> f64 {
+    pub fn torque(&self, field: &impl Nodes) -> f64 {
         match &self.pi {
             Some(drive) => {
-                let (u0, v0) = self.field.top_state();
+                let (u0, v0) = field.top_state();
                 drive.torque(u0, v0).clamp(-drive.torque_limit, drive.torque_limit)
             }
-            None => self.field.top_reaction() + self.table_drag,
+            None => field.top_reaction() + self.table_drag,
         }
     }
 
-    /// Completes a step that the bit law took as `bit` with free speed `v_free`: the
-    /// drive torque, and beyond the limit the step again with the motor at the limit
-    /// (`redo` is the bit law for a free speed and compliance, docs/model.md section
-    /// 5.5); then a stuck bit is held and a breakaway's acceleration reset.
+    /// Completes a step on `field` that the bit law took as `bit` with free speed
+    /// `v_free`: the drive torque, and beyond the limit the step again with the motor at
+    /// the limit (`redo` is the bit law for a free speed and compliance, docs/model.md
+    /// section 5.5); then a stuck bit is held and a breakaway's acceleration reset.
     #[inline]
     pub fn settle(
         &mut self,
+        field: &mut impl Nodes,
         mut bit: BitStep,
         v_free: f64,
         time_s: f64,
@@ -157,26 +189,25 @@ impl<S: LinearSolver> Torsion<S> {
     ) -> Result<Settled, SimError> {
         let (drive_torque, saturated) = match self.pi.as_mut() {
             Some(drive) => {
-                let (u0, v0) = self.field.top_state();
+                let (u0, v0) = field.top_state();
                 let torque = drive.torque(u0, v0);
                 if torque.abs() > drive.torque_limit {
-                    let (held, step) =
-                        saturate(drive, &mut self.field, (torque, &bit), v_free, self.compliance, redo);
+                    let (held, step) = saturate(drive, field, (torque, &bit), v_free, self.compliance, redo);
                     bit = step.ok_or(SimError::ScalarSolve { time_s, field: FieldName::Torsional })?;
                     (held, true)
                 } else {
                     (torque, false)
                 }
             }
-            None => (self.field.top_reaction() + self.table_drag, false),
+            None => (field.top_reaction() + self.table_drag, false),
         };
         if bit.stuck() {
-            self.field.hold_bit(-self.omega);
+            field.hold_bit(-self.omega);
         } else if bit.breakaway_fraction.is_some() {
             // The acceleration from the equation of motion with the physical torque.
-            self.field.add_bit_acceleration((bit.applied_torque_nm - bit.torque_nm) / self.bit_inertia);
+            field.add_bit_acceleration((bit.applied_torque_nm - bit.torque_nm) / self.bit_inertia);
         }
-        let (twist, twist_rate) = self.field.bit_state();
+        let (twist, twist_rate) = field.bit_state();
         if !(twist.is_finite() && twist_rate.is_finite()) {
             return Err(SimError::NonFinite { time_s, field: FieldName::Torsional });
         }
@@ -186,10 +217,10 @@ impl<S: LinearSolver> Torsion<S> {
     /// The drive's twist and twist rate (0, 0 when imposed), and the pipe torque in the
     /// top string element.
     #[inline]
-    pub fn top(&self) -> ((f64, f64), f64) {
+    pub fn top(&self, field: &impl Nodes) -> ((f64, f64), f64) {
         match self.pi {
-            Some(_) => (self.field.top_state(), self.field.top_element_force()),
-            None => ((0.0, 0.0), self.field.top_force()),
+            Some(_) => (field.top_state(), field.top_element_force()),
+            None => ((0.0, 0.0), field.top_force()),
         }
     }
 }
@@ -202,9 +233,9 @@ impl<S: LinearSolver> Torsion<S> {
 /// runs never reach the limit, and keeping it out of line keeps the step loop tight.
 #[cold]
 #[inline(never)]
-fn saturate<S: LinearSolver>(
+fn saturate(
     drive: &mut PiDrive,
-    field: &mut Field<S>,
+    field: &mut impl Nodes,
     unsaturated: (f64, &BitStep),
     v_free: f64,
     s: f64,

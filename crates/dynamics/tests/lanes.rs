@@ -132,3 +132,50 @@ fn lanes_that_settle_at_different_times_keep_the_bits_of_the_scalar_run() {
         }
     }
 }
+
+/// PI drives in lanes: samples whose drives share their inertia and gains share a factor
+/// (the torque limit and the table speed are each lane's own), and every lane gives the
+/// bits of its scalar run, the saturated steps (the drive at its torque limit, the step
+/// redone with the motor held) included; drives of other gains step in lanes of their own.
+#[test]
+fn pi_drives_in_lanes_keep_the_bits_of_the_scalar_run() {
+    use stickslip_dynamics::{DriveMode, Tuning};
+    let pi = |rpm: f64, amplitude: f64, limit: f64, tuning: Tuning| {
+        let mut m = Model::default();
+        m.top_drive.mode = DriveMode::Pi;
+        m.top_drive.tuning = tuning;
+        m.top_drive.torque_limit_nm = limit;
+        m.table.speed_rpm = rpm;
+        m.wob.amplitude_n = amplitude;
+        m
+    };
+    let mut models = vec![
+        pi(40.0, 15000.0, 1e9, Tuning::Stiff),
+        pi(120.0, 0.0, 1e9, Tuning::Stiff),
+        pi(60.0, 30000.0, 7000.0, Tuning::Stiff),
+        pi(75.0, 0.0, 6000.0, Tuning::Stiff),
+        pi(50.0, 0.0, 1e9, Tuning::SoftTorque),
+        pi(90.0, 20000.0, 8000.0, Tuning::SoftTorque),
+        pi(1e307, 0.0, 1e9, Tuning::SoftTorque),
+    ];
+    let mut off = pi(70.0, 0.0, 1e9, Tuning::Stiff);
+    off.axial.enabled = false;
+    models.push(off.clone());
+    off.table.speed_rpm = 110.0;
+    models.push(off);
+    let sim = Simulation::fixed(6.0, 1e-3, 2.0, 12);
+    for options in [Options::default(), Options { timeseries_every: Some(5) }] {
+        let scalar: Vec<_> = models.iter().map(|m| simulate(m, &sim, options)).collect();
+        let metrics: Vec<_> = scalar.iter().filter_map(|r| r.as_ref().ok()).map(|r| &r.metrics).collect();
+        assert!(metrics.iter().any(|m| m.regime == stickslip_dynamics::Regime::StickSlip));
+        assert!(metrics.iter().any(|m| m.torque_saturation_fraction > 0.0), "no drive saturated");
+        assert!(metrics.iter().any(|m| m.torque_saturation_fraction == 0.0));
+        assert_eq!(scalar.iter().filter(|r| r.is_err()).count(), 1);
+        for width in [2, 4, 8, lane_width()] {
+            let lanes = simulate_batch(&models, &sim, options, width);
+            for (i, (a, b)) in lanes.iter().zip(&scalar).enumerate() {
+                assert!(same(a, b), "width {width}, PI model {i}: lanes and scalar differ");
+            }
+        }
+    }
+}

@@ -1,0 +1,291 @@
+//! The two passes of a step over the nodes of a [`LaneField`], for L lanes at once (one
+//! lane: the scalar step). With a bidiagonal factor (`SOLVE`) the forward pass fuses the
+//! assembly of each row of the right-hand side with the forward substitution through
+//! L D L^T, which leaves the bit's solution at its end, and the backward pass fuses the
+//! back substitution with the Newmark update of each node; without one (another linear
+//! solver, which solves in between), the forward pass only assembles and the backward
+//! pass only updates.
+//!
+//! Each operation is a whole-lane one, with the row's conditions outside the lane loops,
+//! so that each is a vector instruction; a lane's operations, and their order, do not
+//! depend on L, so every lane gives the bits of its scalar run.
+
+use super::{Ends, LaneField, Node};
+
+/// One field's forward pass: the state it reads, the factor (when the pass substitutes),
+/// and what it carries from row to row.
+pub(super) struct Forward<'a, const L: usize> {
+    pub n: usize,
+    q: &'a [[f64; L]],
+    vt: &'a [[f64; L]],
+    x: &'a mut [[f64; L]],
+    m: &'a [f64],
+    kd: &'a [f64],
+    ko: &'a [f64],
+    lower: &'a [f64],
+    inv_pivot: &'a [f64],
+    body: [f64; L],
+    alpha: f64,
+    /// The (top, bit) loads of each lane, node 0's own damper included.
+    f: [(f64, f64); L],
+    /// q~ of the row before, and K_{i-1,i}.
+    q_prev: [f64; L],
+    ko_prev: f64,
+    /// L_{i,i-1} z_{i-1}, which row i subtracts.
+    carry: [f64; L],
+}
+
+impl<'a, const L: usize> Forward<'a, L> {
+    /// The pass over `field` with loads `f`, taking the factor when it is to `solve`
+    /// (then the field must have a bidiagonal one).
+    #[inline(always)]
+    pub fn new(field: &'a mut LaneField<L>, f: &[(f64, f64); L], solve: bool) -> Forward<'a, L> {
+        let n = field.q.len();
+        let (lower, inv_pivot) = if solve {
+            assert!(field.lower.len() == n, "a pass that solves needs a bidiagonal factor");
+            (&field.lower[..n], &field.inv_pivot[..n])
+        } else {
+            (&[][..], &[][..])
+        };
+        let mut f = *f;
+        // Node 0's own damper acts on its velocity predictor, a load of the row.
+        if field.top_damping != 0.0 {
+            for (f, vt) in f.iter_mut().zip(&field.vt[0]) {
+                f.0 -= field.top_damping * vt;
+            }
+        }
+        Forward {
+            n,
+            q: &field.q[..n],
+            vt: &field.vt[..n],
+            x: &mut field.x[..n],
+            m: &field.mass[..n],
+            kd: &field.k_diag[..n],
+            ko: &field.k_off[..n],
+            lower,
+            inv_pivot,
+            body: field.body,
+            alpha: field.rayleigh.alpha,
+            f,
+            q_prev: [0.0; L],
+            ko_prev: 0.0,
+            carry: [0.0; L],
+        }
+    }
+
+    /// Row i: its right-hand side, rhs = f - K q~ - alpha M v~, then (with `SOLVE`) its
+    /// forward substitution, z_i = rhs_i - L_{i,i-1} z_{i-1} and x_i = z_i / D_i; x_i
+    /// is the one or the other.
+    #[inline(always)]
+    pub fn row<const SOLVE: bool>(&mut self, i: usize) {
+        let n = self.n;
+        let (q, vt) = (self.q[i], &self.vt[i]);
+        let q_next = if i + 1 < n { self.q[i + 1] } else { [0.0; L] };
+        let (m, kd, ko, ko_prev) = (self.m[i], self.kd[i], self.ko[i], self.ko_prev);
+        let mut r = [0.0; L];
+        for l in 0..L {
+            r[l] = m * (self.body[l] - self.alpha * vt[l])
+                - kd * q[l]
+                - ko_prev * self.q_prev[l]
+                - ko * q_next[l];
+        }
+        if i == 0 {
+            for (r, f) in r.iter_mut().zip(&self.f) {
+                *r += f.0;
+            }
+        }
+        if i == n - 1 {
+            for (r, f) in r.iter_mut().zip(&self.f) {
+                *r += f.1;
+            }
+        }
+        if SOLVE {
+            if i > 0 {
+                for (r, c) in r.iter_mut().zip(&self.carry) {
+                    *r -= c;
+                }
+            }
+            let (ip, lo) = (self.inv_pivot[i], self.lower[i]);
+            let mut x = [0.0; L];
+            for l in 0..L {
+                x[l] = r[l] * ip;
+                self.carry[l] = lo * r[l];
+            }
+            self.x[i] = x;
+        } else {
+            self.x[i] = r;
+        }
+        self.ko_prev = ko;
+        self.q_prev = q;
+    }
+
+    /// The bit's solution: the forward pass leaves x_bit = z_bit / D_bit.
+    #[inline(always)]
+    pub fn bit(self) -> [f64; L] {
+        self.x[self.n - 1]
+    }
+}
+
+/// One field's backward pass: the back substitution (when the pass substitutes), and the
+/// Newmark update of each node as soon as its solution is known.
+pub(super) struct Backward<'a, const L: usize> {
+    pub n: usize,
+    q: &'a mut [[f64; L]],
+    vt: &'a mut [[f64; L]],
+    ends: &'a mut [Ends; L],
+    x: &'a [[f64; L]],
+    w: &'a [f64],
+    lower: &'a [f64],
+    beta: f64,
+    dt: f64,
+    kq: f64,
+    kv: f64,
+    a0: f64,
+    a1: f64,
+    g: [f64; L],
+    /// x_{j+1}, the solution of the node after.
+    next: [f64; L],
+}
+
+impl<'a, const L: usize> Backward<'a, L> {
+    /// The pass over `field` with bit forces `g`, taking the factor when it is to `solve`.
+    #[inline(always)]
+    pub fn new(field: &'a mut LaneField<L>, g: &[f64; L], solve: bool) -> Backward<'a, L> {
+        let n = field.q.len();
+        let lower = if solve {
+            assert!(field.lower.len() == n, "a pass that solves needs a bidiagonal factor");
+            &field.lower[..n]
+        } else {
+            &[][..]
+        };
+        Backward {
+            n,
+            q: &mut field.q[..n],
+            vt: &mut field.vt[..n],
+            ends: &mut field.ends,
+            x: &field.x[..n],
+            w: &field.w[..n],
+            lower,
+            beta: field.rayleigh.beta,
+            dt: field.nm.dt,
+            kq: field.kq,
+            kv: field.kv,
+            a0: field.nm.a0,
+            a1: field.nm.a1,
+            g: *g,
+            next: [0.0; L],
+        }
+    }
+
+    /// Node j (from the bit up when it substitutes): with `SOLVE`,
+    /// x_j = z_j / D_j - L_{j+1,j} x_{j+1} (the bit's was found by the forward pass),
+    /// else x_j as solved; then y = x_j + g w_j, the node's state at t + dt where the run
+    /// reads it (u = u~ + y, v = v~ + a1 y, a = a0 y), and its predictors for the step
+    /// after.
+    #[inline(always)]
+    pub fn node<const SOLVE: bool>(&mut self, j: usize) {
+        let n = self.n;
+        if !SOLVE || j + 1 == n {
+            self.next = self.x[j];
+        } else {
+            let lj = self.lower[j];
+            for l in 0..L {
+                self.next[l] = self.x[j][l] - lj * self.next[l];
+            }
+        }
+        let wj = self.w[j];
+        let y: [f64; L] = std::array::from_fn(|l| self.next[l] + self.g[l] * wj);
+        let (q, vt) = (self.q[j], self.vt[j]);
+        if j < 2 || j + 1 == n {
+            for l in 0..L {
+                let node =
+                    Node { u: q[l] - self.beta * vt[l] + y[l], v: vt[l] + self.a1 * y[l], a: self.a0 * y[l] };
+                self.ends[l].set(j, n, node);
+            }
+        }
+        let (qj, vj) = (&mut self.q[j], &mut self.vt[j]);
+        for l in 0..L {
+            qj[l] = q[l] + (self.dt * vt[l] + self.kq * y[l]);
+            vj[l] = vt[l] + self.kv * y[l];
+        }
+    }
+}
+
+/// The forward pass of one field. Returns x at the bit.
+#[inline(always)]
+pub(super) fn forward<const L: usize, const SOLVE: bool>(
+    field: &mut LaneField<L>,
+    f: &[(f64, f64); L],
+) -> [f64; L] {
+    let mut p = Forward::new(field, f, SOLVE);
+    for i in 0..p.n {
+        p.row::<SOLVE>(i);
+    }
+    p.bit()
+}
+
+/// The forward passes of two fields (the axial and torsional fields of the same
+/// samples), interleaved row by row so that their dependency chains overlap. A field
+/// with a node more (a PI drive's torsion) finishes alone. Returns x at each bit.
+#[inline(always)]
+pub(super) fn forward_pair<const L: usize>(
+    a: &mut LaneField<L>,
+    fa: &[(f64, f64); L],
+    b: &mut LaneField<L>,
+    fb: &[(f64, f64); L],
+) -> ([f64; L], [f64; L]) {
+    let mut pa = Forward::new(a, fa, true);
+    let mut pb = Forward::new(b, fb, true);
+    let shared = pa.n.min(pb.n);
+    for i in 0..shared {
+        pa.row::<true>(i);
+        pb.row::<true>(i);
+    }
+    for i in shared..pa.n {
+        pa.row::<true>(i);
+    }
+    for i in shared..pb.n {
+        pb.row::<true>(i);
+    }
+    (pa.bit(), pb.bit())
+}
+
+/// The backward pass of one field, with bit forces `g`: from the bit up when it
+/// substitutes, in node order when it does not.
+#[inline(always)]
+pub(super) fn backward<const L: usize, const SOLVE: bool>(field: &mut LaneField<L>, g: &[f64; L]) {
+    let mut p = Backward::new(field, g, SOLVE);
+    if SOLVE {
+        for j in (0..p.n).rev() {
+            p.node::<SOLVE>(j);
+        }
+    } else {
+        for j in 0..p.n {
+            p.node::<SOLVE>(j);
+        }
+    }
+}
+
+/// The backward passes of two fields, interleaved node by node from the bit up; a field
+/// with a node more starts alone.
+#[inline(always)]
+pub(super) fn backward_pair<const L: usize>(
+    a: &mut LaneField<L>,
+    ga: &[f64; L],
+    b: &mut LaneField<L>,
+    gb: &[f64; L],
+) {
+    let mut pa = Backward::new(a, ga, true);
+    let mut pb = Backward::new(b, gb, true);
+    let shared = pa.n.min(pb.n);
+    for j in (shared..pa.n).rev() {
+        pa.node::<true>(j);
+    }
+    for j in (shared..pb.n).rev() {
+        pb.node::<true>(j);
+    }
+    for j in (0..shared).rev() {
+        pa.node::<true>(j);
+        pb.node::<true>(j);
+    }
+}
