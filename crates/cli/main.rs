@@ -883,7 +883,18 @@ fn inspect(dir: &Path, json: bool) -> Result<(), Failure> {
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
-    let result = match &cli.command {
+    let runs_samples = matches!(
+        cli.command,
+        Command::Run { .. }
+            | Command::Converge { .. }
+            | Command::Simulate { .. }
+            | Command::Plot { sample: Some(_), .. }
+    );
+    let lanes = match stickslip_dynamics::forced_lane_width() {
+        Err(e) if runs_samples => Err(Failure::Invalid(e.to_string())),
+        _ => Ok(()),
+    };
+    let result = lanes.and_then(|()| match &cli.command {
         Command::Run {
             study,
             set,
@@ -937,7 +948,7 @@ fn main() -> ExitCode {
             );
             Ok(())
         }
-    };
+    });
     match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(Failure::Invalid(message)) => {

@@ -4,6 +4,7 @@ mod cli;
 mod converge;
 mod designs;
 mod drilling;
+mod lanes;
 mod plot;
 mod run;
 mod survive;

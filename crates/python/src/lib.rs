@@ -82,6 +82,14 @@ fn message(e: &StudyError) -> String {
 /// The plan of a study given as a path, as the text of a dict (its relative paths from
 /// the working directory) or not at all (the default model alone), with `set`'s
 /// overrides, each a field path and its value as JSON text.
+/// The lane width that `STICKSLIP_LANES` forces, checked as the command line checks it.
+fn lanes(py: Python<'_>) -> PyResult<()> {
+    match stickslip_dynamics::forced_lane_width() {
+        Ok(_) => Ok(()),
+        Err(e) => Err(study_error(py, &StudyError::invalid(e.path, e.message))),
+    }
+}
+
 fn plan(
     py: Python<'_>,
     path: Option<String>,
@@ -178,6 +186,7 @@ fn run(
     command: Vec<String>,
 ) -> PyResult<(String, Vec<String>)> {
     let plan = plan(py, path, text, set)?;
+    lanes(py)?;
     let out_given = out.is_some();
     let boundary = plan.boundary.is_some();
     let cancel = Arc::new(AtomicBool::new(false));
@@ -262,6 +271,7 @@ fn simulate(
     series: Option<String>,
 ) -> PyResult<String> {
     let mut plan = plan(py, path, text, set)?;
+    lanes(py)?;
     if plan.calibration.is_some() {
         let e = StudyError::invalid(
             "calibration",
