@@ -78,16 +78,17 @@ impl<'a, const L: usize> Forward<'a, L> {
     /// is the one or the other.
     #[inline(always)]
     pub fn row<const SOLVE: bool>(&mut self, i: usize) {
+        // Every operand is copied into a local array first and every result stored once
+        // at the end: with no store into the pass's own state between the loads, each
+        // lane loop is one vector instruction (LLVM cannot tell that the slices behind
+        // `self` do not overlap `self`'s own arrays, and keeps the lanes scalar otherwise).
         let n = self.n;
-        let (q, vt) = (self.q[i], &self.vt[i]);
+        let (q, vt, body, q_prev) = (self.q[i], self.vt[i], self.body, self.q_prev);
         let q_next = if i + 1 < n { self.q[i + 1] } else { [0.0; L] };
-        let (m, kd, ko, ko_prev) = (self.m[i], self.kd[i], self.ko[i], self.ko_prev);
+        let (m, kd, ko, ko_prev, alpha) = (self.m[i], self.kd[i], self.ko[i], self.ko_prev, self.alpha);
         let mut r = [0.0; L];
         for l in 0..L {
-            r[l] = m * (self.body[l] - self.alpha * vt[l])
-                - kd * q[l]
-                - ko_prev * self.q_prev[l]
-                - ko * q_next[l];
+            r[l] = m * (body[l] - alpha * vt[l]) - kd * q[l] - ko_prev * q_prev[l] - ko * q_next[l];
         }
         if i == 0 {
             for (r, f) in r.iter_mut().zip(&self.f) {
@@ -101,17 +102,20 @@ impl<'a, const L: usize> Forward<'a, L> {
         }
         if SOLVE {
             if i > 0 {
-                for (r, c) in r.iter_mut().zip(&self.carry) {
-                    *r -= c;
+                let carry = self.carry;
+                for l in 0..L {
+                    r[l] -= carry[l];
                 }
             }
             let (ip, lo) = (self.inv_pivot[i], self.lower[i]);
             let mut x = [0.0; L];
+            let mut carry = [0.0; L];
             for l in 0..L {
                 x[l] = r[l] * ip;
-                self.carry[l] = lo * r[l];
+                carry[l] = lo * r[l];
             }
             self.x[i] = x;
+            self.carry = carry;
         } else {
             self.x[i] = r;
         }
@@ -184,29 +188,40 @@ impl<'a, const L: usize> Backward<'a, L> {
     /// after.
     #[inline(always)]
     pub fn node<const SOLVE: bool>(&mut self, j: usize) {
+        // Locals first, stores last, as in [`Forward::row`], so that each lane loop is
+        // one vector instruction.
         let n = self.n;
-        if !SOLVE || j + 1 == n {
-            self.next = self.x[j];
+        let (x, g, q, vt) = (self.x[j], self.g, self.q[j], self.vt[j]);
+        let next = if !SOLVE || j + 1 == n {
+            x
         } else {
-            let lj = self.lower[j];
+            let (lj, prev) = (self.lower[j], self.next);
+            let mut next = [0.0; L];
             for l in 0..L {
-                self.next[l] = self.x[j][l] - lj * self.next[l];
+                next[l] = x[l] - lj * prev[l];
             }
-        }
+            next
+        };
         let wj = self.w[j];
-        let y: [f64; L] = std::array::from_fn(|l| self.next[l] + self.g[l] * wj);
-        let (q, vt) = (self.q[j], self.vt[j]);
+        let mut y = [0.0; L];
+        for l in 0..L {
+            y[l] = next[l] + g[l] * wj;
+        }
+        let (dt, kq, kv) = (self.dt, self.kq, self.kv);
+        let (mut q_new, mut vt_new) = ([0.0; L], [0.0; L]);
+        for l in 0..L {
+            q_new[l] = q[l] + (dt * vt[l] + kq * y[l]);
+            vt_new[l] = vt[l] + kv * y[l];
+        }
+        self.next = next;
+        self.q[j] = q_new;
+        self.vt[j] = vt_new;
         if j < 2 || j + 1 == n {
             for l in 0..L {
                 let node =
                     Node { u: q[l] - self.beta * vt[l] + y[l], v: vt[l] + self.a1 * y[l], a: self.a0 * y[l] };
                 self.ends[l].set(j, n, node);
             }
-        }
-        let (qj, vj) = (&mut self.q[j], &mut self.vt[j]);
-        for l in 0..L {
-            qj[l] = q[l] + (self.dt * vt[l] + self.kq * y[l]);
-            vj[l] = vt[l] + self.kv * y[l];
         }
     }
 }
