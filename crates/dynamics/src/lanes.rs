@@ -6,11 +6,12 @@
 
 use crate::bit::{BitStep, solve_steps};
 use crate::chain::{Discretisation, discretise};
+use crate::drill::{BitPasses, Drill};
 use crate::drive::{Gains, gains};
 use crate::error::{FieldName, SimError};
 use crate::hertz::{Hertz, axial_field};
 use crate::metrics::Run;
-use crate::model::{BitLaw, DriveMode, Model, Simulation};
+use crate::model::{AxialTop, BitLaw, DriveMode, Model, Simulation};
 use crate::newmark::{LaneField, Newmark, Nodes};
 use crate::simulate::{Options, checked, simulate};
 use crate::sine::sin_lanes;
@@ -56,12 +57,6 @@ pub fn lane_width() -> usize {
     2
 }
 
-/// What runs in lanes: the Hertz contact's laws, with the imposed table or the PI drive
-/// (the RGD law runs alone).
-fn in_lanes(model: &Model) -> bool {
-    model.bit.law != BitLaw::Rgd
-}
-
 /// What two runs must share to share a factor.
 #[derive(PartialEq)]
 struct FactorKey {
@@ -71,6 +66,10 @@ struct FactorKey {
     axial: bool,
     /// A PI drive's inertia and gains, which make the torsional chain's node 0.
     drive: Option<(f64, Gains)>,
+    /// Under the RGD law, its axial top (a free top makes node 0 of the axial chain);
+    /// `None` for the laws of the Hertz contact. Runs of the two families never share
+    /// a batch: their step loops differ.
+    rgd: Option<AxialTop>,
 }
 
 fn key(model: &Model, sim: &Simulation) -> Option<FactorKey> {
@@ -84,6 +83,7 @@ fn key(model: &Model, sim: &Simulation) -> Option<FactorKey> {
             integrator: (model.integrator.beta, model.integrator.gamma),
             axial: model.axial.enabled,
             drive,
+            rgd: (model.bit.law == BitLaw::Rgd).then(|| model.axial.top_for(BitLaw::Rgd)),
         }
     })
 }
@@ -105,7 +105,7 @@ pub fn simulate_batch(
         _ => 8,
     };
     let keys: Vec<Option<FactorKey>> =
-        models.iter().map(|m| if in_lanes(m) && width > 1 { key(m, sim) } else { None }).collect();
+        models.iter().map(|m| if width > 1 { key(m, sim) } else { None }).collect();
     let mut out = Vec::with_capacity(models.len());
     let mut i = 0;
     while i < models.len() {
@@ -134,24 +134,25 @@ fn lanes<const L: usize>(
     options: Options,
 ) -> Vec<Result<Run, SimError>> {
     let full: [&Model; L] = std::array::from_fn(|l| models[l.min(models.len() - 1)]);
+    let rgd = models[0].bit.law == BitLaw::Rgd;
     #[cfg(target_arch = "x86_64")]
     let mut r = {
         use std::arch::is_x86_feature_detected as has;
         // SAFETY: each branch runs code compiled for features the CPU was just found to have.
         unsafe {
             if L >= 8 && has!("avx512f") {
-                run_avx512::<L>(&full, sim, options)
+                run_avx512::<L>(&full, sim, options, rgd)
             } else if L == 4 && has!("avx512f") && has!("avx512vl") {
-                run_avx512vl::<L>(&full, sim, options)
+                run_avx512vl::<L>(&full, sim, options, rgd)
             } else if L >= 4 && has!("avx2") {
-                run_avx2::<L>(&full, sim, options)
+                run_avx2::<L>(&full, sim, options, rgd)
             } else {
-                run::<L>(&full, sim, options)
+                both::<L>(&full, sim, options, rgd)
             }
         }
     };
     #[cfg(not(target_arch = "x86_64"))]
-    let mut r = run::<L>(&full, sim, options);
+    let mut r = both::<L>(&full, sim, options, rgd);
     r.truncate(models.len());
     r
 }
@@ -165,8 +166,9 @@ macro_rules! with_features {
             models: &[&Model; L],
             sim: &Simulation,
             options: Options,
+            rgd: bool,
         ) -> Vec<Result<Run, SimError>> {
-            run::<L>(models, sim, options)
+            both::<L>(models, sim, options, rgd)
         }
     };
 }
@@ -174,6 +176,17 @@ macro_rules! with_features {
 with_features!(run_avx512, "avx512f");
 with_features!(run_avx512vl, "avx2,avx512f,avx512vl");
 with_features!(run_avx2, "avx2");
+
+/// The step loop of the batch's family: the RGD law's, or the Hertz contact's.
+#[inline(always)]
+fn both<const L: usize>(
+    models: &[&Model; L],
+    sim: &Simulation,
+    options: Options,
+    rgd: bool,
+) -> Vec<Result<Run, SimError>> {
+    if rgd { run_rgd::<L>(models, sim, options) } else { run::<L>(models, sim, options) }
+}
 
 /// The lanes' step loop: [`crate::hertz::run`]'s, with the passes shared.
 #[inline(always)]
@@ -347,6 +360,128 @@ fn run<const L: usize>(
         .map(|(r, e)| match (r, e) {
             (Err(e), _) | (Ok(_), Some(e)) => Err(e),
             (Ok(h), None) => Ok(h.record.finish()),
+        })
+        .collect()
+}
+
+/// The lanes' step loop under the RGD law: [`crate::drill::run`]'s, with the passes
+/// shared. Each lane is set up as its scalar run is (its own fields, factored alike:
+/// the lanes' key makes them the same), and the batch steps the lanes' state gathered.
+#[inline(always)]
+fn run_rgd<const L: usize>(
+    models: &[&Model; L],
+    sim: &Simulation,
+    options: Options,
+) -> Vec<Result<Run, SimError>> {
+    let nm = Newmark::new(sim.dt_s, models[0].integrator.beta, models[0].integrator.gamma);
+    let d = discretise(models[0], sim.elements_for(models[0]) as usize);
+    let mut runs: Vec<Result<Drill<SparseCholesky>, SimError>> = models
+        .iter()
+        .map(|m| {
+            let every = checked(m, sim, options)?;
+            Drill::new(m, sim, every, &d, nm, Torsion::new(m, &d, nm)?)
+        })
+        .collect();
+    let Some(first) = runs.iter().position(|r| r.is_ok()) else {
+        return runs.into_iter().map(|r| r.map(|_| unreachable!())).collect();
+    };
+    let good: Vec<&Drill<SparseCholesky>> =
+        (0..L).map(|l| runs[l].as_ref().unwrap_or_else(|_| runs[first].as_ref().unwrap())).collect();
+    let mut torsion = LaneField::<L>::new(&std::array::from_fn(|l| &good[l].torsion.field));
+    let mut axial = good[0]
+        .axial
+        .is_some()
+        .then(|| LaneField::<L>::new(&std::array::from_fn(|l| good[l].axial.as_ref().unwrap())));
+    drop(good);
+    let mut alive: [bool; L] = std::array::from_fn(|l| runs[l].is_ok());
+    let mut failed: Vec<Option<SimError>> = vec![None; L];
+    let mut passes: [Option<BitPasses>; L] = [None; L];
+    for k in 1..=sim.steps() {
+        let t = k as f64 * sim.dt_s;
+        let loads: [((f64, f64), (f64, f64)); L] = std::array::from_fn(|l| {
+            runs[l].as_ref().map_or(((0.0, 0.0), (0.0, 0.0)), |r| r.bit.loads(t, &r.torsion.drive))
+        });
+        let fa: [(f64, f64); L] = std::array::from_fn(|l| loads[l].0);
+        let ft: [(f64, f64); L] = std::array::from_fn(|l| loads[l].1);
+        match axial.as_mut() {
+            Some(ax) => {
+                let (y_axial, y_torsion) = LaneField::predict_pair(ax, &fa, &mut torsion, &ft);
+                for l in 0..L {
+                    if !alive[l] {
+                        continue;
+                    }
+                    let r = runs[l].as_ref().unwrap();
+                    let lin = (ax.bit_displacement_at(l, y_axial[l]), ax.bit_velocity_at(l, y_axial[l]));
+                    let twist_lin = torsion.bit_displacement_at(l, y_torsion[l]);
+                    let v_free = torsion.bit_velocity_at(l, y_torsion[l]) + r.bit.omega();
+                    match r.bit.passes(t, lin, twist_lin, v_free, &r.torsion.drive) {
+                        Ok(p) => passes[l] = Some(p),
+                        Err(e) => (alive[l], failed[l]) = (false, Some(e)),
+                    }
+                }
+            }
+            None => {
+                let y_torsion = torsion.predict(&ft);
+                for l in 0..L {
+                    if !alive[l] {
+                        continue;
+                    }
+                    let r = runs[l].as_mut().unwrap();
+                    let v_free = torsion.bit_velocity_at(l, y_torsion[l]) + r.bit.omega();
+                    passes[l] = Some(r.bit.without_axial(t, v_free, &r.torsion.drive));
+                }
+            }
+        }
+        let force = |l: usize, f: fn(&BitPasses) -> f64| match passes[l] {
+            Some(p) if alive[l] => -f(&p),
+            _ => 0.0,
+        };
+        let g_axial: [f64; L] = std::array::from_fn(|l| force(l, |p| p.ax.wob));
+        let g_torsion: [f64; L] = std::array::from_fn(|l| force(l, |p| p.bit.applied_torque_nm));
+        match axial.as_mut() {
+            Some(ax) => LaneField::correct_pair(ax, &g_axial, &mut torsion, &g_torsion),
+            None => torsion.correct(&g_torsion),
+        }
+        for l in 0..L {
+            if !alive[l] {
+                continue;
+            }
+            let r = runs[l].as_mut().unwrap();
+            let p = passes[l].take().expect("a live lane's passes");
+            let done = match axial.as_mut() {
+                Some(ax) => r.bit.finish_step(
+                    k,
+                    t,
+                    p,
+                    Some(&mut ax.lane(l)),
+                    &mut torsion.lane(l),
+                    &mut r.torsion.drive,
+                ),
+                None => r.bit.finish_step(
+                    k,
+                    t,
+                    p,
+                    None::<&mut crate::newmark::Lane<'_, L>>,
+                    &mut torsion.lane(l),
+                    &mut r.torsion.drive,
+                ),
+            };
+            match done {
+                Ok(false) => {}
+                // The lane's run is over: it steps on with the others, ignored.
+                Ok(true) => alive[l] = false,
+                Err(e) => (alive[l], failed[l]) = (false, Some(e)),
+            }
+        }
+        if !alive.iter().any(|&a| a) {
+            break;
+        }
+    }
+    runs.into_iter()
+        .zip(failed)
+        .map(|(r, e)| match (r, e) {
+            (Err(e), _) | (Ok(_), Some(e)) => Err(e),
+            (Ok(r), None) => Ok(r.bit.record.finish()),
         })
         .collect()
 }

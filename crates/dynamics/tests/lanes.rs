@@ -179,3 +179,60 @@ fn pi_drives_in_lanes_keep_the_bits_of_the_scalar_run() {
         }
     }
 }
+
+/// The RGD law in lanes: samples of one axial top and drive share a factor, and every
+/// lane gives the bits of its scalar run: at rest and from steady drilling, the top
+/// free under the WOB, held (a drill-off) and fed, the axial field off, a PI drive.
+#[test]
+fn rgd_runs_in_lanes_keep_the_bits_of_the_scalar_run() {
+    use stickslip_dynamics::{AxialTop, DriveMode, RgdStart};
+    let rgd = |rpm: f64, wob: f64| {
+        let mut m = Model::default();
+        m.bit.law = BitLaw::Rgd;
+        m.wob.amplitude_n = 0.0;
+        m.table.speed_rpm = rpm;
+        m.wob.static_n = wob;
+        m
+    };
+    let mut models = vec![rgd(40.0, 30000.0), rgd(120.0, 50000.0), rgd(70.0, 20000.0)];
+    let mut steady = rgd(90.0, 40000.0);
+    steady.bit.rgd.start = RgdStart::Steady;
+    models.push(steady.clone());
+    steady.table.speed_rpm = 60.0;
+    models.push(steady);
+    for top in [AxialTop::Fixed, AxialTop::Feed] {
+        for rpm in [50.0, 100.0] {
+            let mut m = rgd(rpm, 40000.0);
+            m.axial.top = Some(top);
+            m.axial.feed_rate_m_h = 10.0;
+            models.push(m);
+        }
+    }
+    for rpm in [45.0, 130.0] {
+        let mut off = rgd(rpm, 40000.0);
+        off.axial.enabled = false;
+        models.push(off);
+    }
+    for rpm in [55.0, 95.0] {
+        let mut pi = rgd(rpm, 40000.0);
+        pi.top_drive.mode = DriveMode::Pi;
+        pi.top_drive.torque_limit_nm = 9000.0;
+        models.push(pi);
+    }
+    models.push(rgd(1e307, 40000.0));
+    let sim = Simulation::fixed(5.0, 1e-3, 1.0, 12);
+    for options in [Options::default(), Options { timeseries_every: Some(9) }] {
+        let scalar: Vec<_> = models.iter().map(|m| simulate(m, &sim, options)).collect();
+        let metrics: Vec<_> = scalar.iter().filter_map(|r| r.as_ref().ok()).map(|r| &r.metrics).collect();
+        assert!(metrics.iter().any(|m| m.regime == stickslip_dynamics::Regime::StickSlip), "no stick-slip");
+        assert!(metrics.iter().any(|m| m.regime == stickslip_dynamics::Regime::Rotating), "no rotation");
+        assert!(metrics.iter().any(|m| m.rop_m_per_h > 0.0), "nothing drilled");
+        assert_eq!(scalar.iter().filter(|r| r.is_err()).count(), 1, "the overflowing speed fails");
+        for width in [2, 4, 8, lane_width()] {
+            let lanes = simulate_batch(&models, &sim, options, width);
+            for (i, (a, b)) in lanes.iter().zip(&scalar).enumerate() {
+                assert!(same(a, b), "width {width}, RGD model {i}: lanes and scalar differ");
+            }
+        }
+    }
+}

@@ -31,7 +31,7 @@ mod lane_field;
 mod passes;
 
 pub use field::Field;
-pub use lane_field::{LaneField, Nodes};
+pub use lane_field::{Lane, LaneField, Nodes};
 
 /// The constants of the Newmark-beta rule for one time step (Bathe's a0..a5).
 #[derive(Clone, Copy, Debug, PartialEq)]
