@@ -98,22 +98,49 @@ pub fn wait_for_parts(child: &mut std::process::Child, out: &Path, count: usize)
     }
 }
 
-/// Kills a run of `study` into `out` (journaling every 0.02 s) once its journal holds
-/// at least two parts.
-pub fn killed_with_parts(study: &Path, out: &Path) {
-    let mut child = command(&["run", study.to_str().unwrap(), "--out", out.to_str().unwrap(), "--quiet"])
-        .env("STICKSLIP_JOURNAL_INTERVAL_S", "0.02")
-        .spawn()
-        .unwrap();
-    wait_for_parts(&mut child, out, 2);
+/// `stickslip run STUDY --out OUT EXTRA...` from the repository root, to run or spawn.
+pub fn run_command(study: &Path, out: &Path, extra: &[&str]) -> Command {
+    let mut args = vec!["run", study.to_str().unwrap(), "--out", out.to_str().unwrap()];
+    args.extend_from_slice(extra);
+    command(&args)
+}
+
+/// `stickslip run STUDY --out OUT EXTRA...`, run to its end.
+pub fn run_into(study: &Path, out: &Path, extra: &[&str]) -> Output {
+    run_command(study, out, extra).output().expect("the binary runs")
+}
+
+/// A run of `study` into `out` with `extra`, journaling every `interval_s` seconds, to
+/// spawn and interfere with.
+pub fn journaling(study: &Path, out: &Path, extra: &[&str], interval_s: &str) -> Command {
+    let mut cmd = run_command(study, out, extra);
+    cmd.env("STICKSLIP_JOURNAL_INTERVAL_S", interval_s);
+    cmd
+}
+
+/// The standard error of a command that must have exited with `code`.
+pub fn exits_with(out: &Output, code: i32) -> String {
+    let (got, _, stderr) = status(out);
+    assert_eq!(got, code, "{stderr}");
+    stderr
+}
+
+/// Kills `child` (kill -9) once the journal in `out` holds `count` parts.
+pub fn kill_at_parts(mut child: std::process::Child, out: &Path, count: usize) {
+    wait_for_parts(&mut child, out, count);
     child.kill().unwrap();
     child.wait().unwrap();
 }
 
+/// Kills a run of `study` into `out` (journaling every 0.02 s) once its journal holds
+/// at least two parts.
+pub fn killed_with_parts(study: &Path, out: &Path) {
+    kill_at_parts(journaling(study, out, &["--quiet"], "0.02").spawn().unwrap(), out, 2);
+}
+
 /// `stickslip run STUDY --out OUT --quiet --no-plot EXTRA...`, which must succeed.
 pub fn run_ok(study: &Path, out: &Path, extra: &[&str]) {
-    let mut args =
-        vec!["run", study.to_str().unwrap(), "--out", out.to_str().unwrap(), "--quiet", "--no-plot"];
+    let mut args = vec!["--quiet", "--no-plot"];
     args.extend_from_slice(extra);
-    assert_ok(&stickslip(&args));
+    assert_ok(&run_into(study, out, &args));
 }
