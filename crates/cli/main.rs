@@ -645,7 +645,7 @@ fn report(dir: &Path, quiet: bool) -> Result<(), Failure> {
 
 fn converge(dir: &Path, c: &stickslip_study::Convergence, threads: Option<u32>) -> Result<(), Failure> {
     let threads = threads.map_or_else(rayon_threads, |t| t as usize);
-    let warnings = stickslip_study::ResultsDir::converge(dir, c, threads)?;
+    let warnings = stickslip_study::converge(dir, c, threads)?;
     eprintln!(
         "reran {} replicate(s) per grid point at {} refinement(s){}; wrote {}/convergence.parquet and the summary's \
          discretisation errors",

@@ -550,7 +550,7 @@ fn calibration_tables(out: &mut String, t: &Columns) {
 
 /// The numerical error bars: what convergence.parquet holds and its warnings.
 fn error_bars(out: &mut String, results: &ResultsDir, plan: &Plan) -> Result<(), PlotError> {
-    let warnings = results.discretisation_warnings(plan)?;
+    let warnings = stickslip_study::discretisation_warnings(results, plan)?;
     let _ = write!(
         out,
         "<h2>Numerical error bars</h2>\n<p><code>convergence.parquet</code> holds replicates rerun at refinements \

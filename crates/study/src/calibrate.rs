@@ -128,7 +128,7 @@ pub(crate) fn run(plan: &Plan, config: &RunConfig, progress: &dyn Progress) -> R
     let mut summary = calibration_frame(c, &found).map_err(StudyError::table(&path))?;
     let mut predictive = predictive_frame(c, &found, &pool).map_err(StudyError::table(&path))?;
     let provenance = config.provenance.as_ref().map(|p| p.finish(threads));
-    results.write_tables(
+    results.write_final(
         plan,
         vec![
             (Table::Runs, &mut runs),

@@ -122,7 +122,7 @@ pub fn merge(
         )),
         None => None,
     };
-    let warnings =
-        target.write_final(&plan, runs, &identity, provenance.map(|p| p.finish(1)), refinement.as_ref())?;
+    let provenance = provenance.map(|p| p.finish(1));
+    let warnings = crate::finish::finish(&target, &plan, runs, &identity, provenance, refinement.as_ref())?;
     Ok(Merged { dir: out, samples: plan.samples(), warnings })
 }

@@ -390,50 +390,17 @@ impl ResultsDir {
         Ok((results, identity))
     }
 
-    /// Adds numerical error bars to the finished results in `dir` (`stickslip
-    /// converge`): reruns the samples `c` chooses at its refinements on `threads`
-    /// threads, holding the directory's lock, and writes convergence.parquet and the
-    /// summary with its `<metric>_discretisation_error` columns. The runs, the study and
-    /// its identity are left as they are. Returns the warnings.
-    pub fn converge(
-        dir: &Path,
-        c: &crate::spec::Convergence,
-        threads: usize,
-    ) -> Result<Vec<String>, StudyError> {
+    /// Opens the finished results in `dir` to rewrite them in place, holding its lock
+    /// (`stickslip converge`): refuses what [`ResultsDir::open`] refuses, and a run that
+    /// began since `open` looked.
+    pub(crate) fn open_locked(dir: &Path) -> Result<(ResultsDir, Identity), StudyError> {
         let (mut results, identity) = ResultsDir::open(dir)?;
         results.lock = Some(DirLock::acquire(dir)?);
         // Asked again under the lock: a run may have begun since `open` looked.
         if results.journal_dir().exists() {
             return Err(StudyError::Unfinished { dir: dir.to_path_buf() });
         }
-        if identity.shard.is_some() {
-            return Err(StudyError::invalid(
-                "converge",
-                "this is one shard's directory: converge the merged study",
-            ));
-        }
-        let plan = results.plan()?;
-        let replicates = plan.replicates;
-        crate::convergence::check(c, &plan.study, replicates)?;
-        let refinement = crate::convergence::refine(&plan, c, &crate::runner::pool(threads)?);
-        let path = results.table_path(Table::Convergence);
-        let mut summary = results.read(Table::Summary)?;
-        // A summary converged before has its columns replaced by the new ones.
-        let (mut table, warnings) =
-            crate::convergence::tables(&mut summary, &refinement, &plan).map_err(StudyError::table(&path))?;
-        tables::write_parquet(&mut table, &path)?;
-        tables::write_parquet(&mut summary, &results.table_path(Table::Summary))?;
-        Ok(warnings)
-    }
-
-    /// The warnings of the study's numerical error bars (none without convergence.parquet).
-    pub fn discretisation_warnings(&self, plan: &Plan) -> Result<Vec<String>, StudyError> {
-        if !self.has(Table::Convergence) {
-            return Ok(Vec::new());
-        }
-        let (summary, convergence) = (self.read(Table::Summary)?, self.read(Table::Convergence)?);
-        crate::convergence::warnings(&summary, &convergence, plan)
-            .map_err(StudyError::table(&self.table_path(Table::Convergence)))
+        Ok((results, identity))
     }
 
     /// The directory.
@@ -567,67 +534,11 @@ impl ResultsDir {
         Journal::read(&self.journal_dir())
     }
 
-    /// Writes the final tables of a complete set of runs: runs.parquet, summary.parquet
-    /// and sensitivity.parquet (not for a shard: `merge` makes them), convergence.parquet
-    /// with `refinement`, study.json with the identity and provenance; then removes the
-    /// journal. Returns the summary's warnings for the reader.
+    /// Writes `tables`, a complete set of final tables (the study's, computed by
+    /// [`crate::finish`], or a calibration's), each as it is handed, and commits them:
+    /// study.json with the identity and provenance, after the staged series; then
+    /// removes what they leave over, and the journal.
     pub(crate) fn write_final(
-        &self,
-        plan: &Plan,
-        mut runs: DataFrame,
-        identity: &Identity,
-        provenance: Option<serde_json::Value>,
-        refinement: Option<&crate::convergence::Refinement>,
-    ) -> Result<Vec<String>, StudyError> {
-        debug_assert!(self.lock.is_some(), "only a claimed directory is written");
-        self.check_held()?;
-        // From here the final tables change: a reader must not take them for the old
-        // run's until study.json commits them.
-        if self.journal_dir().exists() {
-            crate::journal::mark_committing(&self.journal_dir())?;
-        }
-        let mut warnings = Vec::new();
-        let write = |table: Table, df: &mut DataFrame| -> Result<Table, StudyError> {
-            self.check_held()?;
-            tables::write_parquet(df, &self.table_path(table))?;
-            Ok(table)
-        };
-        let mut written = vec![write(Table::Runs, &mut runs)?];
-        if identity.shard.is_none() {
-            let path = self.table_path(Table::Summary);
-            // A boundary study's summary is its scan's (the grid with the boundary axis), a
-            // sensitivity study's that of its independent rows.
-            let rows = tables::summarised_rows(plan, &runs).map_err(StudyError::table(&path))?;
-            let (mut summary, found) =
-                crate::summary::summary_frame(plan, &rows).map_err(StudyError::table(&path))?;
-            warnings = found;
-            if let Some(r) = refinement {
-                let path = self.table_path(Table::Convergence);
-                let (mut table, said) =
-                    crate::convergence::tables(&mut summary, r, plan).map_err(StudyError::table(&path))?;
-                warnings.extend(said);
-                written.push(write(Table::Convergence, &mut table)?);
-            }
-            written.push(write(Table::Summary, &mut summary)?);
-            if let Some(mut sensitivity) = crate::sensitivity::sensitivity_frame(plan, &runs)
-                .map_err(StudyError::table(&self.table_path(Table::Sensitivity)))?
-            {
-                written.push(write(Table::Sensitivity, &mut sensitivity)?);
-            }
-            if let Some(b) = &plan.boundary {
-                let (mut found, mut summary) = crate::boundary::frames(plan, b, &runs)
-                    .map_err(StudyError::table(&self.table_path(Table::Boundary)))?;
-                written.push(write(Table::Boundary, &mut found)?);
-                written.push(write(Table::BoundarySummary, &mut summary)?);
-            }
-        }
-        self.commit(plan, identity, provenance, &written)?;
-        Ok(warnings)
-    }
-
-    /// Writes `tables` (a calibration's) as the final tables, then commits them as
-    /// [`ResultsDir::write_final`] does.
-    pub(crate) fn write_tables(
         &self,
         plan: &Plan,
         tables: Vec<(Table, &mut DataFrame)>,
@@ -636,6 +547,8 @@ impl ResultsDir {
     ) -> Result<(), StudyError> {
         debug_assert!(self.lock.is_some(), "only a claimed directory is written");
         self.check_held()?;
+        // From here the final tables change: a reader must not take them for the old
+        // run's until study.json commits them.
         if self.journal_dir().exists() {
             crate::journal::mark_committing(&self.journal_dir())?;
         }

@@ -269,7 +269,7 @@ fn commit(
         (Some(c), None) => Some(crate::convergence::refine(plan, c, &runner::pool(rounds.threads)?)),
         _ => None,
     };
-    let mut warnings = results.write_final(plan, runs, identity, provenance, refinement.as_ref())?;
+    let mut warnings = crate::finish::finish(results, plan, runs, identity, provenance, refinement.as_ref())?;
     if dropped > 0 {
         warnings.insert(
             0,
