@@ -721,8 +721,8 @@ pub fn plot_study(dir: &Path, options: &PlotOptions) -> Result<Drawn, PlotError>
         .map(|(p, v)| Axis {
             path: p.path.clone(),
             values: v.clone(),
-            names: p.choices.clone(),
-            switch: p.boolean,
+            names: p.choices().to_vec(),
+            switch: p.is_boolean(),
         })
         .collect();
     // The boundary finder's axis is the x axis of a boundary study (its scan is the

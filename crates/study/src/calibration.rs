@@ -131,7 +131,7 @@ impl CalibrationPlan {
         for (path, dist) in c.parameters.iter() {
             let here = format!("calibration.parameters.{path}");
             let param = base.resolve(path, "calibration.parameters")?;
-            if param.integer || param.boolean {
+            if !param.is_continuous() {
                 return Err(StudyError::invalid(
                     here,
                     format!("`{path}` is not a continuous parameter: calibrate a number"),

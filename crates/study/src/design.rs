@@ -6,7 +6,7 @@ use stickslip_dynamics::{Model, Simulation};
 
 use crate::boundary_plan::{BoundaryPlan, Node};
 use crate::error::StudyError;
-use crate::params::{Base, Param};
+use crate::params::{Base, Misfit, Param};
 use crate::random::RandomPlan;
 use crate::spec::{Axis, Study};
 
@@ -174,17 +174,12 @@ impl Plan {
                 _ => base.resolve(path, "grid")?,
             };
             let values = axis_values(axis, &at)?;
-            if param.boolean {
-                if let Some(bad) = values.iter().find(|v| **v != 0.0 && **v != 1.0) {
-                    return Err(StudyError::invalid(
-                        at,
-                        format!("`{path}` is a boolean: give 0 (false) or 1 (true), got {bad}"),
-                    ));
-                }
-            } else if param.integer
-                && let Some(bad) = values.iter().find(|v| v.fract() != 0.0 || **v < 0.0)
-            {
-                return Err(StudyError::invalid(at, format!("`{path}` is an integer field; got {bad}")));
+            if let Some((bad, misfit)) = values.iter().find_map(|&v| param.setting(v).err().map(|m| (v, m))) {
+                let why = match misfit {
+                    Misfit::NotBoolean => format!("`{path}` is a boolean: give 0 (false) or 1 (true), got {bad}"),
+                    _ => format!("`{path}` is an integer field; got {bad}"),
+                };
+                return Err(StudyError::invalid(at, why));
             }
             grid_points = grid_points
                 .checked_mul(values.len() as u64)
@@ -233,7 +228,7 @@ impl Plan {
                 }
                 let at = format!("boundary.axis.{}", spec.axis);
                 let param = base.resolve(&spec.axis, "boundary.axis")?;
-                if param.boolean || param.integer {
+                if !param.is_continuous() {
                     return Err(StudyError::invalid(
                         at,
                         format!("`{}` is not a continuous parameter: bisection needs one", spec.axis),

@@ -26,6 +26,59 @@ enum Key {
     Index(usize),
 }
 
+/// The kind of value a varied field takes: what a sample's number stands for in it.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Kind {
+    /// A real number (`bit.friction`).
+    Number,
+    /// A whole number, 0 or more (`simulation.elements`, `wob.lobes`).
+    Integer,
+    /// A boolean (`axial.enabled`), given as 0 (false) or 1 (true).
+    Boolean,
+    /// A choice field (`bit.law`): its names as the grid lists them (`stribeck`, `rgd`);
+    /// its values are their indices, 0, 1, ...
+    Choice(Vec<String>),
+}
+
+/// What a number stands for in its field ([`Param::setting`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Setting<'a> {
+    /// A real number.
+    Number(f64),
+    /// A whole number.
+    Integer(u64),
+    /// A boolean.
+    Boolean(bool),
+    /// The name of a choice.
+    Choice(&'a str),
+}
+
+/// Why a number does not stand for a value of its field ([`Param::setting`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Misfit {
+    /// A real field's value is not finite.
+    NotFinite,
+    /// An integer field's value is not a whole number, 0 or more.
+    NotWhole,
+    /// A boolean field's value is neither 0 nor 1.
+    NotBoolean,
+    /// A choice field's value is no index of its choices.
+    NoChoice,
+}
+
+/// A varied field's values as a table's column holds them ([`Param::column_values`]).
+#[derive(Clone, Debug, PartialEq)]
+pub enum ColumnValues {
+    /// A real field's numbers.
+    Numbers(Vec<f64>),
+    /// An integer field's whole numbers.
+    Integers(Vec<i64>),
+    /// A boolean field's booleans.
+    Booleans(Vec<bool>),
+    /// A choice field's names (none for a value that is no index of them).
+    Names(Vec<Option<String>>),
+}
+
 /// A checked parameter path.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Param {
@@ -33,29 +86,70 @@ pub struct Param {
     pub path: String,
     root: Root,
     keys: Vec<Key>,
-    /// Whether the field is an integer (`simulation.elements`, `wob.lobes`) or a
-    /// boolean (0 or 1).
-    pub integer: bool,
-    /// Whether the field is a boolean (`axial.enabled`), given as 0 or 1.
-    pub boolean: bool,
-    /// A choice field's names as the grid lists them (`bit.law`: `stribeck`, `rgd`);
-    /// its values are their indices, 0, 1, ... Empty for a numeric field.
-    pub choices: Vec<String>,
+    kind: Kind,
 }
 
 impl Param {
+    /// The kind of value the field takes.
+    pub fn kind(&self) -> &Kind {
+        &self.kind
+    }
+
+    /// Whether the field takes any real number (not an integer, a boolean or a choice):
+    /// what a distribution or a bisection may vary.
+    pub fn is_continuous(&self) -> bool {
+        self.kind == Kind::Number
+    }
+
+    /// Whether the field is a boolean, given as 0 or 1.
+    pub fn is_boolean(&self) -> bool {
+        self.kind == Kind::Boolean
+    }
+
     /// Whether the field is a choice (its values are indices into [`Param::choices`]).
     pub fn is_choice(&self) -> bool {
-        !self.choices.is_empty()
+        matches!(self.kind, Kind::Choice(_))
+    }
+
+    /// A choice field's names (empty for any other field).
+    pub fn choices(&self) -> &[String] {
+        match &self.kind {
+            Kind::Choice(names) => names,
+            _ => &[],
+        }
     }
 
     /// The name of a choice field's value `x` (an index), if it is one.
     pub fn choice(&self, x: f64) -> Option<&str> {
-        (x >= 0.0 && x.fract() == 0.0).then(|| self.choices.get(x as usize).map(String::as_str)).flatten()
+        (x >= 0.0 && x.fract() == 0.0).then(|| self.choices().get(x as usize).map(String::as_str)).flatten()
     }
-}
 
-impl Param {
+    /// What `x` stands for in the field, or why it stands for nothing: the one decoding
+    /// of a varied value, which setting a sample's model and checking a grid or an
+    /// imported table ask.
+    pub(crate) fn setting(&self, x: f64) -> Result<Setting<'_>, Misfit> {
+        match &self.kind {
+            Kind::Choice(_) => self.choice(x).map(Setting::Choice).ok_or(Misfit::NoChoice),
+            Kind::Boolean if x == 0.0 || x == 1.0 => Ok(Setting::Boolean(x == 1.0)),
+            Kind::Boolean => Err(Misfit::NotBoolean),
+            Kind::Integer if x.fract() == 0.0 && x >= 0.0 && x.is_finite() => Ok(Setting::Integer(x as u64)),
+            Kind::Integer => Err(Misfit::NotWhole),
+            Kind::Number if x.is_finite() => Ok(Setting::Number(x)),
+            Kind::Number => Err(Misfit::NotFinite),
+        }
+    }
+
+    /// The field's `values` as its column in a table holds them: a choice's names, a
+    /// boolean's truth (1 is true), an integer's whole number, a real number as it is.
+    pub(crate) fn column_values(&self, values: Vec<f64>) -> ColumnValues {
+        match &self.kind {
+            Kind::Choice(_) => ColumnValues::Names(values.iter().map(|&v| self.choice(v).map(str::to_string)).collect()),
+            Kind::Boolean => ColumnValues::Booleans(values.iter().map(|&v| v == 1.0).collect()),
+            Kind::Integer => ColumnValues::Integers(values.iter().map(|&v| v as i64).collect()),
+            Kind::Number => ColumnValues::Numbers(values),
+        }
+    }
+
     /// Whether `other` names the same field, however it is spelled (`sections.0.x` and
     /// `sections.00.x` are one field).
     pub fn same_field(&self, other: &Param) -> bool {
@@ -153,14 +247,7 @@ impl Base {
                 return Err(StudyError::invalid(at, format!("`{name}` is not a value of `{path}`: {e}")));
             }
         }
-        Ok(Param {
-            path: path.to_string(),
-            root,
-            keys,
-            integer: true,
-            boolean: false,
-            choices: names.to_vec(),
-        })
+        Ok(Param { path: path.to_string(), root, keys, kind: Kind::Choice(names.to_vec()) })
     }
 
     /// The model or simulation with `value` at `keys`, or why it does not deserialise.
@@ -180,14 +267,7 @@ impl Base {
         let at = format!("{context}.{path}");
         let (root, keys, node) = self.locate(path, &at)?;
         if node.is_boolean() {
-            return Ok(Param {
-                path: path.to_string(),
-                root,
-                keys,
-                integer: true,
-                boolean: true,
-                choices: Vec::new(),
-            });
+            return Ok(Param { path: path.to_string(), root, keys, kind: Kind::Boolean });
         }
         if !self.accepts(root, &keys, Value::from(1u64)) {
             // A string, or a null that takes no number (an optional choice, `axial.top`).
@@ -205,8 +285,8 @@ impl Base {
                 format!("`{path}` is not a numeric field (it is {}){hint}", type_name(node)),
             ));
         }
-        let integer = !self.accepts(root, &keys, Value::from(0.5));
-        Ok(Param { path: path.to_string(), root, keys, integer, boolean: false, choices: Vec::new() })
+        let kind = if self.accepts(root, &keys, Value::from(0.5)) { Kind::Number } else { Kind::Integer };
+        Ok(Param { path: path.to_string(), root, keys, kind })
     }
 
     /// The root, keys and current value of `path`, or an error at `at` naming the
@@ -271,26 +351,20 @@ impl Base {
     ) -> Result<(Model, Simulation), String> {
         let (mut model, mut simulation) = (self.model.clone(), self.simulation.clone());
         for (param, x) in values {
-            let json = if param.is_choice() {
-                match param.choice(x) {
-                    Some(name) => Value::String(name.to_string()),
-                    None => return Err(format!("{}: no choice has index {x}", param.path)),
+            let json = match param.setting(x) {
+                Ok(Setting::Number(v)) => Value::from(v),
+                Ok(Setting::Integer(n)) => Value::from(n),
+                Ok(Setting::Boolean(b)) => Value::Bool(b),
+                Ok(Setting::Choice(name)) => Value::String(name.to_string()),
+                Err(misfit) => {
+                    let why = match misfit {
+                        Misfit::NoChoice => format!("no choice has index {x}"),
+                        Misfit::NotBoolean => format!("a boolean takes 0 (false) or 1 (true), got {x}"),
+                        Misfit::NotWhole => format!("must be a whole number >= 0, got {x}"),
+                        Misfit::NotFinite => format!("drew a non-finite value {x}"),
+                    };
+                    return Err(format!("{}: {why}", param.path));
                 }
-            } else if param.boolean {
-                if x != 0.0 && x != 1.0 {
-                    return Err(format!("{}: a boolean takes 0 (false) or 1 (true), got {x}", param.path));
-                }
-                Value::Bool(x == 1.0)
-            } else if param.integer {
-                if x.fract() != 0.0 || x < 0.0 || !x.is_finite() {
-                    return Err(format!("{}: must be a whole number >= 0, got {x}", param.path));
-                }
-                Value::from(x as u64)
-            } else {
-                if !x.is_finite() {
-                    return Err(format!("{}: drew a non-finite value {x}", param.path));
-                }
-                Value::from(x)
             };
             let tree = match param.root {
                 Root::Model => &mut model,
@@ -323,7 +397,7 @@ mod tests {
         let l = b.resolve("sections.0.length_m", "grid").unwrap();
         let e = b.resolve("simulation.elements", "grid").unwrap();
         let km = b.resolve("bit.contact_stiffness", "grid").unwrap();
-        assert!(!f.integer && !l.integer && e.integer && !km.integer);
+        assert!(f.is_continuous() && l.is_continuous() && e.kind() == &Kind::Integer && km.is_continuous());
         let (m, s) = b.instantiate([(&f, 0.3), (&l, 2000.0), (&e, 8.0), (&km, 1e9)]).unwrap();
         assert_eq!(m.bit.friction, 0.3);
         assert_eq!(m.sections[0].length_m, 2000.0);
@@ -341,12 +415,12 @@ mod tests {
         );
         assert!(error("bit.law").contains("not a numeric field (it is a string) (a choice field"));
         let on = base().resolve("axial.enabled", "grid").unwrap();
-        assert!(on.boolean && on.integer);
+        assert!(on.is_boolean() && on.setting(1.0) == Ok(Setting::Boolean(true)));
         assert!(!base().instantiate([(&on, 0.0)]).unwrap().0.axial.enabled);
         assert!(base().instantiate([(&on, 0.5)]).unwrap_err().contains("0 (false) or 1 (true)"));
         assert!(error("bit").contains("not a numeric field (it is an object)"));
         assert!(error("sections.3.length_m").contains("not an index below 1"));
-        assert!(base().resolve("wob.lobes", "grid").unwrap().integer);
+        assert_eq!(base().resolve("wob.lobes", "grid").unwrap().setting(2.5), Err(Misfit::NotWhole));
     }
 
     #[test]

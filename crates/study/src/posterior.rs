@@ -67,7 +67,7 @@ pub fn read_posterior(study: &mut Study, dir: &Path) -> Result<(), StudyError> {
     }
     let mut names: Vec<String> = c.params.iter().map(|p| p.path.clone()).collect();
     names.extend(c.choices.iter().map(|p| p.path.clone()));
-    let choices = OrderedMap(c.choices.iter().map(|p| (p.path.clone(), p.choices.clone())).collect());
+    let choices = OrderedMap(c.choices.iter().map(|p| (p.path.clone(), p.choices().to_vec())).collect());
     random.import =
         Some(Import::Table(ImportedTable { file: Some(shown(&from)), columns: names, rows: drawn, choices }));
     random.samples = None;

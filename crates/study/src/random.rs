@@ -11,7 +11,7 @@ use rand::{RngExt, SeedableRng};
 use crate::copula::Copula;
 use crate::dist::Sampler;
 use crate::error::StudyError;
-use crate::params::{Base, Param};
+use crate::params::{Base, Misfit, Param};
 use crate::sobol::{self, Sobol};
 use crate::spec::{Import, Method, Study};
 
@@ -370,14 +370,14 @@ fn imported(
         for ((x, p), path) in v.iter().zip(&params).zip(&table.columns) {
             let bad = if !x.is_finite() {
                 Some("is not a finite number")
-            } else if p.boolean && *x != 0.0 && *x != 1.0 {
-                Some("is a boolean field's: give 0 (false) or 1 (true)")
-            } else if p.is_choice() && p.choice(*x).is_none() {
-                Some("is no index of the column's choices")
-            } else if p.integer && (x.fract() != 0.0 || *x < 0.0) {
-                Some("is an integer field's: give a whole number, 0 or more")
             } else {
-                None
+                match p.setting(*x) {
+                    Ok(_) => None,
+                    Err(Misfit::NotBoolean) => Some("is a boolean field's: give 0 (false) or 1 (true)"),
+                    Err(Misfit::NoChoice) => Some("is no index of the column's choices"),
+                    Err(Misfit::NotWhole) => Some("is an integer field's: give a whole number, 0 or more"),
+                    Err(Misfit::NotFinite) => Some("is not a finite number"),
+                }
             };
             if let Some(why) = bad {
                 return Err(StudyError::invalid(
@@ -456,7 +456,7 @@ fn drawn(
             ));
         }
         let param = base.resolve(path, at)?;
-        if param.integer {
+        if !param.is_continuous() {
             return Err(StudyError::invalid(
                 here,
                 format!(

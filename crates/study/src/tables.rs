@@ -13,7 +13,7 @@ use stickslip_dynamics::TimeSeries;
 use crate::columns::{self, Kind};
 use crate::design::Plan;
 use crate::error::StudyError;
-use crate::params::Param;
+use crate::params::{ColumnValues, Param};
 use crate::random::Block;
 use crate::runner::Outcome;
 
@@ -40,17 +40,11 @@ pub fn read_indices(df: &DataFrame, name: &str) -> PolarsResult<Vec<u64>> {
 /// The column of a varied parameter: String for a choice field (its names), Boolean for
 /// a boolean field (given as 0 or 1), Int64 for an integer field, Float64 otherwise.
 pub fn param_column(param: &Param, values: Vec<f64>) -> Column {
-    if param.is_choice() {
-        column(
-            &param.path,
-            values.iter().map(|v| param.choice(*v).map(str::to_string)).collect::<Vec<Option<String>>>(),
-        )
-    } else if param.boolean {
-        column(&param.path, values.iter().map(|v| *v == 1.0).collect::<Vec<bool>>())
-    } else if param.integer {
-        column(&param.path, values.iter().map(|v| *v as i64).collect::<Vec<i64>>())
-    } else {
-        column(&param.path, values)
+    match param.column_values(values) {
+        ColumnValues::Names(names) => column(&param.path, names),
+        ColumnValues::Booleans(truths) => column(&param.path, truths),
+        ColumnValues::Integers(whole) => column(&param.path, whole),
+        ColumnValues::Numbers(numbers) => column(&param.path, numbers),
     }
 }
 
