@@ -6,13 +6,9 @@ use stickslip_dynamics::{Model, Simulation};
 
 use crate::boundary_plan::{BoundaryPlan, Node};
 use crate::error::StudyError;
-use crate::params::{Base, Misfit, Param};
+use crate::params::{Base, Param};
 use crate::random::RandomPlan;
-use crate::spec::{Axis, Study};
-
-/// A grid of up to this many points is checked point by point before it runs; a
-/// larger one value by value (docs/study.md, limits).
-pub const MAX_CHECKED_POINTS: u64 = 100_000;
+use crate::spec::Study;
 
 /// The memory a thread may give the kept time series it holds at once, bytes: a series
 /// is held whole until it is written, and a thread runs up to [`MOST_LANES`] samples at
@@ -22,73 +18,6 @@ pub const SERIES_MEMORY_PER_THREAD: u64 = 512 << 20;
 /// The widest SIMD lane batch of any CPU (8 doubles of AVX-512): how many series a
 /// thread may hold at once.
 const MOST_LANES: u64 = 8;
-
-/// Most values one grid axis may have.
-pub const MAX_AXIS_VALUES: u64 = 1_000_000;
-
-/// The values of one grid axis, checked (`path` is where the axis was written).
-pub fn axis_values(axis: &Axis, path: &str) -> Result<Vec<f64>, StudyError> {
-    let finite = |x: f64, field: &str| {
-        if x.is_finite() {
-            Ok(x)
-        } else {
-            Err(StudyError::invalid(format!("{path}.{field}"), format!("must be a finite number, got {x}")))
-        }
-    };
-    let values = match axis {
-        // A choice field's values are the indices of its names.
-        Axis::Choices(names) => (0..names.len()).map(|i| i as f64).collect(),
-        Axis::List(values) => {
-            if values.is_empty() {
-                return Err(StudyError::invalid(path, "an empty list: give at least one value"));
-            }
-            values.clone()
-        }
-        Axis::Steps(a) => {
-            let (from, to) = (finite(a.from, "from")?, finite(a.to, "to")?);
-            if a.steps == 0 || a.steps > MAX_AXIS_VALUES {
-                return Err(StudyError::invalid(
-                    format!("{path}.steps"),
-                    format!("must be between 1 and {MAX_AXIS_VALUES}, got {}", a.steps),
-                ));
-            }
-            if a.steps == 1 {
-                vec![from]
-            } else {
-                let n = a.steps - 1;
-                (0..=n).map(|i| if i == n { to } else { from + (to - from) * i as f64 / n as f64 }).collect()
-            }
-        }
-        Axis::Step(a) => {
-            let (from, to, step) = (finite(a.from, "from")?, finite(a.to, "to")?, finite(a.step, "step")?);
-            if step == 0.0 || (to - from) * step < 0.0 {
-                return Err(StudyError::invalid(
-                    format!("{path}.step"),
-                    format!("must lead from `from` ({from}) towards `to` ({to}), got {step}"),
-                ));
-            }
-            // Counted in f64 first: a tiny step's count saturates a u64 (and wrapped to 0).
-            let intervals = ((to - from) / step + 1e-9).floor();
-            if intervals >= MAX_AXIS_VALUES as f64 {
-                let count = if intervals < 1e15 {
-                    (intervals as u64 + 1).to_string()
-                } else {
-                    format!("{:.3e}", intervals + 1.0)
-                };
-                return Err(StudyError::invalid(
-                    format!("{path}.step"),
-                    format!("gives {count} values; at most {MAX_AXIS_VALUES} are allowed"),
-                ));
-            }
-            let count = intervals as u64 + 1;
-            (0..count).map(|i| from + step * i as f64).collect()
-        }
-    };
-    if let Some(bad) = values.iter().find(|v| !v.is_finite()) {
-        return Err(StudyError::invalid(path, format!("values must be finite, got {bad}")));
-    }
-    Ok(values)
-}
 
 /// A study expanded and checked: everything needed to build any sample from its index.
 #[derive(Clone, Debug)]
@@ -119,134 +48,145 @@ fn prefixed(prefix: &str, e: stickslip_dynamics::InvalidInput) -> StudyError {
     StudyError::invalid(format!("{prefix}.{}", e.path), e.message)
 }
 
+/// Writes a drawn design's method out, default or not, as it was before an imported
+/// design (which has none) made it optional: results keep their identity.
+fn write_method(study: &mut Study) {
+    if let Some(r) = study.random.as_mut()
+        && r.import.is_none()
+    {
+        r.method = Some(r.method());
+    }
+}
+
+/// Checks what the study names and where it writes, and its base model and simulation.
+fn check_base(study: &Study) -> Result<(), StudyError> {
+    // The name is a directory under results/: one plain component, nothing that
+    // leads elsewhere (`../../x` once wrote outside results/).
+    let name = &study.name;
+    if name.is_empty() || name == "." || name == ".." || name.contains(['/', '\\', '\0']) {
+        return Err(StudyError::invalid(
+            "name",
+            format!("must be a plain directory name (no path separator, not `.` or `..`), got `{name}`"),
+        ));
+    }
+    if let Some(dir) = &study.output.dir
+        && (dir.trim().is_empty() || std::path::Path::new(dir).parent().is_none())
+    {
+        return Err(StudyError::invalid(
+            "output.dir",
+            format!("`{dir}` is no directory of its own: give one that stickslip may fill"),
+        ));
+    }
+    study.model.validate().map_err(|e| prefixed("model", e))?;
+    study.simulation.validate_for(&study.model).map_err(|e| prefixed("simulation", e))
+}
+
+/// Every field the grid and the random design vary, with where it was written.
+fn varied<'a>(grid: &'a [(Param, Vec<f64>)], random: Option<&'a RandomPlan>) -> Vec<(&'static str, &'a Param)> {
+    let random = random.into_iter().flat_map(|r| {
+        let at = match &r.design {
+            crate::random::Design::Saltelli(_) => "sensitivity.parameters",
+            crate::random::Design::Imported(_) => "random.import.columns",
+            _ => "random.parameters",
+        };
+        r.params.iter().map(move |p| (at, p))
+    });
+    grid.iter().map(|(p, _)| ("grid", p)).chain(random).collect()
+}
+
+/// Refuses one field varied in two places (or spelled two ways): it would be set twice,
+/// and its column would report values that were not simulated.
+fn check_varied_once(all: &[(&str, &Param)]) -> Result<(), StudyError> {
+    for (i, (at, p)) in all.iter().enumerate() {
+        if let Some((first_at, first)) = all[..i].iter().find(|(_, q)| q.same_field(p)) {
+            return Err(StudyError::invalid(
+                format!("{at}.{}", p.path),
+                format!(
+                    "names the same field as `{}` in {first_at}; vary each field in one place, spelled once",
+                    first.path
+                ),
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// The boundary finder of `study`, if it has one, and its axis: a continuous field that
+/// nothing else varies, scanned over the grid's `grid_points` and `replicates`.
+fn boundary_plan(
+    study: &Study,
+    base: &Base,
+    all: &[(&str, &Param)],
+    grid_points: u64,
+    replicates: u64,
+) -> Result<Option<(Param, BoundaryPlan)>, StudyError> {
+    let Some(spec) = &study.boundary else { return Ok(None) };
+    if study.sensitivity.is_some() {
+        return Err(StudyError::invalid("boundary", "a study has either `sensitivity` or `boundary`, not both"));
+    }
+    let at = format!("boundary.axis.{}", spec.axis);
+    let param = base.resolve(&spec.axis, "boundary.axis")?;
+    if !param.is_continuous() {
+        return Err(StudyError::invalid(
+            at,
+            format!("`{}` is not a continuous parameter: bisection needs one", spec.axis),
+        ));
+    }
+    if let Some((first_at, first)) = all.iter().find(|(_, q)| q.same_field(&param)) {
+        return Err(StudyError::invalid(
+            at,
+            format!(
+                "names the same field as `{}` in {first_at}; the boundary axis is searched, not also varied",
+                first.path
+            ),
+        ));
+    }
+    Ok(Some((param, BoundaryPlan::new(spec, grid_points, replicates)?)))
+}
+
+/// The samples whose time series is kept, sorted, and every how many steps, checked
+/// against the study's `total` samples.
+fn kept_series(study: &Study, total: u64) -> Result<(Vec<u64>, u64), StudyError> {
+    let Some(t) = &study.output.timeseries else { return Ok((Vec::new(), 1)) };
+    if t.every == 0 {
+        return Err(StudyError::invalid("output.timeseries.every", "must be at least 1, got 0"));
+    }
+    let mut kept = t.samples.clone();
+    kept.sort_unstable();
+    kept.dedup();
+    if let Some(bad) = t.samples.iter().find(|&&i| i >= total) {
+        return Err(StudyError::invalid(
+            "output.timeseries.samples",
+            format!("sample {bad} does not exist: the study has samples 0 to {}", total - 1),
+        ));
+    }
+    Ok((kept, t.every))
+}
+
 impl Plan {
     /// Checks the whole study and expands it. Every error names the field by its path.
     pub fn new(mut study: Study) -> Result<Plan, StudyError> {
-        // A drawn design's method is written out, default or not, as it was before an
-        // imported design (which has none) made it optional: results keep their identity.
-        if let Some(r) = study.random.as_mut()
-            && r.import.is_none()
-        {
-            r.method = Some(r.method());
-        }
-        // The name is a directory under results/: one plain component, nothing that
-        // leads elsewhere (`../../x` once wrote outside results/).
-        let name = &study.name;
-        if name.is_empty() || name == "." || name == ".." || name.contains(['/', '\\', '\0']) {
-            return Err(StudyError::invalid(
-                "name",
-                format!("must be a plain directory name (no path separator, not `.` or `..`), got `{name}`"),
-            ));
-        }
-        if let Some(dir) = &study.output.dir
-            && (dir.trim().is_empty() || std::path::Path::new(dir).parent().is_none())
-        {
-            return Err(StudyError::invalid(
-                "output.dir",
-                format!("`{dir}` is no directory of its own: give one that stickslip may fill"),
-            ));
-        }
-        study.model.validate().map_err(|e| prefixed("model", e))?;
-        study.simulation.validate_for(&study.model).map_err(|e| prefixed("simulation", e))?;
+        write_method(&mut study);
+        check_base(&study)?;
         let base = Base::new(&study.model, &study.simulation);
-        if let Some(c) = &study.calibration {
-            let calibration = Some(crate::calibration::CalibrationPlan::new(&study, c, &base)?);
-            return Ok(Plan {
-                study,
-                base,
-                grid: Vec::new(),
-                random: None,
-                grid_points: 1,
-                replicates: 1,
-                timeseries: Vec::new(),
-                every: 1,
-                boundary: None,
-                calibration,
-            });
+        if study.calibration.is_some() {
+            return Plan::calibration(study, base);
         }
-
-        let mut grid = Vec::new();
-        let mut grid_points: u64 = 1;
-        for (path, axis) in study.grid.iter() {
-            let at = format!("grid.{path}");
-            let param = match axis {
-                Axis::Choices(names) => base.resolve_choice(path, "grid", names)?,
-                _ => base.resolve(path, "grid")?,
-            };
-            let values = axis_values(axis, &at)?;
-            if let Some((bad, misfit)) = values.iter().find_map(|&v| param.setting(v).err().map(|m| (v, m))) {
-                let why = match misfit {
-                    Misfit::NotBoolean => format!("`{path}` is a boolean: give 0 (false) or 1 (true), got {bad}"),
-                    _ => format!("`{path}` is an integer field; got {bad}"),
-                };
-                return Err(StudyError::invalid(at, why));
-            }
-            grid_points = grid_points
-                .checked_mul(values.len() as u64)
-                .ok_or_else(|| StudyError::invalid("grid", "the grid has more points than can be counted"))?;
-            grid.push((param, values));
-        }
-
+        let (mut grid, mut grid_points) = crate::grid::axes(&study, &base)?;
         let random = RandomPlan::new(&study, &base)?;
-        // One field varied in two places (or spelled two ways) would be set twice, and its
-        // column would report values that were not simulated.
-        let all: Vec<(&str, &Param)> = grid
-            .iter()
-            .map(|(p, _)| ("grid", p))
-            .chain(random.iter().flat_map(|r| {
-                let at = match &r.design {
-                    crate::random::Design::Saltelli(_) => "sensitivity.parameters",
-                    crate::random::Design::Imported(_) => "random.import.columns",
-                    _ => "random.parameters",
-                };
-                r.params.iter().map(move |p| (at, p))
-            }))
-            .collect();
-        for (i, (at, p)) in all.iter().enumerate() {
-            if let Some((first_at, first)) = all[..i].iter().find(|(_, q)| q.same_field(p)) {
-                return Err(StudyError::invalid(
-                    format!("{at}.{}", p.path),
-                    format!(
-                        "names the same field as `{}` in {first_at}; vary each field in one place, spelled once",
-                        first.path
-                    ),
-                ));
-            }
-        }
+        let all = varied(&grid, random.as_ref());
+        check_varied_once(&all)?;
         let replicates = random.as_ref().map_or(1, |r| r.samples);
         if let Some(c) = &study.convergence {
             crate::convergence::check(c, &study, replicates)?;
         }
-        let boundary = match &study.boundary {
+        let boundary = match boundary_plan(&study, &base, &all, grid_points, replicates)? {
             None => None,
-            Some(spec) => {
-                if study.sensitivity.is_some() {
-                    return Err(StudyError::invalid(
-                        "boundary",
-                        "a study has either `sensitivity` or `boundary`, not both",
-                    ));
-                }
-                let at = format!("boundary.axis.{}", spec.axis);
-                let param = base.resolve(&spec.axis, "boundary.axis")?;
-                if !param.is_continuous() {
-                    return Err(StudyError::invalid(
-                        at,
-                        format!("`{}` is not a continuous parameter: bisection needs one", spec.axis),
-                    ));
-                }
-                if let Some((first_at, first)) = all.iter().find(|(_, q)| q.same_field(&param)) {
-                    return Err(StudyError::invalid(
-                        at,
-                        format!(
-                            "names the same field as `{}` in {first_at}; the boundary axis is searched, not also varied",
-                            first.path
-                        ),
-                    ));
-                }
-                let b = BoundaryPlan::new(spec, grid_points, replicates)?;
+            Some((param, b)) => {
                 grid_points = grid_points.checked_mul(b.scan.len() as u64).ok_or_else(|| {
                     StudyError::invalid("boundary.scan", "the scan has more points than can be counted")
                 })?;
+                // The boundary axis is the grid's last (`Plan::boundary_axis_index`).
                 grid.push((param, b.scan.clone()));
                 Some(b)
             }
@@ -254,26 +194,7 @@ impl Plan {
         let total = grid_points.checked_mul(replicates).ok_or_else(|| {
             StudyError::invalid("random.samples", "the study has more samples than can be counted")
         })?;
-
-        let (timeseries, every) = match &study.output.timeseries {
-            None => (Vec::new(), 1),
-            Some(t) => {
-                if t.every == 0 {
-                    return Err(StudyError::invalid("output.timeseries.every", "must be at least 1, got 0"));
-                }
-                let mut kept = t.samples.clone();
-                kept.sort_unstable();
-                kept.dedup();
-                if let Some(bad) = t.samples.iter().find(|&&i| i >= total) {
-                    return Err(StudyError::invalid(
-                        "output.timeseries.samples",
-                        format!("sample {bad} does not exist: the study has samples 0 to {}", total - 1),
-                    ));
-                }
-                (kept, t.every)
-            }
-        };
-
+        let (timeseries, every) = kept_series(&study, total)?;
         let plan = Plan {
             study,
             base,
@@ -287,41 +208,47 @@ impl Plan {
             calibration: None,
         };
         plan.check_series_memory()?;
-        // Every grid point must be a valid model (random draws that are not are failed
-        // rows). A grid of up to MAX_CHECKED_POINTS points is checked point by point;
-        // a larger one value by value: every value of each axis with the other axes at
-        // their first value (a point that only a combination makes invalid is then a
-        // failed row when it runs), so that `validate` of 10^12 points answers at once.
-        let checked: Vec<u64> = if plan.grid_points <= MAX_CHECKED_POINTS {
-            (0..plan.grid_points).collect()
-        } else {
-            let mut points = Vec::new();
-            let mut stride = 1u64;
-            for (_, axis) in plan.grid.iter().rev() {
-                points.extend((0..axis.len() as u64).map(|i| i * stride));
-                stride *= axis.len() as u64;
-            }
-            points.sort_unstable();
-            points.dedup();
-            points
-        };
-        for g in checked {
-            let values = plan.grid_values(g);
-            let (model, sim) = plan
+        plan.check_grid_points()?;
+        Ok(plan)
+    }
+
+    /// The plan of a calibration, which has no grid or random design.
+    fn calibration(study: Study, base: Base) -> Result<Plan, StudyError> {
+        let c = study.calibration.as_ref().expect("a calibration");
+        let calibration = Some(crate::calibration::CalibrationPlan::new(&study, c, &base)?);
+        Ok(Plan {
+            study,
+            base,
+            grid: Vec::new(),
+            random: None,
+            grid_points: 1,
+            replicates: 1,
+            timeseries: Vec::new(),
+            every: 1,
+            boundary: None,
+            calibration,
+        })
+    }
+
+    /// Refuses a grid point that is not a valid model (random draws that are not are
+    /// failed rows), of those [`crate::grid::checked_points`] chooses.
+    fn check_grid_points(&self) -> Result<(), StudyError> {
+        for g in crate::grid::checked_points(&self.grid, self.grid_points) {
+            let values = self.grid_values(g);
+            let (model, sim) = self
                 .base
-                .instantiate(plan.grid.iter().map(|(p, _)| p).zip(values.iter().copied()))
+                .instantiate(self.grid.iter().map(|(p, _)| p).zip(values.iter().copied()))
                 .map_err(|e| StudyError::invalid("grid", e))?;
-            let check = model.validate().and_then(|_| sim.validate_for(&model));
-            if let Err(e) = check {
+            if let Err(e) = model.validate().and_then(|_| sim.validate_for(&model)) {
                 let point: Vec<String> =
-                    plan.grid.iter().zip(&values).map(|((p, _), v)| format!("{} = {v}", p.path)).collect();
+                    self.grid.iter().zip(&values).map(|((p, _), v)| format!("{} = {v}", p.path)).collect();
                 return Err(StudyError::invalid(
                     "grid",
                     format!("grid point {g} ({}) is not a valid model: {e}", point.join(", ")),
                 ));
             }
         }
-        Ok(plan)
+        Ok(())
     }
 
     /// Refuses kept time series that a thread could not hold: each is held whole until
@@ -362,7 +289,7 @@ impl Plan {
 
     /// The study's own grid: every grid axis but a boundary study's boundary axis, which
     /// is the grid's last (the one place that says so; the boundary plan appends it).
-    pub fn own_grid(&self) -> &[(crate::params::Param, Vec<f64>)] {
+    pub fn own_grid(&self) -> &[(Param, Vec<f64>)] {
         &self.grid[..self.boundary_axis_index().unwrap_or(self.grid.len())]
     }
 
@@ -488,26 +415,6 @@ mod tests {
 
     fn plan(text: &str) -> Result<Plan, StudyError> {
         Plan::new(Study::from_json(text).unwrap())
-    }
-
-    #[test]
-    fn axes_expand_inclusively() {
-        let s = |text: &str| axis_values(&serde_json::from_str(text).unwrap(), "grid.x").unwrap();
-        assert_eq!(s(r#"{"from": 30, "to": 150, "steps": 5}"#), vec![30.0, 60.0, 90.0, 120.0, 150.0]);
-        assert_eq!(s(r#"{"from": 0, "to": 1, "step": 0.25}"#), vec![0.0, 0.25, 0.5, 0.75, 1.0]);
-        assert_eq!(s(r#"{"from": 1, "to": 0, "step": -0.5}"#), vec![1.0, 0.5, 0.0]);
-        assert_eq!(s("[3, 1, 2]"), vec![3.0, 1.0, 2.0]);
-        let bad =
-            |text: &str| axis_values(&serde_json::from_str(text).unwrap(), "grid.x").unwrap_err().to_string();
-        assert!(bad(r#"{"from": 2, "to": 1, "step": 0.5}"#).starts_with("grid.x.step: must lead"));
-        // A step so small that its count overflows (it once saturated and wrapped to 0
-        // values, and the study had no sample).
-        for step in ["1e-300", "5e-324"] {
-            let e = bad(&format!(r#"{{"from": 30, "to": 150, "step": {step}}}"#));
-            assert!(e.contains("at most 1000000 are allowed"), "{step}: {e}");
-        }
-        assert!(bad(r#"{"from": 1, "to": 2, "steps": 0}"#).starts_with("grid.x.steps"));
-        assert!(bad("[]").starts_with("grid.x: an empty list"));
     }
 
     #[test]

@@ -35,6 +35,7 @@ mod error;
 mod estimate;
 mod export;
 mod finish;
+mod grid;
 mod grow;
 mod hash;
 mod identity;
@@ -61,7 +62,8 @@ mod tables;
 mod todo;
 mod words;
 
-pub use design::{MAX_CHECKED_POINTS, Plan};
+pub use design::Plan;
+pub use grid::MAX_CHECKED_POINTS;
 pub use error::{Group, Held, MergeError, StudyError, safe_in_journal};
 pub use estimate::{NS_PER_ELEMENT_STEP, NS_PER_STEP, estimate_s, validation};
 pub use export::export_csv;
