@@ -14,7 +14,7 @@
 use rand::RngExt;
 
 use crate::dist::{Sampler, normal_quantile};
-use crate::random::stream;
+use crate::rng::stream;
 
 /// One model: its prior probability and which parameters it reads.
 #[derive(Clone, Debug, PartialEq)]

@@ -389,7 +389,7 @@ fn calibration_frame(c: &CalibrationPlan, found: &Found) -> PolarsResult<DataFra
 fn predictive_frame(c: &CalibrationPlan, found: &Found, pool: &rayon::ThreadPool) -> PolarsResult<DataFrame> {
     use rand::RngExt;
     let last = found.generations.last().expect("a calibration has a generation");
-    let mut rng = crate::random::stream(c.settings.seed, u64::MAX - 11);
+    let mut rng = crate::rng::stream(c.settings.seed, u64::MAX - 11);
     let picks: Vec<&abc::Particle> = (0..c.predictive)
         .map(|_| &last.particles[abc::categorical(last.particles.iter().map(|p| p.weight), rng.random())])
         .collect();
@@ -537,7 +537,7 @@ mod tests {
     fn simulation_based_calibration_gives_uniform_ranks() {
         let template = plan(&SBC.replace("SEED", "1"), &times(24.0, 2.0));
         let priors = &template.calibration.as_ref().unwrap().priors;
-        let mut rng = crate::random::stream(2026, 17);
+        let mut rng = crate::rng::stream(2026, 17);
         // The ranks of the truth, and under the posterior shrunk to half its width
         // about its mean (which the test must refuse).
         let (mut ranks, mut narrow) = (Vec::new(), Vec::new());

@@ -12,7 +12,7 @@ use crate::dist::{Sampler, normal_quantile};
 use crate::drilling_log::{Log, STATISTICS, statistic_column};
 use crate::error::StudyError;
 use crate::params::{Base, Param};
-use crate::random::stream;
+use crate::rng::stream;
 use crate::runner::SampleError;
 use crate::spec::{Calibration, Import, Study};
 

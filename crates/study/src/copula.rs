@@ -226,7 +226,7 @@ impl Copula {
 #[cfg(test)]
 fn uniforms(n: usize, seed: u64) -> Vec<f64> {
     use rand::RngExt;
-    let mut rng = crate::random::stream(seed, 0);
+    let mut rng = crate::rng::stream(seed, 0);
     (0..n).map(|_| rng.random::<f64>()).collect()
 }
 

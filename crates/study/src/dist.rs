@@ -3,7 +3,8 @@
 //! truncation to [min, max] is exact: u -> F^-1(F(min) + u (F(max) - F(min))).
 
 use crate::error::StudyError;
-use crate::spec::Distribution;
+use crate::params::{Base, Param};
+use crate::spec::{Distribution, Study};
 
 /// Standard normal CDF, Phi(x) = erfc(-x / sqrt 2) / 2.
 pub fn normal_cdf(x: f64) -> f64 {
@@ -297,6 +298,37 @@ impl Sampler {
             }
         }
     }
+}
+
+/// The drawn parameters of `parameters` (written under `at`), checked: each resolves,
+/// is not an integer field and is not also a grid axis.
+pub fn drawn(
+    study: &Study,
+    base: &Base,
+    parameters: &crate::spec::OrderedMap<crate::spec::Distribution>,
+    at: &str,
+) -> Result<Vec<(Param, Sampler)>, StudyError> {
+    let mut params = Vec::new();
+    for (path, dist) in parameters.iter() {
+        let here = format!("{at}.{path}");
+        if study.grid.iter().any(|(g, _)| g == path) {
+            return Err(StudyError::invalid(
+                here,
+                format!("`{path}` is also a grid axis; vary it in one place only"),
+            ));
+        }
+        let param = base.resolve(path, at)?;
+        if !param.is_continuous() {
+            return Err(StudyError::invalid(
+                here,
+                format!(
+                    "`{path}` is an integer field and cannot be drawn from a distribution; put it in `grid`"
+                ),
+            ));
+        }
+        params.push((param, dist.sampler(&here)?));
+    }
+    Ok(params)
 }
 
 #[cfg(test)]

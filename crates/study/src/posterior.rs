@@ -54,7 +54,7 @@ pub fn read_posterior(study: &mut Study, dir: &Path) -> Result<(), StudyError> {
     let values: Vec<Vec<Option<f64>>> =
         c.params.iter().map(|p| runs_numbers(&table, &p.path)).collect::<Result<_, _>>().map_err(&err)?;
     let rows: Vec<usize> = (0..generation.len()).filter(|&i| generation[i] == last).collect();
-    let mut rng = crate::random::stream(seed, u64::MAX - 13);
+    let mut rng = crate::rng::stream(seed, u64::MAX - 13);
     let mut drawn = Vec::with_capacity(samples as usize);
     for _ in 0..samples {
         let i = rows[crate::abc::categorical(rows.iter().map(|&i| weights[i].unwrap_or(0.0)), rng.random())];

@@ -13,7 +13,8 @@ use rand::RngExt;
 
 use crate::columns::{self, STICK_SLIP};
 use crate::design::Plan;
-use crate::random::{Block, stream};
+use crate::rng::stream;
+use crate::saltelli::Block;
 use crate::summary::quantile;
 use crate::tables::{index_column, param_column, runs_numbers, runs_strings};
 

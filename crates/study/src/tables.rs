@@ -14,7 +14,7 @@ use crate::columns::{self, Kind};
 use crate::design::Plan;
 use crate::error::StudyError;
 use crate::params::{ColumnValues, Param};
-use crate::random::Block;
+use crate::saltelli::Block;
 use crate::runner::Outcome;
 
 /// A column named `name` of `values`.
