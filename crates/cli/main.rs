@@ -498,7 +498,7 @@ fn run(args: RunArgs) -> Result<(), Failure> {
             return Err(Failure::Signal(
                 format!(
                     "stopped by {name}: {} in the journal of {}; continue with\n  {resume}",
-                    stickslip_study::safe_in_journal(done, total, plan.boundary.is_some()),
+                    stickslip_study::safe_in_journal(done, total, plan.is_boundary()),
                     dir.display()
                 ),
                 status,
@@ -727,16 +727,13 @@ fn design(study: &Path, set: &[String], out: Option<&Path>, threads: Option<u32>
     stickslip_study::write_design(&plan, out)?;
     let threads = threads.map_or_else(rayon_threads, |t| t as usize);
     let (least, most) = stickslip_study::estimate_s(&plan, threads);
-    let counted = match &plan.boundary {
-        Some(b) => {
-            let (fewest, all) = b.runs_per_line();
-            format!(
-                "the {samples} scan runs known up front of a boundary study of {} lines, {} to {} runs in all",
-                b.lines,
-                fewest * b.lines,
-                all * b.lines
-            )
-        }
+    let counted = match plan.boundary_counts() {
+        Some(b) => format!(
+            "the {samples} scan runs known up front of a boundary study of {} lines, {} to {} runs in all",
+            b.lines,
+            b.fewest_runs * b.lines,
+            b.most_runs * b.lines
+        ),
         None => format!(
             "{samples} samples ({} grid point(s) x {} replicate(s))",
             plan.grid_points, plan.replicates
@@ -798,8 +795,7 @@ fn validate(study: &Path, set: &[String], json: bool) -> Result<(), Failure> {
         stickslip_dynamics::Window::Search(_) => "at most ",
         stickslip_dynamics::Window::Fixed { .. } => "",
     };
-    if let Some(b) = &plan.boundary {
-        let (least, all) = b.runs_per_line();
+    if let Some(b) = plan.boundary_counts() {
         println!(
             "study `{}` is valid: a boundary study of {} lines ({} grid point(s) x {} replicate(s)), {} to {} runs \
              (each line's {} scan points and their probes at least, its bisections to the tolerance at most), \
@@ -808,9 +804,9 @@ fn validate(study: &Path, set: &[String], json: bool) -> Result<(), Failure> {
             b.lines,
             b.lines / b.replicates,
             b.replicates,
-            least * b.lines,
-            all * b.lines,
-            b.scan.len(),
+            b.fewest_runs * b.lines,
+            b.most_runs * b.lines,
+            b.scan_points,
         );
         return Ok(());
     }

@@ -22,7 +22,7 @@ pub fn write(
     out.push_str("<h2>The answer</h2>\n<div class=\"answer\">\n");
     if plan.calibration.is_some() {
         calibration(out, &results.columns(Table::Calibration)?);
-    } else if plan.boundary.is_some() && results.has(Table::BoundarySummary) {
+    } else if plan.is_boundary() && results.has(Table::BoundarySummary) {
         boundary(out, plan, &results.columns(Table::BoundarySummary)?);
     } else {
         probability(out, plan, summary);
@@ -97,7 +97,7 @@ fn probability(out: &mut String, plan: &Plan, t: &Columns) {
     let hi = t.numbers(col::PROBABILITY_HI).unwrap_or_else(|| vec![f64::NAN; t.rows]);
     let sticking = p.iter().filter(|&&x| x >= 0.5).count();
     let uncertain = plan.replicates > 1;
-    let axes: Vec<String> = plan.grid.iter().map(|(p, _)| label(&p.path)).collect();
+    let axes: Vec<String> = plan.grid().iter().map(|(p, _)| label(&p.path)).collect();
     let _ = writeln!(
         out,
         "<p>Asked: where the string sticks and slips{}{}. Answer: stick-slip {} at {sticking} of {} grid point(s){}.</p>",
@@ -122,9 +122,9 @@ fn probability(out: &mut String, plan: &Plan, t: &Columns) {
             "rotating".to_string()
         }
     };
-    if plan.grid.len() == 2 {
+    if plan.grid().len() == 2 {
         // The map: the first axis down, the second across.
-        let (rows, across) = (&plan.grid[0], &plan.grid[1]);
+        let (rows, across) = (&plan.grid()[0], &plan.grid()[1]);
         let (a, b) =
             (t.numbers(&rows.0.path).unwrap_or_default(), t.numbers(&across.0.path).unwrap_or_default());
         let at: HashMap<(u64, u64), usize> =
@@ -152,9 +152,9 @@ fn probability(out: &mut String, plan: &Plan, t: &Columns) {
             });
         }
         table(out, "answer-map", columns);
-    } else if !plan.grid.is_empty() {
+    } else if !plan.grid().is_empty() {
         let mut columns: Vec<Column> = plan
-            .grid
+            .grid()
             .iter()
             .filter_map(|(g, _)| {
                 Column::plain_per(t, &g.path, label(&g.path), factor(&g.path)).map(Column::axis)

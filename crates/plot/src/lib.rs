@@ -266,7 +266,7 @@ fn sensitivity_figure(table: &Columns, plan: &Plan, name: &str, x: Option<&str>)
         .filter_map(|g| {
             let values = plan.grid_values(g);
             let mut at = None;
-            for ((p, axis), v) in plan.grid.iter().zip(&values) {
+            for ((p, axis), v) in plan.grid().iter().zip(&values) {
                 if Some(p.path.as_str()) == x {
                     at = Some(*v);
                 } else if *v != axis[0] {
@@ -328,7 +328,7 @@ fn sensitivity_figure(table: &Columns, plan: &Plan, name: &str, x: Option<&str>)
         })
         .collect();
     let others = plan
-        .grid
+        .grid()
         .iter()
         .filter(|(p, _)| Some(p.path.as_str()) != x)
         .map(|(p, axis)| figure::label_with_value(&p.path, axis[0]));
@@ -612,7 +612,7 @@ pub fn plot_sample(dir: &Path, sample: u64) -> Result<Drawn, PlotError> {
     let runs = results.columns(Table::Runs)?;
     if runs_row(&runs, sample).is_none() {
         let last = runs.numbers(col::SAMPLE).unwrap_or_default().iter().fold(0.0_f64, |a, &b| a.max(b));
-        let which = if plan.boundary.is_some() || plan.calibration.is_some() {
+        let which = if plan.is_boundary() || plan.calibration.is_some() {
             format!(
                 "its runs are numbered up to {last}, with gaps: runs.parquet's `sample` column lists them"
             )
@@ -628,7 +628,7 @@ pub fn plot_sample(dir: &Path, sample: u64) -> Result<Drawn, PlotError> {
     let kept = results.series().into_iter().find(|(i, _)| *i == sample);
     let ts = match kept {
         Some((_, file)) => stickslip_study::read_columns(&file)?,
-        None if plan.calibration.is_none() && plan.boundary.is_none() => {
+        None if plan.calibration.is_none() && !plan.is_boundary() => {
             plan.timeseries = vec![sample];
             let outcome = stickslip_study::run_sample(&plan, sample);
             match (&outcome.result, &outcome.timeseries) {
@@ -712,11 +712,11 @@ pub fn plot_study(dir: &Path, options: &PlotOptions) -> Result<Drawn, PlotError>
     let summary = results.columns(Table::Summary)?;
     let runs = results.columns(Table::Runs)?;
     let mut figures = FigureDir::open(results.figures_dir())?;
-    let random = plan.random.is_some();
+    let random = plan.has_random_design();
     let name = &figure::heading(&plan.study.name, &plan.study.description);
 
     let axes: Vec<Axis> = plan
-        .grid
+        .grid()
         .iter()
         .map(|(p, v)| Axis {
             path: p.path.clone(),

@@ -175,7 +175,7 @@ pub fn write_report(dir: &Path) -> Result<Result<PathBuf, String>, PlotError> {
     if results.has(Table::Calibration) {
         calibration_tables(&mut out, &results.columns(Table::Calibration)?);
     }
-    let grid: Vec<String> = plan.grid.iter().map(|(p, _)| p.path.clone()).collect();
+    let grid: Vec<String> = plan.grid().iter().map(|(p, _)| p.path.clone()).collect();
     if plan.calibration.is_none() {
         summary_tables(&mut out, &grid, &summary);
     }
@@ -232,7 +232,7 @@ fn study_words(out: &mut String, plan: &Plan, runs: &Columns) {
         calibration_words(out, c, s);
     } else {
         // A boundary study's runs are its lines' scans, probes and bisections.
-        let counted = match &plan.boundary {
+        let counted = match plan.boundary_counts() {
             Some(b) => format!(
                 "{} runs on {} lines ({} grid point(s) &times; {} replicate(s), each a scan of {} points, its probes \
                  and bisections)",
@@ -240,7 +240,7 @@ fn study_words(out: &mut String, plan: &Plan, runs: &Columns) {
                 b.lines,
                 b.lines / b.replicates,
                 b.replicates,
-                b.scan.len()
+                b.scan_points
             ),
             None => format!(
                 "{} samples: {} grid point(s) &times; {} replicate(s)",
@@ -260,7 +260,7 @@ fn study_words(out: &mut String, plan: &Plan, runs: &Columns) {
             escape(&sim.window_text())
         );
     }
-    for (param, values) in &plan.grid {
+    for (param, values) in plan.grid() {
         let shown: Vec<String> = values.iter().take(8).map(|v| number(*v / factor(&param.path))).collect();
         let more = if values.len() > 8 { format!(", ... ({} values)", values.len()) } else { String::new() };
         let _ = writeln!(out, "<li>grid: {} = {}{more}</li>", escape(&label(&param.path)), shown.join(", "));
@@ -581,7 +581,7 @@ fn error_bars(out: &mut String, results: &ResultsDir, plan: &Plan) -> Result<(),
 fn failures(out: &mut String, plan: &Plan, runs: &Columns) {
     let status = runs.strings(col::STATUS).unwrap_or(&[]);
     let failed: Vec<usize> = (0..runs.rows).filter(|&r| status[r].as_deref() == Some(col::FAILED)).collect();
-    let what = if plan.boundary.is_some() || plan.calibration.is_some() { "runs" } else { "samples" };
+    let what = if plan.is_boundary() || plan.calibration.is_some() { "runs" } else { "samples" };
     let _ = write!(out, "<h2>Failures</h2>\n<p>{} of {} {what} failed.</p>\n", failed.len(), runs.rows);
     if !failed.is_empty() {
         let first: Vec<usize> = failed.iter().copied().take(200).collect();

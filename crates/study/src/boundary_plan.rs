@@ -182,6 +182,18 @@ impl BoundaryPlan {
         a + (b - a) * (2 * node.position + 1) as f64 / (1u64 << node.depth) as f64
     }
 
+    /// Its counts, for the words of those that describe it.
+    pub fn counts(&self) -> LineCounts {
+        let (fewest_runs, most_runs) = self.runs_per_line();
+        LineCounts {
+            lines: self.lines,
+            replicates: self.replicates,
+            scan_points: self.scan.len() as u64,
+            fewest_runs,
+            most_runs,
+        }
+    }
+
     /// The runs one line takes: at least its scan and the probes of every interval
     /// (those whose ends agree take no more), at most every node of its tree.
     pub fn runs_per_line(&self) -> (u64, u64) {
@@ -196,4 +208,20 @@ impl BoundaryPlan {
         let span = self.scan[self.scan.len() - 1] - self.scan[0];
         ((span / self.tolerance).ceil() as u64 + 1).saturating_mul(lines)
     }
+}
+
+/// A boundary study's counts ([`crate::Plan::boundary_counts`]): its lines (grid points
+/// times replicates) and the runs each takes.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct LineCounts {
+    /// Lines: one per grid point of the study's own grid and replicate.
+    pub lines: u64,
+    /// Replicates per grid point.
+    pub replicates: u64,
+    /// Points of the scan.
+    pub scan_points: u64,
+    /// The fewest runs a line takes: its scan and every interval's probes.
+    pub fewest_runs: u64,
+    /// The most runs a line takes: every node of its tree.
+    pub most_runs: u64,
 }

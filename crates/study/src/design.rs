@@ -4,7 +4,7 @@
 
 use stickslip_dynamics::{Model, Simulation};
 
-use crate::boundary_plan::{BoundaryPlan, Node};
+use crate::boundary_plan::{BoundaryPlan, LineCounts, Node};
 use crate::error::StudyError;
 use crate::params::{Base, Param};
 use crate::random::RandomPlan;
@@ -26,9 +26,9 @@ pub struct Plan {
     pub study: Study,
     base: Base,
     /// Grid axes, in file order (the first varies slowest), with their values.
-    pub grid: Vec<(Param, Vec<f64>)>,
+    pub(crate) grid: Vec<(Param, Vec<f64>)>,
     /// The random design, if any.
-    pub random: Option<RandomPlan>,
+    pub(crate) random: Option<RandomPlan>,
     /// Number of grid points (1 without a grid).
     pub grid_points: u64,
     /// Replicates per grid point (1 without a random design).
@@ -38,7 +38,8 @@ pub struct Plan {
     /// Keep every n-th step of those series.
     pub every: u64,
     /// The boundary finder, if any: its axis is the grid's last (the scan), and its
-    /// bisection runs have indices from [`Plan::samples`] on.
+    /// bisection runs have indices from [`Plan::samples`] on. Its readers outside the
+    /// crate ask [`Plan::is_boundary`] and [`Plan::boundary_counts`].
     pub boundary: Option<BoundaryPlan>,
     /// The calibration, if the study is one (then it has no grid or random design).
     pub calibration: Option<crate::calibration::CalibrationPlan>,
@@ -285,6 +286,28 @@ impl Plan {
                 (points[0] * self.every) / fits.max(1) + 1
             ),
         ))
+    }
+
+    /// The grid's axes, in file order (the first varies slowest), each with its values;
+    /// a boundary study's scan is the last ([`Plan::own_grid`] leaves it out).
+    pub fn grid(&self) -> &[(Param, Vec<f64>)] {
+        &self.grid
+    }
+
+    /// Whether the study draws replicates of its grid points: a random design (drawn or
+    /// imported) or a sensitivity study's.
+    pub fn has_random_design(&self) -> bool {
+        self.random.is_some()
+    }
+
+    /// Whether the study finds a boundary.
+    pub fn is_boundary(&self) -> bool {
+        self.boundary.is_some()
+    }
+
+    /// A boundary study's counts: its lines and the runs each takes.
+    pub fn boundary_counts(&self) -> Option<LineCounts> {
+        self.boundary.as_ref().map(BoundaryPlan::counts)
     }
 
     /// The study's own grid: every grid axis but a boundary study's boundary axis, which

@@ -64,6 +64,7 @@ mod tables;
 mod todo;
 mod words;
 
+pub use boundary_plan::LineCounts;
 pub use design::Plan;
 pub use grid::MAX_CHECKED_POINTS;
 pub use error::{Group, Held, MergeError, StudyError, safe_in_journal};
@@ -74,6 +75,7 @@ pub use hash::fnv1a;
 pub use inspect::{describe, describe_json};
 pub use merge::{Merged, merge};
 pub use overrides::Override;
+pub use params::{Kind, Param};
 pub use provenance::{Provenance, describe as describe_provenance};
 pub use results::{Mode, ResultsDir, Table, location};
 pub use run::{Begin, BoundaryRuns, Progress, Ran, Report, RunConfig, Silent, run};
