@@ -238,4 +238,3 @@ fn wait_for_rows(out: &Path, rows: u64) {
         std::thread::sleep(Duration::from_millis(200));
     }
 }
-

@@ -5,7 +5,9 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 use std::time::{Duration, Instant};
 
-use super::survive::{LONG, SMOKE, assert_same_runs, assert_same_tables, smoke, smoke_changed, without_wall_time};
+use super::survive::{
+    LONG, SMOKE, assert_same_runs, assert_same_tables, smoke, smoke_changed, without_wall_time,
+};
 use super::util::*;
 
 /// Runs the smoke study as every shard K/`count` into `out`; returns the shard directories.

@@ -83,7 +83,10 @@ fn check_base(study: &Study) -> Result<(), StudyError> {
 }
 
 /// Every field the grid and the random design vary, with where it was written.
-fn varied<'a>(grid: &'a [(Param, Vec<f64>)], random: Option<&'a RandomPlan>) -> Vec<(&'static str, &'a Param)> {
+fn varied<'a>(
+    grid: &'a [(Param, Vec<f64>)],
+    random: Option<&'a RandomPlan>,
+) -> Vec<(&'static str, &'a Param)> {
     let random = random.into_iter().flat_map(|r| {
         let at = match &r.design {
             crate::random::Design::Saltelli(_) => "sensitivity.parameters",
@@ -123,7 +126,10 @@ fn boundary_plan(
 ) -> Result<Option<(Param, BoundaryPlan)>, StudyError> {
     let Some(spec) = &study.boundary else { return Ok(None) };
     if study.sensitivity.is_some() {
-        return Err(StudyError::invalid("boundary", "a study has either `sensitivity` or `boundary`, not both"));
+        return Err(StudyError::invalid(
+            "boundary",
+            "a study has either `sensitivity` or `boundary`, not both",
+        ));
     }
     let at = format!("boundary.axis.{}", spec.axis);
     let param = base.resolve(&spec.axis, "boundary.axis")?;

@@ -39,6 +39,9 @@ pub(crate) fn finish(
     Ok(warnings)
 }
 
+/// Tables computed from the runs, in the order they are written.
+type Analyses = Vec<(Table, DataFrame)>;
+
 /// The tables computed from a whole study's `runs`, in the order they are written, and
 /// the summary's warnings.
 fn analyses(
@@ -46,7 +49,7 @@ fn analyses(
     plan: &Plan,
     runs: &DataFrame,
     refinement: Option<&Refinement>,
-) -> Result<(Vec<(Table, DataFrame)>, Vec<String>), StudyError> {
+) -> Result<(Analyses, Vec<String>), StudyError> {
     let path = |table: Table| results.table_path(table);
     let mut tables = Vec::new();
     let (summary, mut warnings) = summary(&path(Table::Summary), plan, runs)?;
@@ -100,7 +103,10 @@ fn converged(
 pub fn converge(dir: &Path, c: &Convergence, threads: usize) -> Result<Vec<String>, StudyError> {
     let (results, identity) = ResultsDir::open_locked(dir)?;
     if identity.shard.is_some() {
-        return Err(StudyError::invalid("converge", "this is one shard's directory: converge the merged study"));
+        return Err(StudyError::invalid(
+            "converge",
+            "this is one shard's directory: converge the merged study",
+        ));
     }
     let plan = results.plan()?;
     crate::convergence::check(c, &plan.study, plan.replicates)?;

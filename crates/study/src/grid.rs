@@ -77,9 +77,12 @@ pub fn axis_values(axis: &Axis, path: &str) -> Result<Vec<f64>, StudyError> {
     Ok(values)
 }
 
+/// A grid's axes, each a parameter with its values, in file order.
+pub type Axes = Vec<(Param, Vec<f64>)>;
+
 /// The grid's axes of `study`, checked (each resolves, its values fit its field), in
 /// file order, and the number of grid points they make.
-pub fn axes(study: &Study, base: &Base) -> Result<(Vec<(Param, Vec<f64>)>, u64), StudyError> {
+pub fn axes(study: &Study, base: &Base) -> Result<(Axes, u64), StudyError> {
     let mut grid = Vec::new();
     let mut points: u64 = 1;
     for (path, axis) in study.grid.iter() {

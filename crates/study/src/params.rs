@@ -143,7 +143,9 @@ impl Param {
     /// boolean's truth (1 is true), an integer's whole number, a real number as it is.
     pub(crate) fn column_values(&self, values: Vec<f64>) -> ColumnValues {
         match &self.kind {
-            Kind::Choice(_) => ColumnValues::Names(values.iter().map(|&v| self.choice(v).map(str::to_string)).collect()),
+            Kind::Choice(_) => {
+                ColumnValues::Names(values.iter().map(|&v| self.choice(v).map(str::to_string)).collect())
+            }
             Kind::Boolean => ColumnValues::Booleans(values.iter().map(|&v| v == 1.0).collect()),
             Kind::Integer => ColumnValues::Integers(values.iter().map(|&v| v as i64).collect()),
             Kind::Number => ColumnValues::Numbers(values),

@@ -4,8 +4,8 @@
 //! a design imported as a table of values. Replicate r of every grid point takes the
 //! design's point r.
 
-use rand::seq::SliceRandom;
 use rand::RngExt;
+use rand::seq::SliceRandom;
 
 use crate::copula::Copula;
 use crate::dist::Sampler;

@@ -4,9 +4,9 @@
 
 use rand::RngExt;
 
+use crate::dist::{Sampler, drawn};
 use crate::error::StudyError;
 use crate::params::Base;
-use crate::dist::{Sampler, drawn};
 use crate::params::Param;
 use crate::rng::stream;
 use crate::sobol::{self, Sobol};

@@ -14,8 +14,8 @@ use crate::columns::{self, Kind};
 use crate::design::Plan;
 use crate::error::StudyError;
 use crate::params::{ColumnValues, Param};
-use crate::saltelli::Block;
 use crate::runner::Outcome;
+use crate::saltelli::Block;
 
 /// A column named `name` of `values`.
 pub(crate) fn column<T>(name: &str, values: Vec<T>) -> Column
