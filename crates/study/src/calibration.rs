@@ -12,7 +12,7 @@ use crate::dist::{Sampler, normal_quantile};
 use crate::drilling_log::{Log, STATISTICS, statistic_column};
 use crate::error::StudyError;
 use crate::params::{Base, Param};
-use crate::random::stream;
+use crate::rng::stream;
 use crate::runner::SampleError;
 use crate::spec::{Calibration, Import, Study};
 
@@ -131,7 +131,7 @@ impl CalibrationPlan {
         for (path, dist) in c.parameters.iter() {
             let here = format!("calibration.parameters.{path}");
             let param = base.resolve(path, "calibration.parameters")?;
-            if param.integer || param.boolean {
+            if !param.is_continuous() {
                 return Err(StudyError::invalid(
                     here,
                     format!("`{path}` is not a continuous parameter: calibrate a number"),
