@@ -201,6 +201,19 @@ impl<S: LinearSolver> Hertz<S> {
             .ok_or(SimError::ScalarSolve { time_s: t, field: FieldName::Torsional })
     }
 
+    /// [`Hertz::bit`] written into `bit` in place (the lanes' loop keeps one for each
+    /// lane); false where the law's equation cannot be solved.
+    #[inline(always)]
+    pub fn bit_into(&self, v_free: f64, bit: &mut BitStep) -> bool {
+        match self.rock.step(&self.state, v_free, self.torsion.drive.compliance, self.at_bit.fc) {
+            Some(b) => {
+                *bit = b;
+                true
+            }
+            None => false,
+        }
+    }
+
     /// The sample of a finished step: t, the bit's twist and its rate, the drive's twist
     /// and rate with the pipe torque, the drive torque, the bit's step and the applied WOB.
     #[inline]
@@ -273,8 +286,8 @@ pub(crate) fn run<S: LinearSolver>(
             }
             None => h.torsion.field.correct(-bit.applied_torque_nm),
         }
-        let (rock, state, fc) = (h.rock, h.state, h.at_bit.fc);
-        let settled = h.torsion.settle(bit, v_free, t, |v, s| rock.step(&state, v, s, fc))?;
+        let Hertz { rock, state, at_bit, torsion, .. } = &mut h;
+        let settled = torsion.settle(bit, v_free, t, |v, s| rock.step(state, v, s, at_bit.fc))?;
         let bit = settled.bit;
         let sample =
             h.sample(t, h.torsion.field.bit_state(), h.torsion.top(), settled.drive_torque, &bit, f_app);

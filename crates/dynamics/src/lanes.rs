@@ -303,9 +303,9 @@ fn run<const L: usize>(
             let h = runs[l].as_ref().unwrap();
             // The bit law works on the bit's own speed, theta' = phi' + Omega.
             v_free[l] = torsion.bit_velocity_at(l, y_torsion[l]) + h.omega;
-            match h.bit(t, v_free[l]) {
-                Ok(b) => bits[l] = b,
-                Err(e) => (alive[l], failed[l]) = (false, Some(e)),
+            if !h.bit_into(v_free[l], &mut bits[l]) {
+                (alive[l], failed[l]) =
+                    (false, Some(SimError::ScalarSolve { time_s: t, field: FieldName::Torsional }));
             }
         }
         let g_axial: [f64; L] =
@@ -321,12 +321,11 @@ fn run<const L: usize>(
                 continue;
             }
             let h = runs[l].as_mut().unwrap();
-            let (rock, state, fc) = (h.rock, h.state, h.at_bit.fc);
+            let Hertz { rock, state, at_bit, torsion: own, .. } = &mut *h;
             let mut lane = torsion.lane(l);
-            let settled = match h
-                .torsion
+            let settled = match own
                 .drive
-                .settle(&mut lane, bits[l], v_free[l], t, |v, s| rock.step(&state, v, s, fc))
+                .settle(&mut lane, bits[l], v_free[l], t, |v, s| rock.step(state, v, s, at_bit.fc))
             {
                 Ok(settled) => settled,
                 Err(e) => {
