@@ -269,11 +269,24 @@ impl RgdBit {
         self.omega
     }
 
-    /// The WOB the driller sets, acting at the bit, except under a feed, where the
-    /// block's motion sets it.
+    /// The WOB the driller sets at time t, acting at the bit, except under a feed,
+    /// where the block's motion sets it: what a step's pieces take as `f_app`.
     #[inline]
-    fn applied(&self, t: f64) -> f64 {
-        if self.top == AxialTop::Feed { 0.0 } else { self.wob_applied.at(t) }
+    pub fn applied(&self, t: f64) -> f64 {
+        self.applied_with(crate::sine::sin(self.wob_applied.phase(t)))
+    }
+
+    /// The phase of the harmonic WOB at time t, whose sine [`RgdBit::applied_with`]
+    /// takes (the lanes take their sines at once).
+    #[inline]
+    pub fn wob_phase(&self, t: f64) -> f64 {
+        self.wob_applied.phase(t)
+    }
+
+    /// [`RgdBit::applied`] with the harmonic's sine given.
+    #[inline]
+    pub fn applied_with(&self, sine: f64) -> f64 {
+        if self.top == AxialTop::Feed { 0.0 } else { self.wob_applied.with_sine(sine) }
     }
 
     /// A feed drives node 1 through the top element: k_1 x_0 plus its damping share.
@@ -287,10 +300,10 @@ impl RgdBit {
     }
 
     /// The loads of step t's passes, (top, bit) on each field: the axial field's, with
-    /// the applied WOB alone, and the torsional field's.
+    /// the applied WOB `f_app` alone, and the torsional field's.
     #[inline]
-    pub fn loads(&self, t: f64, drive: &Drive) -> ((f64, f64), (f64, f64)) {
-        ((self.top_load(t), self.applied(t)), (drive.load(), 0.0))
+    pub fn loads(&self, t: f64, f_app: f64, drive: &Drive) -> ((f64, f64), (f64, f64)) {
+        ((self.top_load(t), f_app), (drive.load(), 0.0))
     }
 
     /// The bit's two Gauss-Seidel passes of step t, once the forward passes leave the
@@ -329,9 +342,9 @@ impl RgdBit {
     /// helix under W = F0 - Ff (or the applied WOB as it varies), and advances by
     /// n d_n per revolution of new rock.
     #[inline]
-    pub fn without_axial(&mut self, t: f64, v_free: f64, drive: &Drive) -> BitPasses {
+    pub fn without_axial(&mut self, f_app: f64, v_free: f64, drive: &Drive) -> BitPasses {
         let law = &self.law;
-        self.wob = if self.quasi_static { self.applied(t).max(0.0) } else { self.wob_applied.load0.max(0.0) };
+        self.wob = if self.quasi_static { f_app.max(0.0) } else { self.wob_applied.load0.max(0.0) };
         let flat = self.wob.min(law.flat_force);
         let ax = AxialBit {
             branch: Branch::Down,
@@ -345,22 +358,21 @@ impl RgdBit {
         BitPasses { ax, bit, bounds, v_free }
     }
 
-    /// Completes step `k` (at t) once the fields are corrected with the bit's forces: the
+    /// Completes step `k` (at t, with applied WOB `f_app`) once the fields are corrected with the bit's forces: the
     /// axial bit held on a stuck inclusion, the drive's limit, the surface cut, the
     /// sample recorded. `axial` and `torsion` are this run's fields (its own, or its
     /// lanes). Returns whether the run is done.
     #[inline]
     pub fn finish_step(
         &mut self,
-        k: u64,
-        t: f64,
+        (k, t, f_app): (u64, f64, f64),
         passes: BitPasses,
         axial: Option<&mut impl Nodes>,
         torsion: &mut impl Nodes,
         drive: &mut Drive,
     ) -> Result<bool, SimError> {
         let BitPasses { ax, bit, bounds, v_free } = passes;
-        let mut surface_wob = self.applied(t);
+        let mut surface_wob = f_app;
         if let Some(field) = axial {
             if ax.branch == Branch::Stuck {
                 field.hold_bit(0.0);
@@ -443,7 +455,8 @@ pub fn run<S: LinearSolver>(
     let omega = bit.omega;
     for k in 1..=sim.steps() {
         let t = k as f64 * sim.dt_s;
-        let (fa, ft) = bit.loads(t, &torsion.drive);
+        let f_app = bit.applied(t);
+        let (fa, ft) = bit.loads(t, f_app, &torsion.drive);
         let done = if let Some(field) = axial.as_mut() {
             let (y_axial, y_torsion) = Field::predict_pair(field, fa, &mut torsion.field, ft);
             let lin = (field.bit_displacement_at(y_axial), field.bit_velocity_at(y_axial));
@@ -451,13 +464,13 @@ pub fn run<S: LinearSolver>(
             let v_free = torsion.field.bit_velocity_at(y_torsion) + omega;
             let p = bit.passes(t, lin, twist_lin, v_free, &torsion.drive)?;
             Field::correct_pair(field, -p.ax.wob, &mut torsion.field, -p.bit.applied_torque_nm);
-            bit.finish_step(k, t, p, Some(field), &mut torsion.field, &mut torsion.drive)?
+            bit.finish_step((k, t, f_app), p, Some(field), &mut torsion.field, &mut torsion.drive)?
         } else {
             let y_torsion = torsion.field.predict(ft.0, ft.1);
             let v_free = torsion.field.bit_velocity_at(y_torsion) + omega;
-            let p = bit.without_axial(t, v_free, &torsion.drive);
+            let p = bit.without_axial(f_app, v_free, &torsion.drive);
             torsion.field.correct(-p.bit.applied_torque_nm);
-            bit.finish_step(k, t, p, None::<&mut Field<S>>, &mut torsion.field, &mut torsion.drive)?
+            bit.finish_step((k, t, f_app), p, None::<&mut Field<S>>, &mut torsion.field, &mut torsion.drive)?
         };
         if done {
             break;

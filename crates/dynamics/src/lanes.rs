@@ -397,8 +397,13 @@ fn run_rgd<const L: usize>(
     let mut passes: [Option<BitPasses>; L] = [None; L];
     for k in 1..=sim.steps() {
         let t = k as f64 * sim.dt_s;
+        // The applied WOB's sines of all lanes at once (RgdBit::applied's, lane by lane).
+        let phase: [f64; L] = std::array::from_fn(|l| runs[l].as_ref().map_or(0.0, |r| r.bit.wob_phase(t)));
+        let sines = sin_lanes(&phase);
+        let f_app: [f64; L] =
+            std::array::from_fn(|l| runs[l].as_ref().map_or(0.0, |r| r.bit.applied_with(sines[l])));
         let loads: [((f64, f64), (f64, f64)); L] = std::array::from_fn(|l| {
-            runs[l].as_ref().map_or(((0.0, 0.0), (0.0, 0.0)), |r| r.bit.loads(t, &r.torsion.drive))
+            runs[l].as_ref().map_or(((0.0, 0.0), (0.0, 0.0)), |r| r.bit.loads(t, f_app[l], &r.torsion.drive))
         });
         let fa: [(f64, f64); L] = std::array::from_fn(|l| loads[l].0);
         let ft: [(f64, f64); L] = std::array::from_fn(|l| loads[l].1);
@@ -427,7 +432,7 @@ fn run_rgd<const L: usize>(
                     }
                     let r = runs[l].as_mut().unwrap();
                     let v_free = torsion.bit_velocity_at(l, y_torsion[l]) + r.bit.omega();
-                    passes[l] = Some(r.bit.without_axial(t, v_free, &r.torsion.drive));
+                    passes[l] = Some(r.bit.without_axial(f_app[l], v_free, &r.torsion.drive));
                 }
             }
         }
@@ -449,16 +454,14 @@ fn run_rgd<const L: usize>(
             let p = passes[l].take().expect("a live lane's passes");
             let done = match axial.as_mut() {
                 Some(ax) => r.bit.finish_step(
-                    k,
-                    t,
+                    (k, t, f_app[l]),
                     p,
                     Some(&mut ax.lane(l)),
                     &mut torsion.lane(l),
                     &mut r.torsion.drive,
                 ),
                 None => r.bit.finish_step(
-                    k,
-                    t,
+                    (k, t, f_app[l]),
                     p,
                     None::<&mut crate::newmark::Lane<'_, L>>,
                     &mut torsion.lane(l),
