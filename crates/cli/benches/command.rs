@@ -13,7 +13,12 @@ const STUDY: &str = include_str!("../../study/benches/study-64.json");
 
 /// `stickslip run STUDY --out OUT --threads N --no-plot --force --quiet`, which must succeed.
 fn run(study: &std::path::Path, out: &std::path::Path, threads: u32) {
-    let status = Command::new(env!("CARGO_BIN_EXE_stickslip"))
+    run_with(Command::new(env!("CARGO_BIN_EXE_stickslip")), study, out, threads)
+}
+
+/// [`run`] with the program and environment of `command`.
+fn run_with(mut command: Command, study: &std::path::Path, out: &std::path::Path, threads: u32) {
+    let status = command
         .args(["run", study.to_str().unwrap(), "--out", out.to_str().unwrap()])
         .args(["--threads", &threads.to_string(), "--no-plot", "--force", "--quiet"])
         .status()
@@ -92,5 +97,80 @@ fn calibration(c: &mut Criterion) {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
-criterion_group!(benches, command, price, calibration);
+/// Issue 27's whole-process ratios (`lanes/STUDY/...`): each study as a process on one
+/// thread with one lane (`STICKSLIP_LANES=1`: every sample alone, the scalar step) and
+/// with the lanes the CPU is best at (`default`), side by side in one run; with
+/// `STICKSLIP_REFERENCE` set to another build's binary, that binary with one lane too
+/// (`reference`: BENCHMARKS.md's reference kernel is the engine before issue 27).
+/// The studies: Table 1 at 20 elements, 64 samples over 60 s (`threshold_64_at_20`), 16
+/// samples at 200 elements over 30 s, one sample over 120 s, and 64 samples under the
+/// RGD law and with a PI drive.
+fn lanes(c: &mut Criterion) {
+    let dir = std::env::temp_dir().join(format!("stickslip-lanes-bench-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let base: serde_json::Value = serde_json::from_str(STUDY).unwrap();
+    let variant = |edit: &dyn Fn(&mut serde_json::Value)| {
+        let mut study = base.clone();
+        edit(&mut study);
+        study
+    };
+    let studies = [
+        ("threshold_64_at_20", base.clone()),
+        (
+            "threshold_16_at_200",
+            variant(&|s| {
+                s["simulation"] =
+                    serde_json::json!({ "duration_s": 30, "dt_s": 0.001, "skip_s": 10, "elements": 200 });
+                s["grid"]["table.speed_rpm"] = serde_json::json!([40, 80, 120, 160]);
+                s["random"]["samples"] = serde_json::json!(4);
+            }),
+        ),
+        (
+            "threshold_1_at_20",
+            variant(&|s| {
+                s["simulation"]["duration_s"] = serde_json::json!(120);
+                s["grid"]["table.speed_rpm"] = serde_json::json!([75]);
+                s.as_object_mut().unwrap().remove("random");
+            }),
+        ),
+        (
+            "rgd_64_at_20",
+            variant(&|s| {
+                s["model"] = serde_json::json!({ "bit": { "law": "rgd" }, "wob": { "amplitude_n": 0 } })
+            }),
+        ),
+        ("pi_64_at_20", variant(&|s| s["model"] = serde_json::json!({ "top_drive": { "mode": "pi" } }))),
+    ];
+    let reference = std::env::var_os("STICKSLIP_REFERENCE");
+    for (name, study) in studies {
+        let file = dir.join(format!("{name}.json"));
+        std::fs::write(&file, study.to_string()).unwrap();
+        let out = dir.join(name);
+        let mut group = c.benchmark_group(format!("lanes/{name}"));
+        group.sample_size(10);
+        let ours = |lanes: Option<&str>| {
+            let mut command = Command::new(env!("CARGO_BIN_EXE_stickslip"));
+            match lanes {
+                Some(w) => command.env("STICKSLIP_LANES", w),
+                None => command.env_remove("STICKSLIP_LANES"),
+            };
+            command
+        };
+        group.bench_function("one_lane", |b| b.iter(|| run_with(ours(Some("1")), &file, &out, 1)));
+        group.bench_function("default", |b| b.iter(|| run_with(ours(None), &file, &out, 1)));
+        if let Some(program) = &reference {
+            group.bench_function("reference", |b| {
+                b.iter(|| {
+                    let mut command = Command::new(program);
+                    command.env("STICKSLIP_LANES", "1");
+                    run_with(command, &file, &out, 1)
+                })
+            });
+        }
+        group.finish();
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+criterion_group!(benches, command, price, calibration, lanes);
 criterion_main!(benches);
