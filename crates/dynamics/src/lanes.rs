@@ -13,7 +13,7 @@ use crate::hertz::{Hertz, axial_field};
 use crate::metrics::Run;
 use crate::model::{AxialTop, BitLaw, DriveMode, Model, Simulation};
 use crate::newmark::{LaneField, Newmark, Nodes};
-use crate::simulate::{Options, checked, simulate};
+use crate::simulate::{Options, checked, run_checked};
 use crate::sine::sin_lanes;
 use crate::solver::SparseCholesky;
 use crate::torsion::Torsion;
@@ -72,23 +72,22 @@ struct FactorKey {
     rgd: Option<AxialTop>,
 }
 
-fn key(model: &Model, sim: &Simulation) -> Option<FactorKey> {
-    (model.validate().is_ok() && sim.validate_for(model).is_ok()).then(|| {
-        let chain = discretise(model, sim.elements_for(model) as usize);
-        let drive = (model.top_drive.mode == DriveMode::Pi)
-            .then(|| (model.top_drive.inertia_kg_m2, gains(model, &chain.torsion)));
-        FactorKey {
-            chain,
-            damping: (model.damping.torsional_ratio, model.damping.axial_ratio),
-            integrator: (model.integrator.beta, model.integrator.gamma),
-            axial: model.axial.enabled,
-            drive,
-            rgd: (model.bit.law == BitLaw::Rgd).then(|| model.axial.top_for(BitLaw::Rgd)),
-        }
-    })
+/// The key of a model and simulation that [`checked`] accepted.
+fn key(model: &Model, sim: &Simulation) -> FactorKey {
+    let chain = discretise(model, sim.elements_for(model) as usize);
+    let drive = (model.top_drive.mode == DriveMode::Pi)
+        .then(|| (model.top_drive.inertia_kg_m2, gains(model, &chain.torsion)));
+    FactorKey {
+        chain,
+        damping: (model.damping.torsional_ratio, model.damping.axial_ratio),
+        integrator: (model.integrator.beta, model.integrator.gamma),
+        axial: model.axial.enabled,
+        drive,
+        rgd: (model.bit.law == BitLaw::Rgd).then(|| model.axial.top_for(BitLaw::Rgd)),
+    }
 }
 
-/// Runs every model of `models` under `sim`, as [`simulate`] would one by one, with
+/// Runs every model of `models` under `sim`, as [`crate::simulate()`] would one by one, with
 /// consecutive models that share a factor in lanes of `width` (2, 4 or 8; 1 runs all
 /// alone; a width between them takes the one below). Each result is bit for bit the scalar run's.
 pub fn simulate_batch(
@@ -104,8 +103,10 @@ pub fn simulate_batch(
         4..=7 => 4,
         _ => 8,
     };
+    // Each run's input checked once: the key and the set-up take it as checked.
+    let checks: Vec<Result<u64, SimError>> = models.iter().map(|m| checked(m, sim, options)).collect();
     let keys: Vec<Option<FactorKey>> =
-        models.iter().map(|m| if width > 1 { key(m, sim) } else { None }).collect();
+        models.iter().zip(&checks).map(|(m, c)| (width > 1 && c.is_ok()).then(|| key(m, sim))).collect();
     let mut out = Vec::with_capacity(models.len());
     let mut i = 0;
     while i < models.len() {
@@ -114,12 +115,15 @@ pub fn simulate_batch(
         while keys[i].is_some() && len < width && i + len < models.len() && keys[i + len] == keys[i] {
             len += 1;
         }
-        let group: Vec<&Model> = models[i..i + len].iter().collect();
+        let group: Vec<(&Model, u64)> =
+            (i..i + len).filter_map(|j| checks[j].as_ref().ok().map(|&every| (&models[j], every))).collect();
         match len {
-            1 => out.push(simulate(&models[i], sim, options)),
-            _ if width == 8 => out.extend(lanes::<8>(&group, sim, options)),
-            _ if width == 4 => out.extend(lanes::<4>(&group, sim, options)),
-            _ => out.extend(lanes::<2>(&group, sim, options)),
+            1 => out.push(
+                checks[i].clone().and_then(|every| run_checked::<SparseCholesky>(&models[i], sim, every)),
+            ),
+            _ if width == 8 => out.extend(lanes::<8>(&group, sim)),
+            _ if width == 4 => out.extend(lanes::<4>(&group, sim)),
+            _ => out.extend(lanes::<2>(&group, sim)),
         }
         i += len;
     }
@@ -128,31 +132,27 @@ pub fn simulate_batch(
 
 /// Runs up to L models in L lanes (the last repeated to fill them; its copies are
 /// dropped), with the widest instructions the machine has.
-fn lanes<const L: usize>(
-    models: &[&Model],
-    sim: &Simulation,
-    options: Options,
-) -> Vec<Result<Run, SimError>> {
-    let full: [&Model; L] = std::array::from_fn(|l| models[l.min(models.len() - 1)]);
-    let rgd = models[0].bit.law == BitLaw::Rgd;
+fn lanes<const L: usize>(models: &[(&Model, u64)], sim: &Simulation) -> Vec<Result<Run, SimError>> {
+    let full: [(&Model, u64); L] = std::array::from_fn(|l| models[l.min(models.len() - 1)]);
+    let rgd = models[0].0.bit.law == BitLaw::Rgd;
     #[cfg(target_arch = "x86_64")]
     let mut r = {
         use std::arch::is_x86_feature_detected as has;
         // SAFETY: each branch runs code compiled for features the CPU was just found to have.
         unsafe {
             if L >= 8 && has!("avx512f") {
-                run_avx512::<L>(&full, sim, options, rgd)
+                run_avx512::<L>(&full, sim, rgd)
             } else if L == 4 && has!("avx512f") && has!("avx512vl") {
-                run_avx512vl::<L>(&full, sim, options, rgd)
+                run_avx512vl::<L>(&full, sim, rgd)
             } else if L >= 4 && has!("avx2") {
-                run_avx2::<L>(&full, sim, options, rgd)
+                run_avx2::<L>(&full, sim, rgd)
             } else {
-                both::<L>(&full, sim, options, rgd)
+                both::<L>(&full, sim, rgd)
             }
         }
     };
     #[cfg(not(target_arch = "x86_64"))]
-    let mut r = both::<L>(&full, sim, options, rgd);
+    let mut r = both::<L>(&full, sim, rgd);
     r.truncate(models.len());
     r
 }
@@ -163,12 +163,11 @@ macro_rules! with_features {
         #[cfg(target_arch = "x86_64")]
         #[target_feature(enable = $features)]
         fn $name<const L: usize>(
-            models: &[&Model; L],
+            models: &[(&Model, u64); L],
             sim: &Simulation,
-            options: Options,
             rgd: bool,
         ) -> Vec<Result<Run, SimError>> {
-            both::<L>(models, sim, options, rgd)
+            both::<L>(models, sim, rgd)
         }
     };
 }
@@ -180,33 +179,27 @@ with_features!(run_avx2, "avx2");
 /// The step loop of the batch's family: the RGD law's, or the Hertz contact's.
 #[inline(always)]
 fn both<const L: usize>(
-    models: &[&Model; L],
+    models: &[(&Model, u64); L],
     sim: &Simulation,
-    options: Options,
     rgd: bool,
 ) -> Vec<Result<Run, SimError>> {
-    if rgd { run_rgd::<L>(models, sim, options) } else { run::<L>(models, sim, options) }
+    if rgd { run_rgd::<L>(models, sim) } else { run::<L>(models, sim) }
 }
 
 /// The lanes' step loop: [`crate::hertz::run`]'s, with the passes shared.
 #[inline(always)]
-fn run<const L: usize>(
-    models: &[&Model; L],
-    sim: &Simulation,
-    options: Options,
-) -> Vec<Result<Run, SimError>> {
-    let nm = Newmark::new(sim.dt_s, models[0].integrator.beta, models[0].integrator.gamma);
+fn run<const L: usize>(models: &[(&Model, u64); L], sim: &Simulation) -> Vec<Result<Run, SimError>> {
+    let nm = Newmark::new(sim.dt_s, models[0].0.integrator.beta, models[0].0.integrator.gamma);
     // The set-up a batch shares: the chain, the modes for the damping, both factors and
     // the bit responses, once (the lanes' models share them; a PI drive's torsion, which
     // carries the lane's own controller, is set up for each lane). Then each lane's own:
     // its loads, contact and static state (a lane that cannot start fails alone).
-    let d = discretise(models[0], sim.elements_for(models[0]) as usize);
-    let shared = Torsion::<SparseCholesky>::new(models[0], &d, nm)
-        .and_then(|torsion| Ok((torsion, axial_field::<SparseCholesky>(models[0], &d, nm)?)));
+    let d = discretise(models[0].0, sim.elements_for(models[0].0) as usize);
+    let shared = Torsion::<SparseCholesky>::new(models[0].0, &d, nm)
+        .and_then(|torsion| Ok((torsion, axial_field::<SparseCholesky>(models[0].0, &d, nm)?)));
     let mut runs: Vec<Result<Hertz<SparseCholesky>, SimError>> = models
         .iter()
-        .map(|m| {
-            let every = checked(m, sim, options)?;
+        .map(|&(m, every)| {
             let (torsion, axial) = shared.as_ref().map_err(Clone::clone)?;
             let torsion = match m.top_drive.mode {
                 DriveMode::Imposed => torsion.at_speed(m.table.speed_rad_s()),
@@ -367,19 +360,12 @@ fn run<const L: usize>(
 /// shared. Each lane is set up as its scalar run is (its own fields, factored alike:
 /// the lanes' key makes them the same), and the batch steps the lanes' state gathered.
 #[inline(always)]
-fn run_rgd<const L: usize>(
-    models: &[&Model; L],
-    sim: &Simulation,
-    options: Options,
-) -> Vec<Result<Run, SimError>> {
-    let nm = Newmark::new(sim.dt_s, models[0].integrator.beta, models[0].integrator.gamma);
-    let d = discretise(models[0], sim.elements_for(models[0]) as usize);
+fn run_rgd<const L: usize>(models: &[(&Model, u64); L], sim: &Simulation) -> Vec<Result<Run, SimError>> {
+    let nm = Newmark::new(sim.dt_s, models[0].0.integrator.beta, models[0].0.integrator.gamma);
+    let d = discretise(models[0].0, sim.elements_for(models[0].0) as usize);
     let mut runs: Vec<Result<Drill<SparseCholesky>, SimError>> = models
         .iter()
-        .map(|m| {
-            let every = checked(m, sim, options)?;
-            Drill::new(m, sim, every, &d, nm, Torsion::new(m, &d, nm)?)
-        })
+        .map(|&(m, every)| Drill::new(m, sim, every, &d, nm, Torsion::new(m, &d, nm)?))
         .collect();
     let Some(first) = runs.iter().position(|r| r.is_ok()) else {
         return runs.into_iter().map(|r| r.map(|_| unreachable!())).collect();

@@ -45,7 +45,16 @@ pub fn simulate_with<S: LinearSolver>(
     sim: &Simulation,
     options: Options,
 ) -> Result<Run, SimError> {
-    let every = checked(model, sim, options)?;
+    run_checked::<S>(model, sim, checked(model, sim, options)?)
+}
+
+/// [`simulate_with`] of a model and simulation already checked ([`checked`] gave
+/// `every`): each run is validated once on its way in.
+pub(crate) fn run_checked<S: LinearSolver>(
+    model: &Model,
+    sim: &Simulation,
+    every: u64,
+) -> Result<Run, SimError> {
     let d = discretise(model, sim.elements_for(model) as usize);
     let nm = Newmark::new(sim.dt_s, model.integrator.beta, model.integrator.gamma);
     let torsion = Torsion::<S>::new(model, &d, nm)?;
