@@ -586,10 +586,14 @@ pub fn auto_elements(model: &Model) -> u32 {
         .map(|s| (s.shear_modulus_pa / s.density_kg_m3).sqrt())
         .fold(f64::INFINITY, f64::min);
     let per_wave = AUTO_ELEMENTS_PER_WAVELENGTH * length * f / speed;
-    let n =
-        if per_wave.is_finite() { per_wave.ceil().min(crate::validate::MAX_ELEMENTS as f64) } else { 0.0 };
+    let n = if per_wave.is_finite() { per_wave.ceil().min(MAX_ELEMENTS as f64) } else { 0.0 };
     (n as u32).max(AUTO_MIN_ELEMENTS).max(model.sections.len() as u32)
 }
+
+/// Most elements a string may be cut into (each holds both fields' state; beyond this a
+/// run would not end in any useful time): the bound `simulation.elements` is checked
+/// against, and the rule of "auto" stops at.
+pub const MAX_ELEMENTS: u32 = 100_000;
 
 /// `simulation.elements`: a count, or "auto".
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

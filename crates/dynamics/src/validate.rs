@@ -1,6 +1,8 @@
 //! Rejecting impossible input before it reaches the integrator, with the field named.
 
-use crate::model::{AxialTop, BitLaw, DriveMode, Elements, Model, RgdStart, Simulation, Window};
+use crate::model::{
+    AxialTop, BitLaw, DriveMode, Elements, MAX_ELEMENTS, Model, RgdStart, Simulation, Window,
+};
 
 /// An impossible value, named by its dotted path in the model or simulation
 /// (`sections.0.inner_diameter_m`, `dt_s`, ...).
@@ -156,10 +158,6 @@ impl Model {
         Ok(())
     }
 }
-
-/// Most elements a string may be cut into (each holds both fields' state; beyond this a
-/// run would not end in any useful time).
-pub const MAX_ELEMENTS: u32 = 100_000;
 
 impl Simulation {
     /// Checks a positive dt; a fixed window with a positive duration and a non-negative

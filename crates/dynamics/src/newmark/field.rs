@@ -3,8 +3,9 @@
 //! step for a linear solver without a bidiagonal factor (assembly, the solver's own
 //! substitutions, then the correction), which the reference solver of the tests takes.
 
+use super::lane_field::{LaneField, Nodes};
 use super::passes::{backward, forward};
-use super::{Ends, LaneField, Newmark, Node, Nodes, predictors};
+use super::scheme::{Ends, Newmark, Node, predictors};
 use crate::chain::Chain;
 use crate::modal::Rayleigh;
 use crate::solver::{FactorError, LinearSolver};
@@ -169,6 +170,7 @@ impl<S: LinearSolver> Field<S> {
     }
 
     /// Node `i`'s state at t, for node 0, node 1 or the bit.
+
     #[cfg(test)]
     fn node(&self, i: usize) -> Node {
         self.lanes.ends[0].get(i, self.len())
@@ -415,6 +417,47 @@ impl<S: LinearSolver> Nodes for Field<S> {
 
     fn add_response(&mut self, g_top: f64, g_bit: f64) {
         Field::add_response(self, g_top, g_bit)
+    }
+}
+
+/// Lanes gathered from runs' own fields.
+impl<const L: usize> LaneField<L> {
+    /// The lanes of `fields`, each set up as a scalar run sets it up, which must share
+    /// their chain, damping, constants and factor (the first's are taken).
+    pub fn new<S: LinearSolver>(fields: &[&Field<S>; L]) -> LaneField<L> {
+        let t = &fields[0].lanes;
+        assert!(t.lower.len() == t.q.len(), "lanes need a bidiagonal factor");
+        assert!(
+            fields
+                .iter()
+                .all(|f| f.lanes.top_damping == t.top_damping && f.lanes.w_top.len() == t.w_top.len()),
+            "lanes share their top damping and top response"
+        );
+        let gather = |get: fn(&LaneField<1>) -> &[[f64; 1]]| -> Vec<[f64; L]> {
+            (0..t.q.len()).map(|i| std::array::from_fn(|k| get(&fields[k].lanes)[i][0])).collect()
+        };
+        LaneField {
+            mass: t.mass.clone(),
+            k_diag: t.k_diag.clone(),
+            k_off: t.k_off.clone(),
+            k_top: t.k_top,
+            rayleigh: t.rayleigh,
+            top_damping: t.top_damping,
+            nm: t.nm,
+            pu: t.pu,
+            pv: t.pv,
+            kq: t.kq,
+            kv: t.kv,
+            w: t.w.clone(),
+            w_top: t.w_top.clone(),
+            lower: t.lower.clone(),
+            inv_pivot: t.inv_pivot.clone(),
+            q: gather(|f| &f.q),
+            vt: gather(|f| &f.vt),
+            x: vec![[0.0; L]; t.q.len()],
+            body: std::array::from_fn(|k| fields[k].lanes.body[0]),
+            ends: std::array::from_fn(|k| fields[k].lanes.ends[0]),
+        }
     }
 }
 

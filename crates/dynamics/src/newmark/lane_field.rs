@@ -2,14 +2,13 @@
 //! (docs/model.md section 5.7), and the view of one lane that a run's bit, drive and
 //! metrics work on ([`Nodes`]).
 
-use super::passes::{backward, backward_pair, forward, forward_pair};
-use super::{Ends, Field, Newmark, Node, predictors};
+use super::scheme::{Ends, Newmark, Node, predictors};
 use crate::modal::Rayleigh;
-use crate::solver::LinearSolver;
 
 /// L samples of one field, one per lane: the chain, damping, Newmark constants, factor
 /// and unit responses are shared; each lane has its own state, body load and forces.
-/// A [`Field`] is one of these with one lane.
+/// A [`crate::newmark::Field`] is one of these with one lane; its constructor gathers
+/// lanes from fields (`field.rs`), its passes are in `passes.rs`.
 #[derive(Clone)]
 pub struct LaneField<const L: usize> {
     pub(super) mass: Vec<f64>,
@@ -54,44 +53,6 @@ pub struct LaneField<const L: usize> {
 }
 
 impl<const L: usize> LaneField<L> {
-    /// The lanes of `fields`, each set up as a scalar run sets it up, which must share
-    /// their chain, damping, constants and factor (the first's are taken).
-    pub fn new<S: LinearSolver>(fields: &[&Field<S>; L]) -> LaneField<L> {
-        let t = &fields[0].lanes;
-        assert!(t.lower.len() == t.q.len(), "lanes need a bidiagonal factor");
-        assert!(
-            fields
-                .iter()
-                .all(|f| f.lanes.top_damping == t.top_damping && f.lanes.w_top.len() == t.w_top.len()),
-            "lanes share their top damping and top response"
-        );
-        let gather = |get: fn(&LaneField<1>) -> &[[f64; 1]]| -> Vec<[f64; L]> {
-            (0..t.q.len()).map(|i| std::array::from_fn(|k| get(&fields[k].lanes)[i][0])).collect()
-        };
-        LaneField {
-            mass: t.mass.clone(),
-            k_diag: t.k_diag.clone(),
-            k_off: t.k_off.clone(),
-            k_top: t.k_top,
-            rayleigh: t.rayleigh,
-            top_damping: t.top_damping,
-            nm: t.nm,
-            pu: t.pu,
-            pv: t.pv,
-            kq: t.kq,
-            kv: t.kv,
-            w: t.w.clone(),
-            w_top: t.w_top.clone(),
-            lower: t.lower.clone(),
-            inv_pivot: t.inv_pivot.clone(),
-            q: gather(|f| &f.q),
-            vt: gather(|f| &f.vt),
-            x: vec![[0.0; L]; t.q.len()],
-            body: std::array::from_fn(|k| fields[k].lanes.body[0]),
-            ends: std::array::from_fn(|k| fields[k].lanes.ends[0]),
-        }
-    }
-
     /// Number of free nodes.
     #[inline(always)]
     pub fn len(&self) -> usize {
@@ -147,7 +108,7 @@ impl<const L: usize> LaneField<L> {
     /// `l`'s step just completed: y += g_top w_top + g_bit w, and the Newmark updates of
     /// y (u += y, v += a1 y, a += a0 y, so the predictors gain kq y and kv y). A step
     /// completed with forces g is, by linearity, the step with g plus these. Needs the
-    /// top response ([`Field::solve_top_response`]).
+    /// top response ([`crate::newmark::Field::solve_top_response`]).
     pub fn add_response(&mut self, l: usize, g_top: f64, g_bit: f64) {
         assert_eq!(self.w_top.len(), self.len(), "solve_top_response comes first");
         let (a0, a1) = (self.nm.a0, self.nm.a1);
@@ -165,47 +126,11 @@ impl<const L: usize> LaneField<L> {
             }
         }
     }
-
-    /// The forward pass of a step for one field of lanes, with `f` the (top, bit) loads
-    /// of each lane (loads at t + dt, the bit's nonlinear force left out). Returns y at
-    /// the bit, per lane.
-    #[inline(always)]
-    pub fn predict(&mut self, f: &[(f64, f64); L]) -> [f64; L] {
-        forward::<L, true>(self, f)
-    }
-
-    /// [`LaneField::predict`] for two fields of lanes (the axial and torsional fields of
-    /// the same samples), their passes interleaved row by row so that their dependency
-    /// chains overlap.
-    #[inline(always)]
-    pub fn predict_pair(
-        a: &mut Self,
-        fa: &[(f64, f64); L],
-        b: &mut Self,
-        fb: &[(f64, f64); L],
-    ) -> ([f64; L], [f64; L]) {
-        forward_pair(a, fa, b, fb)
-    }
-
-    /// Completes the step with bit forces `g`: y = x + g w beyond the predictors, the
-    /// Newmark updates of the nodes the run reads, and the next step's predictors at
-    /// every node, in one backward pass fused with the back substitution.
-    #[inline(always)]
-    pub fn correct(&mut self, g: &[f64; L]) {
-        backward::<L, true>(self, g)
-    }
-
-    /// [`LaneField::correct`] for two fields of lanes, their passes interleaved node by
-    /// node.
-    #[inline(always)]
-    pub fn correct_pair(a: &mut Self, ga: &[f64; L], b: &mut Self, gb: &[f64; L]) {
-        backward_pair(a, ga, b, gb)
-    }
 }
 
 /// What a run reads and sets of a field at its ends once a step's passes are done: the
 /// top (node 0 and the top element), the bit node, and the response to forces there.
-/// A [`Field`] is one; so is each [`Lane`] of a [`LaneField`].
+/// A [`crate::newmark::Field`] is one; so is each [`Lane`] of a [`LaneField`].
 pub trait Nodes {
     /// Node 0's displacement and velocity.
     fn top_state(&self) -> (f64, f64);

@@ -10,7 +10,8 @@
 //! so that each is a vector instruction; a lane's operations, and their order, do not
 //! depend on L, so every lane gives the bits of its scalar run.
 
-use super::{Ends, LaneField, Node};
+use super::lane_field::LaneField;
+use super::scheme::{Ends, Node};
 
 /// One field's forward pass: the state it reads, the factor (when the pass substitutes),
 /// and what it carries from row to row.
@@ -302,5 +303,44 @@ pub(super) fn backward_pair<const L: usize>(
     for j in (0..shared).rev() {
         pa.node::<true>(j);
         pb.node::<true>(j);
+    }
+}
+
+/// The passes of a step over a field of lanes, for the run's loops.
+impl<const L: usize> LaneField<L> {
+    /// The forward pass of a step for one field of lanes, with `f` the (top, bit) loads
+    /// of each lane (loads at t + dt, the bit's nonlinear force left out). Returns y at
+    /// the bit, per lane.
+    #[inline(always)]
+    pub fn predict(&mut self, f: &[(f64, f64); L]) -> [f64; L] {
+        forward::<L, true>(self, f)
+    }
+
+    /// [`LaneField::predict`] for two fields of lanes (the axial and torsional fields of
+    /// the same samples), their passes interleaved row by row so that their dependency
+    /// chains overlap.
+    #[inline(always)]
+    pub fn predict_pair(
+        a: &mut Self,
+        fa: &[(f64, f64); L],
+        b: &mut Self,
+        fb: &[(f64, f64); L],
+    ) -> ([f64; L], [f64; L]) {
+        forward_pair(a, fa, b, fb)
+    }
+
+    /// Completes the step with bit forces `g`: y = x + g w beyond the predictors, the
+    /// Newmark updates of the nodes the run reads, and the next step's predictors at
+    /// every node, in one backward pass fused with the back substitution.
+    #[inline(always)]
+    pub fn correct(&mut self, g: &[f64; L]) {
+        backward::<L, true>(self, g)
+    }
+
+    /// [`LaneField::correct`] for two fields of lanes, their passes interleaved node by
+    /// node.
+    #[inline(always)]
+    pub fn correct_pair(a: &mut Self, ga: &[f64; L], b: &mut Self, gb: &[f64; L]) {
+        backward_pair(a, ga, b, gb)
     }
 }
