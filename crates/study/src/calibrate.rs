@@ -15,11 +15,12 @@ use crate::abc::{self, Found, Proposal, Statistics};
 use crate::calibration::CalibrationPlan;
 use crate::columns;
 use crate::design::Plan;
+use crate::error::SampleError;
 use crate::error::StudyError;
 use crate::identity::Identity;
 use crate::results::{ResultsDir, Start, Table, location};
-use crate::run::{Begin, Progress, Ran, Report, RunConfig};
-use crate::runner::{self, SampleError};
+use crate::run_io::{Begin, Progress, Ran, Report, RunConfig};
+use crate::runner;
 use crate::tables::{column, index_column, read_indices, runs_numbers, runs_strings};
 
 /// A run's result: its statistics or why it failed, and its wall time.

@@ -10,10 +10,10 @@ use stickslip_dynamics::{Model, Options, Simulation, simulate};
 use crate::abc::{Candidate, Proposal, Settings};
 use crate::dist::{Sampler, normal_quantile};
 use crate::drilling_log::{Log, STATISTICS, statistic_column};
+use crate::error::SampleError;
 use crate::error::StudyError;
 use crate::params::{Base, Param};
 use crate::rng::stream;
-use crate::runner::SampleError;
 use crate::spec::{Calibration, Import, Study};
 
 /// One model of a calibration: a value of each choice field.
@@ -274,7 +274,7 @@ impl CalibrationPlan {
             .map_err(|e| SampleError::Parameters(e.to_string()))?;
         let options = Options { timeseries_every: Some(self.every) };
         let run = std::panic::catch_unwind(|| simulate(&model, &sim, options))
-            .map_err(crate::runner::panicked)??;
+            .map_err(crate::error::panicked)??;
         let series = run.timeseries.expect("a series was asked for");
         let mut rng = stream(self.settings.seed, (1 << 62) | p.sample());
         let mut noise = |c: usize, _row: usize| {

@@ -20,12 +20,9 @@ use stickslip_dynamics::{Elements, Metrics, Options, Simulation, simulate};
 
 use crate::columns::{self, SUMMARISED};
 use crate::design::Plan;
-use crate::error::StudyError;
-use crate::spec::{Convergence, Study};
+use crate::spec::Convergence;
 use crate::tables::index_column;
 
-/// The most refinements a study may ask for (elements x16).
-pub const MAX_LEVELS: u32 = 4;
 /// Roache's safety factor for a three-level study.
 pub const SAFETY_FACTOR: f64 = 1.25;
 /// The observed orders believed: outside [0.5, 6] the differences are not converging
@@ -37,30 +34,6 @@ pub const MAX_ORDER: f64 = 6.0;
 /// Where a grid point has no sampling interval to compare with (fewer than 6 samples),
 /// a discretisation error above this is warned of.
 pub const WARN_WITHOUT_INTERVAL: f64 = 0.02;
-
-/// Checks a `convergence` section against its study.
-pub(crate) fn check(c: &Convergence, study: &Study, replicates: u64) -> Result<(), StudyError> {
-    if study.boundary.is_some() || study.sensitivity.is_some() {
-        return Err(StudyError::invalid(
-            "convergence",
-            "numerical error bars are computed for grid and random studies; a boundary or sensitivity \
-             study has none yet (run `stickslip converge` on a grid study at the same settings)",
-        ));
-    }
-    if c.samples == 0 || c.samples > replicates {
-        return Err(StudyError::invalid(
-            "convergence.samples",
-            format!("must be between 1 and the replicates per grid point ({replicates}), got {}", c.samples),
-        ));
-    }
-    if c.levels == 0 || c.levels > MAX_LEVELS {
-        return Err(StudyError::invalid(
-            "convergence.levels",
-            format!("must be between 1 and {MAX_LEVELS}, got {}", c.levels),
-        ));
-    }
-    Ok(())
-}
 
 /// The simulation of refinement `level` (0: the study's own) of `sim` for `model`.
 pub fn refined(sim: &Simulation, model: &stickslip_dynamics::Model, level: u32, dt: bool) -> Simulation {

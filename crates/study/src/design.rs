@@ -185,7 +185,7 @@ impl Plan {
         check_varied_once(&all)?;
         let replicates = random.as_ref().map_or(1, |r| r.samples);
         if let Some(c) = &study.convergence {
-            crate::convergence::check(c, &study, replicates)?;
+            c.check(&study, replicates)?;
         }
         let boundary = match boundary_plan(&study, &base, &all, grid_points, replicates)? {
             None => None,

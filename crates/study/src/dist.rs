@@ -331,6 +331,19 @@ pub fn drawn(
     Ok(params)
 }
 
+/// The type-7 quantile (numpy's "linear") of sorted values: x[h] interpolated at
+/// h = (n - 1) q. `None` for no value.
+pub fn quantile(sorted: &[f64], q: f64) -> Option<f64> {
+    let n = sorted.len();
+    if n == 0 {
+        return None;
+    }
+    let h = (n - 1) as f64 * q;
+    let lo = h.floor() as usize;
+    let hi = (lo + 1).min(n - 1);
+    Some(sorted[lo] + (h - lo as f64) * (sorted[hi] - sorted[lo]))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -194,7 +194,7 @@ pub(crate) fn statistics(t: &[f64], x: &[f64]) -> [f64; 8] {
     let sd = (x.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / n).sqrt();
     let mut sorted = x.to_vec();
     sorted.sort_by(f64::total_cmp);
-    let q = |p: f64| crate::summary::quantile(&sorted, p).expect("a window has rows");
+    let q = |p: f64| crate::dist::quantile(&sorted, p).expect("a window has rows");
     let span = t[t.len() - 1] - t[0];
     let (low, high) = (mean - 0.5 * sd, mean + 0.5 * sd);
     let mut below = x[0] < low;

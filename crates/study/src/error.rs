@@ -5,6 +5,8 @@
 
 use std::path::PathBuf;
 
+use stickslip_dynamics::SimError;
+
 /// What a directory held that belongs to another study.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Held {
@@ -375,6 +377,30 @@ impl StudyError {
     pub fn is_invalid(&self) -> bool {
         self.group() != Group::Run
     }
+}
+
+/// Why a sample has no metrics (its `error` column is this, displayed).
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum SampleError {
+    /// The sample's values do not make a valid model.
+    #[error("invalid parameters: {0}")]
+    Parameters(String),
+    /// The simulation failed, at a time and in a field.
+    #[error(transparent)]
+    Simulation(#[from] SimError),
+    /// The simulation panicked: a bug, which fails this sample and not the study.
+    #[error("internal error (please report it): the simulation panicked: {0}")]
+    Panic(String),
+}
+
+/// The panic of a simulation as a sample's error.
+pub(crate) fn panicked(panic: Box<dyn std::any::Any + Send>) -> SampleError {
+    let what = panic
+        .downcast_ref::<&str>()
+        .map(|s| s.to_string())
+        .or_else(|| panic.downcast_ref::<String>().cloned())
+        .unwrap_or_default();
+    SampleError::Panic(what)
 }
 
 #[cfg(test)]

@@ -78,7 +78,7 @@ fn analyses(
 /// its scan's (the grid with the boundary axis), a sensitivity study's that of its
 /// independent rows.
 fn summary(path: &Path, plan: &Plan, runs: &DataFrame) -> Result<(DataFrame, Vec<String>), StudyError> {
-    let rows = crate::tables::summarised_rows(plan, runs).map_err(StudyError::table(path))?;
+    let rows = crate::frames::summarised_rows(plan, runs).map_err(StudyError::table(path))?;
     crate::summary::summary_frame(plan, &rows).map_err(StudyError::table(path))
 }
 
@@ -109,7 +109,7 @@ pub fn converge(dir: &Path, c: &Convergence, threads: usize) -> Result<Vec<Strin
         ));
     }
     let plan = results.plan()?;
-    crate::convergence::check(c, &plan.study, plan.replicates)?;
+    c.check(&plan.study, plan.replicates)?;
     let refinement = crate::convergence::refine(&plan, c, &crate::runner::pool(threads)?);
     // A summary converged before has its columns replaced by the new ones.
     let summary = results.read(Table::Summary)?;

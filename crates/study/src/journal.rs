@@ -96,7 +96,7 @@ impl Journal {
 
     /// Appends the rows of `outcomes` as one part.
     pub(crate) fn append(&mut self, plan: &Plan, outcomes: &[Outcome]) -> Result<(), StudyError> {
-        let mut df = tables::runs_frame(plan, outcomes).map_err(StudyError::table(&self.dir))?;
+        let mut df = crate::frames::runs_frame(plan, outcomes).map_err(StudyError::table(&self.dir))?;
         self.append_rows(&mut df)
     }
 

@@ -35,6 +35,7 @@ mod error;
 mod estimate;
 mod export;
 mod finish;
+mod frames;
 mod grid;
 mod grow;
 mod hash;
@@ -53,6 +54,7 @@ mod random;
 mod results;
 mod rng;
 mod run;
+mod run_io;
 mod runner;
 mod saltelli;
 mod sensitivity;
@@ -66,10 +68,11 @@ mod words;
 
 pub use boundary_plan::LineCounts;
 pub use design::Plan;
-pub use error::{Group, Held, MergeError, StudyError, safe_in_journal};
+pub use error::{Group, Held, MergeError, SampleError, StudyError, safe_in_journal};
 pub use estimate::{NS_PER_ELEMENT_STEP, NS_PER_STEP, estimate_s, validation};
 pub use export::export_csv;
 pub use finish::{converge, discretisation_warnings};
+pub use frames::write_design;
 pub use grid::MAX_CHECKED_POINTS;
 pub use hash::fnv1a;
 pub use inspect::{describe, describe_json};
@@ -79,12 +82,12 @@ pub use params::{Kind, Param};
 pub use provenance::{Provenance, describe as describe_provenance};
 pub use results::{Mode, ResultsDir, Table, location};
 pub use run::{Begin, BoundaryRuns, Progress, Ran, Report, RunConfig, Silent, run};
-pub use runner::{Outcome, SampleError, default_threads, run_sample};
+pub use runner::{Outcome, default_threads, run_sample};
 pub use sensitivity::impossible as impossible_indices;
 pub use shard::Shard;
 pub use spec::{Convergence, Import, Study};
 pub use tables::{
-    Columns, Values, check_table_format, is_temporary_of, read_columns, temporary, write_design, write_text,
+    Columns, Values, check_table_format, is_temporary_of, read_columns, temporary, write_text,
     write_timeseries,
 };
 

@@ -7,24 +7,10 @@ use std::sync::mpsc::SyncSender;
 use std::time::Instant;
 
 use rayon::prelude::*;
-use stickslip_dynamics::{Metrics, Options, SimError, TimeSeries, lane_width, simulate, simulate_batch};
+use stickslip_dynamics::{Metrics, Options, TimeSeries, lane_width, simulate, simulate_batch};
 
 use crate::design::Plan;
-use crate::error::StudyError;
-
-/// Why a sample has no metrics (its `error` column is this, displayed).
-#[derive(Clone, Debug, PartialEq, thiserror::Error)]
-pub enum SampleError {
-    /// The sample's values do not make a valid model.
-    #[error("invalid parameters: {0}")]
-    Parameters(String),
-    /// The simulation failed, at a time and in a field.
-    #[error(transparent)]
-    Simulation(#[from] SimError),
-    /// The simulation panicked: a bug, which fails this sample and not the study.
-    #[error("internal error (please report it): the simulation panicked: {0}")]
-    Panic(String),
-}
+use crate::error::{SampleError, StudyError, panicked};
 
 /// What one sample gave.
 #[derive(Clone, Debug)]
@@ -103,16 +89,6 @@ pub fn run_sample(plan: &Plan, index: u64) -> Outcome {
         wall_time_s: start.elapsed().as_secs_f64(),
         timeseries,
     }
-}
-
-/// The panic of a simulation as a sample's error.
-pub(crate) fn panicked(panic: Box<dyn std::any::Any + Send>) -> SampleError {
-    let what = panic
-        .downcast_ref::<&str>()
-        .map(|s| s.to_string())
-        .or_else(|| panic.downcast_ref::<String>().cloned())
-        .unwrap_or_default();
-    SampleError::Panic(what)
 }
 
 /// Runs the samples `indices` of `plan` (a few consecutive ones): those that keep no time

@@ -13,9 +13,9 @@ use rand::RngExt;
 
 use crate::columns::{self, STICK_SLIP};
 use crate::design::Plan;
+use crate::dist::quantile;
 use crate::rng::stream;
 use crate::saltelli::Block;
-use crate::summary::quantile;
 use crate::tables::{index_column, param_column, runs_numbers, runs_strings};
 
 /// First-order and total indices of every parameter, with their intervals.
@@ -416,7 +416,7 @@ mod tests {
             .unwrap(),
         )
         .unwrap();
-        let runs = crate::tables::runs_frame(&plan, &[crate::runner::run_sample(&plan, 0)]).unwrap();
+        let runs = crate::frames::runs_frame(&plan, &[crate::runner::run_sample(&plan, 0)]).unwrap();
         let numeric: Vec<String> = runs
             .columns()
             .iter()

@@ -382,6 +382,38 @@ impl Default for Convergence {
     }
 }
 
+/// The most refinements a study may ask for (elements x16).
+pub const MAX_LEVELS: u32 = 4;
+
+impl Convergence {
+    /// Checks a `convergence` section against its study.
+    pub(crate) fn check(&self, study: &Study, replicates: u64) -> Result<(), crate::error::StudyError> {
+        if study.boundary.is_some() || study.sensitivity.is_some() {
+            return Err(crate::error::StudyError::invalid(
+                "convergence",
+                "numerical error bars are computed for grid and random studies; a boundary or sensitivity \
+                 study has none yet (run `stickslip converge` on a grid study at the same settings)",
+            ));
+        }
+        if self.samples == 0 || self.samples > replicates {
+            return Err(crate::error::StudyError::invalid(
+                "convergence.samples",
+                format!(
+                    "must be between 1 and the replicates per grid point ({replicates}), got {}",
+                    self.samples
+                ),
+            ));
+        }
+        if self.levels == 0 || self.levels > MAX_LEVELS {
+            return Err(crate::error::StudyError::invalid(
+                "convergence.levels",
+                format!("must be between 1 and {MAX_LEVELS}, got {}", self.levels),
+            ));
+        }
+        Ok(())
+    }
+}
+
 fn two() -> u32 {
     2
 }

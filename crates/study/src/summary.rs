@@ -12,6 +12,7 @@ use polars::prelude::*;
 use crate::columns::{self, SUMMARISED, stat};
 use crate::design::Plan;
 use crate::dist::normal_quantile;
+use crate::dist::quantile;
 use crate::tables::{index_column, param_column, read_indices, runs_numbers, runs_strings};
 
 /// The confidence of every interval in the summary.
@@ -33,19 +34,6 @@ pub fn wilson(k: u64, n: u64, c: f64) -> Option<(f64, f64)> {
     let lo = if k == 0.0 { 0.0 } else { (centre - half).clamp(0.0, p) };
     let hi = if k == n { 1.0 } else { (centre + half).clamp(p, 1.0) };
     Some((lo, hi))
-}
-
-/// The type-7 quantile (numpy's "linear") of sorted values: x[h] interpolated at
-/// h = (n - 1) q. `None` for no value.
-pub fn quantile(sorted: &[f64], q: f64) -> Option<f64> {
-    let n = sorted.len();
-    if n == 0 {
-        return None;
-    }
-    let h = (n - 1) as f64 * q;
-    let lo = h.floor() as usize;
-    let hi = (lo + 1).min(n - 1);
-    Some(sorted[lo] + (h - lo as f64) * (sorted[hi] - sorted[lo]))
 }
 
 /// The ranks (1-based) of the order statistics that bound the q-quantile with

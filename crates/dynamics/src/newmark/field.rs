@@ -170,7 +170,6 @@ impl<S: LinearSolver> Field<S> {
     }
 
     /// Node `i`'s state at t, for node 0, node 1 or the bit.
-
     #[cfg(test)]
     fn node(&self, i: usize) -> Node {
         self.lanes.ends[0].get(i, self.len())
