@@ -188,7 +188,7 @@ fn run(
     let plan = plan(py, path, text, set)?;
     lanes(py)?;
     let out_given = out.is_some();
-    let boundary = plan.boundary.is_some();
+    let boundary = plan.is_boundary();
     let cancel = Arc::new(AtomicBool::new(false));
     let config = RunConfig {
         out: out.map(PathBuf::from),

@@ -40,7 +40,7 @@ pub struct Plan {
     /// The boundary finder, if any: its axis is the grid's last (the scan), and its
     /// bisection runs have indices from [`Plan::samples`] on. Its readers outside the
     /// crate ask [`Plan::is_boundary`] and [`Plan::boundary_counts`].
-    pub boundary: Option<BoundaryPlan>,
+    pub(crate) boundary: Option<BoundaryPlan>,
     /// The calibration, if the study is one (then it has no grid or random design).
     pub calibration: Option<crate::calibration::CalibrationPlan>,
 }
