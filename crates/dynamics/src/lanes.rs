@@ -12,7 +12,7 @@ use crate::error::{FieldName, SimError};
 use crate::hertz::{Hertz, axial_field};
 use crate::metrics::Run;
 use crate::model::{AxialTop, BitLaw, DriveMode, Model, Simulation};
-use crate::newmark::{LaneField, Newmark, Nodes};
+use crate::newmark::{Field, LaneField, Newmark, Nodes};
 use crate::simulate::{Options, checked, run_checked};
 use crate::sine::sin_lanes;
 use crate::solver::SparseCholesky;
@@ -208,18 +208,9 @@ fn run<const L: usize>(models: &[(&Model, u64); L], sim: &Simulation) -> Vec<Res
             Hertz::with_fields(m, sim, every, &d, torsion, axial.clone())
         })
         .collect();
-    let Some(first) = runs.iter().position(|r| r.is_ok()) else {
+    let Some((mut torsion, mut axial)) = gather(&runs, |h| (&h.torsion.field, h.axial.as_ref())) else {
         return runs.into_iter().map(|r| r.map(|_| unreachable!())).collect();
     };
-    // Lanes that failed at set-up step with the first good lane's state (ignored).
-    let good: Vec<&Hertz<SparseCholesky>> =
-        (0..L).map(|l| runs[l].as_ref().unwrap_or_else(|_| runs[first].as_ref().unwrap())).collect();
-    let mut torsion = LaneField::<L>::new(&std::array::from_fn(|l| &good[l].torsion.field));
-    let mut axial = good[0]
-        .axial
-        .is_some()
-        .then(|| LaneField::<L>::new(&std::array::from_fn(|l| good[l].axial.as_ref().unwrap())));
-    drop(good);
     let mut alive: [bool; L] = std::array::from_fn(|l| runs[l].is_ok());
     let mut failed: Vec<Option<SimError>> = vec![None; L];
 
@@ -347,13 +338,7 @@ fn run<const L: usize>(models: &[(&Model, u64); L], sim: &Simulation) -> Vec<Res
             break;
         }
     }
-    runs.into_iter()
-        .zip(failed)
-        .map(|(r, e)| match (r, e) {
-            (Err(e), _) | (Ok(_), Some(e)) => Err(e),
-            (Ok(h), None) => Ok(h.record.finish()),
-        })
-        .collect()
+    finished(runs, failed, |h| h.record.finish())
 }
 
 /// The lanes' step loop under the RGD law: [`crate::drill::run`]'s, with the passes
@@ -367,17 +352,9 @@ fn run_rgd<const L: usize>(models: &[(&Model, u64); L], sim: &Simulation) -> Vec
         .iter()
         .map(|&(m, every)| Drill::new(m, sim, every, &d, nm, Torsion::new(m, &d, nm)?))
         .collect();
-    let Some(first) = runs.iter().position(|r| r.is_ok()) else {
+    let Some((mut torsion, mut axial)) = gather(&runs, |r| (&r.torsion.field, r.axial.as_ref())) else {
         return runs.into_iter().map(|r| r.map(|_| unreachable!())).collect();
     };
-    let good: Vec<&Drill<SparseCholesky>> =
-        (0..L).map(|l| runs[l].as_ref().unwrap_or_else(|_| runs[first].as_ref().unwrap())).collect();
-    let mut torsion = LaneField::<L>::new(&std::array::from_fn(|l| &good[l].torsion.field));
-    let mut axial = good[0]
-        .axial
-        .is_some()
-        .then(|| LaneField::<L>::new(&std::array::from_fn(|l| good[l].axial.as_ref().unwrap())));
-    drop(good);
     let mut alive: [bool; L] = std::array::from_fn(|l| runs[l].is_ok());
     let mut failed: Vec<Option<SimError>> = vec![None; L];
     let mut passes: [Option<BitPasses>; L] = [None; L];
@@ -465,11 +442,38 @@ fn run_rgd<const L: usize>(models: &[(&Model, u64); L], sim: &Simulation) -> Vec
             break;
         }
     }
+    finished(runs, failed, |r| r.bit.record.finish())
+}
+
+/// The lanes' fields of a batch, gathered from each lane's own set-up (`fields` gives a
+/// run's torsional field and its axial one): a lane that failed at set-up steps with the
+/// first good lane's state, ignored. `None` when no lane could start.
+fn gather<const L: usize, R>(
+    runs: &[Result<R, SimError>],
+    fields: impl Fn(&R) -> (&Field<SparseCholesky>, Option<&Field<SparseCholesky>>),
+) -> Option<(LaneField<L>, Option<LaneField<L>>)> {
+    let first = runs.iter().position(|r| r.is_ok())?;
+    let good: Vec<(&Field<SparseCholesky>, Option<&Field<SparseCholesky>>)> = (0..L)
+        .map(|l| fields(runs[l].as_ref().unwrap_or_else(|_| runs[first].as_ref().expect("a good lane"))))
+        .collect();
+    let torsion = LaneField::<L>::new(&std::array::from_fn(|l| good[l].0));
+    let axial =
+        good[0].1.is_some().then(|| LaneField::<L>::new(&std::array::from_fn(|l| good[l].1.unwrap())));
+    Some((torsion, axial))
+}
+
+/// Each lane's result: its set-up's error, the error it failed with, or its run's
+/// metrics (`finish`).
+fn finished<R>(
+    runs: Vec<Result<R, SimError>>,
+    failed: Vec<Option<SimError>>,
+    finish: impl Fn(R) -> Run,
+) -> Vec<Result<Run, SimError>> {
     runs.into_iter()
         .zip(failed)
         .map(|(r, e)| match (r, e) {
             (Err(e), _) | (Ok(_), Some(e)) => Err(e),
-            (Ok(r), None) => Ok(r.bit.record.finish()),
+            (Ok(r), None) => Ok(finish(r)),
         })
         .collect()
 }
