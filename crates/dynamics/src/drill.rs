@@ -10,9 +10,10 @@ use crate::loads::{AppliedWob, wall_friction};
 use crate::metrics::Run;
 use crate::metrics::Sample;
 use crate::modal::Rayleigh;
-use crate::model::{AxialTop, BitLaw, Model, RgdStart, Simulation};
-use crate::newmark::{Field, Newmark, Nodes};
+use crate::model::{AxialTop, BitLaw, Model, RgdStart};
+use crate::newmark::{Field, Nodes};
 use crate::rgd::{AxialBit, Branch, RgdLaw, Surface};
+use crate::setup::Setup;
 use crate::solver::LinearSolver;
 use crate::torsion::{Drive, Torsion};
 use crate::window::Recorder;
@@ -100,14 +101,8 @@ pub(crate) struct BitPasses {
 impl<S: LinearSolver> Drill<S> {
     /// Set-up (once the torsional field is): the axial field, the initial state at rest
     /// or in steady drilling, and the recorder.
-    pub fn new(
-        model: &Model,
-        sim: &Simulation,
-        every: u64,
-        d: &Discretisation,
-        nm: Newmark,
-        mut torsion: Torsion<S>,
-    ) -> Result<Drill<S>, SimError> {
+    pub fn new(setup: &Setup, mut torsion: Torsion<S>) -> Result<Drill<S>, SimError> {
+        let Setup { model, sim, every, d, nm } = *setup;
         let (ff, tw) = wall_friction(model, d.string_mass_kg);
         let law = RgdLaw::of(model, tw);
         let omega = model.table.speed_rad_s();
@@ -443,15 +438,9 @@ pub(crate) fn axial_chain(model: &Model, d: &Discretisation) -> Chain {
 
 /// Runs `model` under the RGD law (called by `simulate_with` once the torsional field is
 /// set up): the set-up, then each step's pair of passes, the bit, and the completion.
-pub fn run<S: LinearSolver>(
-    model: &Model,
-    sim: &Simulation,
-    every: u64,
-    d: &Discretisation,
-    nm: Newmark,
-    torsion: Torsion<S>,
-) -> Result<Run, SimError> {
-    let Drill { mut axial, mut torsion, mut bit } = Drill::new(model, sim, every, d, nm, torsion)?;
+pub(crate) fn run<S: LinearSolver>(setup: &Setup, torsion: Torsion<S>) -> Result<Run, SimError> {
+    let sim = setup.sim;
+    let Drill { mut axial, mut torsion, mut bit } = Drill::new(setup, torsion)?;
     let omega = bit.omega;
     for k in 1..=sim.steps() {
         let t = k as f64 * sim.dt_s;

@@ -9,8 +9,9 @@ use crate::loads::{AppliedWob, axial_static, wall_friction};
 use crate::metrics::Run;
 use crate::metrics::Sample;
 use crate::modal::Rayleigh;
-use crate::model::{Model, Simulation};
+use crate::model::Model;
 use crate::newmark::{Field, Newmark};
+use crate::setup::Setup;
 use crate::solver::LinearSolver;
 use crate::torsion::Torsion;
 use crate::window::Recorder;
@@ -115,27 +116,18 @@ pub(crate) struct Hertz<S> {
 
 impl<S: LinearSolver> Hertz<S> {
     /// Set-up: loads, the axial factor, the static state, the torsion at rest.
-    pub fn new(
-        model: &Model,
-        sim: &Simulation,
-        every: u64,
-        d: &Discretisation,
-        nm: Newmark,
-        torsion: Torsion<S>,
-    ) -> Result<Hertz<S>, SimError> {
-        Hertz::with_fields(model, sim, every, d, torsion, axial_field(model, d, nm)?)
+    pub fn new(setup: &Setup, torsion: Torsion<S>) -> Result<Hertz<S>, SimError> {
+        Hertz::with_fields(setup, torsion, axial_field(setup.model, setup.d, setup.nm)?)
     }
 
     /// [`Hertz::new`] with the fields already assembled and factored (fresh, as
     /// `Field::new` and `Torsion::new` leave them): the static state and the rest.
     pub fn with_fields(
-        model: &Model,
-        sim: &Simulation,
-        every: u64,
-        d: &Discretisation,
+        setup: &Setup,
         mut torsion: Torsion<S>,
         mut axial: Option<Field<S>>,
     ) -> Result<Hertz<S>, SimError> {
+        let Setup { model, sim, every, d, .. } = *setup;
         let contact = Contact::of(model);
         let (ff, tw) = wall_friction(model, d.string_mass_kg);
         let rock = RockTorque::of(model, tw);
@@ -248,15 +240,9 @@ impl<S: LinearSolver> Hertz<S> {
 }
 
 /// The scalar step loop.
-pub(crate) fn run<S: LinearSolver>(
-    model: &Model,
-    sim: &Simulation,
-    every: u64,
-    d: &Discretisation,
-    nm: Newmark,
-    torsion: Torsion<S>,
-) -> Result<Run, SimError> {
-    let mut h = Hertz::new(model, sim, every, d, nm, torsion)?;
+pub(crate) fn run<S: LinearSolver>(setup: &Setup, torsion: Torsion<S>) -> Result<Run, SimError> {
+    let sim = setup.sim;
+    let mut h = Hertz::new(setup, torsion)?;
     let omega = h.omega;
     for k in 1..=sim.steps() {
         let t = k as f64 * sim.dt_s;

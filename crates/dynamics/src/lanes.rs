@@ -13,6 +13,7 @@ use crate::hertz::{Hertz, axial_field};
 use crate::metrics::Run;
 use crate::model::{AxialTop, BitLaw, DriveMode, Model, Simulation};
 use crate::newmark::{Field, LaneField, Newmark, Nodes};
+use crate::setup::Setup;
 use crate::simulate::{Options, checked, run_checked};
 use crate::sine::sin_lanes;
 use crate::solver::SparseCholesky;
@@ -205,7 +206,7 @@ fn run<const L: usize>(models: &[(&Model, u64); L], sim: &Simulation) -> Vec<Res
                 DriveMode::Imposed => torsion.at_speed(m.table.speed_rad_s()),
                 DriveMode::Pi => Torsion::new(m, &d, nm)?,
             };
-            Hertz::with_fields(m, sim, every, &d, torsion, axial.clone())
+            Hertz::with_fields(&Setup { model: m, sim, every, d: &d, nm }, torsion, axial.clone())
         })
         .collect();
     let Some((mut torsion, mut axial)) = gather(&runs, |h| (&h.torsion.field, h.axial.as_ref())) else {
@@ -350,7 +351,7 @@ fn run_rgd<const L: usize>(models: &[(&Model, u64); L], sim: &Simulation) -> Vec
     let d = discretise(models[0].0, sim.elements_for(models[0].0) as usize);
     let mut runs: Vec<Result<Drill<SparseCholesky>, SimError>> = models
         .iter()
-        .map(|&(m, every)| Drill::new(m, sim, every, &d, nm, Torsion::new(m, &d, nm)?))
+        .map(|&(m, every)| Drill::new(&Setup { model: m, sim, every, d: &d, nm }, Torsion::new(m, &d, nm)?))
         .collect();
     let Some((mut torsion, mut axial)) = gather(&runs, |r| (&r.torsion.field, r.axial.as_ref())) else {
         return runs.into_iter().map(|r| r.map(|_| unreachable!())).collect();

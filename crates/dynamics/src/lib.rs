@@ -58,6 +58,7 @@ mod modal;
 mod model;
 mod newmark;
 mod rgd;
+mod setup;
 mod simulate;
 mod sine;
 mod solver;

@@ -8,6 +8,7 @@ use crate::error::SimError;
 use crate::metrics::Run;
 use crate::model::{BitLaw, Model, Simulation};
 use crate::newmark::Newmark;
+use crate::setup::Setup;
 use crate::solver::{LinearSolver, SparseCholesky};
 use crate::torsion::Torsion;
 use crate::validate::InvalidInput;
@@ -59,7 +60,7 @@ pub(crate) fn run_checked<S: LinearSolver>(
     let nm = Newmark::new(sim.dt_s, model.integrator.beta, model.integrator.gamma);
     let torsion = Torsion::<S>::new(model, &d, nm)?;
     if model.bit.law == BitLaw::Rgd {
-        return crate::drill::run(model, sim, every, &d, nm, torsion);
+        return crate::drill::run(&Setup { model, sim, every, d: &d, nm }, torsion);
     }
-    crate::hertz::run(model, sim, every, &d, nm, torsion)
+    crate::hertz::run(&Setup { model, sim, every, d: &d, nm }, torsion)
 }
