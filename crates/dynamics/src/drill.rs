@@ -14,6 +14,7 @@ use crate::model::{AxialTop, BitLaw, Model, RgdStart};
 use crate::newmark::{Field, Nodes};
 use crate::rgd::{AxialBit, Branch, RgdLaw, Surface};
 use crate::setup::Setup;
+use crate::sine::Sines;
 use crate::solver::LinearSolver;
 use crate::torsion::{Drive, Torsion};
 use crate::window::Recorder;
@@ -271,11 +272,12 @@ impl RgdBit {
         self.applied_with(crate::sine::sin(self.wob_applied.phase(t)))
     }
 
-    /// The phase of the harmonic WOB at time t, whose sine [`RgdBit::applied_with`]
-    /// takes (the lanes take their sines at once).
+    /// The rate of the harmonic WOB's phase, whose sine [`RgdBit::applied_with`] takes
+    /// ([`crate::sine::Sines`] takes them ahead); `None` where it needs none (no
+    /// amplitude, or a feed).
     #[inline]
-    pub fn wob_phase(&self, t: f64) -> f64 {
-        self.wob_applied.phase(t)
+    pub fn harmonic(&self) -> Option<f64> {
+        if self.top == AxialTop::Feed { None } else { self.wob_applied.harmonic() }
     }
 
     /// [`RgdBit::applied`] with the harmonic's sine given.
@@ -442,9 +444,10 @@ pub(crate) fn run<S: LinearSolver>(setup: &Setup, torsion: Torsion<S>) -> Result
     let sim = setup.sim;
     let Drill { mut axial, mut torsion, mut bit } = Drill::new(setup, torsion)?;
     let omega = bit.omega;
+    let mut sines = Sines::<1>::new([bit.harmonic()], sim.dt_s);
     for k in 1..=sim.steps() {
         let t = k as f64 * sim.dt_s;
-        let f_app = bit.applied(t);
+        let f_app = bit.applied_with(sines.at(k)[0]);
         let (fa, ft) = bit.loads(t, f_app, &torsion.drive);
         let done = if let Some(field) = axial.as_mut() {
             let (y_axial, y_torsion) = Field::predict_pair(field, fa, &mut torsion.field, ft);

@@ -12,6 +12,7 @@ use crate::modal::Rayleigh;
 use crate::model::Model;
 use crate::newmark::{Field, Newmark};
 use crate::setup::Setup;
+use crate::sine::Sines;
 use crate::solver::LinearSolver;
 use crate::torsion::Torsion;
 use crate::window::Recorder;
@@ -170,12 +171,6 @@ impl<S: LinearSolver> Hertz<S> {
         })
     }
 
-    /// The applied WOB F0 - Ff + Fmax sin(lobes Omega t), N.
-    #[inline]
-    pub fn applied(&self, t: f64) -> f64 {
-        self.wob.at(t)
-    }
-
     /// With the axial field off: the contact force at applied WOB `f_app` (quasi-static)
     /// or F0 - Ff.
     #[inline]
@@ -244,12 +239,13 @@ pub(crate) fn run<S: LinearSolver>(setup: &Setup, torsion: Torsion<S>) -> Result
     let sim = setup.sim;
     let mut h = Hertz::new(setup, torsion)?;
     let omega = h.omega;
+    let mut sines = Sines::<1>::new([h.wob.harmonic()], sim.dt_s);
     for k in 1..=sim.steps() {
         let t = k as f64 * sim.dt_s;
         // Every load at t + dt. The two linear solves are independent and run together;
         // then the axial field's bit first, and torsion with the new contact force.
         let f_drive = h.torsion.load();
-        let f_app = h.applied(t);
+        let f_app = h.wob.with_sine(sines.at(k)[0]);
         let y_torsion = if let Some(field) = h.axial.as_mut() {
             let (y_axial, y_torsion) =
                 Field::predict_pair(field, (0.0, f_app), &mut h.torsion.field, (f_drive, 0.0));

@@ -15,7 +15,7 @@ use crate::model::{AxialTop, BitLaw, DriveMode, Model, Simulation};
 use crate::newmark::{Field, LaneField, Newmark, Nodes};
 use crate::setup::Setup;
 use crate::simulate::{Options, checked, run_checked};
-use crate::sine::sin_lanes;
+use crate::sine::Sines;
 use crate::solver::SparseCholesky;
 use crate::torsion::Torsion;
 use crate::validate::InvalidInput;
@@ -227,11 +227,14 @@ fn run<const L: usize>(models: &[(&Model, u64); L], sim: &Simulation) -> Vec<Res
     let mut f_app = [0.0; L];
     let mut v_free = [0.0; L];
     let mut bits = [zero; L];
+    // The harmonic WOB's sines of all lanes, taken ahead (the scalar loop's, lane by lane).
+    let mut wob_sines = Sines::<L>::new(
+        std::array::from_fn(|l| runs[l].as_ref().ok().and_then(|h| h.wob.harmonic())),
+        sim.dt_s,
+    );
     for k in 1..=sim.steps() {
         let t = k as f64 * sim.dt_s;
-        // The harmonic WOB's sines of all lanes at once (Hertz::applied's, lane by lane).
-        let phase: [f64; L] = std::array::from_fn(|l| runs[l].as_ref().map_or(0.0, |h| h.wob.phase(t)));
-        let sines = sin_lanes(&phase);
+        let sines = wob_sines.at(k);
         for l in 0..L {
             if let Ok(h) = &runs[l] {
                 f_app[l] = h.wob.with_sine(sines[l]);
@@ -359,11 +362,14 @@ fn run_rgd<const L: usize>(models: &[(&Model, u64); L], sim: &Simulation) -> Vec
     let mut alive: [bool; L] = std::array::from_fn(|l| runs[l].is_ok());
     let mut failed: Vec<Option<SimError>> = vec![None; L];
     let mut passes: [Option<BitPasses>; L] = [None; L];
+    let mut wob_sines = Sines::<L>::new(
+        std::array::from_fn(|l| runs[l].as_ref().ok().and_then(|r| r.bit.harmonic())),
+        sim.dt_s,
+    );
     for k in 1..=sim.steps() {
         let t = k as f64 * sim.dt_s;
-        // The applied WOB's sines of all lanes at once (RgdBit::applied's, lane by lane).
-        let phase: [f64; L] = std::array::from_fn(|l| runs[l].as_ref().map_or(0.0, |r| r.bit.wob_phase(t)));
-        let sines = sin_lanes(&phase);
+        // The applied WOB of all lanes, with their sines taken ahead (the scalar loop's).
+        let sines = wob_sines.at(k);
         let f_app: [f64; L] =
             std::array::from_fn(|l| runs[l].as_ref().map_or(0.0, |r| r.bit.applied_with(sines[l])));
         let loads: [((f64, f64), (f64, f64)); L] = std::array::from_fn(|l| {

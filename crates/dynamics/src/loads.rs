@@ -69,16 +69,24 @@ impl AppliedWob {
         }
     }
 
-    /// The force at time `t`, N.
-    #[inline]
-    pub fn at(&self, t: f64) -> f64 {
-        self.with_sine(crate::sine::sin(self.phase(t)))
-    }
-
     /// lobes Omega t, the phase of the harmonic at time `t`.
     #[inline(always)]
     pub fn phase(&self, t: f64) -> f64 {
-        self.lobes * self.omega * t
+        self.rate() * t
+    }
+
+    /// lobes Omega, the rate of the harmonic's phase.
+    #[inline(always)]
+    pub fn rate(&self) -> f64 {
+        self.lobes * self.omega
+    }
+
+    /// [`AppliedWob::rate`] where the harmonic has an amplitude, what
+    /// [`crate::sine::Sines`] takes; `None` without one, where the sine is not needed
+    /// (F0 - Ff + 0 sin(x) is F0 - Ff).
+    #[inline]
+    pub fn harmonic(&self) -> Option<f64> {
+        (self.fmax != 0.0).then(|| self.rate())
     }
 
     /// The force with the harmonic's sine `sine` (of [`AppliedWob::phase`]), N.

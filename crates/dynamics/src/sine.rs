@@ -87,6 +87,72 @@ pub fn sin_lanes<const L: usize>(x: &[f64; L]) -> [f64; L] {
     out
 }
 
+/// How many steps' sines [`Sines`] takes at once.
+const BLOCK: usize = 16;
+
+/// The sines sin(rate t) of every lane's harmonic at the steps t = k dt ahead, taken a
+/// block of steps at a time. One step's sine is a chain of dependent operations (the
+/// reduction, then the polynomial) that the step would wait for; a block's sines are
+/// independent chains, which the CPU overlaps. Each value has the bits [`sin`] gives it
+/// alone, whenever it is taken. A lane with no harmonic (no amplitude; `None`) takes
+/// the sine of 0, and a batch where no lane has one takes none at all.
+pub(crate) struct Sines<const L: usize> {
+    rate: [f64; L],
+    dt: f64,
+    /// Whether any lane has a harmonic.
+    any: bool,
+    /// The first step of the block held, and its steps' sines.
+    first: u64,
+    block: [[f64; L]; BLOCK],
+}
+
+impl<const L: usize> Sines<L> {
+    /// The sines of phases `rate[l] t` (`None`: lane l needs none) at steps of `dt`.
+    pub fn new(rate: [Option<f64>; L], dt: f64) -> Sines<L> {
+        Sines {
+            rate: rate.map(|r| r.unwrap_or(0.0)),
+            dt,
+            any: rate.iter().any(Option::is_some),
+            // No block yet: the first step asked for fills one.
+            first: u64::MAX - BLOCK as u64,
+            block: [[0.0; L]; BLOCK],
+        }
+    }
+
+    /// The sines at step `k` (t = k dt), lane by lane.
+    #[inline(always)]
+    pub fn at(&mut self, k: u64) -> [f64; L] {
+        if !self.any {
+            return [0.0; L];
+        }
+        let mut j = k.wrapping_sub(self.first);
+        if j >= BLOCK as u64 {
+            self.fill(k);
+            j = 0;
+        }
+        self.block[j as usize]
+    }
+
+    /// Takes the sines of steps `k` to `k + BLOCK - 1`.
+    #[inline(always)]
+    fn fill(&mut self, k: u64) {
+        self.first = k;
+        let t: [f64; BLOCK] = std::array::from_fn(|j| (k + j as u64) as f64 * self.dt);
+        // The block's BLOCK L phases, step by step and lane by lane, BLOCK at a time.
+        for c in 0..L {
+            let at = |i: usize| ((c * BLOCK + i) / L, (c * BLOCK + i) % L);
+            let sines = sin_lanes::<BLOCK>(&std::array::from_fn(|i: usize| {
+                let (j, l) = at(i);
+                self.rate[l] * t[j]
+            }));
+            for (i, sine) in sines.into_iter().enumerate() {
+                let (j, l) = at(i);
+                self.block[j][l] = sine;
+            }
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
