@@ -244,6 +244,65 @@ fn the_finder_sees_a_window_inside_a_scan_interval_and_says_where_it_did_not_loo
     assert!(listed.starts_with("replicate 0: ") && listed.contains("(beside a change)"), "{listed}");
 }
 
+/// Issue 24, defect 3's remainder: islands of one grid point that the finder neither
+/// found nor flagged (threshold law, 40 kN, one draw of a ten-study measurement). At
+/// 0 kN a stick-slip run of one onset at 34 rpm between rotating ones; at 5 kN a
+/// rotating run at 31.75 rpm between stick-slip ones, beside a stick-slip scan run of 2
+/// onsets at 30 rpm. The runs beside them are marginal (a rotating run stuck part of
+/// its window, a stick-slip run with at most two onsets): whether a neighbour's window
+/// holds one more stall is chance. Each island is found, or lies in a suspected stretch
+/// of its line.
+#[test]
+fn an_island_beside_a_marginal_run_is_found_or_flagged() {
+    let dir = scratch("islands");
+    let model = r#""model":{"bit":{"law":"threshold","friction":0.504342193114749,"static_torque_nm":5641.841907777081},"wob":{"static_n":40000}},
+        "simulation":{"duration_s":20,"dt_s":0.001,"skip_s":8,"elements":8}"#;
+    // The islands, on a grid at the tolerance around them.
+    let grid = study_file(
+        &dir,
+        "grid.json",
+        &format!(
+            r#"{{"name":"islands-grid",{model},"grid":{{"wob.amplitude_n":[0,5000],"table.speed_rpm":[31.5,31.75,32.0,33.75,34.0,34.25]}}}}"#
+        ),
+    );
+    let dense = dir.join("dense");
+    run_ok(&grid, &dense, &[]);
+    let regimes: Vec<String> =
+        strings(&read(&dense.join("runs.parquet")), "regime").into_iter().map(Option::unwrap).collect();
+    let island = |k: usize, inside: &str, outside: &str| {
+        regimes[k] == inside && regimes[k - 1] == outside && regimes[k + 1] == outside
+    };
+    assert!(island(4, "stick_slip", "rotating") && island(7, "rotating", "stick_slip"), "{regimes:?}");
+
+    let study = study_file(
+        &dir,
+        "islands.json",
+        &format!(
+            r#"{{"name":"islands",{model},"grid":{{"wob.amplitude_n":[0,5000]}},
+            "boundary":{{"axis":"table.speed_rpm","from":30,"to":150,"scan":13,"tolerance":0.25}}}}"#
+        ),
+    );
+    let out = dir.join("out");
+    run_ok(&study, &out, &[]);
+    let found = read(&out.join("boundary.parquet"));
+    let (grid_point, lower, upper) =
+        (floats(&found, "grid_point"), floats(&found, "lower_rpm"), floats(&found, "upper_rpm"));
+    let summary = read(&out.join("boundary_summary.parquet"));
+    let listed = strings(&summary, "suspected");
+    for (g, at) in [(0, 34.0), (1, 31.75)] {
+        let bracketed = (0..found.height())
+            .any(|t| grid_point[t] == g as f64 && lower[t] < at + 0.25 && upper[t] > at - 0.25);
+        let flagged = listed[g].as_deref().unwrap_or("").split("; ").any(|s| {
+            let (_, stretch) = s.split_once(": ").unwrap();
+            let (range, _why) = stretch.split_once(" (").unwrap();
+            let (lo, hi) = range.split_once(" to ").unwrap();
+            let (lo, hi): (f64, f64) = (lo.parse().unwrap(), hi.parse().unwrap());
+            lo < at && hi > at
+        });
+        assert!(bracketed || flagged, "grid point {g}: {at} rpm neither found nor flagged: {:?}", listed[g]);
+    }
+}
+
 /// Issue 26, defect 1: `validate` and `design` counted a boundary study's scan as its
 /// samples (1456 on 91 grid points for studies/critical-speed.json, which ran 2140 on 7),
 /// and the report said "1456 samples". They count lines and the runs a line takes now:

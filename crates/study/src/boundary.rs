@@ -11,14 +11,14 @@
 //! run is a pure function of its index, as in any study: journaled, resumed and
 //! sharded (by line) the same way.
 
-use std::collections::HashMap;
+use std::collections::{HashMap, HashSet};
 
 use polars::prelude::*;
 
 use crate::columns::{self, STATISTICS, STICK_SLIP, stat};
 use crate::design::Plan;
 use crate::summary::Stats;
-use crate::tables::{index_column, param_column, read_indices, runs_strings};
+use crate::tables::{index_column, param_column, read_indices, runs_numbers, runs_strings};
 
 use crate::boundary_plan::{BoundaryPlan, Node};
 
@@ -46,11 +46,13 @@ pub struct Transition {
 pub type Known = HashMap<u64, String>;
 
 /// A known point of a line: its place on the axis in units of the finest bracket
-/// (scan point k is at k 2^depth), and its regime (`failed` for a failed run).
+/// (scan point k is at k 2^depth), its run, and its regime (`failed` for a failed run).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Point {
     /// Place, in units of spacing / 2^depth from `from`.
     pub at: u64,
+    /// The sample index of its run.
+    pub sample: u64,
     /// The regime of its run.
     pub regime: String,
 }
@@ -110,7 +112,8 @@ fn probe(
     let mut out = Interval { runs: Vec::new(), next: Vec::new(), points: Vec::new() };
     let unit = 1u64 << b.depth;
     let base = k * unit;
-    out.points.push(Point { at: base, regime: ends[0].to_string() });
+    let scan_run = |k| b.scan_index(grid_point, replicate, k);
+    out.points.push(Point { at: base, sample: scan_run(k), regime: ends[0].to_string() });
     // Depth first, left to right, so that the points come out in order.
     fn visit(
         b: &BoundaryPlan,
@@ -138,7 +141,7 @@ fn probe(
             visit(b, left, (ends.0, mid), known, probes, out, base);
         }
         let at = base + (2 * node.position + 1) * (1u64 << (b.depth - node.depth));
-        out.points.push(Point { at, regime: mid.clone() });
+        out.points.push(Point { at, sample: i, regime: mid.clone() });
         if node.depth < b.depth {
             visit(b, right, (mid, ends.1), known, probes, out, base);
         }
@@ -147,7 +150,7 @@ fn probe(
     if b.depth > 0 {
         visit(b, root, (ends[0], ends[1]), known, probes, &mut out, base);
     }
-    out.points.push(Point { at: base + unit, regime: ends[1].to_string() });
+    out.points.push(Point { at: base + unit, sample: scan_run(k + 1), regime: ends[1].to_string() });
     out
 }
 
@@ -265,6 +268,36 @@ pub fn known(runs: &DataFrame) -> PolarsResult<Known> {
         .collect())
 }
 
+/// The runs of runs.parquet's rows whose regime is marginal ([`marginal_regime`]), by
+/// sample.
+pub fn marginal(runs: &DataFrame) -> PolarsResult<HashSet<u64>> {
+    let sample = read_indices(runs, columns::SAMPLE)?;
+    let regime = runs_strings(runs, columns::REGIME)?;
+    let cycles = runs_numbers(runs, columns::STICK_SLIP_CYCLES)?;
+    let stuck = runs_numbers(runs, columns::STICK_FRACTION)?;
+    Ok((0..sample.len())
+        .filter(|&i| match (regime[i].as_deref(), cycles[i], stuck[i]) {
+            (Some(r), Some(c), Some(f)) => marginal_regime(r, c, f),
+            _ => false,
+        })
+        .map(|i| sample[i])
+        .collect())
+}
+
+/// Whether a run's regime hangs on one event of its window, so that a neighbouring
+/// point of the axis may show another (docs/study.md section 1): stick-slip with at
+/// most two stick onsets (one period at most: one stall more or less, and a
+/// neighbour's window may hold none), or rotating but stuck for part of its window (it
+/// stalled, once, and broke free). Measured on issue 24's ten studies: the one-point
+/// islands that a scan and its probes cannot see sit beside such runs.
+pub fn marginal_regime(regime: &str, stick_onsets: f64, stick_fraction: f64) -> bool {
+    if regime == STICK_SLIP {
+        stick_onsets <= 2.0
+    } else {
+        regime == stickslip_dynamics::Regime::Rotating.as_str() && stick_fraction > 0.0
+    }
+}
+
 /// A stretch of a line where a window of another regime may hide unseen.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Suspected {
@@ -274,22 +307,39 @@ pub struct Suspected {
     pub lower: f64,
     /// Its upper end.
     pub upper: f64,
-    /// Why: beside a change of this line, or the line in which such a window was seen.
+    /// Why: beside a change of this line, beside a marginal run of it, or the line in
+    /// which such a window was seen.
     pub why: String,
 }
+
+/// Why a stretch is suspected: [`BESIDE_CHANGE`], [`BESIDE_MARGINAL`], or "seen in" the
+/// neighbouring lines named.
+const BESIDE_CHANGE: &str = "beside a change";
+const BESIDE_MARGINAL: &str = "beside a marginal run";
 
 /// The stretches of line `l` (of `lines`, with `neighbours` its neighbouring lines)
 /// where a window may hide: parts between two runs of one regime, wider than the
 /// finest bracket, (1) within one scan spacing of a change of the line (near a change
-/// the regime may flicker), or (2) where a window of another regime inside this one,
-/// found on a neighbouring line, overlaps them. Stretches for one reason with only
-/// resolved parts between them are merged.
-fn suspected(b: &BoundaryPlan, l: &Line, replicate: u64, neighbours: &[(&Line, String)]) -> Vec<Suspected> {
+/// the regime may flicker), or of a run of the line in `marginal` (whose regime hangs
+/// on one event), or (2) where a window of another regime inside this one, found on a
+/// neighbouring line, overlaps them. Stretches for one reason with only resolved parts
+/// between them are merged.
+fn suspected(
+    b: &BoundaryPlan,
+    l: &Line,
+    replicate: u64,
+    neighbours: &[(&Line, String)],
+    marginal: &HashSet<u64>,
+) -> Vec<Suspected> {
     let spacing = 1u64 << b.depth;
     let ok = |p: &Point| p.regime != columns::FAILED;
     let changes: Vec<(u64, u64)> = changes(&l.points).collect();
-    // Within one scan spacing of a change of this line.
-    let beside_change = |p: u64, q: u64| changes.iter().any(|&(lo, hi)| p < hi + spacing && q + spacing > lo);
+    let marginals: Vec<u64> =
+        l.points.iter().filter(|p| marginal.contains(&p.sample)).map(|p| p.at).collect();
+    // Within one scan spacing of a change of this line, or of a marginal run.
+    let near = |p: u64, q: u64, (lo, hi): (u64, u64)| p < hi + spacing && q + spacing > lo;
+    let beside_change = |p: u64, q: u64| changes.iter().any(|&c| near(p, q, c));
+    let beside_marginal = |p: u64, q: u64| marginals.iter().any(|&m| near(p, q, (m, m)));
     // Stretches for one reason with only resolved parts (one bracket wide, or with a
     // failed end) between them are one: a change that flickers, or one window seen
     // across several probe cells.
@@ -300,21 +350,23 @@ fn suspected(b: &BoundaryPlan, l: &Line, replicate: u64, neighbours: &[(&Line, S
         if !(ok(p) && ok(q) && p.regime == q.regime && q.at - p.at > 1) {
             continue;
         }
-        let (beside, seen): (bool, Vec<&str>) = if beside_change(p.at, q.at) {
-            (true, Vec::new())
+        let (beside, seen): (Option<&str>, Vec<&str>) = if beside_change(p.at, q.at) {
+            (Some(BESIDE_CHANGE), Vec::new())
+        } else if beside_marginal(p.at, q.at) {
+            (Some(BESIDE_MARGINAL), Vec::new())
         } else {
             let seen = neighbours
                 .iter()
                 .filter(|(n, _)| windows(n, &p.regime).any(|(a, z)| a < q.at && z > p.at))
                 .map(|(_, name)| name.as_str())
                 .collect();
-            (false, seen)
+            (None, seen)
         };
-        if !beside && seen.is_empty() {
+        if beside.is_none() && seen.is_empty() {
             open_since = true;
             continue;
         }
-        let kind = |s: &Suspected| s.why == "beside a change";
+        let kind = |s: &Suspected| [BESIDE_CHANGE, BESIDE_MARGINAL].into_iter().find(|&k| s.why == k);
         match out.last_mut() {
             Some(last) if !open_since && kind(last) == beside => {
                 last.upper = b.place(q.at);
@@ -325,11 +377,7 @@ fn suspected(b: &BoundaryPlan, l: &Line, replicate: u64, neighbours: &[(&Line, S
                 }
             }
             _ => {
-                let why = if beside {
-                    "beside a change".to_string()
-                } else {
-                    format!("seen in {}", seen.join(", "))
-                };
+                let why = beside.map_or_else(|| format!("seen in {}", seen.join(", ")), str::to_string);
                 out.push(Suspected { replicate, lower: b.place(p.at), upper: b.place(q.at), why });
             }
         }
@@ -360,6 +408,7 @@ fn windows<'a>(l: &'a Line, regime: &'a str) -> impl Iterator<Item = (u64, u64)>
 /// boundary.parquet and boundary_summary.parquet of a complete boundary study.
 pub fn frames(plan: &Plan, b: &BoundaryPlan, runs: &DataFrame) -> PolarsResult<(DataFrame, DataFrame)> {
     let known = known(runs)?;
+    let marginal = marginal(runs)?;
     let grid_points = b.lines / b.replicates;
     let lines: Vec<Line> =
         (0..b.lines).map(|l| line(b, l / b.replicates, l % b.replicates, &known)).collect();
@@ -423,7 +472,7 @@ pub fn frames(plan: &Plan, b: &BoundaryPlan, runs: &DataFrame) -> PolarsResult<(
                             .filter(|&h| near(g, h))
                             .map(|h| (&lines[(h * b.replicates + r) as usize], format!("grid point {h}"))),
                     );
-                    suspected(b, &lines[(g * b.replicates + r) as usize], r, &neighbours)
+                    suspected(b, &lines[(g * b.replicates + r) as usize], r, &neighbours, &marginal)
                 })
                 .collect()
         })
@@ -581,7 +630,7 @@ mod tests {
         let (plain, _) = settle(&b, |x| if x < 78.95 { "stick_slip" } else { "rotating" });
         let (window, _) =
             settle(&b, |x| if x < 78.95 || (121.0..122.6).contains(&x) { "stick_slip" } else { "rotating" });
-        let found = suspected(&b, &plain, 1, &[(&window, "replicate 0".to_string())]);
+        let found = suspected(&b, &plain, 1, &[(&window, "replicate 0".to_string())], &HashSet::new());
         let beside: Vec<(f64, f64)> =
             found.iter().filter(|s| s.why == "beside a change").map(|s| (s.lower, s.upper)).collect();
         // Within one spacing (10 rpm) of the bracket near 79: from 67.5 (a probe) up to
@@ -593,8 +642,30 @@ mod tests {
         assert_eq!(seen.len(), 1, "{found:?}");
         assert!(seen[0].lower <= 121.0 && seen[0].upper >= 122.6, "{:?}", seen[0]);
         // The line with the window suspects nothing of the plain one.
-        let other = suspected(&b, &window, 0, &[(&plain, "replicate 1".to_string())]);
+        let other = suspected(&b, &window, 0, &[(&plain, "replicate 1".to_string())], &HashSet::new());
         assert!(other.iter().all(|s| s.why == "beside a change"), "{other:?}");
+    }
+
+    /// Issue 24, defect 3's remainder: a line that rotates everywhere it ran, with one
+    /// marginal run (at 40 rpm, a scan point): the stretches within one scan spacing of
+    /// it are suspected, and nothing further away; without it, nothing is.
+    #[test]
+    fn stretches_beside_a_marginal_run_are_suspected() {
+        let b = probed(13, 0.25, 2);
+        let (line, _) = settle(&b, |_| "rotating");
+        assert!(suspected(&b, &line, 1, &[], &HashSet::new()).is_empty());
+        let at_40 = line.points.iter().find(|p| b.place(p.at) == 40.0).unwrap().sample;
+        let found = suspected(&b, &line, 1, &[], &HashSet::from([at_40]));
+        assert_eq!(found.len(), 1, "{found:?}");
+        let s = &found[0];
+        assert_eq!(s.why, "beside a marginal run");
+        assert!(s.lower < 40.0 && s.upper > 40.0, "{s:?}");
+        assert!(s.lower >= 30.0 && s.upper <= 50.0, "within one spacing (10 rpm): {s:?}");
+        // What counts as marginal.
+        assert!(marginal_regime("stick_slip", 1.0, 0.2) && marginal_regime("stick_slip", 2.0, 0.3));
+        assert!(!marginal_regime("stick_slip", 3.0, 0.3));
+        assert!(marginal_regime("rotating", 0.0, 0.01) && !marginal_regime("rotating", 0.0, 0.0));
+        assert!(!marginal_regime("stuck", 0.0, 1.0) && !marginal_regime("failed", 0.0, 0.0));
     }
 
     /// Probes deeper than the bisection probe to its depth; the default is no error

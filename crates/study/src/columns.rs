@@ -165,7 +165,7 @@ pub struct Metric {
 /// Every metric column of runs.parquet, after `regime`, in table order.
 pub const METRICS: [Metric; 32] = [
     Metric { name: "stick_slip_period_s", kind: Kind::Real, get: |m| m.stick_slip_period_s },
-    Metric { name: "stick_slip_cycles", kind: Kind::Count, get: |m| Some(m.stick_slip_cycles as f64) },
+    Metric { name: STICK_SLIP_CYCLES, kind: Kind::Count, get: |m| Some(m.stick_slip_cycles as f64) },
     Metric { name: "stick_fraction", kind: Kind::Real, get: |m| Some(m.stick_fraction) },
     Metric { name: "peak_bit_torque_nm", kind: Kind::Real, get: |m| Some(m.peak_bit_torque_nm) },
     Metric { name: "peak_surface_torque_nm", kind: Kind::Real, get: |m| Some(m.peak_surface_torque_nm) },
@@ -219,6 +219,8 @@ pub const PEAK_BIT_TORQUE: &str = "peak_bit_torque_nm";
 pub const SEVERITY: &str = "severity";
 /// The stuck fraction of the metrics window.
 pub const STICK_FRACTION: &str = "stick_fraction";
+/// The stick onsets in the metrics window.
+pub const STICK_SLIP_CYCLES: &str = "stick_slip_cycles";
 /// The peak torque of the drive (the PI motor's, or the table's), N m.
 pub const PEAK_DRIVE_TORQUE: &str = "peak_drive_torque_nm";
 /// The fraction of the metrics window with the drive at its torque limit.
