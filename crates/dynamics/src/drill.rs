@@ -12,7 +12,7 @@ use crate::metrics::Sample;
 use crate::modal::Rayleigh;
 use crate::model::{AxialTop, BitLaw, Model, RgdStart};
 use crate::newmark::{Field, Nodes};
-use crate::rgd::{AxialBit, Branch, RgdLaw, Surface};
+use crate::rgd::{AxialBit, Branch, RgdLaw, Surface, axial_lanes};
 use crate::setup::Setup;
 use crate::sine::Sines;
 use crate::solver::LinearSolver;
@@ -307,12 +307,13 @@ impl RgdBit {
     /// bit at `x_lin`, `v_lin` (axial) and `twist_lin` with free speed `v_free`
     /// (torsion) without the bit's forces: the bit angle from the torque of the pass
     /// before (the last step's to begin with), the surface under it, the axial
-    /// inclusion, then the interval law with the bounds it sets.
+    /// inclusion, then the interval law with the bounds it sets. [`passes_lanes`] of
+    /// one lane.
     #[inline]
     pub fn passes(
         &self,
         t: f64,
-        (x_lin, v_lin): (f64, f64),
+        lin: (f64, f64),
         twist_lin: f64,
         v_free: f64,
         drive: &Drive,
@@ -325,7 +326,7 @@ impl RgdBit {
             let under = self.surface.under(phi).ok_or(SimError::StepTooLong { time_s: t })?;
             let ax = self
                 .law
-                .axial(x_lin, v_lin, under, self.w_axial, self.a1)
+                .axial(lin.0, lin.1, under, self.w_axial, self.a1)
                 .ok_or(SimError::NonFinite { time_s: t, field: FieldName::Axial })?;
             let bounds = self.law.bounds(&ax);
             let bit = step_interval(&self.state, v_free, drive.compliance, bounds.0, bounds.1);
@@ -427,6 +428,58 @@ impl RgdBit {
         self.applied_torque = bit.applied_torque_nm;
         Ok(done)
     }
+}
+
+/// [`RgdBit::passes`] of every lane at once, lane `l` with its bit `bits[l]` (`None`: a
+/// lane that does not step, whose result is `None`), its forward passes' bit state
+/// `lin[l]` and `twist_lin[l]`, its free speed and its drive's compliance. Each lane's
+/// surface and interval law are its own; the axial inclusion of the lanes is solved at
+/// once ([`axial_lanes`]). A lane that fails stops there, alone.
+#[inline(always)]
+pub(crate) fn passes_lanes<const L: usize>(
+    bits: &[Option<&RgdBit>; L],
+    t: f64,
+    lin: &[(f64, f64); L],
+    twist_lin: &[f64; L],
+    v_free: &[f64; L],
+    compliance: &[f64; L],
+) -> [Option<Result<BitPasses, SimError>>; L] {
+    let mut out: [Option<Result<BitPasses, SimError>>; L] = std::array::from_fn(|_| None);
+    let Some(first) = bits.iter().flatten().next() else { return out };
+    // A lane that does not step, or has failed, takes the first lane's law and values,
+    // unused.
+    let laws: [&RgdLaw; L] = std::array::from_fn(|l| &bits[l].unwrap_or(first).law);
+    let w: [f64; L] = std::array::from_fn(|l| bits[l].unwrap_or(first).w_axial);
+    let x_lin: [f64; L] = std::array::from_fn(|l| lin[l].0);
+    let v_lin: [f64; L] = std::array::from_fn(|l| lin[l].1);
+    let mut torque: [f64; L] = std::array::from_fn(|l| bits[l].map_or(0.0, |b| b.applied_torque));
+    let mut live: [bool; L] = std::array::from_fn(|l| bits[l].is_some());
+    for _ in 0..2 {
+        let mut under = [0.0; L];
+        for l in 0..L {
+            let Some(bit) = bits[l].filter(|_| live[l]) else { continue };
+            let frame = bit.omega * t;
+            let phi = frame + twist_lin[l] - bit.w_torsion * torque[l];
+            match bit.surface.under(phi) {
+                Some(s) => under[l] = s,
+                None => (live[l], out[l]) = (false, Some(Err(SimError::StepTooLong { time_s: t }))),
+            }
+        }
+        let axial = axial_lanes(&laws, &x_lin, &v_lin, &under, &w, first.a1);
+        for l in 0..L {
+            let Some(bit) = bits[l].filter(|_| live[l]) else { continue };
+            let Some(ax) = axial[l] else {
+                (live[l], out[l]) =
+                    (false, Some(Err(SimError::NonFinite { time_s: t, field: FieldName::Axial })));
+                continue;
+            };
+            let bounds = bit.law.bounds(&ax);
+            let step = step_interval(&bit.state, v_free[l], compliance[l], bounds.0, bounds.1);
+            torque[l] = step.applied_torque_nm;
+            out[l] = Some(Ok(BitPasses { ax, bit: step, bounds, v_free: v_free[l] }));
+        }
+    }
+    out
 }
 
 /// The axial chain under the RGD law: with the top free under the WOB, node 0 is a

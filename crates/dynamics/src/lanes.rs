@@ -6,7 +6,7 @@
 
 use crate::bit::{BitStep, solve_steps};
 use crate::chain::{Discretisation, discretise};
-use crate::drill::{BitPasses, Drill};
+use crate::drill::{BitPasses, Drill, passes_lanes};
 use crate::drive::{Gains, gains};
 use crate::error::{FieldName, SimError};
 use crate::hertz::{Hertz, axial_field};
@@ -380,17 +380,25 @@ fn run_rgd<const L: usize>(models: &[(&Model, u64); L], sim: &Simulation) -> Vec
         match axial.as_mut() {
             Some(ax) => {
                 let (y_axial, y_torsion) = LaneField::predict_pair(ax, &fa, &mut torsion, &ft);
-                for l in 0..L {
-                    if !alive[l] {
-                        continue;
-                    }
-                    let r = runs[l].as_ref().unwrap();
-                    let lin = (ax.bit_displacement_at(l, y_axial[l]), ax.bit_velocity_at(l, y_axial[l]));
-                    let twist_lin = torsion.bit_displacement_at(l, y_torsion[l]);
-                    let v_free = torsion.bit_velocity_at(l, y_torsion[l]) + r.bit.omega();
-                    match r.bit.passes(t, lin, twist_lin, v_free, &r.torsion.drive) {
-                        Ok(p) => passes[l] = Some(p),
-                        Err(e) => (alive[l], failed[l]) = (false, Some(e)),
+                let bits: [Option<&Drill<SparseCholesky>>; L] =
+                    std::array::from_fn(|l| runs[l].as_ref().ok().filter(|_| alive[l]));
+                let lin: [(f64, f64); L] = std::array::from_fn(|l| {
+                    (ax.bit_displacement_at(l, y_axial[l]), ax.bit_velocity_at(l, y_axial[l]))
+                });
+                let twist_lin: [f64; L] =
+                    std::array::from_fn(|l| torsion.bit_displacement_at(l, y_torsion[l]));
+                let v_free: [f64; L] = std::array::from_fn(|l| {
+                    torsion.bit_velocity_at(l, y_torsion[l]) + bits[l].map_or(0.0, |r| r.bit.omega())
+                });
+                let compliance: [f64; L] =
+                    std::array::from_fn(|l| bits[l].map_or(1.0, |r| r.torsion.drive.compliance));
+                let stepped =
+                    passes_lanes(&bits.map(|r| r.map(|r| &r.bit)), t, &lin, &twist_lin, &v_free, &compliance);
+                for (l, p) in stepped.into_iter().enumerate() {
+                    match p {
+                        Some(Ok(p)) => passes[l] = Some(p),
+                        Some(Err(e)) => (alive[l], failed[l]) = (false, Some(e)),
+                        None => {}
                     }
                 }
             }

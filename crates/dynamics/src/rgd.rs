@@ -122,7 +122,9 @@ impl RgdLaw {
     /// v = v_lin - a1 w W, with W in K_c (x - S) + a l sigma G(v) below the face (x > S),
     /// W in [0, a l sigma] on it (x = S, moving down or at rest), and W = 0 above it. The
     /// law is maximal monotone, so exactly one branch holds; they are tried in order
-    /// (off bottom, down, face, stuck, up). `None` only for a non-finite state.
+    /// (off bottom, down, face, stuck, up). `None` only for a non-finite state. A run
+    /// alone takes this, which stops at the first branch that holds; lanes take
+    /// [`axial_lanes`], whose lanes have its bits (a unit test holds them to it).
     #[inline]
     pub fn axial(&self, x_lin: f64, v_lin: f64, surface: f64, w: f64, a1: f64) -> Option<AxialBit> {
         if !(x_lin.is_finite() && v_lin.is_finite() && surface.is_finite()) {
@@ -173,6 +175,87 @@ impl RgdLaw {
         let cut = (x_lin - surface) / (1.0 + wk);
         Some(AxialBit { branch: Branch::Up, wob: self.kc * cut, flat: 0.0, x: x_up, depth: cut })
     }
+}
+
+/// [`RgdLaw::axial`] of every lane at once, lane `l` under law `laws[l]` with its own
+/// state. The branches are tried in order (off bottom, down, face, stuck, up), each for
+/// all lanes at once (vector instructions: the lanes' divisions side by side), and the
+/// next only while some lane has none that holds (so one lane tries no more than it
+/// needs). Each lane's values are those of its branch's own operations, so a lane has
+/// the bits of a run alone.
+#[inline(always)]
+pub fn axial_lanes<const L: usize>(
+    laws: &[&RgdLaw; L],
+    x_lin: &[f64; L],
+    v_lin: &[f64; L],
+    surface: &[f64; L],
+    w: &[f64; L],
+    a1: f64,
+) -> [Option<AxialBit>; L] {
+    let mut out = [None; L];
+    let mut open = [false; L];
+    let bit = |branch, wob, flat, x, depth| Some(AxialBit { branch, wob, flat, x, depth });
+    for l in 0..L {
+        let (x, v, s) = (x_lin[l], v_lin[l], surface[l]);
+        if !(x.is_finite() && v.is_finite() && s.is_finite()) {
+            continue;
+        }
+        if x < s {
+            out[l] = bit(Branch::OffBottom, 0.0, 0.0, x, x - s);
+        } else {
+            open[l] = true;
+        }
+    }
+    // Down: W = K_c (x - S) + a l sigma.
+    let (mut cut, mut down) = ([0.0; L], [0.0; L]);
+    for l in 0..L {
+        let (x, s, w, kc, ff) = (x_lin[l], surface[l], w[l], laws[l].kc, laws[l].flat_force);
+        cut[l] = (x - s - w * ff) / (1.0 + w * kc);
+        down[l] = kc * cut[l] + ff;
+    }
+    for l in 0..L {
+        if open[l] && cut[l] > 0.0 && v_lin[l] - a1 * w[l] * down[l] > 0.0 {
+            let (s, ff) = (surface[l], laws[l].flat_force);
+            (out[l], open[l]) = (bit(Branch::Down, down[l], ff, s + cut[l], cut[l]), false);
+        }
+    }
+    if !open.contains(&true) {
+        return out;
+    }
+    // On the face: x = S, the flats bearing what stops the bit there.
+    let face: [f64; L] = std::array::from_fn(|l| (x_lin[l] - surface[l]) / w[l]);
+    for l in 0..L {
+        if open[l] && face[l] <= laws[l].flat_force && v_lin[l] - a1 * w[l] * face[l] > 0.0 {
+            (out[l], open[l]) = (bit(Branch::Face, face[l], face[l], surface[l], 0.0), false);
+        }
+    }
+    if !open.contains(&true) {
+        return out;
+    }
+    // Stuck: v = 0; else up: W = K_c (x - S), x >= S since x_lin >= S.
+    let (mut stuck, mut stuck_x, mut up) = ([0.0; L], [0.0; L], [0.0; L]);
+    for l in 0..L {
+        let (x, v, s, w, kc) = (x_lin[l], v_lin[l], surface[l], w[l], laws[l].kc);
+        stuck[l] = v / (a1 * w);
+        stuck_x[l] = x - w * stuck[l];
+        up[l] = (x - s) / (1.0 + w * kc);
+    }
+    for l in 0..L {
+        if !open[l] {
+            continue;
+        }
+        let (x, s, law) = (x_lin[l], surface[l], laws[l]);
+        let depth = stuck_x[l] - s;
+        let flat = stuck[l] - law.kc * depth.max(0.0);
+        // On the face within round-off (where the face and stuck branches meet, v = 0).
+        let on = depth >= -1e-12 * x.abs().max(s.abs()).max(1e-9);
+        out[l] = if on && (0.0..=law.flat_force).contains(&flat) {
+            bit(Branch::Stuck, stuck[l], flat, stuck_x[l], depth.max(0.0))
+        } else {
+            bit(Branch::Up, law.kc * up[l], 0.0, s + up[l], up[l])
+        };
+    }
+    out
 }
 
 /// floor(u) as an integer, for |u| < 2^53 (a grid index: u = phi / h), as
@@ -409,6 +492,58 @@ mod tests {
         // A step past more than a sector of new rock is refused.
         let mut s = Surface::flat(2048, l.sector, 0.0);
         assert!(!s.cut(0.0, 0.0, l.sector, 0.0));
+    }
+
+    /// The lanes' axial inclusion is the scalar one in every lane, bit for bit: lanes of
+    /// four over states of every branch (off bottom, down, on the face, stuck, on the
+    /// face within round-off, up), each lane under its own law, and non-finite ones.
+    #[test]
+    fn the_lanes_inclusion_is_the_scalar_one_bit_for_bit() {
+        let a = law();
+        let b = RgdLaw { kc: 0.6 * a.kc, flat_force: 1.7 * a.flat_force, ..a };
+        let (w, a1) = (3.1e-9, 2.0 / 1e-3);
+        let mut states = Vec::new();
+        let mut seed = 11u64;
+        let mut uniform = || {
+            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64
+        };
+        for _ in 0..4000 {
+            let s = 1e-3 * (uniform() - 0.5);
+            // Within a few flat forces' compliance of the face, speeds of both signs.
+            let x = s + w * a.flat_force * 6.0 * (uniform() - 0.3);
+            // Speeds of both signs, small and beyond a1 w a l sigma (which down needs).
+            let v = if uniform() < 0.5 { 1e-3 } else { 0.4 } * (uniform() - 0.4);
+            states.push((x, v, s));
+        }
+        // The face and stuck branches where they meet, and states that are not finite.
+        states.extend([(0.2, 0.0, 0.2), (0.2 + 1e-17, 0.0, 0.2), (0.2, -1e-9, 0.2), (f64::NAN, 0.0, 0.0)]);
+        states.extend([(0.0, f64::INFINITY, 0.0), (1e-5, 1e-3, f64::NEG_INFINITY)]);
+        let mut branches = Vec::new();
+        for chunk in states.chunks_exact(4) {
+            let laws = [&a, &b, &a, &b];
+            let lanes = axial_lanes(
+                &laws,
+                &std::array::from_fn(|l| chunk[l].0),
+                &std::array::from_fn(|l| chunk[l].1),
+                &std::array::from_fn(|l| chunk[l].2),
+                &[w; 4],
+                a1,
+            );
+            for l in 0..4 {
+                let (x, v, s) = chunk[l];
+                let alone = laws[l].axial(x, v, s, w, a1);
+                let bits = |b: &Option<AxialBit>| {
+                    b.map(|b| (b.branch, [b.wob, b.flat, b.x, b.depth].map(f64::to_bits)))
+                };
+                assert_eq!(bits(&lanes[l]), bits(&alone), "{chunk:?} lane {l}");
+                let branch = alone.map(|b| b.branch);
+                if !branches.contains(&branch) {
+                    branches.push(branch);
+                }
+            }
+        }
+        assert_eq!(branches.len(), 6, "every branch and None: {branches:?}");
     }
 
     /// docs/model.md check R4: each branch satisfies its equation to 1e-12 with W_f in
