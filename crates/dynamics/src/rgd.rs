@@ -398,9 +398,20 @@ impl Surface {
         }
         let end = floor(phi1 / self.h);
         let slope = (x1 - x0) / (phi1 - phi0);
-        for j in self.last + 1..=end {
+        // The grid points j = last + 1 ..= end, each x0 + slope (j h - phi0), in runs of
+        // consecutive slots (a run ends where the ring wraps): within a run j is j0 + i,
+        // exact in f64, so that the run's loop is vector instructions with each point's
+        // bits.
+        let mut j = self.last + 1;
+        while j <= end {
             let slot = self.slot(j);
-            self.ring[slot] = x0 + slope * (j as f64 * self.h - phi0);
+            let run = (self.ring.len() - slot).min((end - j + 1) as usize);
+            let (j0, h) = (j as f64, self.h);
+            for (i, x) in self.ring[slot..slot + run].iter_mut().enumerate() {
+                // i < the ring's length, which is far below 2^31.
+                *x = x0 + slope * ((j0 + i as i32 as f64) * h - phi0);
+            }
+            j += run as i64;
         }
         self.last = self.last.max(end);
         self.max_angle = phi1;
