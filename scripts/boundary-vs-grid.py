@@ -141,7 +141,9 @@ def analyse(work, grids):
                 if p["regime"] == q["regime"]:
                     continue
                 a, b = float(p["table.speed_rpm"]), float(q["table.speed_rpm"])
-                if any(lo <= b and hi >= a for lo, hi in brackets.get(key, [])):
+                # Found: a bracket overlaps the change by a positive length (a bracket
+                # that only touches it at an end brackets another change).
+                if any(lo < b and hi > a for lo, hi in brackets.get(key, [])):
                     cls = "found"
                 elif any(lo < b and hi > a for lo, hi, _ in stretches.get(key, [])):
                     cls = "flagged"

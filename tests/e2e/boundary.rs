@@ -250,8 +250,8 @@ fn the_finder_sees_a_window_inside_a_scan_interval_and_says_where_it_did_not_loo
 /// rotating run at 31.75 rpm between stick-slip ones, beside a stick-slip scan run of 2
 /// onsets at 30 rpm. The runs beside them are marginal (a rotating run stuck part of
 /// its window, a stick-slip run with at most two onsets): whether a neighbour's window
-/// holds one more stall is chance. Each island is found, or lies in a suspected stretch
-/// of its line.
+/// holds one more stall is chance. Each island is found, or lies in a stretch of its
+/// line suspected for being beside a marginal run.
 #[test]
 fn an_island_beside_a_marginal_run_is_found_or_flagged() {
     let dir = scratch("islands");
@@ -294,10 +294,10 @@ fn an_island_beside_a_marginal_run_is_found_or_flagged() {
             .any(|t| grid_point[t] == g as f64 && lower[t] < at + 0.25 && upper[t] > at - 0.25);
         let flagged = listed[g].as_deref().unwrap_or("").split("; ").any(|s| {
             let (_, stretch) = s.split_once(": ").unwrap();
-            let (range, _why) = stretch.split_once(" (").unwrap();
+            let (range, why) = stretch.split_once(" (").unwrap();
             let (lo, hi) = range.split_once(" to ").unwrap();
             let (lo, hi): (f64, f64) = (lo.parse().unwrap(), hi.parse().unwrap());
-            lo < at && hi > at
+            lo < at && hi > at && why.starts_with("beside a marginal run")
         });
         assert!(bracketed || flagged, "grid point {g}: {at} rpm neither found nor flagged: {:?}", listed[g]);
     }

@@ -455,7 +455,9 @@ pub(crate) fn passes_lanes<const L: usize>(
     let mut torque: [f64; L] = std::array::from_fn(|l| bits[l].map_or(0.0, |b| b.applied_torque));
     let mut live: [bool; L] = std::array::from_fn(|l| bits[l].is_some());
     for _ in 0..2 {
-        let mut under = [0.0; L];
+        // A lane that does not step reads no surface: its inclusion is not finite, and
+        // keeps no branch open for the others.
+        let mut under = [f64::NAN; L];
         for l in 0..L {
             let Some(bit) = bits[l].filter(|_| live[l]) else { continue };
             let frame = bit.omega * t;

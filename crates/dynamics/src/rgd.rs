@@ -505,6 +505,34 @@ mod tests {
         assert!(!s.cut(0.0, 0.0, l.sector, 0.0));
     }
 
+    /// The cut writes each new grid point j as x0 + slope (j h - phi0), bit for bit, in
+    /// runs of consecutive slots that wrap around the ring, from negative angles through
+    /// zero (negative j) and past more than the ring's length in all.
+    #[test]
+    fn the_cut_writes_each_grid_point_with_the_bits_of_its_formula() {
+        let sector = std::f64::consts::PI / 2.0;
+        let mut s = Surface::flat(100, sector, 0.0);
+        (s.max_angle, s.at_max) = (-3.3 * sector, 1e-3);
+        s.last = floor(s.max_angle / s.h);
+        let (mut phi, mut x) = (s.max_angle, s.at_max);
+        let mut written = 0usize;
+        for k in 0..400 {
+            // Advances of 0.3 to 60 bins, never more than a sector less two bins.
+            let advance = s.h * (0.3 + (k * 37 % 600) as f64 / 10.0);
+            let (p1, x1) = (phi + advance, x + 2e-6 * (1.0 + (k % 7) as f64));
+            let (from, end) = (s.last + 1, floor(p1 / s.h));
+            assert!(s.cut(phi, x, p1, x1));
+            let slope = (x1 - x) / (p1 - phi);
+            for j in from..=end {
+                let want = x + slope * (j as f64 * s.h - phi);
+                assert_eq!(s.ring[s.slot(j)].to_bits(), want.to_bits(), "step {k}, j {j}");
+                written += 1;
+            }
+            (phi, x) = (p1, x1);
+        }
+        assert!(phi > 0.0 && written > 3 * s.ring.len(), "{phi} {written}");
+    }
+
     /// The lanes' axial inclusion is the scalar one in every lane, bit for bit: lanes of
     /// four over states of every branch (off bottom, down, on the face, stuck, on the
     /// face within round-off, up), each lane under its own law, and non-finite ones.

@@ -157,6 +157,26 @@ impl<const L: usize> Sines<L> {
 mod tests {
     use super::*;
 
+    /// The sines taken ahead are each step's own, bit for bit, across blocks and from
+    /// any first step; a lane with no harmonic takes 0, and a batch with none takes none.
+    #[test]
+    fn the_sines_taken_ahead_are_each_steps_own() {
+        let (rate, dt) = ([Some(7.853981633974483), None, Some(-31.4), Some(2.0e5)], 1e-3);
+        for first in [1u64, 5, 1_000_000] {
+            let mut sines = Sines::<4>::new(rate, dt);
+            for k in first..first + 3 * BLOCK as u64 + 5 {
+                let got = sines.at(k);
+                let t = k as f64 * dt;
+                for l in 0..4 {
+                    let want = rate[l].map_or(0.0, |r| sin(r * t));
+                    assert_eq!(got[l].to_bits(), want.to_bits(), "lane {l}, step {k}");
+                }
+            }
+        }
+        let mut none = Sines::<2>::new([None, None], dt);
+        assert_eq!(none.at(3), [0.0, 0.0]);
+    }
+
     /// Within 2 ulp of the platform's sine over 10^6 arguments in [-2000, 2000] and the
     /// multiples of pi/4 up to 3 10^5 (where x - n pi/2 cancels), and beyond the limit.
     #[test]

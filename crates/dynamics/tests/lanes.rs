@@ -182,7 +182,8 @@ fn pi_drives_in_lanes_keep_the_bits_of_the_scalar_run() {
 
 /// The RGD law in lanes: samples of one axial top and drive share a factor, and every
 /// lane gives the bits of its scalar run: at rest and from steady drilling, the top
-/// free under the WOB, held (a drill-off) and fed, the axial field off, a PI drive.
+/// free under the WOB, held (a drill-off) and fed, the axial field off, a PI drive, a
+/// harmonic WOB beside lanes without one.
 #[test]
 fn rgd_runs_in_lanes_keep_the_bits_of_the_scalar_run() {
     use stickslip_dynamics::{AxialTop, DriveMode, RgdStart};
@@ -219,6 +220,16 @@ fn rgd_runs_in_lanes_keep_the_bits_of_the_scalar_run() {
         pi.top_drive.torque_limit_nm = 9000.0;
         models.push(pi);
     }
+    // A harmonic WOB (its sines taken ahead, lane by lane) in a batch with none, and the
+    // quasi-static WOB of the axial field off.
+    for (rpm, amplitude) in [(65.0, 8000.0), (110.0, 15000.0), (80.0, 0.0)] {
+        let mut m = rgd(rpm, 40000.0);
+        m.wob.amplitude_n = amplitude;
+        models.push(m);
+    }
+    let mut quasi = rgd(75.0, 40000.0);
+    (quasi.wob.amplitude_n, quasi.axial.enabled, quasi.axial.quasi_static_wob) = (10000.0, false, true);
+    models.push(quasi);
     models.push(rgd(1e307, 40000.0));
     let sim = Simulation::fixed(5.0, 1e-3, 1.0, 12);
     for options in [Options::default(), Options { timeseries_every: Some(9) }] {

@@ -654,7 +654,10 @@ mod tests {
         let b = probed(13, 0.25, 2);
         let (line, _) = settle(&b, |_| "rotating");
         assert!(suspected(&b, &line, 1, &[], &HashSet::new()).is_empty());
-        let at_40 = line.points.iter().find(|p| b.place(p.at) == 40.0).unwrap().sample;
+        // Scan point 1 (40 rpm) of the line, by the plan's own index; the line's point
+        // there carries that run.
+        let at_40 = b.scan_index(1, 1, 1);
+        assert_eq!(line.points.iter().find(|p| b.place(p.at) == 40.0).unwrap().sample, at_40);
         let found = suspected(&b, &line, 1, &[], &HashSet::from([at_40]));
         assert_eq!(found.len(), 1, "{found:?}");
         let s = &found[0];
