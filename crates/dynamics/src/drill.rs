@@ -307,8 +307,9 @@ impl RgdBit {
     /// bit at `x_lin`, `v_lin` (axial) and `twist_lin` with free speed `v_free`
     /// (torsion) without the bit's forces: the bit angle from the torque of the pass
     /// before (the last step's to begin with), the surface under it, the axial
-    /// inclusion, then the interval law with the bounds it sets. [`passes_lanes`] of
-    /// one lane.
+    /// inclusion, then the interval law with the bounds it sets. The lanes take
+    /// [`passes_lanes`], the same passes with the inclusion of all lanes at once; this
+    /// one keeps the scalar inclusion, which stops at its first branch that holds.
     #[inline]
     pub fn passes(
         &self,
