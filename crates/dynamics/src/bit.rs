@@ -292,6 +292,16 @@ impl RockTorque {
         }
     }
 
+    /// Under the threshold law, its constants (T_min, f r, Tw) for [`crate::threshold_lanes`];
+    /// `None` under the other laws.
+    pub(crate) fn threshold_constants(&self) -> Option<(f64, f64, f64)> {
+        (self.law == BitLaw::Threshold).then_some((
+            self.static_torque_nm,
+            self.kinetic_arm,
+            self.wall_torque_nm,
+        ))
+    }
+
     /// The state of a bit at rest, stuck, with no holding torque yet, under contact
     /// force `fc`.
     pub fn at_rest(&self, fc: f64) -> BitState {

@@ -17,6 +17,7 @@ use crate::setup::Setup;
 use crate::simulate::{Options, checked, run_checked};
 use crate::sine::Sines;
 use crate::solver::SparseCholesky;
+use crate::threshold_lanes::ThresholdLanes;
 use crate::torsion::Torsion;
 use crate::validate::InvalidInput;
 
@@ -227,6 +228,8 @@ fn run<const L: usize>(models: &[(&Model, u64); L], sim: &Simulation) -> Vec<Res
     let mut f_app = [0.0; L];
     let mut v_free = [0.0; L];
     let mut bits = [zero; L];
+    // The bit law of all lanes at once when they all step under the threshold law.
+    let threshold = ThresholdLanes::of(std::array::from_fn(|l| runs[l].as_ref().ok().map(|h| &h.rock)));
     // The harmonic WOB's sines of all lanes, taken ahead (the scalar loop's, lane by lane).
     let mut wob_sines = Sines::<L>::new(
         std::array::from_fn(|l| runs[l].as_ref().ok().and_then(|h| h.wob.harmonic())),
@@ -284,16 +287,32 @@ fn run<const L: usize>(models: &[(&Model, u64); L], sim: &Simulation) -> Vec<Res
                 torsion.predict(&ft)
             }
         };
-        for l in 0..L {
-            if !alive[l] {
-                continue;
+        match &threshold {
+            // Every lane under the threshold law: the law of all lanes at once (a lane
+            // no longer alive steps with the others, ignored).
+            Some(law) => {
+                let (mut prev, mut s, mut fc) = ([zero.state; L], [1.0; L], [0.0; L]);
+                for l in 0..L {
+                    if let (true, Ok(h)) = (alive[l], &runs[l]) {
+                        v_free[l] = torsion.bit_velocity_at(l, y_torsion[l]) + h.omega;
+                        (prev[l], s[l], fc[l]) = (h.state, h.torsion.drive.compliance, h.at_bit.fc);
+                    }
+                }
+                law.step(&prev, &v_free, &s, &fc, &mut bits);
             }
-            let h = runs[l].as_ref().unwrap();
-            // The bit law works on the bit's own speed, theta' = phi' + Omega.
-            v_free[l] = torsion.bit_velocity_at(l, y_torsion[l]) + h.omega;
-            if !h.bit_into(v_free[l], &mut bits[l]) {
-                (alive[l], failed[l]) =
-                    (false, Some(SimError::ScalarSolve { time_s: t, field: FieldName::Torsional }));
+            None => {
+                for l in 0..L {
+                    if !alive[l] {
+                        continue;
+                    }
+                    let h = runs[l].as_ref().unwrap();
+                    // The bit law works on the bit's own speed, theta' = phi' + Omega.
+                    v_free[l] = torsion.bit_velocity_at(l, y_torsion[l]) + h.omega;
+                    if !h.bit_into(v_free[l], &mut bits[l]) {
+                        (alive[l], failed[l]) =
+                            (false, Some(SimError::ScalarSolve { time_s: t, field: FieldName::Torsional }));
+                    }
+                }
             }
         }
         let g_axial: [f64; L] =
