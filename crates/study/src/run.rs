@@ -289,6 +289,7 @@ fn run_journaled(
     let (sender, receiver) = mpsc::sync_channel::<Outcome>(WRITER_BACKLOG);
     std::thread::scope(|scope| {
         let handle = scope.spawn(move || -> Result<f64, StudyError> {
+            tables::warm_up();
             for outcome in receiver {
                 writer.take(outcome)?;
             }

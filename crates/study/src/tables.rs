@@ -174,6 +174,24 @@ pub(crate) fn parquet_bytes(df: &mut DataFrame, path: &Path) -> Result<Vec<u8>, 
     Ok(bytes)
 }
 
+/// Pays, once, what the first Parquet file of a process costs beyond its own bytes:
+/// polars' shared buffer of zeroes (8 MiB, written page by page when the first column
+/// of nulls is encoded: about 5 ms of page faults on the virtual machines we measure
+/// on) and its encoder's first allocations. The journal's writer calls it as it starts,
+/// beside the samples, so that a short study does not wait for it after its last
+/// sample. What it encodes is thrown away; it cannot fail a study.
+pub(crate) fn warm_up() {
+    let _ = warm_up_bytes();
+}
+
+/// The file the warm-up encodes: one row of one column of nulls.
+fn warm_up_bytes() -> Result<Vec<u8>, StudyError> {
+    let nulls: Vec<Option<f64>> = vec![None];
+    let mut df =
+        DataFrame::new(1, vec![column("warm-up", nulls)]).map_err(StudyError::table(Path::new("warm-up")))?;
+    parquet_bytes(&mut df, Path::new("warm-up"))
+}
+
 /// Writes `bytes` to `path` atomically.
 pub(crate) fn write_bytes(bytes: &[u8], path: &Path) -> Result<(), StudyError> {
     write_atomically(path, |out| out.write_all(bytes).map_err(StudyError::io(path)))
@@ -369,6 +387,16 @@ pub fn read_columns(path: &Path) -> Result<Columns, StudyError> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The warm-up encodes a column of nulls (what touches polars' buffer of zeroes),
+    /// and the file reads back as that.
+    #[test]
+    fn the_warm_up_encodes_a_column_of_nulls() {
+        let bytes = warm_up_bytes().unwrap();
+        let df = ParquetReader::new(std::io::Cursor::new(bytes)).finish().unwrap();
+        assert_eq!(df.shape(), (1, 1));
+        assert_eq!(df.column("warm-up").unwrap().null_count(), 1);
+    }
 
     /// Issue 15: the tables are written at polars' oldest compatibility level, so the
     /// Arrow schema in the file has large UTF-8 strings (no string views, which older
