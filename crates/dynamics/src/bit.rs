@@ -66,65 +66,56 @@ pub fn solve_steps<const L: usize>(
     x_lin: &[f64; L],
     guess: &[f64; L],
 ) -> [Option<(f64, f64)>; L] {
-    let mut out = [None; L];
-    let mut active = [false; L];
+    // Every lane's branches are selects (each lane loop a few vector instructions): a
+    // lane's outcome is its own, whichever the others take.
     let (mut lo, mut hi, mut s, mut tol) = ([0.0; L], [0.0; L], [0.0; L], [0.0; L]);
+    let (mut off_bottom, mut active, mut solved, mut root) = ([false; L], [false; L], [false; L], [0.0; L]);
     for l in 0..L {
-        if !x_lin[l].is_finite() {
-            continue;
-        }
-        if x_lin[l] <= 0.0 {
-            out[l] = Some((x_lin[l], 0.0));
-            continue;
-        }
+        let finite = x_lin[l].is_finite();
+        off_bottom[l] = finite & (x_lin[l] <= 0.0);
+        active[l] = finite & !off_bottom[l];
         hi[l] = x_lin[l].sqrt();
-        s[l] = if guess[l].is_finite() { guess[l].clamp(0.0, hi[l]) } else { hi[l] };
+        // guess.clamp(0, hi) by its comparisons (hi is NaN in a lane that does not iterate).
+        let g = if guess[l] < 0.0 { 0.0 } else { guess[l] };
+        let g = if g > hi[l] { hi[l] } else { g };
+        s[l] = if guess[l].is_finite() { g } else { hi[l] };
         tol[l] = SCALAR_TOLERANCE * hi[l];
-        active[l] = true;
     }
-    let mut left = active.iter().filter(|a| **a).count();
     let mut iterations = 0;
-    while left > 0 && iterations < 200 {
+    while active.iter().any(|&a| a) && iterations < 200 {
         iterations += 1;
-        // One Newton step in every lane (vector operations; a finished lane's are unused).
-        let (mut f, mut df, mut next) = ([0.0; L], [0.0; L], [0.0; L]);
-        let (mut lo_new, mut hi_new, mut newton) = ([0.0; L], [0.0; L], [false; L]);
+        // One Newton step in every lane (a finished lane's are unused).
         for l in 0..L {
             let (x, cl) = (s[l], c[l]);
-            f[l] = x * x * (1.0 + cl * x) - x_lin[l];
-            df[l] = x * (2.0 + 3.0 * cl * x);
-            (lo_new[l], hi_new[l]) = if f[l] < 0.0 { (x, hi[l]) } else { (lo[l], x) };
-            let step = x - f[l] / df[l];
-            newton[l] = df[l] > 0.0 && step > lo_new[l] && step < hi_new[l];
-            next[l] = if newton[l] { step } else { 0.5 * (lo_new[l] + hi_new[l]) };
-        }
-        for l in 0..L {
-            if !active[l] {
-                continue;
-            }
-            let done = if !(f[l].is_finite() && df[l].is_finite()) {
-                Some(None)
-            } else if f[l] == 0.0 {
-                Some(Some(s[l]))
-            } else if (next[l] - s[l]).abs() <= tol[l]
-                || hi_new[l] - lo_new[l] <= tol[l]
-                || (newton[l] && (next[l] - s[l]) * (next[l] - s[l]) <= tol[l] * s[l])
-            {
-                Some(Some(next[l]))
-            } else {
-                None
-            };
-            match done {
-                Some(root) => {
-                    out[l] = root.map(|r| (r * r, r));
-                    active[l] = false;
-                    left -= 1;
-                }
-                None => (s[l], lo[l], hi[l]) = (next[l], lo_new[l], hi_new[l]),
-            }
+            let f = x * x * (1.0 + cl * x) - x_lin[l];
+            let df = x * (2.0 + 3.0 * cl * x);
+            let (lo_new, hi_new) = if f < 0.0 { (x, hi[l]) } else { (lo[l], x) };
+            let step = x - f / df;
+            let newton = (df > 0.0) & (step > lo_new) & (step < hi_new);
+            let next = if newton { step } else { 0.5 * (lo_new + hi_new) };
+            let failed = !(f.is_finite() & df.is_finite());
+            let exact = f == 0.0;
+            let close = ((next - x).abs() <= tol[l])
+                | (hi_new - lo_new <= tol[l])
+                | (newton & ((next - x) * (next - x) <= tol[l] * x));
+            let done = active[l] & (failed | exact | close);
+            // A failed lane ends without a root; an exact one at x, the others at next.
+            root[l] = if done { if exact { x } else { next } } else { root[l] };
+            solved[l] = if done { !failed } else { solved[l] };
+            let on = active[l] & !done;
+            (s[l], lo[l], hi[l]) = if on { (next, lo_new, hi_new) } else { (s[l], lo[l], hi[l]) };
+            active[l] = on;
         }
     }
-    out
+    std::array::from_fn(|l| {
+        if off_bottom[l] {
+            Some((x_lin[l], 0.0))
+        } else if solved[l] {
+            Some((root[l] * root[l], root[l]))
+        } else {
+            None
+        }
+    })
 }
 
 /// The rock contact: Fc = km h^(3/2), h = max(x_bit, 0) (eqs 15-18).
