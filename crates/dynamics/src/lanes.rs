@@ -287,6 +287,12 @@ fn run<const L: usize>(models: &[(&Model, u64); L], sim: &Simulation) -> Vec<Res
                 torsion.predict(&ft)
             }
         };
+        // The bit law works on the bit's own speed, theta' = phi' + Omega.
+        for l in 0..L {
+            if let (true, Ok(h)) = (alive[l], &runs[l]) {
+                v_free[l] = torsion.bit_velocity_at(l, y_torsion[l]) + h.omega;
+            }
+        }
         match &threshold {
             // Every lane under the threshold law: the law of all lanes at once (a lane
             // no longer alive steps with the others, ignored).
@@ -294,7 +300,6 @@ fn run<const L: usize>(models: &[(&Model, u64); L], sim: &Simulation) -> Vec<Res
                 let (mut prev, mut s, mut fc) = ([zero.state; L], [1.0; L], [0.0; L]);
                 for l in 0..L {
                     if let (true, Ok(h)) = (alive[l], &runs[l]) {
-                        v_free[l] = torsion.bit_velocity_at(l, y_torsion[l]) + h.omega;
                         (prev[l], s[l], fc[l]) = (h.state, h.torsion.drive.compliance, h.at_bit.fc);
                     }
                 }
@@ -305,10 +310,7 @@ fn run<const L: usize>(models: &[(&Model, u64); L], sim: &Simulation) -> Vec<Res
                     if !alive[l] {
                         continue;
                     }
-                    let h = runs[l].as_ref().unwrap();
-                    // The bit law works on the bit's own speed, theta' = phi' + Omega.
-                    v_free[l] = torsion.bit_velocity_at(l, y_torsion[l]) + h.omega;
-                    if !h.bit_into(v_free[l], &mut bits[l]) {
+                    if !runs[l].as_ref().unwrap().bit_into(v_free[l], &mut bits[l]) {
                         (alive[l], failed[l]) =
                             (false, Some(SimError::ScalarSolve { time_s: t, field: FieldName::Torsional }));
                     }
