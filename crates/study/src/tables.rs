@@ -179,9 +179,13 @@ pub(crate) fn parquet_bytes(df: &mut DataFrame, path: &Path) -> Result<Vec<u8>, 
 /// of nulls is encoded: about 5 ms of page faults on the virtual machines we measure
 /// on) and its encoder's first allocations. The journal's writer calls it as it starts,
 /// beside the samples, so that a short study does not wait for it after its last
-/// sample. What it encodes is thrown away; it cannot fail a study.
+/// sample (a study of several rounds warms up in its first). What it encodes is thrown
+/// away; it cannot fail a study.
 pub(crate) fn warm_up() {
-    let _ = warm_up_bytes();
+    static WARM: std::sync::Once = std::sync::Once::new();
+    WARM.call_once(|| {
+        let _ = warm_up_bytes();
+    });
 }
 
 /// The file the warm-up encodes: one row of one column of nulls.
