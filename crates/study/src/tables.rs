@@ -179,8 +179,8 @@ pub(crate) fn parquet_bytes(df: &mut DataFrame, path: &Path) -> Result<Vec<u8>, 
 /// of nulls is encoded: about 5 ms of page faults on the virtual machines we measure
 /// on) and its encoder's first allocations. The journal's writer calls it as it starts,
 /// beside the samples, so that a short study does not wait for it after its last
-/// sample (a study of several rounds warms up in its first). What it encodes is thrown
-/// away; it cannot fail a study.
+/// sample (a boundary study of several rounds, or a process that runs several studies,
+/// warms up in its first). What it encodes is thrown away; it cannot fail a study.
 pub(crate) fn warm_up() {
     static WARM: std::sync::Once = std::sync::Once::new();
     WARM.call_once(|| {
