@@ -1,5 +1,6 @@
 //! Records `git describe` of the checkout the binary is built from, for the provenance
-//! of every results directory (STICKSLIP_BUILD, empty outside a checkout).
+//! of every results directory (STICKSLIP_BUILD, empty outside a checkout), and links
+//! the binary as a position-dependent executable on Linux (GNU).
 
 pub fn main() {
     let describe = std::process::Command::new("git")
@@ -25,4 +26,14 @@ pub fn main() {
         }
     }
     println!("cargo:rerun-if-changed=build.rs");
+    // A position-independent binary has about 75 000 relocations that the loader applies
+    // at every start, writing 1.6 MB of its pages: 1.3 ms of a 2.5 ms `stickslip
+    // --version`, and of every study, on the machines measured (BENCHMARKS.md). The code
+    // is compiled as before; only the binary's link changes (not the tests' or the
+    // libraries'), and the binary loses address-space randomisation of its own image.
+    let os = std::env::var("CARGO_CFG_TARGET_OS").unwrap_or_default();
+    let env = std::env::var("CARGO_CFG_TARGET_ENV").unwrap_or_default();
+    if os == "linux" && env == "gnu" {
+        println!("cargo:rustc-link-arg-bins=-no-pie");
+    }
 }

@@ -270,8 +270,15 @@ fn expected_runs(
     Ok(crate::boundary::asked(b, lines, &known).len() as u64)
 }
 
-/// Outcomes the pool may hand the writer ahead of it.
+/// Outcomes the pool may hand the writer ahead of it, at most.
 const WRITER_BACKLOG: usize = 1024;
+
+/// The backlog of a round of `samples`: no more slots than it has outcomes. The channel
+/// sets up every slot as it is made (an outcome is several hundred bytes, so 1024 slots
+/// are about 130 pages to fault in, 0.5 ms of a one-sample study).
+fn writer_backlog(samples: u64) -> usize {
+    usize::try_from(samples).unwrap_or(usize::MAX).clamp(1, WRITER_BACKLOG)
+}
 
 /// Runs `todo` on `pool` with `writer` on a thread of its own, journaling every
 /// outcome; returns the writer's busy time, s, and whether fail-fast stopped the run.
@@ -286,7 +293,7 @@ fn run_journaled(
 ) -> Result<(f64, bool), StudyError> {
     // Bounded: when the writer lags (a loaded machine), the pool waits for it instead
     // of heaping up outcomes.
-    let (sender, receiver) = mpsc::sync_channel::<Outcome>(WRITER_BACKLOG);
+    let (sender, receiver) = mpsc::sync_channel::<Outcome>(writer_backlog(todo.len()));
     std::thread::scope(|scope| {
         let handle = scope.spawn(move || -> Result<f64, StudyError> {
             tables::warm_up();
@@ -314,4 +321,18 @@ fn run_journaled(
             }),
         }
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_writer_backlog_is_no_larger_than_the_round() {
+        assert_eq!(writer_backlog(0), 1);
+        assert_eq!(writer_backlog(1), 1);
+        assert_eq!(writer_backlog(64), 64);
+        assert_eq!(writer_backlog(1024), WRITER_BACKLOG);
+        assert_eq!(writer_backlog(u64::MAX), WRITER_BACKLOG);
+    }
 }
