@@ -1,8 +1,9 @@
 //! Samples in SIMD lanes (docs/model.md section 5.7): runs that share a factor (the same
 //! chain, damping, integrator and fields) step in lockstep, one per lane, over one pair of
 //! passes; each lane's loads, contact, bit law and metrics stay its own, and give the bits
-//! of its scalar run. `STICKSLIP_LANES` forces the width. The instructions are chosen at run time: AVX-512 for 8 lanes,
-//! AVX2 for 4 (with AVX-512VL's 32 registers where the CPU has them), else SSE2.
+//! of its scalar run. `STICKSLIP_LANES` forces the width, else [`lane_width`] takes the
+//! CPU's best. The instructions are chosen at run time: AVX-512 for 8 lanes, AVX2 for 4
+//! and 8 (with AVX-512VL's 32 registers for 4 where the CPU has them), else SSE2.
 
 use crate::bit::{BitStep, solve_steps};
 use crate::chain::{Discretisation, discretise};
@@ -42,21 +43,39 @@ pub fn forced_lane_width() -> Result<Option<usize>, InvalidInput> {
     }
 }
 
-/// The lane width a study runs: the one `STICKSLIP_LANES` forces, else 4 with AVX2, else
-/// 2. (8 lanes run with AVX-512 when asked for, but on the machines measured they were
-/// slower than 4, BENCHMARKS.md; so 4 it is.) A value of the variable that
-/// [`forced_lane_width`] refuses counts as unset here: the front ends check it first.
+/// The lane width a study runs: the one `STICKSLIP_LANES` forces, else the CPU's best
+/// ([`best_width`]). A value of the variable that [`forced_lane_width`] refuses counts as
+/// unset here: the front ends check it first.
 pub fn lane_width() -> usize {
     if let Ok(Some(width)) = forced_lane_width() {
         return width;
     }
     #[cfg(target_arch = "x86_64")]
     {
-        if std::arch::is_x86_feature_detected!("avx2") {
-            return 4;
-        }
+        use std::arch::is_x86_feature_detected as has;
+        best_width(has!("avx2"), has!("avx512f"))
     }
-    2
+    #[cfg(not(target_arch = "x86_64"))]
+    best_width(false, false)
+}
+
+/// The fastest width measured (BENCHMARKS.md): with AVX-512, 4 (in 256-bit registers, 32
+/// of them: 8 lanes in 512-bit ones were slower on the Xeon measured); with AVX2 alone, 8
+/// (two 256-bit registers a value: as fast as 4 on a Zen 2, 3-11% faster on a Zen 1,
+/// whose 256-bit operations are two 128-bit halves); else 2.
+fn best_width(avx2: bool, avx512f: bool) -> usize {
+    match (avx2, avx512f) {
+        (_, true) => 4,
+        (true, false) => 8,
+        (false, false) => 2,
+    }
+}
+
+/// The lanes a batch of `len` runs that share a factor fills, at most `width` (2, 4 or
+/// 8): a batch of eight lanes with four runs or fewer fills four instead (the lanes'
+/// copies would be work thrown away). Every width gives the same bits.
+fn batch_lanes(width: usize, len: usize) -> usize {
+    if width == 8 && len <= 4 { 4 } else { width }
 }
 
 /// What two runs must share to share a factor.
@@ -123,9 +142,11 @@ pub fn simulate_batch(
             1 => out.push(
                 checks[i].clone().and_then(|every| run_checked::<SparseCholesky>(&models[i], sim, every)),
             ),
-            _ if width == 8 => out.extend(lanes::<8>(&group, sim)),
-            _ if width == 4 => out.extend(lanes::<4>(&group, sim)),
-            _ => out.extend(lanes::<2>(&group, sim)),
+            _ => match batch_lanes(width, len) {
+                8 => out.extend(lanes::<8>(&group, sim)),
+                4 => out.extend(lanes::<4>(&group, sim)),
+                _ => out.extend(lanes::<2>(&group, sim)),
+            },
         }
         i += len;
     }
@@ -512,4 +533,30 @@ fn finished<R>(
             (Ok(r), None) => Ok(finish(r)),
         })
         .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{batch_lanes, best_width};
+
+    #[test]
+    fn the_default_width_is_the_fastest_measured_for_the_cpu() {
+        assert_eq!(best_width(true, true), 4);
+        assert_eq!(best_width(true, false), 8);
+        assert_eq!(best_width(false, false), 2);
+    }
+
+    #[test]
+    fn a_batch_of_eight_lanes_with_four_runs_or_fewer_fills_four() {
+        for len in 2..=4 {
+            assert_eq!(batch_lanes(8, len), 4);
+        }
+        for len in 5..=8 {
+            assert_eq!(batch_lanes(8, len), 8);
+        }
+        for len in 2..=4 {
+            assert_eq!(batch_lanes(4, len), 4);
+        }
+        assert_eq!(batch_lanes(2, 2), 2);
+    }
 }
