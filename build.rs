@@ -1,8 +1,15 @@
 //! Records `git describe` of the checkout the binary is built from, for the provenance
 //! of every results directory (STICKSLIP_BUILD, empty outside a checkout), and links
-//! the binary as a position-dependent executable on Linux (GNU).
+//! the binary as a position-dependent executable on Linux (GNU). The Python package's
+//! build script shares the first part (`record_build`); it has no binary to link.
 
 pub fn main() {
+    record_build();
+    link_position_dependent();
+}
+
+/// STICKSLIP_BUILD: `git describe` of the checkout, empty outside one.
+pub fn record_build() {
     let describe = std::process::Command::new("git")
         .args(["describe", "--always", "--dirty", "--tags"])
         .output()
@@ -26,6 +33,10 @@ pub fn main() {
         }
     }
     println!("cargo:rerun-if-changed=build.rs");
+}
+
+/// `-no-pie` for the package's binaries, on Linux with glibc.
+pub fn link_position_dependent() {
     // A position-independent binary has about 75 000 relocations that the loader applies
     // at every start, writing 1.6 MB of its pages: 1.3 ms of a 2.5 ms `stickslip
     // --version`, and of every study, on the machines measured (BENCHMARKS.md). The code
