@@ -46,6 +46,15 @@ pub fn bracketed_newton(
     None
 }
 
+/// `x.clamp(lo, hi)` by its comparisons (the standard library's, in its order), without
+/// its check that lo <= hi: the lanes compute every lane's bounds, and a lane whose
+/// result is not taken may have a NaN one.
+#[inline(always)]
+pub(crate) fn clamp(x: f64, lo: f64, hi: f64) -> f64 {
+    let x = if x < lo { lo } else { x };
+    if x > hi { hi } else { x }
+}
+
 /// The axial bit equations x = x_lin - w km max(x, 0)^(3/2) of L runs at once (the
 /// lanes of `lanes`, or one run), with c = w km per run, `x_lin` the bit's displacement
 /// without the contact force and `guess` the last step's root. Each is solved in its
@@ -75,10 +84,8 @@ pub fn solve_steps<const L: usize>(
         off_bottom[l] = finite & (x_lin[l] <= 0.0);
         active[l] = finite & !off_bottom[l];
         hi[l] = x_lin[l].sqrt();
-        // guess.clamp(0, hi) by its comparisons (hi is NaN in a lane that does not iterate).
-        let g = if guess[l] < 0.0 { 0.0 } else { guess[l] };
-        let g = if g > hi[l] { hi[l] } else { g };
-        s[l] = if guess[l].is_finite() { g } else { hi[l] };
+        // hi is NaN in a lane that does not iterate: clamp, not f64::clamp, which panics.
+        s[l] = if guess[l].is_finite() { clamp(guess[l], 0.0, hi[l]) } else { hi[l] };
         tol[l] = SCALAR_TOLERANCE * hi[l];
     }
     let mut iterations = 0;

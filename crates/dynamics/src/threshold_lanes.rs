@@ -5,21 +5,13 @@
 //! lanes' loops compile to vector instructions and give each lane the bits of its scalar
 //! step (a test below, and `tests/lanes.rs` through whole runs).
 
-use crate::bit::{BitState, BitStep, RockTorque};
+use crate::bit::{BitState, BitStep, RockTorque, clamp};
 
 /// The threshold law's constants of L bits side by side.
 pub(crate) struct ThresholdLanes<const L: usize> {
     static_torque_nm: [f64; L],
     kinetic_arm: [f64; L],
     wall_torque_nm: [f64; L],
-}
-
-/// `x.clamp(lo, hi)` by its comparisons (the standard library's, in its order), without
-/// its check that lo <= hi: a lane whose outcome is not the stick may have a NaN bound.
-#[inline(always)]
-fn clamp(x: f64, lo: f64, hi: f64) -> f64 {
-    let x = if x < lo { lo } else { x };
-    if x > hi { hi } else { x }
 }
 
 impl<const L: usize> ThresholdLanes<L> {
