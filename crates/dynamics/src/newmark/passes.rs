@@ -243,6 +243,12 @@ pub(super) fn forward<const L: usize, const SOLVE: bool>(
 /// The forward passes of two fields (the axial and torsional fields of the same
 /// samples), interleaved row by row so that their dependency chains overlap. A field
 /// with a node more (a PI drive's torsion) finishes alone. Returns x at each bit.
+///
+/// With 8 lanes or more, the passes run one after the other instead: each field's rows
+/// then have chains enough of their own (two 256-bit registers a value with AVX2), and
+/// two fields' rows at once need more registers than x86 has, so the interleaved loop
+/// spilled to the stack (on a Zen 1 EPYC, 12% slower at 200 elements; BENCHMARKS.md).
+/// Either order gives the same bits: the fields do not share a value.
 #[inline(always)]
 pub(super) fn forward_pair<const L: usize>(
     a: &mut LaneField<L>,
@@ -250,6 +256,9 @@ pub(super) fn forward_pair<const L: usize>(
     b: &mut LaneField<L>,
     fb: &[(f64, f64); L],
 ) -> ([f64; L], [f64; L]) {
+    if L >= 8 {
+        return (forward::<L, true>(a, fa), forward::<L, true>(b, fb));
+    }
     let mut pa = Forward::new(a, fa, true);
     let mut pb = Forward::new(b, fb, true);
     let shared = pa.n.min(pb.n);
@@ -283,7 +292,9 @@ pub(super) fn backward<const L: usize, const SOLVE: bool>(field: &mut LaneField<
 }
 
 /// The backward passes of two fields, interleaved node by node from the bit up; a field
-/// with a node more starts alone.
+/// with a node more starts alone. With 8 lanes or more, one after the other, as in
+/// [`forward_pair`]: the second field first, whose forward pass ended last at the bit,
+/// where its backward pass starts.
 #[inline(always)]
 pub(super) fn backward_pair<const L: usize>(
     a: &mut LaneField<L>,
@@ -291,6 +302,11 @@ pub(super) fn backward_pair<const L: usize>(
     b: &mut LaneField<L>,
     gb: &[f64; L],
 ) {
+    if L >= 8 {
+        backward::<L, true>(b, gb);
+        backward::<L, true>(a, ga);
+        return;
+    }
     let mut pa = Backward::new(a, ga, true);
     let mut pb = Backward::new(b, gb, true);
     let shared = pa.n.min(pb.n);
