@@ -4,6 +4,7 @@
 //! substitutions, then the correction), which the reference solver of the tests takes.
 
 use super::lane_field::{LaneField, Nodes};
+use super::packed;
 use super::passes::{backward, forward};
 use super::scheme::{Ends, Newmark, Node, predictors};
 use crate::chain::Chain;
@@ -305,12 +306,16 @@ impl<S: LinearSolver> Field<S> {
         x[x.len() - 1]
     }
 
-    /// [`Field::predict`] for two fields of the same chain at once (their passes
-    /// interleaved, so that their dependency chains overlap). Returns y at the bit of
-    /// each.
+    /// [`Field::predict`] for two fields of the same chain at once, so that their
+    /// dependency chains overlap: packed two to a register where they have the same
+    /// number of nodes (`packed.rs`), else their passes interleaved. Returns y at the
+    /// bit of each.
     #[inline]
     pub fn predict_pair(a: &mut Field<S>, fa: (f64, f64), b: &mut Field<S>, fb: (f64, f64)) -> (f64, f64) {
         (a.stepped, b.stepped) = (true, true);
+        if a.fused && b.fused && packed::packs(&a.lanes, &b.lanes) {
+            return packed::forward(&mut a.lanes, fa, &mut b.lanes, fb);
+        }
         if a.fused && b.fused {
             let (ya, yb) = LaneField::predict_pair(&mut a.lanes, &[fa], &mut b.lanes, &[fb]);
             return (ya[0], yb[0]);
@@ -366,9 +371,14 @@ impl<S: LinearSolver> Field<S> {
         }
     }
 
-    /// [`Field::correct`] for two fields at once, their backward passes interleaved.
+    /// [`Field::correct`] for two fields at once, their backward passes packed or
+    /// interleaved as in [`Field::predict_pair`].
     #[inline]
     pub fn correct_pair(a: &mut Field<S>, ga: f64, b: &mut Field<S>, gb: f64) {
+        if a.fused && b.fused && packed::packs(&a.lanes, &b.lanes) {
+            packed::backward(&mut a.lanes, ga, &mut b.lanes, gb);
+            return;
+        }
         if a.fused && b.fused {
             LaneField::correct_pair(&mut a.lanes, &[ga], &mut b.lanes, &[gb]);
             return;
@@ -586,6 +596,47 @@ mod tests {
             f.iter().zip(p.iter()).for_each(|(x, y)| close(x[0], y[0], "predictor"));
         }
         assert!(fused.0.lanes.q.iter().any(|u| u[0] != 0.0), "the test moved nothing");
+    }
+
+    /// One run's two fields of one length step packed two to a register
+    /// (`packed.rs`), and give each field's own passes' bits: the predictors, the right-
+    /// hand side's solution, the ends and the bit's y, with a top damper on one field.
+    #[test]
+    fn the_packed_passes_give_each_fields_own_bits() {
+        let nm = Newmark::new(1e-3, 0.25, 0.5);
+        let (ca, cb) =
+            (chain(9), Chain { mass: vec![3.0; 9], stiffness: (0..9).map(|i| 80.0 + i as f64).collect() });
+        let r = |c: &Chain| Rayleigh::for_chain(c, 0.05);
+        let mut packed = (
+            Field::<SparseCholesky>::new(&ca, r(&ca), nm).unwrap(),
+            Field::<SparseCholesky>::new(&cb, r(&cb), nm).unwrap(),
+        );
+        packed.0.set_body_load(-0.3);
+        packed.1.lanes.top_damping = 0.7;
+        let mut alone = packed.clone();
+        for k in 0..400 {
+            let t = k as f64 * 1e-3;
+            let (fa, fb) = ((0.1 * t.sin(), 2.0 * (3.0 * t).cos()), (0.4 * t.cos(), (7.0 * t).sin()));
+            let (ya, yb) = Field::predict_pair(&mut packed.0, fa, &mut packed.1, fb);
+            let (za, zb) = (alone.0.predict(fa.0, fa.1), alone.1.predict(fb.0, fb.1));
+            assert_eq!((ya.to_bits(), yb.to_bits()), (za.to_bits(), zb.to_bits()), "y at the bit, step {k}");
+            let (ga, gb) = (-0.5 * ya, 0.25 * yb.cos());
+            Field::correct_pair(&mut packed.0, ga, &mut packed.1, gb);
+            alone.0.correct(ga);
+            alone.1.correct(gb);
+            for (p, a) in [(&packed.0, &alone.0), (&packed.1, &alone.1)] {
+                let bits = |f: &Field<SparseCholesky>| {
+                    let l = &f.lanes;
+                    let ends = (0..f.len()).filter(|&i| i < 2 || i + 1 == f.len()).map(|i| f.node(i));
+                    (
+                        [&l.q, &l.vt, &l.x].map(|v| v.iter().map(|x| x[0].to_bits()).collect::<Vec<_>>()),
+                        ends.map(|n| [n.u, n.v, n.a].map(f64::to_bits)).collect::<Vec<_>>(),
+                    )
+                };
+                assert_eq!(bits(p), bits(a), "step {k}");
+            }
+        }
+        assert!(packed.1.lanes.q.iter().any(|u| u[0] != 0.0), "the test moved nothing");
     }
 
     /// The predictor form of the step (the state carried as q~ and v~, docs/model.md

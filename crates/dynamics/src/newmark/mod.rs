@@ -21,14 +21,19 @@
 //! only at node 0, node 1 and the bit, which the run reads.
 //!
 //! The parts, each importing only those before it: `scheme` (the rule's constants and a
-//! node's state), [`LaneField`] (`lane_field`) is L samples of one field over one shared
-//! factor, one per SIMD lane, `passes` its two passes over the nodes; [`Field`]
-//! (`field`) is one sample, a `LaneField<1>` with what only a scalar run has (its
-//! set-up, the linear solvers without a bidiagonal factor). So the passes are written
-//! once, and a lane gives the bits of the scalar step by construction.
+//! node's state), `ops` (the arithmetic of a row and of a node, lane by lane),
+//! [`LaneField`] (`lane_field`) is L samples of one field over one shared factor, one
+//! per SIMD lane, `passes` its two passes over the nodes, `packed` the passes of one
+//! run's two fields packed two to a register; [`Field`] (`field`) is one sample, a
+//! `LaneField<1>` with what only a scalar run has (its set-up, the linear solvers
+//! without a bidiagonal factor, the packed passes of its two fields). So the arithmetic
+//! of the passes is written once, and a lane gives the bits of the scalar step by
+//! construction.
 
 mod field;
 mod lane_field;
+mod ops;
+mod packed;
 mod passes;
 mod scheme;
 

@@ -11,7 +11,8 @@
 //! depend on L, so every lane gives the bits of its scalar run.
 
 use super::lane_field::LaneField;
-use super::scheme::{Ends, Node};
+use super::ops;
+use super::scheme::Ends;
 
 /// One field's forward pass: the state it reads, the factor (when the pass substitutes),
 /// and what it carries from row to row.
@@ -84,37 +85,28 @@ impl<'a, const L: usize> Forward<'a, L> {
         // lane loop is one vector instruction (LLVM cannot tell that the slices behind
         // `self` do not overlap `self`'s own arrays, and keeps the lanes scalar otherwise).
         let n = self.n;
-        let (q, vt, body, q_prev) = (self.q[i], self.vt[i], self.body, self.q_prev);
+        let (q, vt, q_prev) = (self.q[i], self.vt[i], self.q_prev);
         let q_next = if i + 1 < n { self.q[i + 1] } else { [0.0; L] };
-        let (m, kd, ko, ko_prev, alpha) = (self.m[i], self.kd[i], self.ko[i], self.ko_prev, self.alpha);
-        let mut r = [0.0; L];
-        for l in 0..L {
-            r[l] = m * (body[l] - alpha * vt[l]) - kd * q[l] - ko_prev * q_prev[l] - ko * q_next[l];
-        }
+        let ko = self.ko[i];
+        let row = ops::Row {
+            m: [self.m[i]; L],
+            alpha: [self.alpha; L],
+            kd: [self.kd[i]; L],
+            ko_prev: [self.ko_prev; L],
+            ko: [ko; L],
+        };
+        let mut r = ops::rhs(&row, &self.body, &vt, &q_prev, &q, &q_next);
         if i == 0 {
-            for (r, f) in r.iter_mut().zip(&self.f) {
-                *r += f.0;
-            }
+            ops::add(&mut r, &self.f.map(|f| f.0));
         }
         if i == n - 1 {
-            for (r, f) in r.iter_mut().zip(&self.f) {
-                *r += f.1;
-            }
+            ops::add(&mut r, &self.f.map(|f| f.1));
         }
         if SOLVE {
             if i > 0 {
-                let carry = self.carry;
-                for l in 0..L {
-                    r[l] -= carry[l];
-                }
+                ops::sub(&mut r, &self.carry);
             }
-            let (ip, lo) = (self.inv_pivot[i], self.lower[i]);
-            let mut x = [0.0; L];
-            let mut carry = [0.0; L];
-            for l in 0..L {
-                x[l] = r[l] * ip;
-                carry[l] = lo * r[l];
-            }
+            let (x, carry) = ops::substitute(&r, &[self.inv_pivot[i]; L], &[self.lower[i]; L]);
             self.x[i] = x;
             self.carry = carry;
         } else {
@@ -192,36 +184,18 @@ impl<'a, const L: usize> Backward<'a, L> {
         // Locals first, stores last, as in [`Forward::row`], so that each lane loop is
         // one vector instruction.
         let n = self.n;
-        let (x, g, q, vt) = (self.x[j], self.g, self.q[j], self.vt[j]);
-        let next = if !SOLVE || j + 1 == n {
-            x
-        } else {
-            let (lj, prev) = (self.lower[j], self.next);
-            let mut next = [0.0; L];
-            for l in 0..L {
-                next[l] = x[l] - lj * prev[l];
-            }
-            next
-        };
-        let wj = self.w[j];
-        let mut y = [0.0; L];
-        for l in 0..L {
-            y[l] = next[l] + g[l] * wj;
-        }
-        let (dt, kq, kv) = (self.dt, self.kq, self.kv);
-        let (mut q_new, mut vt_new) = ([0.0; L], [0.0; L]);
-        for l in 0..L {
-            q_new[l] = q[l] + (dt * vt[l] + kq * y[l]);
-            vt_new[l] = vt[l] + kv * y[l];
-        }
+        let (x, q, vt) = (self.x[j], self.q[j], self.vt[j]);
+        let next = if !SOLVE || j + 1 == n { x } else { ops::back(&x, &[self.lower[j]; L], &self.next) };
+        let k = ops::Update { dt: [self.dt; L], kq: [self.kq; L], kv: [self.kv; L] };
+        let (y, q_new, vt_new) = ops::update(&k, &next, &self.g, &[self.w[j]; L], &q, &vt);
         self.next = next;
         self.q[j] = q_new;
         self.vt[j] = vt_new;
         if j < 2 || j + 1 == n {
-            for l in 0..L {
-                let node =
-                    Node { u: q[l] - self.beta * vt[l] + y[l], v: vt[l] + self.a1 * y[l], a: self.a0 * y[l] };
-                self.ends[l].set(j, n, node);
+            let e = ops::EndNode { beta: [self.beta; L], a0: [self.a0; L], a1: [self.a1; L] };
+            let nodes = ops::end_nodes(&e, &q, &vt, &y);
+            for (ends, node) in self.ends.iter_mut().zip(nodes) {
+                ends.set(j, n, node);
             }
         }
     }
