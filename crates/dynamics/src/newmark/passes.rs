@@ -116,6 +116,51 @@ impl<'a, const L: usize> Forward<'a, L> {
         self.q_prev = q;
     }
 
+    /// Row i's right-hand side with its loads ([`Forward::row`]'s), read from the state
+    /// alone (row i - 1's q~ and K_{i-1,i} from the arrays, not carried), so that it can
+    /// be formed ahead of the row before's substitution.
+    #[inline(always)]
+    fn rhs_at(&self, i: usize) -> [f64; L] {
+        let n = self.n;
+        let (q, vt) = (self.q[i], self.vt[i]);
+        let (q_prev, ko_prev) = if i > 0 { (self.q[i - 1], self.ko[i - 1]) } else { ([0.0; L], 0.0) };
+        let q_next = if i + 1 < n { self.q[i + 1] } else { [0.0; L] };
+        let row = ops::Row {
+            m: [self.m[i]; L],
+            alpha: [self.alpha; L],
+            kd: [self.kd[i]; L],
+            ko_prev: [ko_prev; L],
+            ko: [self.ko[i]; L],
+        };
+        let mut r = ops::rhs(&row, &self.body, &vt, &q_prev, &q, &q_next);
+        if i == 0 {
+            ops::add(&mut r, &self.f.map(|f| f.0));
+        }
+        if i == n - 1 {
+            ops::add(&mut r, &self.f.map(|f| f.1));
+        }
+        r
+    }
+
+    /// Every row with its substitution ([`Forward::row`]'s operations), each row's
+    /// right-hand side formed while the row before goes through the substitution's
+    /// chain.
+    #[inline(always)]
+    pub fn rows_ahead(&mut self) {
+        let n = self.n;
+        let mut r = self.rhs_at(0);
+        for i in 0..n {
+            let ahead = if i + 1 < n { self.rhs_at(i + 1) } else { r };
+            if i > 0 {
+                ops::sub(&mut r, &self.carry);
+            }
+            let (x, carry) = ops::substitute(&r, &[self.inv_pivot[i]; L], &[self.lower[i]; L]);
+            self.x[i] = x;
+            self.carry = carry;
+            r = ahead;
+        }
+    }
+
     /// The bit's solution: the forward pass leaves x_bit = z_bit / D_bit.
     #[inline(always)]
     pub fn bit(self) -> [f64; L] {
@@ -201,6 +246,43 @@ impl<'a, const L: usize> Backward<'a, L> {
     }
 }
 
+impl<const L: usize> Backward<'_, L> {
+    /// Node j's update once its solution `xj` is known: y, the predictors, and the
+    /// state at t + dt of a node the run reads ([`Backward::node`]'s operations after
+    /// its substitution).
+    #[inline(always)]
+    fn update_at(&mut self, j: usize, xj: &[f64; L]) {
+        let n = self.n;
+        let (q, vt) = (self.q[j], self.vt[j]);
+        let k = ops::Update { dt: [self.dt; L], kq: [self.kq; L], kv: [self.kv; L] };
+        let (y, q_new, vt_new) = ops::update(&k, xj, &self.g, &[self.w[j]; L], &q, &vt);
+        self.q[j] = q_new;
+        self.vt[j] = vt_new;
+        if j < 2 || j + 1 == n {
+            let e = ops::EndNode { beta: [self.beta; L], a0: [self.a0; L], a1: [self.a1; L] };
+            let nodes = ops::end_nodes(&e, &q, &vt, &y);
+            for (ends, node) in self.ends.iter_mut().zip(nodes) {
+                ends.set(j, n, node);
+            }
+        }
+    }
+
+    /// Every node from the bit up with its back substitution ([`Backward::node`]'s
+    /// operations), each node's update made while the node below it goes through the
+    /// substitution's chain.
+    #[inline(always)]
+    pub fn nodes_ahead(&mut self) {
+        let n = self.n;
+        let mut next = self.x[n - 1];
+        for j in (0..n - 1).rev() {
+            let below = ops::back(&self.x[j], &[self.lower[j]; L], &next);
+            self.update_at(j + 1, &next);
+            next = below;
+        }
+        self.update_at(0, &next);
+    }
+}
+
 /// The forward pass of one field. Returns x at the bit.
 #[inline(always)]
 pub(super) fn forward<const L: usize, const SOLVE: bool>(
@@ -222,7 +304,12 @@ pub(super) fn forward<const L: usize, const SOLVE: bool>(
 /// then have chains enough of their own (two 256-bit registers a value with AVX2), and
 /// two fields' rows at once need more registers than x86 has, so the interleaved loop
 /// spilled to the stack (on a Zen 1 EPYC, 12% slower at 200 elements; BENCHMARKS.md).
-/// Either order gives the same bits: the fields do not share a value.
+/// Each row's right-hand side is then formed while the row before goes through the
+/// substitution ([`Forward::rows_ahead`]: 4-5% faster again there). Either way gives
+/// the same bits: the fields share no value, and a row's operations are the same. (The
+/// passes of fewer lanes keep [`Forward::row`] and [`Backward::node`], which carry row
+/// i's q~ to row i + 1 in a register: written over `rhs_at` and `update_at`, they made
+/// a PI run alone, which interleaves one lane, 10% slower.)
 #[inline(always)]
 pub(super) fn forward_pair<const L: usize>(
     a: &mut LaneField<L>,
@@ -231,7 +318,12 @@ pub(super) fn forward_pair<const L: usize>(
     fb: &[(f64, f64); L],
 ) -> ([f64; L], [f64; L]) {
     if L >= 8 {
-        return (forward::<L, true>(a, fa), forward::<L, true>(b, fb));
+        let mut pa = Forward::new(a, fa, true);
+        pa.rows_ahead();
+        let xa = pa.bit();
+        let mut pb = Forward::new(b, fb, true);
+        pb.rows_ahead();
+        return (xa, pb.bit());
     }
     let mut pa = Forward::new(a, fa, true);
     let mut pb = Forward::new(b, fb, true);
@@ -268,7 +360,8 @@ pub(super) fn backward<const L: usize, const SOLVE: bool>(field: &mut LaneField<
 /// The backward passes of two fields, interleaved node by node from the bit up; a field
 /// with a node more starts alone. With 8 lanes or more, one after the other, as in
 /// [`forward_pair`]: the second field first, whose forward pass ended last at the bit,
-/// where its backward pass starts.
+/// where its backward pass starts, each node's update made while the node below goes
+/// through the substitution ([`Backward::nodes_ahead`]).
 #[inline(always)]
 pub(super) fn backward_pair<const L: usize>(
     a: &mut LaneField<L>,
@@ -277,8 +370,8 @@ pub(super) fn backward_pair<const L: usize>(
     gb: &[f64; L],
 ) {
     if L >= 8 {
-        backward::<L, true>(b, gb);
-        backward::<L, true>(a, ga);
+        Backward::new(b, gb, true).nodes_ahead();
+        Backward::new(a, ga, true).nodes_ahead();
         return;
     }
     let mut pa = Backward::new(a, ga, true);
