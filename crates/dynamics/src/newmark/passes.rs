@@ -237,16 +237,22 @@ impl<'a, const L: usize> Backward<'a, L> {
         self.q[j] = q_new;
         self.vt[j] = vt_new;
         if j < 2 || j + 1 == n {
-            let e = ops::EndNode { beta: [self.beta; L], a0: [self.a0; L], a1: [self.a1; L] };
-            let nodes = ops::end_nodes(&e, &q, &vt, &y);
-            for (ends, node) in self.ends.iter_mut().zip(nodes) {
-                ends.set(j, n, node);
-            }
+            self.set_end(j, &q, &vt, &y);
         }
     }
 }
 
 impl<const L: usize> Backward<'_, L> {
+    /// The state at t + dt of node j, a node the run reads, from its predictors and y.
+    #[inline(always)]
+    fn set_end(&mut self, j: usize, q: &[f64; L], vt: &[f64; L], y: &[f64; L]) {
+        let e = ops::EndNode { beta: [self.beta; L], a0: [self.a0; L], a1: [self.a1; L] };
+        let n = self.n;
+        for (ends, node) in self.ends.iter_mut().zip(ops::end_nodes(&e, q, vt, y)) {
+            ends.set(j, n, node);
+        }
+    }
+
     /// Node j's update once its solution `xj` is known: y, the predictors, and the
     /// state at t + dt of a node the run reads ([`Backward::node`]'s operations after
     /// its substitution).
@@ -259,11 +265,7 @@ impl<const L: usize> Backward<'_, L> {
         self.q[j] = q_new;
         self.vt[j] = vt_new;
         if j < 2 || j + 1 == n {
-            let e = ops::EndNode { beta: [self.beta; L], a0: [self.a0; L], a1: [self.a1; L] };
-            let nodes = ops::end_nodes(&e, &q, &vt, &y);
-            for (ends, node) in self.ends.iter_mut().zip(nodes) {
-                ends.set(j, n, node);
-            }
+            self.set_end(j, &q, &vt, &y);
         }
     }
 
