@@ -228,17 +228,10 @@ impl<'a, const L: usize> Backward<'a, L> {
     pub fn node<const SOLVE: bool>(&mut self, j: usize) {
         // Locals first, stores last, as in [`Forward::row`], so that each lane loop is
         // one vector instruction.
-        let n = self.n;
-        let (x, q, vt) = (self.x[j], self.q[j], self.vt[j]);
-        let next = if !SOLVE || j + 1 == n { x } else { ops::back(&x, &[self.lower[j]; L], &self.next) };
-        let k = ops::Update { dt: [self.dt; L], kq: [self.kq; L], kv: [self.kv; L] };
-        let (y, q_new, vt_new) = ops::update(&k, &next, &self.g, &[self.w[j]; L], &q, &vt);
+        let x = self.x[j];
+        let next = if !SOLVE || j + 1 == self.n { x } else { ops::back(&x, &[self.lower[j]; L], &self.next) };
         self.next = next;
-        self.q[j] = q_new;
-        self.vt[j] = vt_new;
-        if j < 2 || j + 1 == n {
-            self.set_end(j, &q, &vt, &y);
-        }
+        self.update_at(j, &next);
     }
 }
 
@@ -309,9 +302,9 @@ pub(super) fn forward<const L: usize, const SOLVE: bool>(
 /// Each row's right-hand side is then formed while the row before goes through the
 /// substitution ([`Forward::rows_ahead`]: 4-5% faster again there). Either way gives
 /// the same bits: the fields share no value, and a row's operations are the same. (The
-/// passes of fewer lanes keep [`Forward::row`] and [`Backward::node`], which carry row
-/// i's q~ to row i + 1 in a register: written over `rhs_at` and `update_at`, they made
-/// a PI run alone, which interleaves one lane, 10% slower.)
+/// passes of fewer lanes keep [`Forward::row`], which carries row i's q~ to row i + 1
+/// in a register: written over `rhs_at`, it made a PI run alone, which interleaves one
+/// lane, 3-10% slower. [`Backward::node`] is its substitution and `update_at`.)
 #[inline(always)]
 pub(super) fn forward_pair<const L: usize>(
     a: &mut LaneField<L>,
