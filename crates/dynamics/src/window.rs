@@ -52,13 +52,14 @@ pub fn agree(a: &Metrics, b: &Metrics, tolerance: f64, table_speed_rpm: f64) -> 
 #[allow(clippy::large_enum_variant)]
 enum Mode {
     /// The fixed window from step `start` to `end`; its second half from step `half`,
-    /// whose statistics go to `second` (the first half's to `first`).
+    /// whose statistics go to `second`. The first half's, `first`, are a copy of the
+    /// window's taken as the second half begins (the same sums in the same order).
     Fixed { start: u64, half: u64, end: u64, tolerance: f64, first: Accumulator, second: Accumulator },
     /// The search: blocks of at least `min_steps`, each closed at a stick onset when the
     /// bit sticks (or after `2 min_steps`); `previous` is the last closed block. `late`
     /// holds the second half of the longest run (from step `late_start`), and `quarters`
-    /// its two halves (the second from step `late_half`): the window of a run that
-    /// reaches the cap.
+    /// its two halves (the second from step `late_half`; the first a copy of `late` as
+    /// the second begins): the window of a run that reaches the cap.
     Search {
         steady: Steady,
         min_steps: u64,
@@ -170,8 +171,15 @@ impl Recorder {
         match &mut self.mode {
             Mode::Fixed { start, half, end, first, second, .. } => {
                 if k >= *start {
+                    // The first half is the window so far when the second begins: one
+                    // accumulator a step in the first half, two in the second.
+                    if k == *half {
+                        *first = self.acc.clone();
+                    }
                     self.acc.add(sample, was_stuck, saturated);
-                    if k >= *half { second } else { first }.add(sample, was_stuck, saturated);
+                    if k >= *half {
+                        second.add(sample, was_stuck, saturated);
+                    }
                 }
                 k >= *end
             }
@@ -194,8 +202,15 @@ impl Recorder {
                 let last = k >= *end;
                 self.acc.add(sample, was_stuck, saturated);
                 if k >= *late_start {
+                    // The late window's first half is that window so far when its second
+                    // half begins.
+                    if k == *late_half {
+                        quarters[0] = late.clone();
+                    }
                     late.add(sample, was_stuck, saturated);
-                    quarters[usize::from(k >= *late_half)].add(sample, was_stuck, saturated);
+                    if k >= *late_half {
+                        quarters[1].add(sample, was_stuck, saturated);
+                    }
                 }
                 last
             }
@@ -264,6 +279,67 @@ mod tests {
             assert!(k as f64 * dt > skip && (k - 1) as f64 * dt <= skip, "{skip} {dt}: {k}");
         }
         assert_eq!(first_window_step(0.0, 1e-3), 1);
+    }
+
+    /// A sample of a made-up run at step k: speeds and torques that stick and slip, so
+    /// that every sum, extreme and count of the statistics moves.
+    fn made_up(k: u64, dt: f64) -> Sample {
+        let t = k as f64 * dt;
+        let x = (0.37 * k as f64).sin() + 0.3 * (1.9 * k as f64).cos();
+        Sample {
+            t_s: t,
+            bit_speed_rad_s: x * 7.0,
+            bit_torque_nm: 1e3 * x + 0.1 * k as f64,
+            surface_torque_nm: 2e3 * (1.0 - x),
+            drive_torque_nm: 5e2 * x * x,
+            drive_speed_rad_s: 6.0 + x,
+            wob_n: 1e5 * (0.2 + x),
+            stuck: x < -0.4,
+            ..Sample::at_rest(6.0)
+        }
+    }
+
+    /// The statistics that the recorder keeps of steps `from..=to`, accumulated apart.
+    fn apart(from: u64, to: u64, dt: f64) -> Metrics {
+        let mut acc = Accumulator::new(6.0, dt, None);
+        for k in from..=to {
+            acc.add(&made_up(k, dt), made_up(k - 1, dt).stuck, k % 7 == 0);
+        }
+        acc.finish(None)
+    }
+
+    #[test]
+    fn the_first_half_copied_is_the_first_half_accumulated() {
+        // The fixed window: steps 301..=1000, its second half from step 651.
+        let dt = 0.01;
+        let sim = Simulation::fixed(10.0, dt, 3.0, 10);
+        let mut r = Recorder::new(&sim, 0, 6.0, None, &Sample::at_rest(6.0));
+        let mut k = 1;
+        while !r.step(k, &made_up(k, dt), made_up(k - 1, dt).stuck, k % 7 == 0, None) {
+            k += 1;
+        }
+        let Mode::Fixed { start, half, ref first, ref second, .. } = r.mode else { unreachable!() };
+        assert_eq!((start, half, k), (301, 651, 1000));
+        assert_eq!(first.finish(None), apart(301, 650, dt));
+        assert_eq!(second.finish(None), apart(651, 1000, dt));
+        assert_eq!(r.acc.finish(None), apart(301, 1000, dt));
+        // The search that reaches its cap: the late window's halves.
+        let mut sim = sim;
+        (sim.duration_s, sim.skip_s) = (None, None);
+        sim.steady = Steady { window_s: 1.0, tolerance: 1e-12, max_duration_s: 10.0 };
+        let mut r = Recorder::new(&sim, 0, 6.0, None, &Sample::at_rest(6.0));
+        let mut k = 1;
+        while !r.step(k, &made_up(k, dt), made_up(k - 1, dt).stuck, k % 7 == 0, None) {
+            k += 1;
+        }
+        assert!(r.done.is_none(), "blocks this strict never agree");
+        let Mode::Search { late_start, late_half, ref late, ref quarters, .. } = r.mode else {
+            unreachable!()
+        };
+        assert_eq!((late_start, late_half, k), (501, 751, 1000));
+        assert_eq!(late.finish(None), apart(501, 1000, dt));
+        assert_eq!(quarters[0].finish(None), apart(501, 750, dt));
+        assert_eq!(quarters[1].finish(None), apart(751, 1000, dt));
     }
 
     fn metrics(severity: f64, torque: f64, period: Option<f64>) -> Metrics {
