@@ -290,6 +290,24 @@ impl RockTorque {
         }
     }
 
+    /// Tk(0), the kinetic torque at rest: [`RockTorque::kinetic`] at v = 0, whose Stribeck
+    /// exponential exp(-0 / v_s) is exactly 1. The same bits (the drop times 1 is the
+    /// drop), without the call to `exp` that every step of the law would make.
+    #[inline]
+    pub fn kinetic_at_rest(&self, fc: f64) -> f64 {
+        if fc <= 0.0 {
+            return self.wall_torque_nm;
+        }
+        match self.law {
+            BitLaw::Threshold => self.wall_torque_nm + self.kinetic_arm * fc,
+            BitLaw::Rgd => unreachable!("the RGD law steps with RockTorque::step_interval"),
+            BitLaw::Stribeck => {
+                let drop = (self.static_arm - self.kinetic_arm) * fc;
+                self.wall_torque_nm + self.kinetic_arm * fc + drop
+            }
+        }
+    }
+
     /// Under the threshold law, its constants (T_min, f r, Tw) for [`crate::threshold_lanes`];
     /// `None` under the other laws.
     pub(crate) fn threshold_constants(&self) -> Option<(f64, f64, f64)> {
@@ -303,7 +321,7 @@ impl RockTorque {
     /// The state of a bit at rest, stuck, with no holding torque yet, under contact
     /// force `fc`.
     pub fn at_rest(&self, fc: f64) -> BitState {
-        let kinetic_rest_nm = self.kinetic(0.0, fc).0;
+        let kinetic_rest_nm = self.kinetic_at_rest(fc);
         BitState {
             stuck: true,
             torque_nm: 0.0,
@@ -346,7 +364,7 @@ impl RockTorque {
     pub fn step(&self, prev: &BitState, v_free: f64, s: f64, fc: f64) -> Option<BitStep> {
         let t_star = v_free / s;
         let hold = t_star.abs();
-        let (tk0, _) = self.kinetic(0.0, fc);
+        let tk0 = self.kinetic_at_rest(fc);
         let threshold = self.static_threshold(fc).max(tk0);
         let sticks = if prev.stuck { hold <= threshold } else { t_star * prev.torque_nm.signum() <= tk0 };
         if sticks {
@@ -693,6 +711,25 @@ mod tests {
         let (tk, _) = law.kinetic(step.speed_rad_s, 28000.0);
         let want = 1e-3 * (1.0 - f) * (5200.0 - tk);
         assert!((step.speed_rad_s - want).abs() < 1e-12 * want, "{step:?}");
+    }
+
+    #[test]
+    fn the_kinetic_torque_at_rest_has_the_bits_of_the_law_at_zero_speed() {
+        for law in [BitLaw::Threshold, BitLaw::Stribeck] {
+            for (mu, mu_s, vs) in [(0.5, 0.8, 1.0), (0.3, 0.31, 0.07), (0.61, 0.6, 13.0), (0.1, 0.9, 1e-3)] {
+                let mut m = Model::default();
+                (m.bit.law, m.bit.friction, m.bit.static_friction, m.bit.stribeck_speed_rad_s) =
+                    (law, mu, mu_s, vs);
+                let rock = RockTorque::of(&m, 123.456);
+                for fc in [-1.0, 0.0, 1e-300, 0.37, 98_765.4321, 3.3e6, f64::NAN] {
+                    assert_eq!(
+                        rock.kinetic_at_rest(fc).to_bits(),
+                        rock.kinetic(0.0, fc).0.to_bits(),
+                        "{law:?} {mu} {mu_s} {vs} {fc}"
+                    );
+                }
+            }
+        }
     }
 
     #[test]
