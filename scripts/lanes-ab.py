@@ -36,6 +36,9 @@ def studies():
     s = copy.deepcopy(base)
     s["model"] = {"top_drive": {"mode": "pi"}}
     out["pi_64_at_20"] = s
+    s = copy.deepcopy(base)
+    s["model"] = {"bit": {"law": "stribeck"}}
+    out["stribeck_64_at_20"] = s
     return out
 
 

@@ -308,6 +308,17 @@ impl RockTorque {
         }
     }
 
+    /// Under the Stribeck law, its constants (mu_c r, mu_s r, v_s, Tw) for
+    /// [`crate::stribeck_lanes`]; `None` under the other laws.
+    pub(crate) fn stribeck_constants(&self) -> Option<(f64, f64, f64, f64)> {
+        (self.law == BitLaw::Stribeck).then_some((
+            self.kinetic_arm,
+            self.static_arm,
+            self.stribeck_speed,
+            self.wall_torque_nm,
+        ))
+    }
+
     /// Under the threshold law, its constants (T_min, f r, Tw) for [`crate::threshold_lanes`];
     /// `None` under the other laws.
     pub(crate) fn threshold_constants(&self) -> Option<(f64, f64, f64)> {
@@ -721,7 +732,7 @@ mod tests {
                 (m.bit.law, m.bit.friction, m.bit.static_friction, m.bit.stribeck_speed_rad_s) =
                     (law, mu, mu_s, vs);
                 let rock = RockTorque::of(&m, 123.456);
-                for fc in [-1.0, 0.0, 1e-300, 0.37, 98_765.4321, 3.3e6, f64::NAN] {
+                for fc in [-1.0, 0.0, 1e-300, 0.37, 98_765.432_1, 3.3e6, f64::NAN] {
                     assert_eq!(
                         rock.kinetic_at_rest(fc).to_bits(),
                         rock.kinetic(0.0, fc).0.to_bits(),

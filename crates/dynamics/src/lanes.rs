@@ -18,6 +18,7 @@ use crate::setup::Setup;
 use crate::simulate::{Options, checked, run_checked};
 use crate::sine::Sines;
 use crate::solver::SparseCholesky;
+use crate::stribeck_lanes::StribeckLanes;
 use crate::threshold_lanes::ThresholdLanes;
 use crate::torsion::Torsion;
 use crate::validate::InvalidInput;
@@ -249,8 +250,11 @@ fn run<const L: usize>(models: &[(&Model, u64); L], sim: &Simulation) -> Vec<Res
     let mut f_app = [0.0; L];
     let mut v_free = [0.0; L];
     let mut bits = [zero; L];
-    // The bit law of all lanes at once when they all step under the threshold law.
-    let threshold = ThresholdLanes::of(std::array::from_fn(|l| runs[l].as_ref().ok().map(|h| &h.rock)));
+    // The bit law of all lanes at once when they all step under the threshold law, or
+    // all under the Stribeck law.
+    let rocks = std::array::from_fn(|l| runs[l].as_ref().ok().map(|h| &h.rock));
+    let threshold = ThresholdLanes::of(rocks);
+    let stribeck = threshold.is_none().then(|| StribeckLanes::of(rocks)).flatten();
     // The harmonic WOB's sines of all lanes, taken ahead (the scalar loop's, lane by lane).
     let mut wob_sines = Sines::<L>::new(
         std::array::from_fn(|l| runs[l].as_ref().ok().and_then(|h| h.wob.harmonic())),
@@ -314,19 +318,33 @@ fn run<const L: usize>(models: &[(&Model, u64); L], sim: &Simulation) -> Vec<Res
                 v_free[l] = torsion.bit_velocity_at(l, y_torsion[l]) + h.omega;
             }
         }
-        match &threshold {
-            // Every lane under the threshold law: the law of all lanes at once (a lane
-            // no longer alive steps with the others, ignored).
-            Some(law) => {
-                let (mut prev, mut s, mut fc) = ([zero.state; L], [1.0; L], [0.0; L]);
-                for l in 0..L {
-                    if let (true, Ok(h)) = (alive[l], &runs[l]) {
-                        (prev[l], s[l], fc[l]) = (h.state, h.torsion.drive.compliance, h.at_bit.fc);
-                    }
+        // The state, compliance and contact force of every lane a law of all lanes at
+        // once takes (a lane no longer alive steps with the others, ignored).
+        let law_inputs = || {
+            let (mut prev, mut s, mut fc) = ([zero.state; L], [1.0; L], [0.0; L]);
+            for l in 0..L {
+                if let (true, Ok(h)) = (alive[l], &runs[l]) {
+                    (prev[l], s[l], fc[l]) = (h.state, h.torsion.drive.compliance, h.at_bit.fc);
                 }
+            }
+            (prev, s, fc)
+        };
+        match (&threshold, &stribeck) {
+            (Some(law), _) => {
+                let (prev, s, fc) = law_inputs();
                 law.step(&prev, &v_free, &s, &fc, &mut bits);
             }
-            None => {
+            (None, Some(law)) => {
+                let (prev, s, fc) = law_inputs();
+                let solved = law.step(&prev, &v_free, &s, &fc, &mut bits);
+                for l in 0..L {
+                    if alive[l] && !solved[l] {
+                        (alive[l], failed[l]) =
+                            (false, Some(SimError::ScalarSolve { time_s: t, field: FieldName::Torsional }));
+                    }
+                }
+            }
+            (None, None) => {
                 for l in 0..L {
                     if !alive[l] {
                         continue;

@@ -62,6 +62,7 @@ mod setup;
 mod simulate;
 mod sine;
 mod solver;
+mod stribeck_lanes;
 mod threshold_lanes;
 mod torsion;
 mod validate;

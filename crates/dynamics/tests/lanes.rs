@@ -247,3 +247,45 @@ fn rgd_runs_in_lanes_keep_the_bits_of_the_scalar_run() {
         }
     }
 }
+
+/// Batches whose every lane steps under the Stribeck law take the law in lanes, its
+/// slip equations iterated in lockstep: stick-slip at low speed, rotation at high
+/// speed, bounce under a large WOB amplitude, the axial field off, and a run that
+/// fails part way side by side, each with its scalar run's bits.
+#[test]
+fn stribeck_runs_in_lanes_keep_the_bits_of_the_scalar_run() {
+    let sim = Simulation::fixed(6.0, 1e-3, 2.0, 12);
+    let mut models = Vec::new();
+    for (rpm, amplitude, speed) in [
+        (30.0, 0.0, 1.0),
+        (60.0, 20000.0, 0.3),
+        (90.0, 0.0, 3.0),
+        (150.0, 45000.0, 1.0),
+        (45.0, 60000.0, 0.1),
+    ] {
+        let mut m = Model::default();
+        m.bit.law = BitLaw::Stribeck;
+        m.table.speed_rpm = rpm;
+        m.wob.amplitude_n = amplitude;
+        m.bit.stribeck_speed_rad_s = speed;
+        models.push(m);
+    }
+    let mut off = models[0].clone();
+    off.axial.enabled = false;
+    models.push(off);
+    let mut overflow = models[0].clone();
+    overflow.table.speed_rpm = 1e307;
+    models.insert(2, overflow);
+    let scalar: Vec<_> = models.iter().map(|m| simulate(m, &sim, Options::default())).collect();
+    let metrics: Vec<_> = scalar.iter().filter_map(|r| r.as_ref().ok()).map(|r| &r.metrics).collect();
+    assert!(metrics.iter().any(|m| m.regime == stickslip_dynamics::Regime::StickSlip));
+    assert!(metrics.iter().any(|m| m.regime == stickslip_dynamics::Regime::Rotating));
+    assert!(metrics.iter().any(|m| m.bounce_fraction > 0.0));
+    assert_eq!(scalar.iter().filter(|r| r.is_err()).count(), 1);
+    for width in [2, 4, 8, lane_width()] {
+        let lanes = simulate_batch(&models, &sim, Options::default(), width);
+        for (i, (a, b)) in lanes.iter().zip(&scalar).enumerate() {
+            assert!(same(a, b), "width {width}, model {i}: lanes and scalar differ");
+        }
+    }
+}
