@@ -318,24 +318,13 @@ fn run<const L: usize>(models: &[(&Model, u64); L], sim: &Simulation) -> Vec<Res
                 v_free[l] = torsion.bit_velocity_at(l, y_torsion[l]) + h.omega;
             }
         }
-        // The state, compliance and contact force of every lane a law of all lanes at
-        // once takes (a lane no longer alive steps with the others, ignored).
-        let law_inputs = || {
-            let (mut prev, mut s, mut fc) = ([zero.state; L], [1.0; L], [0.0; L]);
-            for l in 0..L {
-                if let (true, Ok(h)) = (alive[l], &runs[l]) {
-                    (prev[l], s[l], fc[l]) = (h.state, h.torsion.drive.compliance, h.at_bit.fc);
-                }
-            }
-            (prev, s, fc)
-        };
         match (&threshold, &stribeck) {
             (Some(law), _) => {
-                let (prev, s, fc) = law_inputs();
+                let (prev, s, fc) = law_inputs(&runs, &alive, zero.state);
                 law.step(&prev, &v_free, &s, &fc, &mut bits);
             }
             (None, Some(law)) => {
-                let (prev, s, fc) = law_inputs();
+                let (prev, s, fc) = law_inputs(&runs, &alive, zero.state);
                 let solved = law.step(&prev, &v_free, &s, &fc, &mut bits);
                 for l in 0..L {
                     if alive[l] && !solved[l] {
@@ -403,6 +392,23 @@ fn run<const L: usize>(models: &[(&Model, u64); L], sim: &Simulation) -> Vec<Res
         }
     }
     finished(runs, failed, |h| h.record.finish())
+}
+
+/// The state, compliance and contact force of every lane that a bit law of all lanes at
+/// once takes (a lane no longer alive steps with the others, ignored, from `rest`).
+#[inline(always)]
+fn law_inputs<const L: usize>(
+    runs: &[Result<Hertz<SparseCholesky>, SimError>],
+    alive: &[bool; L],
+    rest: crate::bit::BitState,
+) -> ([crate::bit::BitState; L], [f64; L], [f64; L]) {
+    let (mut prev, mut s, mut fc) = ([rest; L], [1.0; L], [0.0; L]);
+    for l in 0..L {
+        if let (true, Ok(h)) = (alive[l], &runs[l]) {
+            (prev[l], s[l], fc[l]) = (h.state, h.torsion.drive.compliance, h.at_bit.fc);
+        }
+    }
+    (prev, s, fc)
 }
 
 /// The lanes' step loop under the RGD law: [`crate::drill::run`]'s, with the passes
