@@ -2,9 +2,9 @@
 //! operations of [`RockTorque::step`] under that law, each lane's on its own inputs and
 //! in the same order. The slip equation's bracketed Newton iterations run in lockstep:
 //! every lane that slips on bottom iterates until its own test stops it (its root, or
-//! its failure, is then kept while the others go on), so the lanes' `exp` calls are
-//! independent of one another and the rest of each iteration is one vector operation
-//! across the lanes. Each lane gets the bits of its scalar step (a test below, and
+//! its failure, is then kept while the others go on, each lane's tests and updates
+//! taken by selects rather than branches), so the lanes' `exp` calls are independent of
+//! one another and the rest of each iteration is written as operations across the lanes. Each lane gets the bits of its scalar step (a test below, and
 //! `tests/lanes.rs` through whole runs).
 
 use crate::bit::{BitState, BitStep, RockTorque, SCALAR_TOLERANCE, clamp};
@@ -22,7 +22,8 @@ const ITERATIONS: usize = 200;
 
 impl<const L: usize> StribeckLanes<L> {
     /// The constants of the lanes' laws, `None` unless every lane that runs steps under
-    /// the Stribeck law (a lane that does not run, `None`, takes ones and is ignored).
+    /// the Stribeck law (a lane that does not run, `None`, takes arms and a speed of 1 and
+    /// no wall torque, and is ignored).
     pub(crate) fn of(rocks: [Option<&RockTorque>; L]) -> Option<StribeckLanes<L>> {
         let mut lanes = StribeckLanes {
             kinetic_arm: [1.0; L],
@@ -101,7 +102,7 @@ impl<const L: usize> StribeckLanes<L> {
                 (s[l], speed, speed, guess, guess)
             };
             // As the scalar step: the equation on bottom (fc > 0), its closed form off.
-            newton[l] = !sticks[l] && fc[l] > 0.0;
+            newton[l] = !sticks[l] & (fc[l] > 0.0);
         }
         let (root, solved) = self.slip_speeds(prev, &newton, &a, &b, &hi, &guess, &drop, fc);
         let v: [f64; L] = std::array::from_fn(|l| if newton[l] { root[l] } else { closed[l] });
@@ -135,7 +136,7 @@ impl<const L: usize> StribeckLanes<L> {
                 breakaway_fraction: (!stuck && p.stuck).then_some(f[l]),
             };
         }
-        std::array::from_fn(|l| !newton[l] || solved[l])
+        std::array::from_fn(|l| !newton[l] | solved[l])
     }
 
     /// The slip speeds of the lanes that `iterate`: [`crate::bit::bracketed_newton`] on
@@ -160,8 +161,8 @@ impl<const L: usize> StribeckLanes<L> {
         let (mut x, mut tol, mut root) = ([0.0; L], [0.0; L], [0.0; L]);
         let (mut active, mut solved) = ([false; L], [false; L]);
         for l in 0..L {
-            let bracket = lo[l].is_finite() && hi[l].is_finite() && lo[l] <= hi[l];
-            active[l] = iterate[l] && bracket;
+            let bracket = lo[l].is_finite() & hi[l].is_finite() & (lo[l] <= hi[l]);
+            active[l] = iterate[l] & bracket;
             x[l] = if guess[l].is_finite() { clamp(guess[l], lo[l], hi[l]) } else { hi[l] };
             tol[l] = SCALAR_TOLERANCE * hi[l].abs().max(f64::MIN_POSITIVE);
         }
@@ -181,17 +182,17 @@ impl<const L: usize> StribeckLanes<L> {
                 let dtk = -drop[l] * e[l] / self.stribeck_speed[l];
                 let fx = if prev[l].stuck { x[l] - a[l] * (b[l] - tk) } else { x[l] + a[l] * tk - b[l] };
                 let dfx = 1.0 + a[l] * dtk;
-                let finite = fx.is_finite() && dfx.is_finite();
-                let zero = finite && fx == 0.0;
+                let finite = fx.is_finite() & dfx.is_finite();
+                let zero = finite & (fx == 0.0);
                 (lo[l], hi[l]) = if fx < 0.0 { (x[l], hi[l]) } else { (lo[l], x[l]) };
                 let step = x[l] - fx / dfx;
                 let next =
-                    if dfx > 0.0 && step > lo[l] && step < hi[l] { step } else { 0.5 * (lo[l] + hi[l]) };
-                let close = (next - x[l]).abs() <= tol[l] || hi[l] - lo[l] <= tol[l];
-                let done = active[l] && finite && (zero || close);
+                    if (dfx > 0.0) & (step > lo[l]) & (step < hi[l]) { step } else { 0.5 * (lo[l] + hi[l]) };
+                let close = ((next - x[l]).abs() <= tol[l]) | (hi[l] - lo[l] <= tol[l]);
+                let done = active[l] & finite & (zero | close);
                 root[l] = if done { if zero { x[l] } else { next } } else { root[l] };
                 solved[l] |= done;
-                active[l] &= finite && !zero && !close;
+                active[l] &= finite & !zero & !close;
                 x[l] = next;
             }
         }
@@ -212,17 +213,20 @@ mod tests {
         RockTorque::of(&m, wall)
     }
 
+    /// A step's values to the bit, every NaN as one (the sign and payload of a NaN are
+    /// not specified, and only arise from a NaN input).
     fn bits(b: &BitStep) -> [u64; 8] {
         let s = b.state;
+        let bits = |x: f64| if x.is_nan() { u64::MAX - 1 } else { x.to_bits() };
         [
             s.stuck as u64,
-            s.torque_nm.to_bits(),
-            s.threshold_nm.to_bits(),
-            s.kinetic_rest_nm.to_bits(),
-            b.torque_nm.to_bits(),
-            b.applied_torque_nm.to_bits(),
-            b.speed_rad_s.to_bits(),
-            b.breakaway_fraction.map_or(u64::MAX, f64::to_bits),
+            bits(s.torque_nm),
+            bits(s.threshold_nm),
+            bits(s.kinetic_rest_nm),
+            bits(b.torque_nm),
+            bits(b.applied_torque_nm),
+            bits(b.speed_rad_s),
+            b.breakaway_fraction.map_or(u64::MAX, bits),
         ]
     }
 
@@ -270,9 +274,32 @@ mod tests {
             speed_rad_s: 0.0,
             breakaway_fraction: None,
         };
+        // Slip equations that fail inside the iteration, with a finite bracket: under a
+        // huge force the drop is so steep near v = 0 (v_s = 1e-3) that Tk'(v) overflows,
+        // for a bit slipping forwards at 1 rad/s whose compliance leaves it just short of
+        // sticking, so that the guess lies near 0.
+        for (fc, margin) in [(1e307, 1e-6), (1e307, 1e-8), (5e306, 1e-7), (2e306, 1e-6)] {
+            let rock = rocks[3];
+            let tk0 = rock.kinetic_at_rest(fc);
+            let state = BitState { stuck: false, torque_nm: 1.0, threshold_nm: tk0, kinetic_rest_nm: tk0 };
+            let s = (1.0 - margin) / tk0;
+            assert!(rock.step(&state, 1.0, s, fc).is_none(), "{fc}: the scalar step solves it");
+            cases.push((3, rock, state, 1.0, s, fc));
+        }
+        // The lanes take the cases in a scrambled order, so that every lane of a chunk has
+        // its own rock, state, speed, force and compliance.
+        let n = cases.len();
+        assert_eq!(n % 4, 0);
+        let mut taken = vec![false; n];
+        let scrambled: Vec<_> = (0..n)
+            .map(|i| {
+                taken[(i * 7919) % n] = true;
+                cases[(i * 7919) % n]
+            })
+            .collect();
+        assert!(taken.iter().all(|&t| t), "every case once: 7919 is prime to {n}");
         let (mut slipped, mut failed) = (0, 0);
-        // Lanes of 4 take consecutive cases (different rocks side by side), then one lane.
-        for chunk in cases.chunks(4).filter(|c| c.len() == 4) {
+        for chunk in scrambled.chunks(4) {
             let lanes = StribeckLanes::<4>::of(std::array::from_fn(|l| Some(&chunk[l].1))).unwrap();
             let mut out = [blank; 4];
             let ok = lanes.step(
@@ -303,9 +330,10 @@ mod tests {
                 assert_eq!(bits(&single[0]), bits(&alone));
             }
         }
-        assert!(cases.len() > 5000);
-        // The slip equation was solved in many lanes, and failed in some.
-        assert!(slipped > 500 && failed > 0, "{slipped} slipped on bottom, {failed} failed");
+        assert!(n > 5000);
+        // The slip equation was solved in many lanes, and failed in some (the bracket
+        // and the iteration, above).
+        assert!(slipped > 500 && failed > 4, "{slipped} slipped on bottom, {failed} failed");
     }
 
     #[test]

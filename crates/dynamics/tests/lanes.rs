@@ -250,8 +250,8 @@ fn rgd_runs_in_lanes_keep_the_bits_of_the_scalar_run() {
 
 /// Batches whose every lane steps under the Stribeck law take the law in lanes, its
 /// slip equations iterated in lockstep: stick-slip at low speed, rotation at high
-/// speed, bounce under a large WOB amplitude, the axial field off, and a run that
-/// fails part way side by side, each with its scalar run's bits.
+/// speed, bounce under a large WOB amplitude and a run that fails part way side by
+/// side, and a batch of two with the axial field off, each with its scalar run's bits.
 #[test]
 fn stribeck_runs_in_lanes_keep_the_bits_of_the_scalar_run() {
     let sim = Simulation::fixed(6.0, 1e-3, 2.0, 12);
@@ -270,9 +270,13 @@ fn stribeck_runs_in_lanes_keep_the_bits_of_the_scalar_run() {
         m.bit.stribeck_speed_rad_s = speed;
         models.push(m);
     }
-    let mut off = models[0].clone();
-    off.axial.enabled = false;
-    models.push(off);
+    // Two with the axial field off, which share a factor of their own.
+    for rpm in [30.0, 90.0] {
+        let mut off = models[0].clone();
+        off.axial.enabled = false;
+        off.table.speed_rpm = rpm;
+        models.push(off);
+    }
     let mut overflow = models[0].clone();
     overflow.table.speed_rpm = 1e307;
     models.insert(2, overflow);
