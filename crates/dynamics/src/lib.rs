@@ -52,6 +52,7 @@ mod drive;
 mod error;
 mod hertz;
 mod lanes;
+mod law_lanes;
 mod loads;
 mod metrics;
 mod modal;

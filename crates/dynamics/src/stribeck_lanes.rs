@@ -8,6 +8,7 @@
 //! `tests/lanes.rs` through whole runs).
 
 use crate::bit::{BitState, BitStep, RockTorque, SCALAR_TOLERANCE, clamp};
+use crate::law_lanes::Outcomes;
 
 /// The Stribeck law's constants of L bits side by side.
 pub(crate) struct StribeckLanes<const L: usize> {
@@ -58,19 +59,9 @@ impl<const L: usize> StribeckLanes<L> {
         fc: &[f64; L],
         out: &mut [BitStep; L],
     ) -> [bool; L] {
-        let (mut t_star, mut hold, mut tk0, mut threshold, mut sticks) =
-            ([0.0; L], [0.0; L], [0.0; L], [0.0; L], [false; L]);
-        let (mut held, mut reported, mut f, mut drive, mut late) =
-            ([0.0; L], [0.0; L], [0.0; L], [0.0; L], [0.0; L]);
-        // The slip equation v + a Tk(v) = b (slipping on) or v - a (drive - Tk(v)) = 0
-        // (breaking away) in [0, hi] from `guess`, and its closed form off bottom.
-        let (mut a, mut b, mut hi, mut guess, mut closed) =
-            ([0.0; L], [0.0; L], [0.0; L], [0.0; L], [0.0; L]);
-        let (mut newton, mut drop) = ([false; L], [0.0; L]);
+        let (mut tk0, mut threshold, mut drop) = ([0.0; L], [0.0; L], [0.0; L]);
         for l in 0..L {
             let wall = self.wall_torque_nm[l];
-            t_star[l] = v_free[l] / s[l];
-            hold[l] = t_star[l].abs();
             // kinetic_at_rest(fc) and static_threshold(fc) of the Stribeck law (a NaN
             // force is on bottom, as there).
             let off_bottom = fc[l] <= 0.0;
@@ -78,34 +69,26 @@ impl<const L: usize> StribeckLanes<L> {
             tk0[l] = if off_bottom { wall } else { wall + self.kinetic_arm[l] * fc[l] + drop[l] };
             let ts = if off_bottom { wall } else { wall + self.static_arm[l] * fc[l] };
             threshold[l] = ts.max(tk0[l]);
-            let p = prev[l];
-            sticks[l] =
-                if p.stuck { hold[l] <= threshold[l] } else { t_star[l] * p.torque_nm.signum() <= tk0[l] };
-            // Stays stuck or comes to rest.
-            held[l] = clamp(t_star[l], -threshold[l], threshold[l]);
-            reported[l] = if p.stuck { held[l] } else { tk0[l].copysign(p.torque_nm) };
-            // Slips on: v solves v = |v_free| - s Tk(v) in [0, |v_free|].
+        }
+        let o = Outcomes::of(prev, v_free, s, &tk0, &threshold);
+        // The slip equation v + a Tk(v) = b (slipping on: v = |v_free| - s Tk(v) in
+        // [0, |v_free|]) or v - a (b - Tk(v)) = 0 (breaking away: v = s (1 - f) (drive -
+        // Tk(v))) in [0, hi] from `guess`, and its closed form off bottom.
+        let (mut a, mut b, mut hi, mut guess, mut newton) =
+            ([0.0; L], [0.0; L], [0.0; L], [0.0; L], [false; L]);
+        for l in 0..L {
             let speed = v_free[l].abs();
-            // Breaks away: the excess crosses zero at f, and v = s (1 - f) (drive - Tk(v)).
-            let (excess_prev, excess) = (p.torque_nm.abs() - p.threshold_nm, hold[l] - threshold[l]);
-            f[l] = clamp(excess_prev / (excess_prev - excess), 0.0, 1.0);
-            late[l] = 1.0 - f[l];
-            let threshold_f = p.threshold_nm + f[l] * (threshold[l] - p.threshold_nm);
-            let tk0_f = p.kinetic_rest_nm + f[l] * (tk0[l] - p.kinetic_rest_nm);
-            drive[l] = threshold_f - tk0_f + hold[l];
-            let away_hi = s[l] * late[l] * drive[l].max(hold[l]);
-            (a[l], b[l], hi[l], guess[l], closed[l]) = if p.stuck {
-                let guess = s[l] * late[l] * (drive[l] - tk0[l]);
-                (s[l] * late[l], drive[l], away_hi, guess, guess)
+            let away_hi = s[l] * o.late[l] * o.drive[l].max(o.hold[l]);
+            (a[l], b[l], hi[l], guess[l]) = if prev[l].stuck {
+                (s[l] * o.late[l], o.drive[l], away_hi, s[l] * o.late[l] * (o.drive[l] - tk0[l]))
             } else {
-                let guess = speed - s[l] * tk0[l];
-                (s[l], speed, speed, guess, guess)
+                (s[l], speed, speed, speed - s[l] * tk0[l])
             };
             // As the scalar step: the equation on bottom (fc > 0), its closed form off.
-            newton[l] = !sticks[l] & (fc[l] > 0.0);
+            newton[l] = !o.sticks[l] & (fc[l] > 0.0);
         }
         let (root, solved) = self.slip_speeds(prev, &newton, &a, &b, &hi, &guess, &drop, fc);
-        let v: [f64; L] = std::array::from_fn(|l| if newton[l] { root[l] } else { closed[l] });
+        let v: [f64; L] = std::array::from_fn(|l| if newton[l] { root[l] } else { guess[l] });
         // Tk(v), with the call to exp only where the lane slips on bottom (elsewhere the
         // wall torque alone, or, stuck, not read).
         let mut e = [0.0; L];
@@ -118,24 +101,7 @@ impl<const L: usize> StribeckLanes<L> {
             let wall = self.wall_torque_nm[l];
             if fc[l] <= 0.0 { wall } else { wall + self.kinetic_arm[l] * fc[l] + drop[l] * e[l] }
         });
-        for l in 0..L {
-            let stuck = sticks[l];
-            let p = prev[l];
-            let applied = if p.stuck { hold[l] - v[l] / s[l] } else { tk[l] };
-            let torque = if stuck { held[l] } else { tk[l].copysign(t_star[l]) };
-            out[l] = BitStep {
-                state: BitState {
-                    stuck,
-                    torque_nm: torque,
-                    threshold_nm: threshold[l],
-                    kinetic_rest_nm: tk0[l],
-                },
-                torque_nm: if stuck { reported[l] } else { torque },
-                applied_torque_nm: if stuck { t_star[l] } else { applied * t_star[l].signum() },
-                speed_rad_s: if stuck { 0.0 } else { v[l].copysign(v_free[l]) },
-                breakaway_fraction: (!stuck && p.stuck).then_some(f[l]),
-            };
-        }
+        o.write(prev, v_free, s, &tk0, &threshold, &v, &tk, out);
         std::array::from_fn(|l| !newton[l] | solved[l])
     }
 

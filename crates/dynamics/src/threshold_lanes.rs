@@ -5,7 +5,8 @@
 //! lanes' loops compile to vector instructions and give each lane the bits of its scalar
 //! step (a test below, and `tests/lanes.rs` through whole runs).
 
-use crate::bit::{BitState, BitStep, RockTorque, clamp};
+use crate::bit::{BitState, BitStep, RockTorque};
+use crate::law_lanes::Outcomes;
 
 /// The threshold law's constants of L bits side by side.
 pub(crate) struct ThresholdLanes<const L: usize> {
@@ -42,52 +43,27 @@ impl<const L: usize> ThresholdLanes<L> {
         fc: &[f64; L],
         out: &mut [BitStep; L],
     ) {
-        let (mut t_star, mut tk0, mut threshold, mut sticks) = ([0.0; L], [0.0; L], [0.0; L], [false; L]);
-        let (mut held, mut reported, mut v, mut applied, mut f) =
-            ([0.0; L], [0.0; L], [0.0; L], [0.0; L], [0.0; L]);
+        let (mut tk0, mut threshold) = ([0.0; L], [0.0; L]);
         for l in 0..L {
             let wall = self.wall_torque_nm[l];
-            t_star[l] = v_free[l] / s[l];
-            let hold = t_star[l].abs();
             // kinetic(0, fc) and static_threshold(fc) of the threshold law (a NaN force
             // is on bottom, as there).
             let off_bottom = fc[l] <= 0.0;
             tk0[l] = if off_bottom { wall } else { wall + self.kinetic_arm[l] * fc[l] };
             let ts = if off_bottom { wall } else { wall + self.static_torque_nm[l] };
             threshold[l] = ts.max(tk0[l]);
-            let p = prev[l];
-            sticks[l] =
-                if p.stuck { hold <= threshold[l] } else { t_star[l] * p.torque_nm.signum() <= tk0[l] };
-            // Stays stuck or comes to rest.
-            held[l] = clamp(t_star[l], -threshold[l], threshold[l]);
-            reported[l] = if p.stuck { held[l] } else { tk0[l].copysign(p.torque_nm) };
-            // Slips on: v = |v_free| - s Tk(0). Breaks away: the excess crosses zero at f.
-            let (excess_prev, excess) = (p.torque_nm.abs() - p.threshold_nm, hold - threshold[l]);
-            f[l] = clamp(excess_prev / (excess_prev - excess), 0.0, 1.0);
-            let late = 1.0 - f[l];
-            let threshold_f = p.threshold_nm + f[l] * (threshold[l] - p.threshold_nm);
-            let tk0_f = p.kinetic_rest_nm + f[l] * (tk0[l] - p.kinetic_rest_nm);
-            let drive = threshold_f - tk0_f + hold;
-            v[l] = if p.stuck { s[l] * late * (drive - tk0[l]) } else { v_free[l].abs() - s[l] * tk0[l] };
-            // Tk(v) = Tk(0) under this law.
-            applied[l] = if p.stuck { hold - v[l] / s[l] } else { tk0[l] };
         }
-        for l in 0..L {
-            let stuck = sticks[l];
-            let torque = if stuck { held[l] } else { tk0[l].copysign(t_star[l]) };
-            out[l] = BitStep {
-                state: BitState {
-                    stuck,
-                    torque_nm: torque,
-                    threshold_nm: threshold[l],
-                    kinetic_rest_nm: tk0[l],
-                },
-                torque_nm: if stuck { reported[l] } else { torque },
-                applied_torque_nm: if stuck { t_star[l] } else { applied[l] * t_star[l].signum() },
-                speed_rad_s: if stuck { 0.0 } else { v[l].copysign(v_free[l]) },
-                breakaway_fraction: (!stuck && prev[l].stuck).then_some(f[l]),
-            };
-        }
+        let o = Outcomes::of(prev, v_free, s, &tk0, &threshold);
+        // Slips on: v = |v_free| - s Tk(0). Breaks away: v = s (1 - f) (drive - Tk(0)).
+        // Tk(v) = Tk(0) under this law.
+        let v: [f64; L] = std::array::from_fn(|l| {
+            if prev[l].stuck {
+                s[l] * o.late[l] * (o.drive[l] - tk0[l])
+            } else {
+                v_free[l].abs() - s[l] * tk0[l]
+            }
+        });
+        o.write(prev, v_free, s, &tk0, &threshold, &v, &tk0, out);
     }
 }
 
