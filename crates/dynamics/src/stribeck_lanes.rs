@@ -91,18 +91,32 @@ impl<const L: usize> StribeckLanes<L> {
         let v: [f64; L] = std::array::from_fn(|l| if newton[l] { root[l] } else { guess[l] });
         // Tk(v), with the call to exp only where the lane slips on bottom (elsewhere the
         // wall torque alone, or, stuck, not read).
-        let mut e = [0.0; L];
-        for l in 0..L {
-            if newton[l] {
-                e[l] = (-v[l] / self.stribeck_speed[l]).exp();
-            }
-        }
+        let e = self.decays(&v, &newton);
         let tk: [f64; L] = std::array::from_fn(|l| {
-            let wall = self.wall_torque_nm[l];
-            if fc[l] <= 0.0 { wall } else { wall + self.kinetic_arm[l] * fc[l] + drop[l] * e[l] }
+            if fc[l] <= 0.0 { self.wall_torque_nm[l] } else { self.on_bottom(l, fc, &drop, &e) }
         });
         o.write(prev, v_free, s, &tk0, &threshold, &v, &tk, out);
         std::array::from_fn(|l| !newton[l] | solved[l])
+    }
+
+    /// The Stribeck decay exp(-v / v_s) of each lane `which` takes (0 in the others,
+    /// whose values are not read): the law's one call to `exp`.
+    #[inline(always)]
+    fn decays(&self, v: &[f64; L], which: &[bool; L]) -> [f64; L] {
+        let mut e = [0.0; L];
+        for l in 0..L {
+            if which[l] {
+                e[l] = (-v[l] / self.stribeck_speed[l]).exp();
+            }
+        }
+        e
+    }
+
+    /// Lane l's kinetic torque on bottom, Tk = Tw + mu_c r Fc + drop e, with `e` its
+    /// decay ([`RockTorque::kinetic`]'s operations).
+    #[inline(always)]
+    fn on_bottom(&self, l: usize, fc: &[f64; L], drop: &[f64; L], e: &[f64; L]) -> f64 {
+        self.wall_torque_nm[l] + self.kinetic_arm[l] * fc[l] + drop[l] * e[l]
     }
 
     /// The slip speeds of the lanes that `iterate`: [`crate::bit::bracketed_newton`] on
@@ -132,19 +146,14 @@ impl<const L: usize> StribeckLanes<L> {
             x[l] = if guess[l].is_finite() { clamp(guess[l], lo[l], hi[l]) } else { hi[l] };
             tol[l] = SCALAR_TOLERANCE * hi[l].abs().max(f64::MIN_POSITIVE);
         }
-        let mut e = [0.0; L];
         for _ in 0..ITERATIONS {
             if !active.iter().any(|&a| a) {
                 break;
             }
-            for l in 0..L {
-                if active[l] {
-                    e[l] = (-x[l] / self.stribeck_speed[l]).exp();
-                }
-            }
+            let e = self.decays(&x, &active);
             for l in 0..L {
                 // kinetic(x, fc) of the Stribeck law on bottom.
-                let tk = self.wall_torque_nm[l] + self.kinetic_arm[l] * fc[l] + drop[l] * e[l];
+                let tk = self.on_bottom(l, fc, drop, &e);
                 let dtk = -drop[l] * e[l] / self.stribeck_speed[l];
                 let fx = if prev[l].stuck { x[l] - a[l] * (b[l] - tk) } else { x[l] + a[l] * tk - b[l] };
                 let dfx = 1.0 + a[l] * dtk;
