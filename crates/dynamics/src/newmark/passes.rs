@@ -144,9 +144,9 @@ impl<'a, const L: usize> Forward<'a, L> {
 
     /// Every row with its substitution ([`Forward::row`]'s operations), each row's
     /// right-hand side formed while the row before goes through the substitution's
-    /// chain.
+    /// chain; then the bit's solution, as [`Forward::bit`].
     #[inline(always)]
-    pub fn rows_ahead(&mut self) {
+    pub fn rows_ahead(mut self) -> [f64; L] {
         let n = self.n;
         let mut r = self.rhs_at(0);
         for i in 0..n {
@@ -159,6 +159,7 @@ impl<'a, const L: usize> Forward<'a, L> {
             self.carry = carry;
             r = ahead;
         }
+        self.bit()
     }
 
     /// The bit's solution: the forward pass leaves x_bit = z_bit / D_bit.
@@ -313,12 +314,7 @@ pub(super) fn forward_pair<const L: usize>(
     fb: &[(f64, f64); L],
 ) -> ([f64; L], [f64; L]) {
     if L >= 8 {
-        let mut pa = Forward::new(a, fa, true);
-        pa.rows_ahead();
-        let xa = pa.bit();
-        let mut pb = Forward::new(b, fb, true);
-        pb.rows_ahead();
-        return (xa, pb.bit());
+        return (Forward::new(a, fa, true).rows_ahead(), Forward::new(b, fb, true).rows_ahead());
     }
     let mut pa = Forward::new(a, fa, true);
     let mut pb = Forward::new(b, fb, true);
