@@ -47,6 +47,31 @@ pub fn agree(a: &Metrics, b: &Metrics, tolerance: f64, table_speed_rpm: f64) -> 
         && relative(a.rop_m_per_h, b.rop_m_per_h)
 }
 
+/// Adds step `k` to a window `whole` and to its second half `second` (from step
+/// `half`). The first half, `first`, is the window so far when the second begins: a
+/// copy then (the same sums in the same order), so a step in the first half adds to
+/// one accumulator, not two.
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn add_halved(
+    k: u64,
+    half: u64,
+    whole: &mut Accumulator,
+    first: &mut Accumulator,
+    second: &mut Accumulator,
+    sample: &Sample,
+    was_stuck: bool,
+    saturated: bool,
+) {
+    if k == half {
+        *first = whole.clone();
+    }
+    whole.add(sample, was_stuck, saturated);
+    if k >= half {
+        second.add(sample, was_stuck, saturated);
+    }
+}
+
 /// The window's bookkeeping, by mode. (One per run, read at every step: its
 /// accumulators stay inline rather than behind a box.)
 #[allow(clippy::large_enum_variant)]
@@ -171,15 +196,7 @@ impl Recorder {
         match &mut self.mode {
             Mode::Fixed { start, half, end, first, second, .. } => {
                 if k >= *start {
-                    // The first half is the window so far when the second begins: one
-                    // accumulator a step in the first half, two in the second.
-                    if k == *half {
-                        *first = self.acc.clone();
-                    }
-                    self.acc.add(sample, was_stuck, saturated);
-                    if k >= *half {
-                        second.add(sample, was_stuck, saturated);
-                    }
+                    add_halved(k, *half, &mut self.acc, first, second, sample, was_stuck, saturated);
                 }
                 k >= *end
             }
@@ -202,15 +219,8 @@ impl Recorder {
                 let last = k >= *end;
                 self.acc.add(sample, was_stuck, saturated);
                 if k >= *late_start {
-                    // The late window's first half is that window so far when its second
-                    // half begins.
-                    if k == *late_half {
-                        quarters[0] = late.clone();
-                    }
-                    late.add(sample, was_stuck, saturated);
-                    if k >= *late_half {
-                        quarters[1].add(sample, was_stuck, saturated);
-                    }
+                    let [q0, q1] = quarters;
+                    add_halved(k, *late_half, late, q0, q1, sample, was_stuck, saturated);
                 }
                 last
             }
